@@ -1,0 +1,7 @@
+add_executable(traytwin
+  main.cc
+  render_command.cc
+  scene_commands.cc
+)
+target_include_directories(traytwin PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(traytwin PRIVATE traytwin_sim traytwin_perception CLI11::CLI11)

@@ -1,0 +1,36 @@
+#pragma once
+/// The traytwin subcommands, each a function of its parsed arguments that returns the process
+/// exit status. main.cc owns the command line; these never see CLI11.
+
+#include <optional>
+#include <string>
+
+namespace traytwin::apps {
+
+/// Exit statuses shared by every subcommand.
+enum ExitStatus { kOk = 0, kFailure = 1, kBadInput = 2, kNotSettled = 3 };
+
+struct RenderArgs {
+  std::string scene;
+  std::string out;
+  std::optional<int> seed;
+  std::string gl = "auto";
+  std::optional<std::string> depth_model;
+  bool strict = false;
+};
+int Render(const RenderArgs& args);
+
+struct ExportMjcfArgs {
+  std::string scene;
+  std::string out;
+  std::optional<int> seed;
+};
+int ExportMjcf(const ExportMjcfArgs& args);
+
+struct SceneArgs {
+  std::string scene;  ///< empty: the defaults
+  bool schema = false;
+};
+int ShowScene(const SceneArgs& args);
+
+}  // namespace traytwin::apps

@@ -1,0 +1,57 @@
+// traytwin: the command-line entry point. Parses arguments and dispatches to a subcommand;
+// turns errors into one message on stderr and an exit status (commands.h).
+
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/commands.h"
+#include "common/errors.h"
+#include "sim/mujoco_runtime.h"
+
+using traytwin::apps::ExitStatus;
+
+int main(int argc, char** argv) {
+  CLI::App app{"traytwin: a digital twin of a vision-guided SCARA cell picking small dark parts "
+               "from an 8x8 charging tray"};
+  app.require_subcommand(1);
+
+  traytwin::apps::RenderArgs render;
+  CLI::App* render_cmd = app.add_subcommand(
+      "render", "Build a scene, let the parts settle, and write one RGB-D frame with ground truth");
+  render_cmd->add_option("--scene", render.scene, "Scene YAML file")->required();
+  render_cmd->add_option("--out", render.out, "Output directory (created)")->required();
+  render_cmd->add_option("--seed", render.seed, "Override the scene's seed");
+  render_cmd->add_option("--gl", render.gl, "OpenGL backend: auto, egl or osmesa (default auto, "
+                                            "or $TRAYTWIN_GL)");
+  render_cmd->add_option("--depth-model", render.depth_model, "Override camera.depth_model: ideal or d415");
+  render_cmd->add_flag("--strict", render.strict, "Exit with status 3 when a part does not settle");
+
+  traytwin::apps::ExportMjcfArgs mjcf;
+  CLI::App* mjcf_cmd = app.add_subcommand(
+      "export-mjcf", "Write the scene's MuJoCo model as one MJCF file for MuJoCo's viewer");
+  mjcf_cmd->add_option("--scene", mjcf.scene, "Scene YAML file")->required();
+  mjcf_cmd->add_option("--out", mjcf.out, "Output .xml file")->required();
+  mjcf_cmd->add_option("--seed", mjcf.seed, "Override the scene's seed");
+
+  traytwin::apps::SceneArgs scene;
+  CLI::App* scene_cmd = app.add_subcommand(
+      "scene", "Check a scene and print it with every default filled in, or print the schema");
+  scene_cmd->add_option("--scene", scene.scene, "Scene YAML file (omit for the defaults)");
+  scene_cmd->add_flag("--schema", scene.schema, "Print the table of every key instead");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*render_cmd) return traytwin::apps::Render(render);
+    if (*mjcf_cmd) return traytwin::apps::ExportMjcf(mjcf);
+    if (*scene_cmd) return traytwin::apps::ShowScene(scene);
+  } catch (const traytwin::InputError& e) {
+    std::fprintf(stderr, "traytwin: error: %s\n", e.what());
+    return ExitStatus::kBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "traytwin: error: %s\n", e.what());
+    return ExitStatus::kFailure;
+  }
+  return ExitStatus::kFailure;
+}

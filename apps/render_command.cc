@@ -1,0 +1,111 @@
+// traytwin render: build, settle and photograph one tray; write the frame directory.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.h"
+#include "common/errors.h"
+#include "perception/json_io.h"
+#include "sim/capture.h"
+#include "sim/cell.h"
+#include "sim/gl_context.h"
+#include "sim/scene.h"
+
+namespace traytwin::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double Ms(double seconds) { return seconds * 1e3; }
+
+}  // namespace
+
+int Render(const RenderArgs& args) {
+  // everything that can be wrong with the input is checked before anything is written
+  sim::Scene scene = sim::LoadScene(args.scene);
+  if (args.seed) scene.seed = *args.seed;
+  if (args.depth_model) {
+    if (*args.depth_model == "ideal") scene.camera.depth_model = sim::DepthModel::kIdeal;
+    else if (*args.depth_model == "d415") scene.camera.depth_model = sim::DepthModel::kD415;
+    else throw InputError("", 0, "--depth-model", "'" + *args.depth_model + "' is not one of: ideal, d415");
+  }
+  const sim::GlBackend backend = sim::ParseGlBackend(args.gl);
+
+  sim::Cell cell(scene);
+  const sim::SettleReport settle = cell.Settle();
+  auto gl = sim::GlContext::Create(backend);
+  sim::Renderer renderer(cell.model());
+  const sim::Capture cap = sim::CaptureFrame(cell, renderer, &settle);
+
+  perception::WriteFrame(args.out, cap.frame);
+  perception::WriteGroundTruth((fs::path(args.out) / "gt.json").string(), cap.truth);
+  perception::WriteTrayPrior((fs::path(args.out) / "tray.json").string(), cap.tray);
+  perception::WriteFileAtomically((fs::path(args.out) / "scene.yaml").string(), sim::SaveScene(scene));
+
+  nlohmann::json info;
+  info["renderer"] = {{"backend", sim::GlBackendName(gl->backend())},
+                      {"context", gl->description()},
+                      {"gl_renderer", gl->Renderer()}};
+  info["timing_ms"] = {{"rgb", Ms(cap.timing.rgb)},
+                       {"depth_mask", Ms(cap.timing.depth_mask)},
+                       {"sensor", Ms(cap.timing.sensor)},
+                       {"ground_truth", Ms(cap.timing.truth)},
+                       {"settle_wall", Ms(settle.wall_time)}};
+  info["settle"] = {{"sim_time_s", settle.sim_time},
+                    {"steps", settle.steps},
+                    {"all_at_rest", settle.all_at_rest},
+                    {"all_in_hole", settle.all_in_hole},
+                    {"warnings", settle.warnings}};
+  perception::WriteJsonFile((fs::path(args.out) / "render_info.json").string(), info);
+
+  // summary for the person at the terminal
+  int tilted = 0;
+  double req_lo = 1e9, req_hi = -1e9, got_lo = 1e9, got_hi = -1e9, upright_max = 0;
+  for (size_t k = 0; k < cap.truth.parts.size(); ++k) {
+    const auto& t = cap.truth.parts[k];
+    if (cell.layout().parts[k].tilted) {
+      ++tilted;
+      req_lo = std::min(req_lo, t.requested_tilt_deg);
+      req_hi = std::max(req_hi, t.requested_tilt_deg);
+      got_lo = std::min(got_lo, t.tilt_deg);
+      got_hi = std::max(got_hi, t.tilt_deg);
+    } else {
+      upright_max = std::max(upright_max, t.tilt_deg);
+    }
+  }
+  std::printf("traytwin render: %s, seed %d\n", args.scene.c_str(), scene.seed);
+  std::printf("  %zu parts in %d holes; %d tilted", cap.truth.parts.size(),
+              scene.tray.rows * scene.tray.cols, tilted);
+  if (tilted) std::printf(" (drawn %.1f-%.1f deg, settled %.1f-%.1f deg)", req_lo, req_hi, got_lo, got_hi);
+  std::printf(", upright within %.2f deg\n", upright_max);
+  std::printf("  settled in %.2f s simulated (%.2f s wall): %s\n", settle.sim_time, settle.wall_time,
+              settle.all_at_rest && settle.all_in_hole ? "all parts at rest in their holes"
+                                                      : "SOME PARTS DID NOT SETTLE");
+  for (size_t k = 0; k < settle.parts.size(); ++k) {
+    if (!settle.parts[k].problem.empty()) {
+      std::printf("    part at [%d, %d]: %s\n", cell.layout().parts[k].row, cell.layout().parts[k].col,
+                  settle.parts[k].problem.c_str());
+    }
+  }
+  for (const std::string& w : settle.warnings) std::printf("    MuJoCo: %s\n", w.c_str());
+  std::printf("  %dx%d frame via %s (%s): rgb %.0f ms, depth+mask %.0f ms, %s sensor %.0f ms\n",
+              cap.frame.rgb.cols, cap.frame.rgb.rows, gl->description().c_str(),
+              gl->Renderer().c_str(), Ms(cap.timing.rgb), Ms(cap.timing.depth_mask),
+              scene.camera.depth_model == sim::DepthModel::kD415 ? "d415" : "ideal",
+              Ms(cap.timing.sensor));
+  std::printf("  wrote %s/: rgb.png depth.png mask.png camera.json gt.json tray.json scene.yaml "
+              "render_info.json\n",
+              args.out.c_str());
+  const bool settled = settle.all_at_rest && settle.all_in_hole;
+  return settled || !args.strict ? kOk : kNotSettled;
+}
+
+}  // namespace traytwin::apps

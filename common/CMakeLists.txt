@@ -1,0 +1,8 @@
+add_library(traytwin_common
+  errors.cc
+  mesh.cc
+  rng.cc
+  yaml_fields.cc
+)
+target_include_directories(traytwin_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(traytwin_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)

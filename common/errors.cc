@@ -1,0 +1,29 @@
+#include "common/errors.h"
+
+namespace traytwin {
+
+std::string FormatLocation(const std::string& file, int line, const std::string& key,
+                           const std::string& message) {
+  std::string out;
+  if (!file.empty()) {
+    out += file;
+    if (line > 0) out += ":" + std::to_string(line);
+    out += ": ";
+  }
+  if (!key.empty()) out += key + ": ";
+  return out + message;
+}
+
+InputError::InputError(std::string file, int line, std::string key, std::string message)
+    : std::runtime_error(FormatLocation(file, line, key, message)),
+      file_(std::move(file)),
+      key_(std::move(key)),
+      message_(std::move(message)),
+      line_(line) {}
+
+void DemandFailed(const char* condition, const char* file, int line) {
+  throw std::logic_error(std::string("internal error: TT_DEMAND(") + condition + ") failed at " +
+                         file + ":" + std::to_string(line));
+}
+
+}  // namespace traytwin

@@ -1,0 +1,201 @@
+#include "common/mesh.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <Eigen/Geometry>
+
+#include "common/errors.h"
+
+namespace traytwin {
+namespace {
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot open the mesh file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TriangleMesh ParseBinaryStl(const std::string& data, const std::string& path) {
+  uint32_t count = 0;
+  std::memcpy(&count, data.data() + 80, 4);
+  if (data.size() < 84 + 50ull * count) {
+    throw InputError(path, 0, "", "binary STL is truncated: header announces " +
+                                      std::to_string(count) + " triangles");
+  }
+  TriangleMesh mesh;
+  mesh.vertices.reserve(3 * count);
+  for (uint32_t t = 0; t < count; ++t) {
+    const char* rec = data.data() + 84 + 50ull * t + 12;  // skip the facet normal
+    std::array<int, 3> face{};
+    for (int k = 0; k < 3; ++k) {
+      float xyz[3];
+      std::memcpy(xyz, rec + 12 * k, 12);
+      face[k] = static_cast<int>(mesh.vertices.size());
+      mesh.vertices.emplace_back(xyz[0], xyz[1], xyz[2]);
+    }
+    mesh.faces.push_back(face);
+  }
+  return mesh;
+}
+
+TriangleMesh ParseAsciiStl(const std::string& data, const std::string& path) {
+  TriangleMesh mesh;
+  std::istringstream in(data);
+  std::string line;
+  int line_no = 0;
+  std::vector<int> pending;
+  while (std::getline(in, line)) {
+    ++line_no;
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "vertex") {
+      Eigen::Vector3d v;
+      if (!(ls >> v.x() >> v.y() >> v.z())) {
+        throw InputError(path, line_no, "", "expected 'vertex x y z'");
+      }
+      pending.push_back(static_cast<int>(mesh.vertices.size()));
+      mesh.vertices.push_back(v);
+    } else if (word == "endloop") {
+      if (pending.size() != 3) {
+        throw InputError(path, line_no, "", "a facet must have exactly 3 vertices");
+      }
+      mesh.faces.push_back({pending[0], pending[1], pending[2]});
+      pending.clear();
+    }
+  }
+  return mesh;
+}
+
+// One OBJ index: 1-based, or negative counting back from the last vertex.
+int ObjIndex(const std::string& token, int vertex_count, const std::string& path, int line_no) {
+  const std::string first = token.substr(0, token.find('/'));
+  int index = 0;
+  try {
+    size_t used = 0;
+    index = std::stoi(first, &used);
+    if (used != first.size()) throw std::invalid_argument(first);
+  } catch (const std::exception&) {
+    throw InputError(path, line_no, "", "bad face index '" + token + "'");
+  }
+  const int zero_based = index > 0 ? index - 1 : vertex_count + index;
+  if (index == 0 || zero_based < 0 || zero_based >= vertex_count) {
+    throw InputError(path, line_no, "", "face index " + std::to_string(index) +
+                                            " refers to no vertex (the file has " +
+                                            std::to_string(vertex_count) + " so far)");
+  }
+  return zero_based;
+}
+
+TriangleMesh ParseObj(const std::string& data, const std::string& path) {
+  TriangleMesh mesh;
+  std::istringstream in(data);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "v") {
+      Eigen::Vector3d v;
+      if (!(ls >> v.x() >> v.y() >> v.z())) throw InputError(path, line_no, "", "expected 'v x y z'");
+      mesh.vertices.push_back(v);
+    } else if (word == "f") {
+      std::vector<int> polygon;
+      std::string token;
+      const int n = static_cast<int>(mesh.vertices.size());
+      while (ls >> token) polygon.push_back(ObjIndex(token, n, path, line_no));
+      if (polygon.size() < 3) throw InputError(path, line_no, "", "a face needs 3 or more vertices");
+      for (size_t k = 1; k + 1 < polygon.size(); ++k) {
+        mesh.faces.push_back({polygon[0], polygon[k], polygon[k + 1]});
+      }
+    }
+  }
+  return mesh;
+}
+
+}  // namespace
+
+Eigen::Vector3d TriangleMesh::Min() const {
+  if (vertices.empty()) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d m = vertices[0];
+  for (const auto& v : vertices) m = m.cwiseMin(v);
+  return m;
+}
+
+Eigen::Vector3d TriangleMesh::Max() const {
+  if (vertices.empty()) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d m = vertices[0];
+  for (const auto& v : vertices) m = m.cwiseMax(v);
+  return m;
+}
+
+double TriangleMesh::Volume() const {
+  double six_v = 0;
+  for (const auto& f : faces) {
+    six_v += vertices[f[0]].dot(vertices[f[1]].cross(vertices[f[2]]));
+  }
+  return six_v / 6.0;
+}
+
+double TriangleMesh::Area() const {
+  double twice = 0;
+  for (const auto& f : faces) {
+    twice += (vertices[f[1]] - vertices[f[0]]).cross(vertices[f[2]] - vertices[f[0]]).norm();
+  }
+  return twice / 2.0;
+}
+
+TriangleMesh LoadMesh(const std::string& path, double scale) {
+  const std::string lower = Lower(path);
+  TriangleMesh mesh;
+  if (EndsWith(lower, ".stl")) {
+    const std::string data = ReadAll(path);
+    // ASCII files start with "solid" but so do some binary ones: trust the size first.
+    bool binary = data.size() >= 84;
+    if (binary) {
+      uint32_t count = 0;
+      std::memcpy(&count, data.data() + 80, 4);
+      binary = data.size() == 84 + 50ull * count || data.compare(0, 5, "solid") != 0;
+    }
+    mesh = binary ? ParseBinaryStl(data, path) : ParseAsciiStl(data, path);
+  } else if (EndsWith(lower, ".obj")) {
+    mesh = ParseObj(ReadAll(path), path);
+  } else {
+    throw InputError(path, 0, "", "unknown mesh format (use .stl or .obj)");
+  }
+  if (mesh.faces.empty()) throw InputError(path, 0, "", "the mesh holds no triangle");
+  for (auto& v : mesh.vertices) {
+    if (!v.allFinite()) throw InputError(path, 0, "", "the mesh has a non-finite coordinate");
+    v *= scale;
+  }
+  return mesh;
+}
+
+void SaveObj(const TriangleMesh& mesh, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw InputError(path, 0, "", "cannot write the file");
+  out.precision(9);
+  for (const auto& v : mesh.vertices) out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& f : mesh.faces) out << "f " << f[0] + 1 << " " << f[1] + 1 << " " << f[2] + 1 << "\n";
+  if (!out) throw InputError(path, 0, "", "writing the file failed");
+}
+
+}  // namespace traytwin

@@ -1,0 +1,401 @@
+#include "common/yaml_fields.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "common/errors.h"
+
+namespace traytwin::yaml {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Join(const std::string& prefix, const char* key) {
+  return prefix.empty() ? std::string(key) : prefix + "." + key;
+}
+
+std::string RangeText(Range r, Unit unit) {
+  std::string text = "[" + FormatNumber(r.lo) + ", " + FormatNumber(r.hi) + "]";
+  if (unit != Unit::kNone) text += std::string(" ") + UnitName(unit);
+  return text;
+}
+
+std::string Quote(const YAML::Node& node) {
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a map";
+  return "nothing";
+}
+
+// Reads one map through a field list, remembering which keys were used.
+class Loader : public FieldVisitor {
+ public:
+  Loader(const YAML::Node& node, std::string prefix, SourceMap* source)
+      : node_(node), prefix_(std::move(prefix)), source_(source) {
+    for (const auto& item : node_) {
+      const std::string key = item.first.Scalar();
+      source_->Record(Join(prefix_, key.c_str()), item.first.Mark().line + 1);
+    }
+  }
+
+  void CheckUnknownKeys() const {
+    for (const auto& item : node_) {
+      const std::string key = item.first.Scalar();
+      if (used_.count(key)) continue;
+      std::string known;
+      for (const std::string& k : declared_) known += (known.empty() ? "" : ", ") + k;
+      Fail(item.first, Join(prefix_, key.c_str()), "unknown key (known keys here: " + known + ")");
+    }
+  }
+
+  void Number(const char* key, double* value, Unit unit, Range range, const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    const double v = ReadDouble(n, key);
+    CheckRange(n, key, v, range, unit);
+    *value = v / PerSi(unit);
+  }
+
+  void Integer(const char* key, int* value, Range range, const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    int v = 0;
+    if (!n.IsScalar() || !YAML::convert<int>::decode(n, v)) {
+      Fail(n, Join(prefix_, key), "expected a whole number, got " + Quote(n));
+    }
+    CheckRange(n, key, v, range, Unit::kNone);
+    *value = v;
+  }
+
+  void Flag(const char* key, bool* value, const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    bool v = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) {
+      Fail(n, Join(prefix_, key), "expected true or false, got " + Quote(n));
+    }
+    *value = v;
+  }
+
+  void Text(const char* key, std::string* value, const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    if (n.IsNull()) {
+      *value = "";
+      return;
+    }
+    if (!n.IsScalar()) Fail(n, Join(prefix_, key), "expected text, got " + Quote(n));
+    *value = n.Scalar();
+  }
+
+  void Choice(const char* key, int* value, const std::vector<const char*>& names,
+              const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    std::string allowed;
+    for (const char* name : names) allowed += (allowed.empty() ? "" : ", ") + std::string(name);
+    if (n.IsScalar()) {
+      for (size_t i = 0; i < names.size(); ++i) {
+        if (n.Scalar() == names[i]) {
+          *value = static_cast<int>(i);
+          return;
+        }
+      }
+    }
+    Fail(n, Join(prefix_, key), Quote(n) + " is not one of: " + allowed);
+  }
+
+  void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range,
+               const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    if (!n.IsSequence() || n.size() != 3) {
+      Fail(n, Join(prefix_, key), "expected a list of 3 numbers, got " + Quote(n));
+    }
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) {
+      v[i] = ReadDouble(n[i], key);
+      CheckRange(n[i], key, v[i], range, unit);
+    }
+    *value = v / PerSi(unit);
+  }
+
+  void CellList(const char* key, std::vector<Cell>* value, const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    if (n.IsNull()) {
+      value->clear();
+      return;
+    }
+    if (!n.IsSequence()) Fail(n, Join(prefix_, key), "expected a list of [row, col] pairs");
+    std::vector<Cell> cells;
+    for (const YAML::Node& item : n) {
+      Cell cell{};
+      if (!item.IsSequence() || item.size() != 2 ||
+          !YAML::convert<int>::decode(item[0], cell[0]) ||
+          !YAML::convert<int>::decode(item[1], cell[1])) {
+        Fail(item, Join(prefix_, key), "expected [row, col] with whole numbers, got " + Quote(item));
+      }
+      cells.push_back(cell);
+    }
+    *value = std::move(cells);
+  }
+
+  void Section(const char* key, const FieldList& fields, const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    if (n.IsNull()) return;  // "key:" with nothing below keeps the defaults
+    if (!n.IsMap()) Fail(n, Join(prefix_, key), "expected a map of keys, got " + Quote(n));
+    Loader child(n, Join(prefix_, key), source_);
+    fields(child);
+    child.CheckUnknownKeys();
+  }
+
+ private:
+  YAML::Node Find(const char* key) {
+    declared_.push_back(key);
+    used_.insert(key);
+    return node_[key];
+  }
+
+  [[noreturn]] void Fail(const YAML::Node& n, const std::string& key,
+                         const std::string& message) const {
+    throw InputError(source_->file(), n.Mark().line + 1, key, message);
+  }
+
+  double ReadDouble(const YAML::Node& n, const char* key) const {
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) {
+      Fail(n, Join(prefix_, key), "expected a number, got " + Quote(n));
+    }
+    if (!std::isfinite(v)) Fail(n, Join(prefix_, key), "expected a finite number, got " + Quote(n));
+    return v;
+  }
+
+  void CheckRange(const YAML::Node& n, const char* key, double v, Range range, Unit unit) const {
+    if (v < range.lo || v > range.hi) {
+      Fail(n, Join(prefix_, key),
+           FormatNumber(v) + " is out of range; allowed " + RangeText(range, unit));
+    }
+  }
+
+  YAML::Node node_;
+  std::string prefix_;
+  SourceMap* source_;
+  std::vector<std::string> declared_;
+  std::set<std::string> used_;
+};
+
+SourceMap LoadNode(const YAML::Node& root, const std::string& name, const FieldList& fields) {
+  SourceMap source(name);
+  if (!root || root.IsNull()) return source;  // an empty file: every default
+  if (!root.IsMap()) throw InputError(name, root.Mark().line + 1, "", "expected a map of keys");
+  Loader loader(root, "", &source);
+  fields(loader);
+  loader.CheckUnknownKeys();
+  return source;
+}
+
+// Writes every field with its documentation as a comment.
+class Saver : public FieldVisitor {
+ public:
+  explicit Saver(YAML::Emitter* out) : out_(out) {}
+
+  void Number(const char* key, double* value, Unit unit, Range range, const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << Raw(FormatNumber(*value * PerSi(unit)))
+          << YAML::Comment(Comment(doc, unit, range));
+  }
+  void Integer(const char* key, int* value, Range range, const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << *value
+          << YAML::Comment(Comment(doc, Unit::kNone, range));
+  }
+  void Flag(const char* key, bool* value, const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << *value << YAML::Comment(doc);
+  }
+  void Text(const char* key, std::string* value, const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << YAML::DoubleQuoted << *value << YAML::Comment(doc);
+  }
+  void Choice(const char* key, int* value, const std::vector<const char*>& names,
+              const char* doc) override {
+    std::string allowed;
+    for (const char* n : names) allowed += (allowed.empty() ? "" : " | ") + std::string(n);
+    *out_ << YAML::Key << key << YAML::Value << names.at(*value)
+          << YAML::Comment(std::string(doc) + " (" + allowed + ")");
+  }
+  void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range,
+               const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (int i = 0; i < 3; ++i) *out_ << Raw(FormatNumber((*value)[i] * PerSi(unit)));
+    *out_ << YAML::EndSeq << YAML::Comment(Comment(doc, unit, range));
+  }
+  void CellList(const char* key, std::vector<Cell>* value, const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (const Cell& c : *value) *out_ << YAML::Flow << YAML::BeginSeq << c[0] << c[1] << YAML::EndSeq;
+    *out_ << YAML::EndSeq << YAML::Comment(doc);
+  }
+  void Section(const char* key, const FieldList& fields, const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Comment(doc) << YAML::Value << YAML::BeginMap;
+    fields(*this);
+    *out_ << YAML::EndMap;
+  }
+
+ private:
+  // Numbers go out as plain scalars so that "24" stays "24".
+  static std::string Raw(const std::string& s) { return s; }
+
+  static std::string Comment(const char* doc, Unit unit, Range range) {
+    std::string c = doc;
+    if (std::isfinite(range.lo) || std::isfinite(range.hi)) c += " " + RangeText(range, unit);
+    else if (unit != Unit::kNone) c += std::string(" (") + UnitName(unit) + ")";
+    return c;
+  }
+
+  YAML::Emitter* out_;
+};
+
+// Markdown rows: key, default, unit, range, meaning.
+class Describer : public FieldVisitor {
+ public:
+  explicit Describer(std::string prefix, std::string* out) : prefix_(std::move(prefix)), out_(out) {}
+
+  void Number(const char* key, double* value, Unit unit, Range range, const char* doc) override {
+    Row(key, FormatNumber(*value * PerSi(unit)), unit, RangeOrDash(range), doc);
+  }
+  void Integer(const char* key, int* value, Range range, const char* doc) override {
+    Row(key, std::to_string(*value), Unit::kNone, RangeOrDash(range), doc);
+  }
+  void Flag(const char* key, bool* value, const char* doc) override {
+    Row(key, *value ? "true" : "false", Unit::kNone, "true, false", doc);
+  }
+  void Text(const char* key, std::string* value, const char* doc) override {
+    Row(key, value->empty() ? "\"\"" : "`" + *value + "`", Unit::kNone, "text", doc);
+  }
+  void Choice(const char* key, int* value, const std::vector<const char*>& names,
+              const char* doc) override {
+    std::string allowed;
+    for (const char* n : names) allowed += (allowed.empty() ? "" : ", ") + std::string("`") + n + "`";
+    Row(key, std::string("`") + names.at(*value) + "`", Unit::kNone, allowed, doc);
+  }
+  void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range,
+               const char* doc) override {
+    std::string v = "[";
+    for (int i = 0; i < 3; ++i) v += (i ? ", " : "") + FormatNumber((*value)[i] * PerSi(unit));
+    Row(key, v + "]", unit, RangeOrDash(range), doc);
+  }
+  void CellList(const char* key, std::vector<Cell>* value, const char* doc) override {
+    std::string v = "[";
+    for (size_t i = 0; i < value->size(); ++i) {
+      v += (i ? ", " : "") + std::string("[") + std::to_string((*value)[i][0]) + ", " +
+           std::to_string((*value)[i][1]) + "]";
+    }
+    Row(key, v + "]", Unit::kNone, "[row, col] pairs", doc);
+  }
+  void Section(const char* key, const FieldList& fields, const char* doc) override {
+    Describer child(Join(prefix_, key), out_);
+    fields(child);
+  }
+
+ private:
+  static std::string RangeOrDash(Range r) {
+    if (!std::isfinite(r.lo) && !std::isfinite(r.hi)) return "any";
+    return FormatNumber(r.lo) + " to " + FormatNumber(r.hi);
+  }
+  void Row(const char* key, const std::string& def, Unit unit, const std::string& range,
+           const char* doc) {
+    *out_ += "| `" + Join(prefix_, key) + "` | " + def + " | " +
+             (unit == Unit::kNone ? "" : UnitName(unit)) + " | " + range + " | " + doc + " |\n";
+  }
+  std::string prefix_;
+  std::string* out_;
+};
+
+}  // namespace
+
+double PerSi(Unit unit) {
+  switch (unit) {
+    case Unit::kNone:
+    case Unit::kSecond:
+    case Unit::kPixel:
+      return 1.0;
+    case Unit::kMm:
+    case Unit::kGram:
+    case Unit::kMs:
+    case Unit::kMmPerS:
+      return 1000.0;
+    case Unit::kDeg:
+    case Unit::kDegPerS:
+      return 180.0 / kPi;
+  }
+  return 1.0;
+}
+
+const char* UnitName(Unit unit) {
+  switch (unit) {
+    case Unit::kNone: return "";
+    case Unit::kMm: return "mm";
+    case Unit::kDeg: return "deg";
+    case Unit::kGram: return "g";
+    case Unit::kMs: return "ms";
+    case Unit::kSecond: return "s";
+    case Unit::kPixel: return "px";
+    case Unit::kMmPerS: return "mm/s";
+    case Unit::kDegPerS: return "deg/s";
+  }
+  return "";
+}
+
+int SourceMap::LineOf(const std::string& key) const {
+  const auto it = lines_.find(key);
+  return it == lines_.end() ? 0 : it->second;
+}
+
+std::string FormatNumber(double value) {
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char buf[40];
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, value);
+    if (std::strtod(buf, nullptr) == value) break;
+  }
+  return buf;
+}
+
+SourceMap LoadFile(const std::string& file, const FieldList& fields) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file, 0, "", "cannot open the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return LoadText(text.str(), file, fields);
+}
+
+SourceMap LoadText(const std::string& text, const std::string& name, const FieldList& fields) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(name, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  }
+  return LoadNode(root, name, fields);
+}
+
+std::string Save(const FieldList& fields) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  Saver saver(&out);
+  fields(saver);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string Describe(const FieldList& fields) {
+  std::string out;
+  Describer d("", &out);
+  fields(d);
+  return out;
+}
+
+}  // namespace traytwin::yaml

@@ -1,0 +1,123 @@
+#include "perception/frame.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <unistd.h>
+
+#include "common/errors.h"
+#include "perception/json_io.h"
+
+namespace traytwin::perception {
+
+namespace fs = std::filesystem;
+
+double Frame::DepthAt(int u, int v) const {
+  if (depth.empty() || u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return NAN;
+  const uint16_t raw = depth.at<uint16_t>(v, u);
+  return raw == 0 ? NAN : raw * camera.depth_scale;
+}
+
+CameraInfo ReadCameraJson(const std::string& path) {
+  const nlohmann::json j = ReadJsonFile(path);
+  CameraInfo cam;
+  CameraIntrinsics& k = cam.intrinsics;
+  k.width = GetInt(j, "width", path);
+  k.height = GetInt(j, "height", path);
+  k.fx = GetNumber(j, "fx", path);
+  k.fy = GetNumber(j, "fy", path);
+  k.cx = GetNumber(j, "cx", path);
+  k.cy = GetNumber(j, "cy", path);
+  cam.depth_scale = GetNumber(j, "depth_scale", path);
+  cam.X_WC = GetPose(j, "X_WC", path);
+  if (k.width <= 0 || k.height <= 0) throw InputError(path, 0, "width", "image size must be positive");
+  if (k.fx <= 0 || k.fy <= 0) throw InputError(path, 0, "fx", "focal lengths must be positive");
+  if (cam.depth_scale <= 0) throw InputError(path, 0, "depth_scale", "must be positive (metres per unit)");
+  return cam;
+}
+
+void WriteCameraJson(const std::string& path, const CameraInfo& cam) {
+  const CameraIntrinsics& k = cam.intrinsics;
+  nlohmann::json j;
+  j["width"] = k.width;
+  j["height"] = k.height;
+  j["fx"] = k.fx;
+  j["fy"] = k.fy;
+  j["cx"] = k.cx;
+  j["cy"] = k.cy;
+  j["depth_scale"] = cam.depth_scale;
+  j["X_WC"] = PoseToJson(cam.X_WC);
+  j["axes"] = "OpenCV: x right, y down, z forward; X_WC row-major, metres";
+  WriteJsonFile(path, j);
+}
+
+namespace {
+
+cv::Mat ReadImage(const std::string& path, int flags, int type, const CameraIntrinsics& k,
+                  const char* what) {
+  if (!fs::exists(path)) throw InputError(path, 0, "", "missing");
+  cv::Mat img = cv::imread(path, flags);
+  if (img.empty()) throw InputError(path, 0, "", "cannot be read as an image");
+  if (img.type() != type) {
+    throw InputError(path, 0, "", std::string("must be ") + what);
+  }
+  if (img.cols != k.width || img.rows != k.height) {
+    throw InputError(path, 0, "",
+                     "is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                         " but camera.json says " + std::to_string(k.width) + "x" +
+                         std::to_string(k.height));
+  }
+  return img;
+}
+
+void WriteImage(const std::string& path, const cv::Mat& img) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + ".png";
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp, img);
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw InputError(path, 0, "", "cannot write the image");
+  }
+}
+
+}  // namespace
+
+Frame ReadFrame(const std::string& dir) {
+  Frame f;
+  f.camera = ReadCameraJson((fs::path(dir) / "camera.json").string());
+  const CameraIntrinsics& k = f.camera.intrinsics;
+  cv::Mat bgr = ReadImage((fs::path(dir) / "rgb.png").string(), cv::IMREAD_COLOR, CV_8UC3, k,
+                          "an 8-bit colour image");
+  cv::cvtColor(bgr, f.rgb, cv::COLOR_BGR2RGB);
+  f.depth = ReadImage((fs::path(dir) / "depth.png").string(), cv::IMREAD_UNCHANGED, CV_16UC1, k,
+                      "a 16-bit single-channel image");
+  const std::string mask = (fs::path(dir) / "mask.png").string();
+  if (fs::exists(mask)) {
+    f.mask = ReadImage(mask, cv::IMREAD_UNCHANGED, CV_16UC1, k, "a 16-bit single-channel image");
+  }
+  return f;
+}
+
+void WriteFrame(const std::string& dir, const Frame& f) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir, 0, "", "cannot create the directory: " + ec.message());
+  TT_DEMAND(f.rgb.type() == CV_8UC3 && f.depth.type() == CV_16UC1);
+  cv::Mat bgr;
+  cv::cvtColor(f.rgb, bgr, cv::COLOR_RGB2BGR);
+  WriteImage((fs::path(dir) / "rgb.png").string(), bgr);
+  WriteImage((fs::path(dir) / "depth.png").string(), f.depth);
+  if (!f.mask.empty()) {
+    TT_DEMAND(f.mask.type() == CV_16UC1);
+    WriteImage((fs::path(dir) / "mask.png").string(), f.mask);
+  }
+  WriteCameraJson((fs::path(dir) / "camera.json").string(), f.camera);
+}
+
+}  // namespace traytwin::perception

@@ -1,0 +1,42 @@
+#pragma once
+/// One RGB-D frame on disk, the exchange format between the simulator, perception and users'
+/// own tools (and what a real D415 capture is converted to). A frame directory holds:
+///  - rgb.png: 8-bit colour;
+///  - depth.png: 16-bit depth, metres = value * depth_scale, 0 = no depth;
+///  - mask.png (optional): 16-bit instance ids, 0 = no part;
+///  - camera.json: width, height, fx, fy, cx, cy (pixels; no distortion), depth_scale (metres
+///    per depth unit), X_WC (4x4 row-major pose of the camera in the world, OpenCV axes:
+///    x right, y down, z forward).
+/// In memory, rgb is CV_8UC3 in RGB order (not OpenCV's BGR), depth and mask CV_16UC1.
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "perception/camera.h"
+
+namespace traytwin::perception {
+
+struct Frame {
+  CameraInfo camera;
+  cv::Mat rgb;
+  cv::Mat depth;
+  cv::Mat mask;  ///< empty when the frame has none (real captures)
+
+  /// Depth in metres at a pixel; NaN where there is none.
+  double DepthAt(int u, int v) const;
+};
+
+/// Reads a frame directory. Throws InputError naming the file for a missing or unreadable file,
+/// a wrong image type, or images whose size disagrees with camera.json. mask.png is optional.
+Frame ReadFrame(const std::string& dir);
+
+/// Writes rgb.png, depth.png, camera.json and, when the frame has one, mask.png into `dir`
+/// (created if needed). Each file is written to a temporary name and renamed into place, so a
+/// reader never sees a half-written file. Throws InputError when the directory is not writable.
+void WriteFrame(const std::string& dir, const Frame& frame);
+
+CameraInfo ReadCameraJson(const std::string& path);
+void WriteCameraJson(const std::string& path, const CameraInfo& camera);
+
+}  // namespace traytwin::perception

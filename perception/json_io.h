@@ -1,0 +1,28 @@
+#pragma once
+/// JSON helpers shared by the file formats: poses as 4x4 row-major arrays, vectors as arrays,
+/// atomic file writes, and reads that name the file and key on error.
+
+#include <string>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+namespace traytwin::perception {
+
+nlohmann::json PoseToJson(const Eigen::Isometry3d& X);
+nlohmann::json VectorToJson(const Eigen::Vector3d& v);
+
+/// Parses `path`; throws InputError naming the file on a missing file or a syntax error.
+nlohmann::json ReadJsonFile(const std::string& path);
+/// Writes with 2-space indentation through a temporary file renamed into place.
+void WriteJsonFile(const std::string& path, const nlohmann::json& j);
+/// Writes `text` through a temporary file renamed into place; throws InputError on failure.
+void WriteFileAtomically(const std::string& path, const std::string& text);
+
+/// `j[key]` as the given type; throws InputError naming `file` and `key` when absent or wrong.
+double GetNumber(const nlohmann::json& j, const std::string& key, const std::string& file);
+int GetInt(const nlohmann::json& j, const std::string& key, const std::string& file);
+Eigen::Isometry3d GetPose(const nlohmann::json& j, const std::string& key, const std::string& file);
+Eigen::Vector3d GetVector(const nlohmann::json& j, const std::string& key, const std::string& file);
+
+}  // namespace traytwin::perception

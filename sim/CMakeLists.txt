@@ -1,0 +1,23 @@
+add_library(traytwin_sim
+  capture.cc
+  cell.cc
+  contact_filter.cc
+  depth_sensor.cc
+  gl_context.cc
+  layout.cc
+  mjcf_builder.cc
+  mujoco_runtime.cc
+  part_geometry.cc
+  plane_cylinder.cc
+  renderer.cc
+  scene.cc
+  settle.cc
+  tilt_geometry.cc
+  tray_mesh.cc
+)
+target_include_directories(traytwin_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(traytwin_sim PRIVATE
+  TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+target_link_libraries(traytwin_sim
+  PUBLIC traytwin_common traytwin_perception traytwin_control mujoco::mujoco Eigen3::Eigen
+  PRIVATE opencv_core ${CMAKE_DL_LIBS})

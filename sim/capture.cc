@@ -1,0 +1,107 @@
+#include "sim/capture.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "sim/depth_sensor.h"
+#include "sim/layout.h"
+#include "sim/mjcf_builder.h"
+
+namespace traytwin::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout) {
+  perception::TrayPrior t;
+  t.rows = scene.tray.rows;
+  t.cols = scene.tray.cols;
+  t.pitch = scene.tray.pitch;
+  t.hole_diameter = scene.tray.hole_diameter;
+  t.hole_depth = scene.tray.hole_depth;
+  t.X_WT = layout.X_WT;
+  for (const HolePlacement& h : layout.holes) t.holes.push_back({{h.row, h.col}, h.X_WH.translation()});
+  return t;
+}
+
+Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle, bool with_truth) {
+  const Scene& scene = cell.scene();
+  const mjModel* m = cell.model();
+  mjData* d = cell.data();
+  const int camera = RequireId(m, mjOBJ_CAMERA, mjcf_names::kCamera);
+  Capture cap;
+  perception::Frame& f = cap.frame;
+  f.camera.intrinsics = CameraIntrinsicsOf(scene.camera);
+  f.camera.depth_scale = scene.camera.depth_unit;
+  f.camera.X_WC = CameraPose(scene.camera, cell.layout().X_WT);
+
+  std::vector<uint16_t> geom_instance(m->ngeom, 0);
+  for (int k = 0; k < cell.num_parts(); ++k) geom_instance[cell.part_geom(k)] = k + 1;
+
+  auto t0 = std::chrono::steady_clock::now();
+  f.rgb = renderer.RenderRgb(d, camera);
+  cap.timing.rgb = Seconds(t0);
+  t0 = std::chrono::steady_clock::now();
+  cv::Mat depth;
+  renderer.RenderDepthAndInstances(d, camera, geom_instance, &depth, &f.mask);
+  cap.timing.depth_mask = Seconds(t0);
+  t0 = std::chrono::steady_clock::now();
+  f.depth = SimulateDepth(depth, f.rgb, scene.camera, f.camera.intrinsics.fx,
+                          static_cast<uint64_t>(scene.seed));
+  cap.timing.sensor = Seconds(t0);
+  cap.tray = TrayPriorOf(scene, cell.layout());
+  if (!with_truth) return cap;
+
+  t0 = std::chrono::steady_clock::now();
+  const Layout& layout = cell.layout();
+  const int n = cell.num_parts();
+  // visible pixels and box of each part in the mask
+  std::vector<int> visible(n + 1, 0);
+  std::vector<std::array<int, 4>> box(n + 1, {INT32_MAX, INT32_MAX, -1, -1});
+  for (int v = 0; v < f.mask.rows; ++v) {
+    const uint16_t* row = f.mask.ptr<uint16_t>(v);
+    for (int u = 0; u < f.mask.cols; ++u) {
+      const int id = row[u];
+      if (id == 0 || id > n) continue;
+      ++visible[id];
+      auto& b = box[id];
+      b = {std::min(b[0], u), std::min(b[1], v), std::max(b[2], u), std::max(b[3], v)};
+    }
+  }
+  // neighbours never share a group, so each group renders without mutual occlusion
+  std::vector<int> group(n + 1, 0);
+  for (int k = 0; k < n; ++k) group[k + 1] = 2 * (layout.parts[k].row % 2) + layout.parts[k].col % 2;
+  const std::vector<int> alone = renderer.IsolatedPixelCounts(d, camera, geom_instance, group);
+
+  cap.truth.seed = scene.seed;
+  for (int k = 0; k < n; ++k) {
+    const PartPlacement& p = layout.parts[k];
+    perception::PartTruth t;
+    t.hole = {p.row, p.col};
+    t.mask_id = k + 1;
+    t.X_WP = cell.PartPose(k);
+    t.axis_W = t.X_WP.linear().col(2);
+    t.top_W = t.X_WP * Eigen::Vector3d(0, 0, 0.5 * layout.part.length);
+    t.bottom_W = t.X_WP * Eigen::Vector3d(0, 0, -0.5 * layout.part.length);
+    const Eigen::Vector3d hole_axis = layout.holes[p.hole_index].X_WH.linear().col(2);
+    t.tilt_deg = std::acos(std::clamp(t.axis_W.dot(hole_axis), -1.0, 1.0)) * 180 / kPi;
+    t.requested_tilt_deg = p.requested_tilt * 180 / kPi;
+    if (visible[k + 1] > 0) t.bbox = box[k + 1];
+    t.visible_fraction = alone[k + 1] > 0 ? std::min(1.0, double(visible[k + 1]) / alone[k + 1]) : 0.0;
+    if (settle) {
+      t.settled = settle->parts[k].at_rest;
+      t.in_hole = settle->parts[k].in_hole;
+    }
+    cap.truth.parts.push_back(t);
+  }
+  cap.timing.truth = Seconds(t0);
+  return cap;
+}
+
+}  // namespace traytwin::sim

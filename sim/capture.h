@@ -1,0 +1,37 @@
+#pragma once
+/// One RGB-D frame of a cell as the camera sees it, with the ground truth to score perception
+/// against and the tray prior a perception pipeline may use.
+
+#include "perception/frame.h"
+#include "perception/ground_truth.h"
+#include "perception/tray_prior.h"
+#include "sim/cell.h"
+#include "sim/renderer.h"
+#include "sim/settle.h"
+
+namespace traytwin::sim {
+
+struct CaptureTiming {
+  double rgb = 0;         ///< colour pass, seconds
+  double depth_mask = 0;  ///< segmentation pass: depth and instance mask
+  double sensor = 0;      ///< depth sensor model
+  double truth = 0;       ///< ground truth, with the visibility passes
+};
+
+struct Capture {
+  perception::Frame frame;
+  perception::GroundTruth truth;
+  perception::TrayPrior tray;
+  CaptureTiming timing;
+};
+
+/// Renders the cell's RGB-D camera in its current state. `settle` (optional) marks parts that
+/// did not come to rest or left their hole in the ground truth. `with_truth` false skips the
+/// ground truth and its visibility passes (for benchmarks and perception-only loops).
+Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle = nullptr,
+                     bool with_truth = true);
+
+/// The tray prior of a cell's layout: the true hole positions.
+perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout);
+
+}  // namespace traytwin::sim

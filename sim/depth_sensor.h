@@ -1,0 +1,35 @@
+#pragma once
+/// The depth camera's sensor model: turns the renderer's exact depth into what an active-IR
+/// stereo camera such as the Intel RealSense D415 reports, as a 16-bit image in depth units.
+///
+/// `ideal`: depth quantised to the depth unit, nothing else.
+/// `d415`, per pixel, in this order:
+///  - lateral jitter: the sample is taken from a pixel offset by N(0, lateral_px) in u and v,
+///    which frays depth edges the way stereo matching windows do;
+///  - dropout: no depth (0) with probability edge_dropout on depth edges (a neighbour more than
+///    edge_jump nearer or farther, or missing) and with probability
+///    dark_dropout * (1 - luminance / dark_luminance) on dark surfaces, which return little of
+///    the projector's IR pattern (luminance from the colour image, 0-1);
+///  - axial noise N(0, sigma_z) with sigma_z = z^2 * subpixel_px / (fx * baseline), the stereo
+///    depth RMS error of Intel's D400-series tuning guide;
+///  - quantisation to depth_unit; depths beyond the 16-bit range become 0.
+/// Random numbers are counter-based on (seed, pixel), so the image is the same for a seed
+/// whatever the thread count. Normals come from a 65536-entry inverse-CDF table (|z| <= 4.4).
+
+#include <cstdint>
+
+#include <opencv2/core.hpp>
+
+#include "sim/scene.h"
+
+namespace traytwin::sim {
+
+/// `depth`: CV_32FC1 metres (0 = nothing); `rgb`: CV_8UC3 of the same size; `fx` in pixels.
+/// Returns CV_16UC1 in units of camera.depth_unit (0 = no depth).
+cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConfig& camera,
+                      double fx, uint64_t seed);
+
+/// Axial standard deviation of the d415 model at depth z (metres).
+double StereoDepthSigma(double z, double fx, const DepthNoiseConfig& noise);
+
+}  // namespace traytwin::sim

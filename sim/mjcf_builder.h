@@ -1,0 +1,34 @@
+#pragma once
+/// Generates the MuJoCo 2.2.2 MJCF of a scene: the tray (a visual mesh and, per hole, a body
+/// of collision boxes: floor tile, wall segments, and a seat under a tilted part), the parts
+/// as free bodies, the RGB-D camera, lights, and the SCARA arm with its gripper.
+///
+/// Geom groups: 0 tray, seats and table (visible); 1 parts; 2 robot; 3 tray collision boxes
+/// (hidden by default in MuJoCo's viewer and in traytwin's renders).
+
+#include <string>
+
+#include "sim/layout.h"
+#include "sim/part_geometry.h"
+#include "sim/scene.h"
+
+namespace traytwin::sim {
+
+/// Names of model objects that other code looks up.
+namespace mjcf_names {
+inline constexpr const char* kCamera = "rgbd";
+inline constexpr const char* kPartPrefix = "part_";  ///< body and geom "part_<k>", k = mask_id - 1
+inline constexpr const char* kJoints[4] = {"scara_j1", "scara_j2", "scara_j3", "scara_j4"};
+inline constexpr const char* kFingerJoint = "finger_left";
+inline constexpr const char* kParkKey = "park";  ///< keyframe: start poses, arm parked
+}  // namespace mjcf_names
+
+inline constexpr int kGroupTray = 0;
+inline constexpr int kGroupParts = 1;
+inline constexpr int kGroupRobot = 2;
+inline constexpr int kGroupCollision = 3;
+
+/// The complete MJCF document.
+std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeometry& part);
+
+}  // namespace traytwin::sim

@@ -1,0 +1,144 @@
+#include "sim/renderer.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include <opencv2/core.hpp>
+
+#include "sim/mujoco_runtime.h"
+
+namespace traytwin::sim {
+namespace {
+
+// Copies a bottom-up buffer into a top-down image.
+void FlipInto(const unsigned char* src, int width, int height, cv::Mat* dst) {
+  dst->create(height, width, CV_8UC3);
+  for (int r = 0; r < height; ++r) {
+    std::copy_n(src + static_cast<size_t>(height - 1 - r) * width * 3, width * 3, dst->ptr(r));
+  }
+}
+
+}  // namespace
+
+Renderer::Renderer(const mjModel* m) : m_(m) {
+  InstallMujocoHandlers();
+  width_ = m->vis.global.offwidth;
+  height_ = m->vis.global.offheight;
+  znear_ = m->vis.map.znear * m->stat.extent;
+  zfar_ = m->vis.map.zfar * m->stat.extent;
+  mjv_defaultScene(&scene_);
+  mjv_defaultOption(&option_);
+  mjv_defaultCamera(&camera_);
+  mjr_defaultContext(&context_);
+  mjv_makeScene(m, &scene_, m->ngeom + 200);
+  mjr_makeContext(m, &context_, mjFONTSCALE_50);
+  mjr_setBuffer(mjFB_OFFSCREEN, &context_);
+  if (context_.currentBuffer != mjFB_OFFSCREEN || context_.offWidth != width_ ||
+      context_.offHeight != height_) {
+    mjr_freeContext(&context_);
+    mjv_freeScene(&scene_);
+    throw std::runtime_error("the OpenGL context gives no offscreen buffer of " +
+                             std::to_string(width_) + "x" + std::to_string(height_));
+  }
+  rgb_buffer_.resize(static_cast<size_t>(3) * width_ * height_);
+  depth_buffer_.resize(static_cast<size_t>(width_) * height_);
+}
+
+Renderer::~Renderer() {
+  mjr_freeContext(&context_);
+  mjv_freeScene(&scene_);
+}
+
+float Renderer::WindowToMetric(float window_depth) const {
+  if (window_depth >= 1.0f) return 0.0f;
+  return static_cast<float>(znear_ * zfar_ / (zfar_ - window_depth * (zfar_ - znear_)));
+}
+
+void Renderer::Update(mjData* d, int camera) {
+  camera_.type = mjCAMERA_FIXED;
+  camera_.fixedcamid = camera;
+  mjv_updateScene(m_, d, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);
+}
+
+cv::Mat Renderer::RenderRgb(mjData* d, int camera) {
+  Update(d, camera);
+  const mjrRect viewport = {0, 0, width_, height_};
+  mjr_render(viewport, &scene_, &context_);
+  mjr_readPixels(rgb_buffer_.data(), nullptr, viewport, &context_);
+  cv::Mat rgb;
+  FlipInto(rgb_buffer_.data(), width_, height_, &rgb);
+  return rgb;
+}
+
+void Renderer::RenderSegmentation(std::vector<unsigned char>* rgb, std::vector<float>* depth) {
+  const mjrRect viewport = {0, 0, width_, height_};
+  scene_.flags[mjRND_SEGMENT] = 1;
+  scene_.flags[mjRND_IDCOLOR] = 1;
+  mjr_render(viewport, &scene_, &context_);
+  scene_.flags[mjRND_SEGMENT] = 0;
+  scene_.flags[mjRND_IDCOLOR] = 0;
+  mjr_readPixels(rgb->data(), depth ? depth->data() : nullptr, viewport, &context_);
+}
+
+uint16_t Renderer::InstanceOf(const unsigned char* px,
+                              const std::vector<uint16_t>& geom_instance) const {
+  const int id = px[0] | (px[1] << 8) | (px[2] << 16);
+  if (id == 0 || id > scene_.ngeom) return 0;
+  const mjvGeom& g = scene_.geoms[id - 1];
+  if (g.objtype != mjOBJ_GEOM || g.objid < 0 || g.objid >= static_cast<int>(geom_instance.size())) {
+    return 0;
+  }
+  return geom_instance[g.objid];
+}
+
+void Renderer::RenderDepthAndInstances(mjData* d, int camera,
+                                       const std::vector<uint16_t>& geom_instance, cv::Mat* depth,
+                                       cv::Mat* instances) {
+  Update(d, camera);
+  RenderSegmentation(&rgb_buffer_, &depth_buffer_);
+  depth->create(height_, width_, CV_32FC1);
+  instances->create(height_, width_, CV_16UC1);
+  for (int r = 0; r < height_; ++r) {
+    const size_t src_row = static_cast<size_t>(height_ - 1 - r) * width_;
+    float* drow = depth->ptr<float>(r);
+    uint16_t* irow = instances->ptr<uint16_t>(r);
+    for (int c = 0; c < width_; ++c) {
+      drow[c] = WindowToMetric(depth_buffer_[src_row + c]);
+      irow[c] = InstanceOf(&rgb_buffer_[3 * (src_row + c)], geom_instance);
+    }
+  }
+}
+
+std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
+                                               const std::vector<uint16_t>& geom_instance,
+                                               const std::vector<int>& instance_group) {
+  std::vector<int> counts(instance_group.size(), 0);
+  const int groups =
+      instance_group.size() > 1
+          ? *std::max_element(instance_group.begin() + 1, instance_group.end()) + 1
+          : 0;
+  for (int group = 0; group < groups; ++group) {
+    Update(d, camera);
+    // keep only the geoms of this group's instances
+    int kept = 0;
+    for (int i = 0; i < scene_.ngeom; ++i) {
+      const mjvGeom& g = scene_.geoms[i];
+      if (g.objtype != mjOBJ_GEOM || g.objid < 0 ||
+          g.objid >= static_cast<int>(geom_instance.size())) {
+        continue;
+      }
+      const uint16_t instance = geom_instance[g.objid];
+      if (instance == 0 || instance_group[instance] != group) continue;
+      scene_.geoms[kept++] = g;
+    }
+    scene_.ngeom = kept;
+    RenderSegmentation(&rgb_buffer_, nullptr);
+    for (size_t p = 0; p < depth_buffer_.size(); ++p) {
+      const uint16_t instance = InstanceOf(&rgb_buffer_[3 * p], geom_instance);
+      if (instance) ++counts[instance];
+    }
+  }
+  return counts;
+}
+
+}  // namespace traytwin::sim

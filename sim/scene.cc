@@ -1,0 +1,382 @@
+#include "sim/scene.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "common/errors.h"
+#include "control/scara_model.h"
+#include "sim/layout.h"
+#include "sim/part_geometry.h"
+#include "sim/tilt_geometry.h"
+
+namespace traytwin::sim {
+
+using yaml::FieldVisitor;
+using yaml::Range;
+using yaml::Unit;
+
+void TrayConfig::Fields(FieldVisitor& v) {
+  v.Integer("rows", &rows, {1, 32}, "rows of holes");
+  v.Integer("cols", &cols, {1, 32}, "columns of holes");
+  v.Number("pitch_mm", &pitch, Unit::kMm, {5, 200}, "centre-to-centre distance of holes");
+  v.Number("hole_diameter_mm", &hole_diameter, Unit::kMm, {2, 150}, "diameter of each hole");
+  v.Number("hole_depth_mm", &hole_depth, Unit::kMm, {1, 200}, "depth of each blind hole");
+  v.Number("thickness_mm", &thickness, Unit::kMm, {2, 250}, "tray thickness");
+  v.Number("margin_mm", &margin, Unit::kMm, {0, 200}, "border beyond the outer hole cells");
+  v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "tray colour, linear RGB 0-1");
+  v.Vector3("position_mm", &position, Unit::kMm, {-5000, 5000},
+            "centre of the tray's top surface in the world");
+  v.Number("yaw_deg", &yaw, Unit::kDeg, {-180, 180}, "tray rotation about the world z axis");
+  v.Integer("wall_segments", &wall_segments, {8, 64},
+            "flat wall pieces approximating each round hole for collisions");
+}
+
+void PartConfig::Fields(FieldVisitor& v) {
+  v.Enum("shape", &shape, {"cylinder", "mesh"}, "primitive cylinder or a mesh file");
+  v.Number("diameter_mm", &diameter, Unit::kMm, {1, 100}, "cylinder diameter");
+  v.Number("length_mm", &length, Unit::kMm, {2, 300}, "cylinder length along its axis");
+  v.Text("mesh", &mesh, "STL or OBJ file, z = central axis (scene folder, then assets/)");
+  v.Number("mesh_scale", &mesh_scale, Unit::kNone, {1e-6, 1e3}, "metres per mesh file unit");
+  v.Number("mass_g", &mass, Unit::kGram, {0.01, 10000}, "mass of one part");
+  v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "sliding friction coefficient");
+  v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "part colour, linear RGB 0-1 (dark)");
+  v.Number("specular", &specular, Unit::kNone, {0, 1}, "specular reflectance 0-1");
+}
+
+void OccupancyConfig::Fields(FieldVisitor& v) {
+  v.Number("fill_fraction", &fill_fraction, Unit::kNone, {0, 1},
+           "fraction of holes holding a part, chosen at random from the seed");
+  v.CellList("filled", &filled, "exactly these holes hold parts (overrides fill_fraction)");
+  v.CellList("empty", &empty, "holes forced empty");
+  v.Number("position_jitter_mm", &position_jitter, Unit::kMm, {0, 50},
+           "largest offset of an upright part from its hole centre");
+}
+
+void TiltConfig::Fields(FieldVisitor& v) {
+  v.Number("fraction", &fraction, Unit::kNone, {0, 1}, "fraction of parts that are tilted");
+  v.Number("min_deg", &min, Unit::kDeg, {0, 60}, "smallest tilt of a tilted part");
+  v.Number("max_deg", &max, Unit::kDeg, {0, 60},
+           "largest tilt of a tilted part (bounded by the hole, see docs)");
+}
+
+void DepthNoiseConfig::Fields(FieldVisitor& v) {
+  v.Number("baseline_mm", &baseline, Unit::kMm, {1, 500}, "stereo baseline (D415: 55)");
+  v.Number("subpixel_px", &subpixel_px, Unit::kPixel, {0, 2},
+           "disparity error; sigma_z = z^2 subpixel / (fx baseline)");
+  v.Number("lateral_px", &lateral_px, Unit::kPixel, {0, 5}, "lateral jitter of depth samples");
+  v.Number("edge_jump_mm", &edge_jump, Unit::kMm, {0.1, 1000},
+           "depth step between neighbours that counts as an edge");
+  v.Number("edge_dropout", &edge_dropout, Unit::kNone, {0, 1},
+           "probability of no depth on an edge pixel");
+  v.Number("dark_luminance", &dark_luminance, Unit::kNone, {0, 1},
+           "colour luminance below which IR return drops");
+  v.Number("dark_dropout", &dark_dropout, Unit::kNone, {0, 1},
+           "probability of no depth on a black surface");
+}
+
+void CameraConfig::Fields(FieldVisitor& v) {
+  v.Integer("width", &width, {16, 4096}, "image width");
+  v.Integer("height", &height, {16, 4096}, "image height");
+  v.Number("fovy_deg", &fovy, Unit::kDeg, {5, 150},
+           "vertical field of view (42 gives a D415's 69 deg horizontal at 16:9)");
+  v.Number("distance_mm", &distance, Unit::kMm, {50, 5000}, "camera to target point");
+  v.Number("tilt_deg", &tilt, Unit::kDeg, {0, 80}, "optical axis off the tray normal");
+  v.Number("azimuth_deg", &azimuth, Unit::kDeg, {-360, 360},
+           "direction of the camera from the target about the tray z axis");
+  v.Number("roll_deg", &roll, Unit::kDeg, {-180, 180}, "rotation about the optical axis");
+  v.Vector3("target_mm", &target, Unit::kMm, {-5000, 5000}, "point looked at, tray frame");
+  v.Number("znear_mm", &znear, Unit::kMm, {10, 10000}, "nearest rendered depth");
+  v.Number("zfar_mm", &zfar, Unit::kMm, {20, 20000}, "farthest rendered depth");
+  v.Number("depth_unit_mm", &depth_unit, Unit::kMm, {0.01, 10}, "metres per depth.png unit, in mm");
+  v.Enum("depth_model", &depth_model, {"ideal", "d415"}, "sensor model for depth");
+  v.Section("noise", [this](FieldVisitor& f) { noise.Fields(f); }, "d415 depth noise");
+}
+
+void RobotConfig::Fields(FieldVisitor& v) {
+  v.Vector3("base_position_mm", &base_position, Unit::kMm, {-5000, 5000},
+            "mount point of the base on the table, world");
+  v.Number("base_yaw_deg", &base_yaw, Unit::kDeg, {-180, 180}, "direction of the arm at J1 = 0");
+  v.Number("link1_mm", &link1, Unit::kMm, {50, 2000}, "J1 axis to J2 axis (YK400XG: 225)");
+  v.Number("link2_mm", &link2, Unit::kMm, {50, 2000}, "J2 axis to the quill (YK400XG: 175)");
+  v.Number("column_height_mm", &column_height, Unit::kMm, {50, 3000}, "mount to the arm plane");
+  v.Number("tool_length_mm", &tool_length, Unit::kMm, {10, 1000},
+           "arm plane to the finger tips, quill fully up");
+  v.Number("z_stroke_mm", &z_stroke, Unit::kMm, {10, 1000}, "quill travel (YK400XG: 150)");
+  v.Number("j1_limit_deg", &j1_limit, Unit::kDeg, {10, 180}, "J1 range +/- (YK400XG: 132)");
+  v.Number("j2_limit_deg", &j2_limit, Unit::kDeg, {10, 170}, "J2 range +/- (YK400XG: 150)");
+  v.Number("j4_limit_deg", &j4_limit, Unit::kDeg, {90, 720}, "wrist range +/- (YK400XG: 360)");
+  v.Number("park_j1_deg", &park_j1, Unit::kDeg, {-180, 180}, "J1 when parked");
+  v.Number("park_j2_deg", &park_j2, Unit::kDeg, {-170, 170}, "J2 when parked");
+  v.Number("park_j4_deg", &park_j4, Unit::kDeg, {-720, 720}, "J4 when parked");
+}
+
+void GripperConfig::Fields(FieldVisitor& v) {
+  v.Number("opening_mm", &opening, Unit::kMm, {2, 200}, "distance between the pads fully open");
+  v.Number("pad_thickness_mm", &pad_thickness, Unit::kMm, {0.5, 50}, "pad size across the jaw");
+  v.Number("pad_width_mm", &pad_width, Unit::kMm, {1, 100}, "pad size along the jaw face");
+  v.Number("pad_height_mm", &pad_height, Unit::kMm, {1, 100}, "pad size along z");
+  v.Number("force_n", &force, Unit::kNone, {0.1, 1000}, "largest closing force per finger, N");
+  v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "pad friction coefficient");
+}
+
+void PhysicsConfig::Fields(FieldVisitor& v) {
+  v.Number("timestep_ms", &timestep, Unit::kMs, {0.1, 10}, "physics step");
+  v.Number("contact_timeconst_ms", &contact_timeconst, Unit::kMs, {0.2, 100},
+           "contact stiffness as a time constant; at least twice the step");
+  v.Number("settle_speed_mm_s", &settle_speed, Unit::kMmPerS, {0.001, 1000},
+           "a part slower than this is at rest ...");
+  v.Number("settle_angular_speed_deg_s", &settle_angular_speed, Unit::kDegPerS, {0.001, 1000},
+           "... and turning slower than this");
+  v.Number("settle_hold_s", &settle_hold, Unit::kSecond, {0, 10},
+           "how long every part must stay at rest");
+  v.Number("settle_max_s", &settle_max, Unit::kSecond, {0.01, 60},
+           "longest settling; parts still moving are reported");
+}
+
+void LightingConfig::Fields(FieldVisitor& v) {
+  v.Number("ambient", &ambient, Unit::kNone, {0, 1}, "ambient light intensity");
+  v.Number("diffuse", &diffuse, Unit::kNone, {0, 1}, "overhead light intensity");
+  v.Number("headlight", &headlight, Unit::kNone, {0, 1}, "light from the camera position");
+}
+
+void Scene::Fields(FieldVisitor& v) {
+  v.Integer("seed", &seed, {0, 2147483647}, "every random choice derives from it");
+  v.Section("tray", [this](FieldVisitor& f) { tray.Fields(f); }, "charging tray");
+  v.Section("part", [this](FieldVisitor& f) { part.Fields(f); }, "the parts in the holes");
+  v.Section("occupancy", [this](FieldVisitor& f) { occupancy.Fields(f); }, "which holes are filled");
+  v.Section("tilt", [this](FieldVisitor& f) { tilt.Fields(f); }, "tilted parts");
+  v.Section("camera", [this](FieldVisitor& f) { camera.Fields(f); }, "RGB-D camera");
+  v.Section("robot", [this](FieldVisitor& f) { robot.Fields(f); }, "SCARA arm");
+  v.Section("gripper", [this](FieldVisitor& f) { gripper.Fields(f); }, "parallel gripper");
+  v.Section("physics", [this](FieldVisitor& f) { physics.Fields(f); }, "simulation");
+  v.Section("lighting", [this](FieldVisitor& f) { lighting.Fields(f); }, "lights");
+}
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Mm(double metres) { return yaml::FormatNumber(std::round(metres * 1e4) / 10); }
+std::string Deg(double radians) {
+  return yaml::FormatNumber(std::round(radians * 1800 / kPi) / 10);
+}
+
+// Throws for `key`, citing its line (or the line of its section when it took the default).
+[[noreturn]] void Refuse(const yaml::SourceMap& source, const std::string& key,
+                         const std::string& message) {
+  int line = source.LineOf(key);
+  for (std::string k = key; line == 0 && k.find('.') != std::string::npos;) {
+    k = k.substr(0, k.rfind('.'));
+    line = source.LineOf(k);
+  }
+  throw InputError(source.file(), line, key, message);
+}
+
+void CheckCells(const Scene& s, const yaml::SourceMap& src, const std::string& key,
+                const std::vector<yaml::Cell>& cells) {
+  std::set<yaml::Cell> seen;
+  for (const auto& c : cells) {
+    if (c[0] < 0 || c[0] >= s.tray.rows || c[1] < 0 || c[1] >= s.tray.cols) {
+      Refuse(src, key,
+             "hole [" + std::to_string(c[0]) + ", " + std::to_string(c[1]) +
+                 "] is outside the tray; rows 0-" + std::to_string(s.tray.rows - 1) +
+                 ", cols 0-" + std::to_string(s.tray.cols - 1));
+    }
+    if (!seen.insert(c).second) {
+      Refuse(src, key,
+             "hole [" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + "] is listed twice");
+    }
+  }
+}
+
+control::ScaraModel ScaraOf(const Scene& s) {
+  control::ScaraModel m;
+  m.base_position = s.robot.base_position;
+  m.base_yaw = s.robot.base_yaw;
+  m.link1 = s.robot.link1;
+  m.link2 = s.robot.link2;
+  m.column_height = s.robot.column_height;
+  m.tool_length = s.robot.tool_length;
+  m.z_stroke = s.robot.z_stroke;
+  m.j1_limit = s.robot.j1_limit;
+  m.j2_limit = s.robot.j2_limit;
+  m.j4_limit = s.robot.j4_limit;
+  return m;
+}
+
+void CheckCamera(const Scene& s, const yaml::SourceMap& src) {
+  const CameraConfig& cam = s.camera;
+  if (cam.znear >= cam.zfar) {
+    Refuse(src, "camera.zfar_mm", "must be beyond znear_mm (" + Mm(cam.znear) + ")");
+  }
+  if (cam.zfar / cam.depth_unit > 65535) {
+    Refuse(src, "camera.depth_unit_mm",
+           "a 16-bit depth.png cannot hold zfar " + Mm(cam.zfar) + " mm at this unit; allowed [" +
+               yaml::FormatNumber(cam.zfar / 65535 * 1000) + ", 10] mm");
+  }
+  // every corner of the tray's top surface must be in view and between znear and zfar
+  const Eigen::Isometry3d X_WT = TrayPose(s.tray);
+  const Eigen::Isometry3d X_CW = CameraPose(cam, X_WT).inverse();
+  const perception::CameraIntrinsics k = CameraIntrinsicsOf(cam);
+  const double hx = 0.5 * s.tray.cols * s.tray.pitch + s.tray.margin;
+  const double hy = 0.5 * s.tray.rows * s.tray.pitch + s.tray.margin;
+  for (double sx : {-1.0, 1.0}) {
+    for (double sy : {-1.0, 1.0}) {
+      const Eigen::Vector3d p_C = X_CW * (X_WT * Eigen::Vector3d(sx * hx, sy * hy, 0));
+      const bool in_depth = p_C.z() > cam.znear && p_C.z() < cam.zfar;
+      if (!in_depth || !k.Contains(k.Project(p_C))) {
+        Refuse(src, "camera",
+               "the tray is not wholly in view between znear and zfar (corner at " + Mm(p_C.z()) +
+                   " mm depth" + (in_depth ? ", outside the image" : "") +
+                   "); change distance_mm, tilt_deg, target_mm or fovy_deg");
+      }
+    }
+  }
+}
+
+void CheckRobot(const Scene& s, const PartDims& part, const yaml::SourceMap& src) {
+  const control::ScaraModel m = ScaraOf(s);
+  const double part_top = part.length - s.tray.hole_depth;  // above the tray surface
+  const double tray_z = s.tray.position.z();
+  const double lowest_needed = tray_z + part_top - s.gripper.pad_height;
+  const double highest_needed = tray_z + part_top + 0.02;
+  if (m.ToolBottomZ() > lowest_needed || m.ToolTopZ() < highest_needed) {
+    Refuse(src, "robot.column_height_mm",
+           "the finger tips travel from " + Mm(m.ToolBottomZ() - tray_z) + " to " +
+               Mm(m.ToolTopZ() - tray_z) + " mm above the tray; they must reach from " +
+               Mm(lowest_needed - tray_z) + " (a pad's height below the part tops) to " +
+               Mm(highest_needed - tray_z) + " mm (20 mm above them)");
+  }
+  const Eigen::Isometry3d X_WT = TrayPose(s.tray);
+  for (int r = 0; r < s.tray.rows; ++r) {
+    for (int c = 0; c < s.tray.cols; ++c) {
+      control::ToolPose target;
+      target.p_W = X_WT * HoleCentreInTray(s.tray, r, c);
+      target.p_W.z() = tray_z + part_top - 0.5 * s.gripper.pad_height;
+      const control::IkResult ik = control::InverseKinematics(m, target);
+      if (!ik.ok) {
+        Refuse(src, "robot.base_position_mm",
+               "hole [" + std::to_string(r) + ", " + std::to_string(c) +
+                   "] is out of the arm's reach: " + ik.reason);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
+  const TrayConfig& t = s.tray;
+  const std::string file = src.file();
+  const int mesh_line = src.LineOf("part.mesh") ? src.LineOf("part.mesh") : src.LineOf("part.shape");
+  const PartGeometry geometry = ResolvePartGeometry(s.part, s.base_dir, file, mesh_line);
+  const PartDims& part = geometry.dims;
+  const double d = 2 * part.radius;
+
+  if (t.hole_diameter < d + 2e-4) {
+    Refuse(src, "tray.hole_diameter_mm",
+           Mm(t.hole_diameter) + " leaves no clearance for a " + Mm(d) + " mm part; allowed [" +
+               Mm(d + 2e-4) + ", " + Mm(t.pitch - 2e-3) + "]");
+  }
+  if (t.pitch < t.hole_diameter + 2e-3) {
+    Refuse(src, "tray.pitch_mm",
+           Mm(t.pitch) + " leaves walls under 2 mm between " + Mm(t.hole_diameter) +
+               " mm holes; allowed [" + Mm(t.hole_diameter + 2e-3) + ", 200]");
+  }
+  if (t.hole_depth > t.thickness - 2e-3) {
+    Refuse(src, "tray.hole_depth_mm",
+           Mm(t.hole_depth) + " leaves a floor under 2 mm in a " + Mm(t.thickness) +
+               " mm tray; allowed [" + Mm(part.radius) + ", " + Mm(t.thickness - 2e-3) + "]");
+  }
+  if (t.hole_depth < part.radius) {
+    Refuse(src, "tray.hole_depth_mm",
+           Mm(t.hole_depth) + " is shallower than the part's radius; allowed [" +
+               Mm(part.radius) + ", " + Mm(t.thickness - 2e-3) + "]");
+  }
+  if (part.length < t.hole_depth + 3e-3) {
+    Refuse(src, s.part.shape == PartShape::kMesh ? "part.mesh" : "part.length_mm",
+           "a part " + Mm(part.length) + " mm long stands less than 3 mm out of a " +
+               Mm(t.hole_depth) + " mm deep hole, too little to grip; allowed length >= " +
+               Mm(t.hole_depth + 3e-3) + " mm");
+  }
+  if (d >= s.gripper.opening - 1e-3) {
+    Refuse(src, "gripper.opening_mm",
+           Mm(s.gripper.opening) + " does not open over a " + Mm(d) +
+               " mm part with 0.5 mm to spare on each side; allowed >= " + Mm(d + 1e-3));
+  }
+  const double clearance = t.hole_diameter / 2 - part.radius - kRimGap;
+  if (s.occupancy.position_jitter > clearance) {
+    Refuse(src, "occupancy.position_jitter_mm",
+           Mm(s.occupancy.position_jitter) + " would push parts into the hole wall; allowed [0, " +
+               Mm(std::max(0.0, clearance)) + "]");
+  }
+  if (!s.occupancy.filled.empty() && s.occupancy.fill_fraction != 1.0) {
+    Refuse(src, "occupancy.fill_fraction", "give either fill_fraction or a list of filled holes");
+  }
+  CheckCells(s, src, "occupancy.filled", s.occupancy.filled);
+  CheckCells(s, src, "occupancy.empty", s.occupancy.empty);
+
+  if (s.tilt.min > s.tilt.max) {
+    Refuse(src, "tilt.min_deg", Deg(s.tilt.min) + " is above max_deg " + Deg(s.tilt.max));
+  }
+  const double max_tilt = MaxTilt({t.hole_diameter / 2, t.hole_depth}, part);
+  if (s.tilt.fraction > 0 && s.tilt.max > max_tilt) {
+    Refuse(src, "tilt.max_deg",
+           Deg(s.tilt.max) + " is impossible: a " + Mm(d) + " x " + Mm(part.length) +
+               " mm part in a " + Mm(t.hole_diameter) + " mm hole " + Mm(t.hole_depth) +
+               " mm deep leans at most " + Deg(max_tilt) + " deg; allowed [0, " + Deg(max_tilt) +
+               "] (a wider or shallower hole allows more)");
+  }
+  // the seat under a tilted part must stay within its own cell
+  const double seat_half = t.hole_diameter / 2 / std::cos(s.tilt.max);
+  if (s.tilt.fraction > 0 && seat_half > t.pitch - t.hole_diameter / 2 - 1e-3) {
+    Refuse(src, "tilt.max_deg",
+           Deg(s.tilt.max) + " needs a seat wider than the walls between holes allow at pitch " +
+               Mm(t.pitch) + " mm");
+  }
+  if (s.physics.contact_timeconst < 2 * s.physics.timestep) {
+    Refuse(src, "physics.contact_timeconst_ms",
+           yaml::FormatNumber(s.physics.contact_timeconst * 1000) +
+               " is below twice the timestep; allowed >= " +
+               yaml::FormatNumber(2 * s.physics.timestep * 1000));
+  }
+  if (std::fabs(s.robot.park_j1) > s.robot.j1_limit || std::fabs(s.robot.park_j2) > s.robot.j2_limit ||
+      std::fabs(s.robot.park_j4) > s.robot.j4_limit) {
+    Refuse(src, "robot.park_j1_deg", "the parked pose lies outside the joint limits");
+  }
+  CheckCamera(s, src);
+  CheckRobot(s, part, src);
+}
+
+Scene LoadSceneText(const std::string& text, const std::string& name, const std::string& base_dir) {
+  Scene scene;
+  const yaml::SourceMap source =
+      yaml::LoadText(text, name, [&scene](FieldVisitor& v) { scene.Fields(v); });
+  scene.base_dir = base_dir;
+  ValidateScene(scene, source);
+  return scene;
+}
+
+Scene LoadScene(const std::string& file) {
+  Scene scene;
+  const yaml::SourceMap source =
+      yaml::LoadFile(file, [&scene](FieldVisitor& v) { scene.Fields(v); });
+  scene.base_dir = std::filesystem::path(file).parent_path().string();
+  ValidateScene(scene, source);
+  return scene;
+}
+
+std::string SaveScene(const Scene& scene) {
+  Scene copy = scene;
+  return yaml::Save([&copy](FieldVisitor& v) { copy.Fields(v); });
+}
+
+std::string DescribeSceneSchema() {
+  Scene defaults;
+  return "| key | default | unit | allowed | meaning |\n|---|---|---|---|---|\n" +
+         yaml::Describe([&defaults](FieldVisitor& v) { defaults.Fields(v); });
+}
+
+}  // namespace traytwin::sim

@@ -1,0 +1,229 @@
+#pragma once
+/// The scene: everything that describes one simulated cell, as loaded from a YAML file.
+///
+/// Values in these structs are SI (metres, radians, kilograms, seconds). The YAML keys carry
+/// the file unit (`pitch_mm`, `tilt_deg`); the field lists in scene.cc convert at the boundary
+/// and are the single source of the schema (load, save and `traytwin scene --schema`).
+///
+/// World frame W: origin at the centre of the tray's top surface in the default scene, z up,
+/// x along the tray's columns (toward the column index increasing), y along the rows. The
+/// tray itself may be moved with `tray.position_mm` and `tray.yaw_deg`.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/yaml_fields.h"
+
+namespace traytwin::sim {
+
+/// The charging tray: a block with a rows x cols array of blind round holes.
+struct TrayConfig {
+  int rows = 8;
+  int cols = 8;
+  double pitch = 0.024;
+  double hole_diameter = 0.014;
+  double hole_depth = 0.015;
+  double thickness = 0.022;
+  double margin = 0.010;
+  Eigen::Vector3d color{0.62, 0.64, 0.66};
+  /// Centre of the top surface, in W.
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double yaw = 0.0;
+  /// Flat wall segments approximating each round hole for collisions.
+  int wall_segments = 24;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+enum class PartShape { kCylinder, kMesh };
+
+/// The part: a plain cylinder or a mesh from a file. Part frame P: origin at the middle of
+/// the central axis, z along the axis toward the top (out of the hole).
+struct PartConfig {
+  PartShape shape = PartShape::kCylinder;
+  double diameter = 0.010;
+  double length = 0.030;
+  /// STL or OBJ; the file's z axis is the part's central axis. Relative paths are tried
+  /// against the scene file's folder, then the project's assets/ folder.
+  std::string mesh;
+  /// Metres per mesh file unit (0.001 for files in millimetres).
+  double mesh_scale = 0.001;
+  double mass = 0.0185;
+  double friction = 0.8;
+  Eigen::Vector3d color{0.07, 0.07, 0.08};
+  double specular = 0.3;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// Which holes hold a part.
+struct OccupancyConfig {
+  double fill_fraction = 1.0;
+  /// When not empty, exactly these holes are filled (fill_fraction must stay 1).
+  std::vector<yaml::Cell> filled;
+  /// Holes forced empty.
+  std::vector<yaml::Cell> empty;
+  /// Largest horizontal offset of an upright part from its hole centre.
+  double position_jitter = 0.001;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// Parts tilted in their holes. A tilted part sits on a wedge-shaped seat (a burr, chip or
+/// deformed floor under one side) that physically holds it at the drawn tilt.
+struct TiltConfig {
+  double fraction = 0.5;
+  double min = 1.0 * 3.14159265358979323846 / 180.0;
+  double max = 12.0 * 3.14159265358979323846 / 180.0;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+enum class DepthModel { kIdeal, kD415 };
+
+/// Stereo depth noise of an active-IR camera (defaults: Intel RealSense D415).
+struct DepthNoiseConfig {
+  /// Stereo baseline (D415: 55 mm).
+  double baseline = 0.055;
+  /// Subpixel disparity error; sigma_z = z^2 * subpixel / (fx * baseline).
+  double subpixel_px = 0.08;
+  /// Standard deviation of the lateral (in-image) displacement of depth samples.
+  double lateral_px = 0.3;
+  /// Depth jump between neighbouring pixels that counts as an edge.
+  double edge_jump = 0.004;
+  /// Probability that a pixel on a depth edge has no depth.
+  double edge_dropout = 0.5;
+  /// Luminance (0-1) of the colour image below which surfaces return less IR.
+  double dark_luminance = 0.2;
+  /// Probability of no depth on a black (luminance 0) surface; falls linearly to 0 at
+  /// dark_luminance.
+  double dark_dropout = 0.3;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// The RGB-D camera, placed by looking at a point of the tray.
+struct CameraConfig {
+  int width = 1280;
+  int height = 720;
+  /// Vertical field of view; fx = fy = (height/2) / tan(fovy/2).
+  double fovy = 42.0 * 3.14159265358979323846 / 180.0;
+  /// Distance from the camera to the target point.
+  double distance = 1.0;
+  /// Angle between the optical axis and the tray normal (0: looking straight down).
+  double tilt = 25.0 * 3.14159265358979323846 / 180.0;
+  /// Direction of the camera seen from the target, about the tray z axis (-90: in front,
+  /// on the tray's -y side).
+  double azimuth = -90.0 * 3.14159265358979323846 / 180.0;
+  double roll = 0.0;
+  /// Point looked at, in the tray frame (origin at the top-surface centre).
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  double znear = 0.3;
+  double zfar = 2.0;
+  /// Metres per unit of depth.png (RealSense: 1 mm by default, 0.1 mm in high-accuracy use).
+  double depth_unit = 0.0001;
+  DepthModel depth_model = DepthModel::kD415;
+  DepthNoiseConfig noise;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// A 4-DOF SCARA arm like a Yamaha YK400XG: J1 and J2 revolute about z, J3 prismatic along
+/// z, J4 the wrist.
+struct RobotConfig {
+  /// Mount point of the base on the table, in W.
+  Eigen::Vector3d base_position{-0.25, 0.0, -0.022};
+  /// Yaw of the base; J1 = 0 points the arm along this direction.
+  double base_yaw = 0.0;
+  double link1 = 0.225;
+  double link2 = 0.175;
+  /// Height of the arm plane above the mount.
+  double column_height = 0.26;
+  /// From the arm plane down to the finger tips with the Z axis fully up.
+  double tool_length = 0.095;
+  double z_stroke = 0.150;
+  double j1_limit = 132.0 * 3.14159265358979323846 / 180.0;
+  double j2_limit = 150.0 * 3.14159265358979323846 / 180.0;
+  double j4_limit = 360.0 * 3.14159265358979323846 / 180.0;
+  /// Parked pose, out of the camera's way over the tray.
+  double park_j1 = 120.0 * 3.14159265358979323846 / 180.0;
+  double park_j2 = 150.0 * 3.14159265358979323846 / 180.0;
+  double park_j4 = 0.0;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// Parallel two-finger gripper with box pads.
+struct GripperConfig {
+  /// Distance between the pads fully open (the paper's gripper: 17 mm).
+  double opening = 0.017;
+  double pad_thickness = 0.003;
+  double pad_width = 0.008;
+  double pad_height = 0.012;
+  double force = 15.0;
+  double friction = 1.0;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+struct PhysicsConfig {
+  double timestep = 0.002;
+  /// Contact time constant (MuJoCo solref[0]); at least twice the timestep.
+  double contact_timeconst = 0.004;
+  /// Settling ends when, over a window of settle_hold, every part's mean speed and turning
+  /// rate are below these ...
+  double settle_speed = 0.001;
+  double settle_angular_speed = 1.0 * 3.14159265358979323846 / 180.0;
+  double settle_hold = 0.1;
+  /// ... or after settle_max; parts still moving then are reported.
+  double settle_max = 3.0;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+struct LightingConfig {
+  double ambient = 0.25;
+  double diffuse = 0.6;
+  double headlight = 0.25;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+struct Scene {
+  int seed = 1;
+  TrayConfig tray;
+  PartConfig part;
+  OccupancyConfig occupancy;
+  TiltConfig tilt;
+  CameraConfig camera;
+  RobotConfig robot;
+  GripperConfig gripper;
+  PhysicsConfig physics;
+  LightingConfig lighting;
+
+  /// Folder of the scene file, for relative paths (empty: the working directory).
+  std::string base_dir;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// Loads, checks and returns a scene. Throws InputError naming file, line, key and the allowed
+/// range for unknown keys, wrong types, out-of-range values, values that are wrong together
+/// (a tilt the hole cannot hold, a hole the robot cannot reach) and missing mesh files.
+Scene LoadScene(const std::string& file);
+/// Same for YAML text; `name` stands for the file in messages and `base_dir` for relative paths.
+Scene LoadSceneText(const std::string& text, const std::string& name,
+                    const std::string& base_dir = "");
+
+/// YAML of every field with its meaning as a comment; LoadSceneText of it gives back `scene`.
+std::string SaveScene(const Scene& scene);
+
+/// Markdown table of every key, default, unit, range and meaning.
+std::string DescribeSceneSchema();
+
+/// The checks that need several fields together; `source` gives lines for the messages.
+void ValidateScene(const Scene& scene, const yaml::SourceMap& source);
+
+}  // namespace traytwin::sim
