@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -356,9 +357,12 @@ int SourceMap::LineOf(const std::string& key) const {
 
 std::string FormatNumber(double value) {
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  // plain decimals for the magnitudes scenes use, exponents only beyond them
+  const bool plain = value == 0 || (std::fabs(value) >= 1e-5 && std::fabs(value) < 1e15);
   char buf[40];
   for (int precision = 1; precision <= 17; ++precision) {
     std::snprintf(buf, sizeof buf, "%.*g", precision, value);
+    if (plain && std::strchr(buf, 'e')) continue;
     if (std::strtod(buf, nullptr) == value) break;
   }
   return buf;

@@ -22,6 +22,8 @@ class Cell {
   const PartGeometry& part_geometry() const { return geometry_; }
   const std::string& mjcf() const { return mjcf_; }
   const mjModel* model() const { return model_.get(); }
+  /// For experiments that change the model in place (a removed geom, a stiffer contact).
+  mjModel* mutable_model() { return model_.get(); }
   mjData* data() { return data_.get(); }
   const mjData* data() const { return data_.get(); }
 

@@ -161,7 +161,9 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
       << "\" armature=\"0.01\" damping=\"0.5\"/>\n"
       << "              <geom class=\"robot\" type=\"box\" size=\"" << Num(0.5 * g.opening + g.pad_thickness + 0.004)
       << " " << Num(0.5 * g.pad_width + 0.003) << " " << Num(0.5 * housing) << "\" pos=\"0 0 "
-      << Num(-0.5 * housing) << "\" mass=\"0.15\"/>\n";
+      << Num(-0.5 * housing) << "\" mass=\"0.15\"/>\n"
+      << "              <site name=\"" << mjcf_names::kToolSite << "\" pos=\"0 0 "
+      << Num(-housing - g.pad_height) << "\" size=\"0.002\" group=\"" << kGroupRobot << "\"/>\n";
   for (int side : {-1, 1}) {
     const char* name = side < 0 ? "finger_left" : "finger_right";
     out << "              <body name=\"" << name << "\" pos=\"" << Num(side * (0.5 * g.opening + 0.5 * g.pad_thickness))

@@ -20,6 +20,7 @@ inline constexpr const char* kCamera = "rgbd";
 inline constexpr const char* kPartPrefix = "part_";  ///< body and geom "part_<k>", k = mask_id - 1
 inline constexpr const char* kJoints[4] = {"scara_j1", "scara_j2", "scara_j3", "scara_j4"};
 inline constexpr const char* kFingerJoint = "finger_left";
+inline constexpr const char* kToolSite = "tool";  ///< between the finger tips
 inline constexpr const char* kParkKey = "park";  ///< keyframe: start poses, arm parked
 }  // namespace mjcf_names
 

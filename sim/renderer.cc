@@ -85,7 +85,7 @@ uint16_t Renderer::InstanceOf(const unsigned char* px,
   const int id = px[0] | (px[1] << 8) | (px[2] << 16);
   if (id == 0 || id > scene_.ngeom) return 0;
   const mjvGeom& g = scene_.geoms[id - 1];
-  if (g.objtype != mjOBJ_GEOM || g.objid < 0 || g.objid >= static_cast<int>(geom_instance.size())) {
+  if (g.segid != id - 1 || g.objtype != mjOBJ_GEOM || g.objid < 0 || g.objid >= static_cast<int>(geom_instance.size())) {
     return 0;
   }
   return geom_instance[g.objid];
@@ -129,7 +129,9 @@ std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
       }
       const uint16_t instance = geom_instance[g.objid];
       if (instance == 0 || instance_group[instance] != group) continue;
-      scene_.geoms[kept++] = g;
+      scene_.geoms[kept] = g;
+      scene_.geoms[kept].segid = kept;  // the colour a geom is drawn in
+      ++kept;
     }
     scene_.ngeom = kept;
     RenderSegmentation(&rgb_buffer_, nullptr);

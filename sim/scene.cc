@@ -25,7 +25,7 @@ void TrayConfig::Fields(FieldVisitor& v) {
   v.Number("hole_depth_mm", &hole_depth, Unit::kMm, {1, 200}, "depth of each blind hole");
   v.Number("thickness_mm", &thickness, Unit::kMm, {2, 250}, "tray thickness");
   v.Number("margin_mm", &margin, Unit::kMm, {0, 200}, "border beyond the outer hole cells");
-  v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "tray colour, linear RGB 0-1");
+  v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "tray colour, RGB 0-1");
   v.Vector3("position_mm", &position, Unit::kMm, {-5000, 5000},
             "centre of the tray's top surface in the world");
   v.Number("yaw_deg", &yaw, Unit::kDeg, {-180, 180}, "tray rotation about the world z axis");
@@ -41,7 +41,7 @@ void PartConfig::Fields(FieldVisitor& v) {
   v.Number("mesh_scale", &mesh_scale, Unit::kNone, {1e-6, 1e3}, "metres per mesh file unit");
   v.Number("mass_g", &mass, Unit::kGram, {0.01, 10000}, "mass of one part");
   v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "sliding friction coefficient");
-  v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "part colour, linear RGB 0-1 (dark)");
+  v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "part colour, RGB 0-1 (dark: low albedo)");
   v.Number("specular", &specular, Unit::kNone, {0, 1}, "specular reflectance 0-1");
 }
 
@@ -345,6 +345,12 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   if (std::fabs(s.robot.park_j1) > s.robot.j1_limit || std::fabs(s.robot.park_j2) > s.robot.j2_limit ||
       std::fabs(s.robot.park_j4) > s.robot.j4_limit) {
     Refuse(src, "robot.park_j1_deg", "the parked pose lies outside the joint limits");
+  }
+  const double gripper_stack = 0.025 + s.gripper.pad_height;  // housing and pads
+  if (s.robot.tool_length < gripper_stack + 0.01) {
+    Refuse(src, "robot.tool_length_mm",
+           Mm(s.robot.tool_length) + " leaves under 10 mm of quill above the gripper (25 mm housing + " +
+               Mm(s.gripper.pad_height) + " mm pads); allowed >= " + Mm(gripper_stack + 0.01));
   }
   CheckCamera(s, src);
   CheckRobot(s, part, src);

@@ -1,1 +1,33 @@
+# One line per test program; every TEST in it becomes a ctest test (gtest_discover_tests).
+function(traytwin_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LABELS;ENV_VARIANTS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             TRAYTWIN_BINARY="$<TARGET_FILE:traytwin>")
+  target_link_libraries(${name} PRIVATE traytwin_sim traytwin_perception traytwin_control
+                                        GTest::gtest GTest::gtest_main opencv_imgproc opencv_imgcodecs)
+  if(T_ENV_VARIANTS)
+    # the same tests once per environment, e.g. once per OpenGL backend
+    foreach(variant ${T_ENV_VARIANTS})
+      string(REPLACE "=" ";" kv ${variant})
+      list(GET kv 1 value)
+      gtest_discover_tests(${name} TEST_PREFIX "${value}." DISCOVERY_TIMEOUT 60
+                           PROPERTIES ENVIRONMENT "${variant}" LABELS "${T_LABELS}")
+    endforeach()
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+  endif()
+endfunction()
 
+traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/rng_test.cc common/mesh_test.cc
+              LABELS unit)
+traytwin_test(control_test SOURCES control/scara_model_test.cc LABELS unit)
+traytwin_test(perception_test SOURCES perception/frame_test.cc LABELS unit)
+traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc LABELS unit)
+traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc LABELS sim)
+traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc LABELS unit)
+traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
+              ENV_VARIANTS TRAYTWIN_GL=egl TRAYTWIN_GL=osmesa)
+traytwin_test(cli_test SOURCES apps/cli_test.cc LABELS cli)
+add_dependencies(cli_test traytwin)

@@ -1,0 +1,126 @@
+// The traytwin command line as a user runs it.
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "perception/frame.h"
+#include "perception/ground_truth.h"
+#include "perception/tray_prior.h"
+
+namespace traytwin {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path Scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("traytwin_cli_test_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// Runs `traytwin <args>` from the source tree.
+CliRun Traytwin(const std::string& args, const fs::path& scratch) {
+  const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
+  const std::string cmd = std::string("cd ") + TRAYTWIN_SOURCE_DIR + " && " + TRAYTWIN_BINARY + " " +
+                          args + " > " + out.string() + " 2> " + err.string();
+  CliRun r;
+  const int raw = std::system(cmd.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = Slurp(out);
+  r.err = Slurp(err);
+  return r;
+}
+
+TEST(Cli, RenderWritesAFrameThatReadsBack) {
+  const fs::path dir = Scratch("render");
+  const CliRun r = Traytwin("render --scene scenes/default.yaml --out " + (dir / "frame").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex("64 parts in 64 holes; 32 tilted"))) << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex("all parts at rest in their holes"))) << r.out;
+  const perception::Frame f = perception::ReadFrame((dir / "frame").string());
+  EXPECT_EQ(f.rgb.cols, 1280);
+  EXPECT_EQ(f.rgb.rows, 720);
+  EXPECT_FALSE(f.mask.empty());
+  EXPECT_EQ(perception::ReadGroundTruth((dir / "frame/gt.json").string()).parts.size(), 64u);
+  EXPECT_EQ(perception::ReadTrayPrior((dir / "frame/tray.json").string()).holes.size(), 64u);
+  EXPECT_TRUE(fs::exists(dir / "frame/scene.yaml"));
+  // the saved scene reproduces the frame
+  const CliRun again = Traytwin("render --scene " + (dir / "frame/scene.yaml").string() + " --out " +
+                                 (dir / "again").string(), dir);
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(Slurp(dir / "frame/depth.png"), Slurp(dir / "again/depth.png"));
+}
+
+TEST(Cli, SameSceneAndSeedGiveIdenticalFilesRunAfterRun) {
+  const fs::path dir = Scratch("determinism");
+  for (const char* name : {"a", "b"}) {
+    const CliRun r = Traytwin("render --scene scenes/default.yaml --seed 5 --out " + (dir / name).string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  for (const char* file : {"rgb.png", "depth.png", "mask.png", "gt.json", "camera.json", "tray.json"}) {
+    EXPECT_EQ(Slurp(dir / "a" / file), Slurp(dir / "b" / file)) << file;
+  }
+  const CliRun other = Traytwin("render --scene scenes/default.yaml --seed 6 --out " + (dir / "c").string(), dir);
+  ASSERT_EQ(other.status, 0) << other.err;
+  EXPECT_NE(Slurp(dir / "a/gt.json"), Slurp(dir / "c/gt.json"));
+}
+
+TEST(Cli, BadSceneFailsWithTheMessageAndWritesNothing) {
+  const fs::path dir = Scratch("bad");
+  std::ofstream(dir / "bad.yaml") << "seed: 1\ntray:\n  hole_diameter_mm: 14\ntilt:\n  max_deg: 30\n";
+  const CliRun r = Traytwin("render --scene " + (dir / "bad.yaml").string() + " --out " + (dir / "frame").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(std::regex_search(r.err, std::regex(R"(^traytwin: error: .*bad\.yaml:5: tilt\.max_deg: 30 is impossible)"))) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "frame"));
+
+  const CliRun missing = Traytwin("render --scene nosuch.yaml --out " + (dir / "frame").string(), dir);
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_TRUE(std::regex_search(missing.err, std::regex(R"(nosuch\.yaml: cannot open the file)"))) << missing.err;
+  EXPECT_FALSE(fs::exists(dir / "frame"));
+}
+
+TEST(Cli, EverySubcommandHasHelp) {
+  const fs::path dir = Scratch("help");
+  for (const char* sub : {"render", "export-mjcf", "scene"}) {
+    const CliRun r = Traytwin(std::string(sub) + " --help", dir);
+    EXPECT_EQ(r.status, 0) << sub;
+    EXPECT_NE(r.out.find("--"), std::string::npos) << sub;
+  }
+  EXPECT_NE(Traytwin("", dir).status, 0);  // a subcommand is required
+}
+
+TEST(Cli, ExportMjcfAndScene) {
+  const fs::path dir = Scratch("mjcf");
+  const CliRun r = Traytwin("export-mjcf --scene scenes/default.yaml --out " + (dir / "cell.xml").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(Slurp(dir / "cell.xml").find("<mujoco model=\"traytwin\">"), std::string::npos);
+
+  const CliRun scene = Traytwin("scene --scene scenes/sparse_tray.yaml", dir);
+  ASSERT_EQ(scene.status, 0) << scene.err;
+  EXPECT_TRUE(std::regex_search(scene.out, std::regex(R"(fill_fraction: 0\.4)"))) << scene.out;
+  const CliRun schema = Traytwin("scene --schema", dir);
+  EXPECT_NE(schema.out.find("| `tray.pitch_mm` | 24 | mm |"), std::string::npos) << schema.out;
+}
+
+}  // namespace
+}  // namespace traytwin

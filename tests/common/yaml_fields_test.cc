@@ -1,0 +1,138 @@
+#include "common/yaml_fields.h"
+
+#include <regex>
+
+#include <gtest/gtest.h>
+
+#include "common/errors.h"
+
+namespace traytwin::yaml {
+namespace {
+
+struct Inner {
+  double length = 0.030;  // metres
+  int count = 3;
+  void Fields(FieldVisitor& v) {
+    v.Number("length_mm", &length, Unit::kMm, {1, 100}, "a length");
+    v.Integer("count", &count, {0, 10}, "a count");
+  }
+};
+
+enum class Shape { kRound, kSquare };
+
+struct Outer {
+  double angle = 0.5;  // radians
+  bool on = true;
+  std::string name = "tray";
+  Shape shape = Shape::kRound;
+  Eigen::Vector3d colour{0.1, 0.2, 0.3};
+  std::vector<Cell> cells;
+  Inner inner;
+  void Fields(FieldVisitor& v) {
+    v.Number("angle_deg", &angle, Unit::kDeg, {-90, 90}, "an angle");
+    v.Flag("on", &on, "a switch");
+    v.Text("name", &name, "a name");
+    v.Enum("shape", &shape, {"round", "square"}, "a shape");
+    v.Vector3("colour", &colour, Unit::kNone, {0, 1}, "a colour");
+    v.CellList("cells", &cells, "some cells");
+    v.Section("inner", [this](FieldVisitor& f) { inner.Fields(f); }, "nested");
+  }
+};
+
+Outer Load(const std::string& text) {
+  Outer o;
+  LoadText(text, "test.yaml", [&o](FieldVisitor& v) { o.Fields(v); });
+  return o;
+}
+
+// The message of the InputError that loading `text` throws.
+std::string ErrorOf(const std::string& text) {
+  try {
+    Load(text);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(YamlFields, ConvertsFileUnitsToSi) {
+  const Outer o = Load("angle_deg: 45\ninner:\n  length_mm: 12.5\n");
+  EXPECT_NEAR(o.angle, 0.7853981633974483, 1e-15);
+  EXPECT_DOUBLE_EQ(o.inner.length, 0.0125);
+  EXPECT_EQ(o.inner.count, 3);  // absent keys keep their default
+}
+
+TEST(YamlFields, ReadsEveryKind) {
+  const Outer o =
+      Load("on: false\nname: abc\nshape: square\ncolour: [1, 0.5, 0]\ncells: [[1, 2], [3, 4]]\n");
+  EXPECT_FALSE(o.on);
+  EXPECT_EQ(o.name, "abc");
+  EXPECT_EQ(o.shape, Shape::kSquare);
+  EXPECT_EQ(o.colour, Eigen::Vector3d(1, 0.5, 0));
+  ASSERT_EQ(o.cells.size(), 2u);
+  EXPECT_EQ(o.cells[1], (Cell{3, 4}));
+}
+
+TEST(YamlFields, UnknownKeyNamesFileLineAndKnownKeys) {
+  EXPECT_TRUE(std::regex_search(ErrorOf("angle_deg: 1\ninner:\n  lenght_mm: 3\n"),
+                                std::regex(R"(^test\.yaml:3: inner\.lenght_mm: unknown key \(known keys here: length_mm, count\))")))
+      << ErrorOf("angle_deg: 1\ninner:\n  lenght_mm: 3\n");
+}
+
+TEST(YamlFields, WrongTypeNamesTheKey) {
+  EXPECT_TRUE(std::regex_search(ErrorOf("on: true\nangle_deg: steep\n"),
+                                std::regex(R"(^test\.yaml:2: angle_deg: expected a number, got 'steep')")));
+  EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  count: 2.5\n"),
+                                std::regex(R"(test\.yaml:2: inner\.count: expected a whole number)")));
+  EXPECT_TRUE(std::regex_search(ErrorOf("shape: hexagon\n"),
+                                std::regex(R"(shape: 'hexagon' is not one of: round, square)")));
+  EXPECT_TRUE(std::regex_search(ErrorOf("colour: [1, 2]\n"),
+                                std::regex(R"(colour: expected a list of 3 numbers)")));
+  EXPECT_TRUE(std::regex_search(ErrorOf("inner: 5\n"), std::regex(R"(inner: expected a map)")));
+  EXPECT_TRUE(std::regex_search(ErrorOf("angle_deg: .nan\n"), std::regex(R"(expected a finite number)")));
+}
+
+TEST(YamlFields, OutOfRangeGivesTheAllowedRangeInFileUnits) {
+  EXPECT_TRUE(std::regex_search(ErrorOf("angle_deg: 95\n"),
+                                std::regex(R"(^test\.yaml:1: angle_deg: 95 is out of range; allowed \[-90, 90\] deg$)")))
+      << ErrorOf("angle_deg: 95\n");
+  EXPECT_TRUE(std::regex_search(ErrorOf("colour: [0, 1.5, 0]\n"),
+                                std::regex(R"(colour: 1\.5 is out of range; allowed \[0, 1\])")));
+}
+
+TEST(YamlFields, SyntaxErrorAndMissingFileAreInputErrors) {
+  EXPECT_TRUE(std::regex_search(ErrorOf("a: [1, 2\n"), std::regex(R"(test\.yaml:\d+: YAML syntax error)")));
+  Outer o;
+  EXPECT_THROW(LoadFile("/nonexistent/scene.yaml", [&o](FieldVisitor& v) { o.Fields(v); }), InputError);
+}
+
+TEST(YamlFields, SaveThenLoadRoundTrips) {
+  Outer a = Load("angle_deg: 33.3\nname: x y\ncells: [[0, 7]]\ninner:\n  length_mm: 17\n");
+  const std::string text = Save([&a](FieldVisitor& v) { a.Fields(v); });
+  const Outer b = Load(text);
+  EXPECT_NEAR(b.angle, a.angle, 1e-15);
+  EXPECT_EQ(b.inner.length, a.inner.length);
+  EXPECT_EQ(b.name, a.name);
+  EXPECT_EQ(b.cells, a.cells);
+  Outer c = b;
+  EXPECT_EQ(Save([&c](FieldVisitor& v) { c.Fields(v); }), text);  // saving is stable
+  EXPECT_NE(text.find("# a length [1, 100] mm"), std::string::npos) << text;
+}
+
+TEST(YamlFields, SourceMapGivesLinesOfKeys) {
+  Outer o;
+  const SourceMap source =
+      LoadText("on: true\n\ninner:\n  count: 1\n", "t.yaml", [&o](FieldVisitor& v) { o.Fields(v); });
+  EXPECT_EQ(source.LineOf("inner.count"), 4);
+  EXPECT_EQ(source.LineOf("inner"), 3);
+  EXPECT_EQ(source.LineOf("angle_deg"), 0);
+}
+
+TEST(YamlFields, FormatNumberIsShortestExact) {
+  EXPECT_EQ(FormatNumber(24), "24");
+  EXPECT_EQ(FormatNumber(0.1), "0.1");
+  EXPECT_EQ(std::stod(FormatNumber(1.0 / 3)), 1.0 / 3);
+}
+
+}  // namespace
+}  // namespace traytwin::yaml

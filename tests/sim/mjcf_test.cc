@@ -1,0 +1,117 @@
+#include "sim/mjcf_builder.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "control/scara_model.h"
+#include "sim/cell.h"
+#include "sim/mujoco_runtime.h"
+#include "sim/tray_mesh.h"
+#include "tests/sim/test_scenes.h"
+
+namespace traytwin::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+control::ScaraModel ScaraOf(const Scene& s) {
+  control::ScaraModel m;
+  m.base_position = s.robot.base_position;
+  m.base_yaw = s.robot.base_yaw;
+  m.link1 = s.robot.link1;
+  m.link2 = s.robot.link2;
+  m.column_height = s.robot.column_height;
+  m.tool_length = s.robot.tool_length;
+  m.z_stroke = s.robot.z_stroke;
+  m.j1_limit = s.robot.j1_limit;
+  m.j2_limit = s.robot.j2_limit;
+  m.j4_limit = s.robot.j4_limit;
+  return m;
+}
+
+TEST(Mjcf, ExportedFileLoadsWithMujocosOwnLoader) {
+  const Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
+  const fs::path path = fs::temp_directory_path() / "traytwin_mjcf_test.xml";
+  std::ofstream(path) << cell.mjcf();
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof error);
+  ASSERT_NE(m, nullptr) << error;
+  EXPECT_EQ(m->nbody, cell.model()->nbody);
+  EXPECT_EQ(m->ngeom, cell.model()->ngeom);
+  EXPECT_EQ(m->nkey, 1);
+  mj_deleteModel(m);
+  EXPECT_TRUE(TakeMujocoWarnings().empty());
+}
+
+TEST(Mjcf, ArmReachesEveryHoleWhereTheKinematicsSays) {
+  Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
+  const control::ScaraModel scara = ScaraOf(cell.scene());
+  const mjModel* m = cell.model();
+  mjData* d = cell.data();
+  const int tool = RequireId(m, mjOBJ_SITE, mjcf_names::kToolSite);
+  const int wrist = RequireId(m, mjOBJ_BODY, "scara_wrist");
+  int joints[4];
+  for (int j = 0; j < 4; ++j) joints[j] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, mjcf_names::kJoints[j])];
+  const double grasp_z = cell.layout().part.length - cell.layout().hole.depth - 0.006;
+  double yaw = 0.0;
+  for (const HolePlacement& h : cell.layout().holes) {
+    control::ToolPose target;
+    target.p_W = h.X_WH.translation() + Eigen::Vector3d(0, 0, grasp_z);
+    target.yaw = (yaw += 0.7);
+    const control::IkResult ik = control::InverseKinematics(scara, target);
+    ASSERT_TRUE(ik.ok) << "hole [" << h.row << ", " << h.col << "]: " << ik.reason;
+    const double q[4] = {ik.q.j1, ik.q.j2, ik.q.j3, ik.q.j4};
+    for (int j = 0; j < 4; ++j) d->qpos[joints[j]] = q[j];
+    mj_forward(m, d);
+    const Eigen::Vector3d p(d->site_xpos[3 * tool], d->site_xpos[3 * tool + 1], d->site_xpos[3 * tool + 2]);
+    EXPECT_LT((p - target.p_W).norm(), 1e-9) << "hole [" << h.row << ", " << h.col << "]";
+    const double gripper_x_yaw = std::atan2(d->xmat[9 * wrist + 3], d->xmat[9 * wrist]);
+    EXPECT_LT(std::fabs(control::WrapAngle(gripper_x_yaw - target.yaw)), 1e-9);
+  }
+}
+
+TEST(Mjcf, ParkedArmKeepsClearOfTheTray) {
+  Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
+  const mjModel* m = cell.model();
+  const mjData* d = cell.data();
+  const Eigen::Vector2d half = TrayHalfExtents(cell.scene().tray);
+  const Eigen::Isometry3d X_TW = cell.layout().X_WT.inverse();
+  const int base = RequireId(m, mjOBJ_BODY, "scara_base");
+  for (int g = 0; g < m->ngeom; ++g) {
+    int b = m->geom_bodyid[g];
+    while (b != 0 && b != base) b = m->body_parentid[b];
+    if (b != base) continue;  // not a robot geom
+    const Eigen::Vector3d p_T = X_TW * Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+    const double r = m->geom_rbound[g];
+    const bool over_tray = std::fabs(p_T.x()) < half.x() + r && std::fabs(p_T.y()) < half.y() + r;
+    EXPECT_FALSE(over_tray) << mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[g]) << " is over the tray";
+  }
+}
+
+TEST(Mjcf, TrayMeshIsClosedWithOutwardFaces) {
+  const TrayConfig tray;
+  const TriangleMesh mesh = BuildTrayMesh(tray);
+  const Eigen::Vector2d half = TrayHalfExtents(tray);
+  const double block = 4 * half.x() * half.y() * tray.thickness;
+  // each hole is a 48-gon inscribed in its circle
+  const double polygon = 24 * std::pow(tray.hole_diameter / 2, 2) * std::sin(2 * M_PI / 48);
+  const double holes = tray.rows * tray.cols * polygon * tray.hole_depth;
+  EXPECT_NEAR(mesh.Volume(), block - holes, 1e-12);
+}
+
+TEST(MujocoRuntime, ErrorsThrowInsteadOfWaitingForEnter) {
+  EXPECT_THROW(LoadModelFromXml("<mujoco><worldbody><geom type='nosuch'/></worldbody></mujoco>"), MujocoError);
+  InstallMujocoHandlers();
+  EXPECT_THROW(mju_error("a test error"), MujocoError);
+  mju_warning("a test warning");
+  const auto warnings = TakeMujocoWarnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "a test warning");
+  EXPECT_FALSE(fs::exists("MUJOCO_LOG.TXT"));
+}
+
+}  // namespace
+}  // namespace traytwin::sim

@@ -1,0 +1,132 @@
+#include "sim/scene.h"
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "common/errors.h"
+#include "tests/sim/test_scenes.h"
+
+namespace traytwin::sim {
+namespace {
+
+using test_scenes::AllSceneFiles;
+using test_scenes::SceneFile;
+
+// The message LoadSceneText throws for `text`.
+std::string ErrorOf(const std::string& text) {
+  try {
+    LoadSceneText(text, "bad.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+#define EXPECT_ERROR(text, pattern) \
+  EXPECT_TRUE(std::regex_search(ErrorOf(text), std::regex(pattern))) << ErrorOf(text)
+
+TEST(Scene, DefaultsAreValid) { EXPECT_NO_THROW(ValidateScene(Scene{}, yaml::SourceMap("defaults"))); }
+
+TEST(Scene, DefaultSceneFileStatesTheDefaults) {
+  const Scene file = LoadScene(SceneFile("default.yaml"));
+  EXPECT_EQ(SaveScene(file), SaveScene(Scene{}));
+}
+
+TEST(Scene, EverySceneFileLoadsAndRoundTrips) {
+  const auto files = AllSceneFiles();
+  ASSERT_GE(files.size(), 3u);
+  for (const std::string& f : files) {
+    SCOPED_TRACE(f);
+    const Scene a = LoadScene(f);
+    const std::string saved = SaveScene(a);
+    const Scene b = LoadSceneText(saved, f + " (saved)", a.base_dir);
+    EXPECT_EQ(SaveScene(b), saved);
+    EXPECT_NEAR(b.camera.tilt, a.camera.tilt, 1e-15);
+    EXPECT_EQ(b.tray.pitch, a.tray.pitch);
+    EXPECT_EQ(b.occupancy.empty, a.occupancy.empty);
+  }
+}
+
+TEST(Scene, SchemaTableInTheDocsIsCurrent) {
+  std::ifstream in(std::string(TRAYTWIN_SOURCE_DIR) + "/scenes/README.md");
+  std::stringstream docs;
+  docs << in.rdbuf();
+  std::istringstream table(DescribeSceneSchema());
+  std::string row;
+  int rows = 0;
+  while (std::getline(table, row)) {
+    EXPECT_NE(docs.str().find(row), std::string::npos)
+        << "scenes/README.md lacks this row of `traytwin scene --schema`:\n" << row;
+    ++rows;
+  }
+  EXPECT_GT(rows, 60);
+}
+
+TEST(Scene, UnknownKeyNamesFileLineAndKey) {
+  EXPECT_ERROR("seed: 1\ntray:\n  pich_mm: 20\n", R"(^bad\.yaml:3: tray\.pich_mm: unknown key \(known keys here: rows, cols, pitch_mm)");
+}
+
+TEST(Scene, WrongTypeNamesTheKey) {
+  EXPECT_ERROR("tray:\n  rows: eight\n", R"(^bad\.yaml:2: tray\.rows: expected a whole number, got 'eight')");
+  EXPECT_ERROR("camera:\n  depth_model: kinect\n", R"(camera\.depth_model: 'kinect' is not one of: ideal, d415)");
+}
+
+TEST(Scene, OutOfRangeGivesTheAllowedRange) {
+  EXPECT_ERROR("camera:\n  width: 5\n", R"(^bad\.yaml:2: camera\.width: 5 is out of range; allowed \[16, 4096\]$)");
+  EXPECT_ERROR("gripper:\n  opening_mm: -3\n", R"(gripper\.opening_mm: -3 is out of range; allowed \[2, 200\] mm)");
+}
+
+TEST(Scene, MissingFilesAreNamed) {
+  EXPECT_THROW(LoadScene("/nonexistent/scene.yaml"), InputError);
+  EXPECT_ERROR("part:\n  shape: mesh\n  mesh: nothere.stl\n",
+               R"(^bad\.yaml:3: part\.mesh: mesh file 'nothere\.stl' not found)");
+  EXPECT_ERROR("part:\n  shape: mesh\n", R"(part\.mesh: part\.shape is mesh but no mesh file is named)");
+}
+
+TEST(Scene, ImpossibleTiltNamesTheLimitOfTheHole) {
+  EXPECT_ERROR("tilt:\n  max_deg: 25\n",
+               R"(^bad\.yaml:2: tilt\.max_deg: 25 is impossible: a 10 x 30 mm part in a 14 mm hole 15 mm deep leans at most 15\.\d deg; allowed \[0, 15\.\d\])");
+  EXPECT_ERROR("tilt:\n  min_deg: 9\n  max_deg: 5\n", R"(tilt\.min_deg: 9 is above max_deg 5)");
+  // no tilted parts: any range is fine
+  EXPECT_EQ(ErrorOf("tilt:\n  fraction: 0\n  max_deg: 40\n"), "no error");
+}
+
+TEST(Scene, GeometryThatCannotWorkIsRefused) {
+  EXPECT_ERROR("tray:\n  hole_diameter_mm: 10\n", R"(tray\.hole_diameter_mm: 10 leaves no clearance for a 10 mm part; allowed \[10\.2, 22\])");
+  EXPECT_ERROR("tray:\n  pitch_mm: 15\n", R"(tray\.pitch_mm: 15 leaves walls under 2 mm)");
+  EXPECT_ERROR("tray:\n  hole_depth_mm: 21\n", R"(tray\.hole_depth_mm: 21 leaves a floor under 2 mm)");
+  EXPECT_ERROR("part:\n  length_mm: 16\n", R"(part\.length_mm: a part 16 mm long stands less than 3 mm out)");
+  EXPECT_ERROR("part:\n  diameter_mm: 12\ntray:\n  hole_diameter_mm: 16\ngripper:\n  opening_mm: 12.5\n",
+               R"(^bad\.yaml:6: gripper\.opening_mm: 12\.5 does not open over a 12 mm part)");
+  EXPECT_ERROR("physics:\n  timestep_ms: 3\n", R"(physics\.contact_timeconst_ms: 4 is below twice the timestep; allowed >= 6)");
+}
+
+TEST(Scene, OccupancyListsAreChecked) {
+  EXPECT_ERROR("occupancy:\n  empty: [[8, 0]]\n", R"(occupancy\.empty: hole \[8, 0\] is outside the tray; rows 0-7, cols 0-7)");
+  EXPECT_ERROR("occupancy:\n  filled: [[1, 1], [1, 1]]\n", R"(occupancy\.filled: hole \[1, 1\] is listed twice)");
+  EXPECT_ERROR("occupancy:\n  fill_fraction: 0.5\n  filled: [[1, 1]]\n", R"(occupancy\.fill_fraction: give either)");
+  EXPECT_ERROR("occupancy:\n  position_jitter_mm: 3\n", R"(occupancy\.position_jitter_mm: 3 would push parts into the hole wall; allowed \[0, 1\.7\])");
+}
+
+TEST(Scene, CameraMustSeeTheWholeTray) {
+  EXPECT_ERROR("camera:\n  distance_mm: 150\n", R"(^bad\.yaml:1: camera: the tray is not wholly in view)");
+  EXPECT_ERROR("camera:\n  zfar_mm: 200\n  znear_mm: 300\n", R"(camera\.zfar_mm: must be beyond znear_mm)");
+  EXPECT_ERROR("camera:\n  depth_unit_mm: 0.01\n", R"(camera\.depth_unit_mm: a 16-bit depth\.png cannot hold zfar 2000 mm)");
+}
+
+TEST(Scene, RobotMustReachEveryHole) {
+  EXPECT_ERROR("robot:\n  base_position_mm: [-500, 0, -22]\n",
+               R"(^bad\.yaml:2: robot\.base_position_mm: hole \[\d, \d\] is out of the arm's reach: target is \d+\.\d mm from the J1 axis)");
+  EXPECT_ERROR("robot:\n  column_height_mm: 400\n", R"(robot\.column_height_mm: the finger tips travel from)");
+}
+
+TEST(Scene, SeedAndDefaultsOfAnEmptyFile) {
+  const Scene s = LoadSceneText("", "empty.yaml");
+  EXPECT_EQ(SaveScene(s), SaveScene(Scene{}));
+}
+
+}  // namespace
+}  // namespace traytwin::sim
