@@ -1,5 +1,7 @@
 // traytwin render: build, settle and photograph one tray; write the frame directory.
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -25,6 +27,12 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 double Ms(double seconds) { return seconds * 1e3; }
+
+double PeakRssMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
 
 }  // namespace
 
@@ -59,6 +67,7 @@ int Render(const RenderArgs& args) {
                        {"sensor", Ms(cap.timing.sensor)},
                        {"ground_truth", Ms(cap.timing.truth)},
                        {"settle_wall", Ms(settle.wall_time)}};
+  info["peak_rss_mb"] = PeakRssMb();
   info["settle"] = {{"sim_time_s", settle.sim_time},
                     {"steps", settle.steps},
                     {"all_at_rest", settle.all_at_rest},
@@ -101,6 +110,7 @@ int Render(const RenderArgs& args) {
               gl->Renderer().c_str(), Ms(cap.timing.rgb), Ms(cap.timing.depth_mask),
               scene.camera.depth_model == sim::DepthModel::kD415 ? "d415" : "ideal",
               Ms(cap.timing.sensor));
+  std::printf("  peak memory %.0f MB\n", PeakRssMb());
   std::printf("  wrote %s/: rgb.png depth.png mask.png camera.json gt.json tray.json scene.yaml "
               "render_info.json\n",
               args.out.c_str());

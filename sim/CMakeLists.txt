@@ -20,4 +20,4 @@ target_compile_definitions(traytwin_sim PRIVATE
   TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(traytwin_sim
   PUBLIC traytwin_common traytwin_perception traytwin_control mujoco::mujoco Eigen3::Eigen
-  PRIVATE opencv_core ${CMAKE_DL_LIBS})
+  PRIVATE opencv_core opencv_imgproc ${CMAKE_DL_LIBS})

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "common/errors.h"
 #include "common/rng.h"
@@ -33,20 +34,29 @@ double NormalQuantile(double p) {
          (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
 }
 
-const std::array<float, 65536>& NormalTable() {
-  static const std::array<float, 65536> table = [] {
-    std::array<float, 65536> t{};
-    for (int i = 0; i < 65536; ++i) t[i] = static_cast<float>(NormalQuantile((i + 0.5) / 65536.0));
+// 4096 quantiles: 16 KB stays in the L1 cache, where a finer table missed on every pixel
+constexpr int kNormalBits = 12;
+constexpr uint64_t kNormalMask = (1u << kNormalBits) - 1;
+
+const std::array<float, 1 << kNormalBits>& NormalTable() {
+  static const std::array<float, 1 << kNormalBits> table = [] {
+    std::array<float, 1 << kNormalBits> t{};
+    for (size_t i = 0; i < t.size(); ++i) t[i] = static_cast<float>(NormalQuantile((i + 0.5) / t.size()));
     return t;
   }();
   return table;
 }
 
-uint16_t Quantise(double z, double unit) {
+// z in depth units, rounded; 0 for no depth or beyond 16 bits
+uint16_t Quantise(double z, double per_unit) {
   if (!(z > 0)) return 0;
-  const double u = std::round(z / unit);
-  return u > 65535 ? 0 : static_cast<uint16_t>(u);
+  const double u = z * per_unit + 0.5;
+  return u >= 65535.5 ? 0 : static_cast<uint16_t>(u);
 }
+
+// Nearest integer of a small offset (|x| < 60) without a branch or a libm call: the per-pixel
+// loop spent most of its time mispredicting the sign of random offsets.
+int RoundOffset(float x) { return static_cast<int>(x + 64.5f) - 64; }
 
 }  // namespace
 
@@ -59,13 +69,13 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
   TT_DEMAND(depth.type() == CV_32FC1);
   TT_DEMAND(rgb.type() == CV_8UC3 && rgb.size() == depth.size());
   const int W = depth.cols, H = depth.rows;
-  const double unit = camera.depth_unit;
+  const double per_unit = 1.0 / camera.depth_unit;
   cv::Mat out(H, W, CV_16UC1);
   if (camera.depth_model == DepthModel::kIdeal) {
     for (int r = 0; r < H; ++r) {
       const float* z = depth.ptr<float>(r);
       uint16_t* o = out.ptr<uint16_t>(r);
-      for (int c = 0; c < W; ++c) o[c] = Quantise(z[c], unit);
+      for (int c = 0; c < W; ++c) o[c] = Quantise(z[c], per_unit);
     }
     return out;
   }
@@ -74,49 +84,63 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
   const uint64_t key = DeriveSeed(seed, static_cast<uint64_t>(RngStream::kDepthNoise));
   const float jump = static_cast<float>(n.edge_jump);
   const double axial_scale = n.subpixel_px / (fx * n.baseline);
+  const float lateral = static_cast<float>(n.lateral_px);
+
+  // edges of the exact depth: a step over edge_jump to a 4-neighbour, or no depth there
+  cv::Mat edge(H, W, CV_8UC1, cv::Scalar(0));
+  for (int r = 0; r < H; ++r) {
+    const float* z = depth.ptr<float>(r);
+    const float* below = r + 1 < H ? depth.ptr<float>(r + 1) : nullptr;
+    uint8_t* e = edge.ptr<uint8_t>(r);
+    uint8_t* e_below = below ? edge.ptr<uint8_t>(r + 1) : nullptr;
+    for (int c = 0; c + 1 < W; ++c) {
+      const bool step = !(z[c] > 0) || !(z[c + 1] > 0) || std::fabs(z[c + 1] - z[c]) > jump;
+      e[c] |= step;
+      e[c + 1] |= step;
+    }
+    if (below) {
+      for (int c = 0; c < W; ++c) {
+        const bool step = !(z[c] > 0) || !(below[c] > 0) || std::fabs(below[c] - z[c]) > jump;
+        e[c] |= step;
+        e_below[c] |= step;
+      }
+    }
+  }
+  // keep a pixel's depth while a 28-bit uniform stays under keep[edge][luminance]
+  cv::Mat grey;
+  cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+  uint32_t keep[2][256];
+  for (int y = 0; y < 256; ++y) {
+    const double p_dark = n.dark_luminance > 0
+                              ? n.dark_dropout * std::max(0.0, 1.0 - y / 255.0 / n.dark_luminance)
+                              : 0.0;
+    for (int e = 0; e < 2; ++e) {
+      const double p_keep = (1 - p_dark) * (e ? 1 - n.edge_dropout : 1.0);
+      keep[e][y] = static_cast<uint32_t>(std::lround(p_keep * (1u << 28)));
+    }
+  }
 
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
     for (int r = rows.start; r < rows.end; ++r) {
-      const float* zrow = depth.ptr<float>(r);
-      const uint8_t* crow = rgb.ptr<uint8_t>(r);
+      const uint8_t* e = edge.ptr<uint8_t>(r);
+      const uint8_t* y = grey.ptr<uint8_t>(r);
       uint16_t* o = out.ptr<uint16_t>(r);
       for (int c = 0; c < W; ++c) {
-        // one 64-bit draw per pixel: four 16-bit fields
-        const uint64_t bits = SplitMix64(key ^ SplitMix64(static_cast<uint64_t>(r) * W + c));
-        const double u_drop = ((bits >> 48) + 0.5) / 65536.0;
-        // lateral jitter
+        // one 64-bit draw per pixel, the SplitMix64 sequence of the seed at the pixel's index:
+        // 12 bits for each normal, 28 for the dropout uniform
+        const uint64_t bits =
+            SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+        if ((bits >> 36) >= keep[e[c]][y[c]]) {
+          o[c] = 0;
+          continue;
+        }
         int sr = r, sc = c;
-        if (n.lateral_px > 0) {
-          sc = std::clamp(c + static_cast<int>(std::lround(n.lateral_px * normal[bits & 0xFFFF])), 0, W - 1);
-          sr = std::clamp(r + static_cast<int>(std::lround(n.lateral_px * normal[(bits >> 16) & 0xFFFF])), 0, H - 1);
+        if (lateral > 0) {
+          sc = std::clamp(c + RoundOffset(lateral * normal[bits & kNormalMask]), 0, W - 1);
+          sr = std::clamp(r + RoundOffset(lateral * normal[(bits >> 12) & kNormalMask]), 0, H - 1);
         }
-        const float z = depth.ptr<float>(sr)[sc];
-        if (!(z > 0)) {
-          o[c] = 0;
-          continue;
-        }
-        // dropout on edges of the exact depth and on dark surfaces
-        const float z0 = zrow[c];
-        bool edge = !(z0 > 0);
-        if (!edge) {
-          const float neighbours[4] = {c > 0 ? zrow[c - 1] : z0, c + 1 < W ? zrow[c + 1] : z0,
-                                       r > 0 ? depth.ptr<float>(r - 1)[c] : z0,
-                                       r + 1 < H ? depth.ptr<float>(r + 1)[c] : z0};
-          for (float nz : neighbours) edge = edge || !(nz > 0) || std::fabs(nz - z0) > jump;
-        }
-        const double luminance =
-            (0.2126 * crow[3 * c] + 0.7152 * crow[3 * c + 1] + 0.0722 * crow[3 * c + 2]) / 255.0;
-        const double p_dark =
-            n.dark_luminance > 0 ? n.dark_dropout * std::max(0.0, 1.0 - luminance / n.dark_luminance)
-                                 : 0.0;
-        const double p_edge = edge ? n.edge_dropout : 0.0;
-        const double p_keep = (1 - p_dark) * (1 - p_edge);
-        if (u_drop >= p_keep) {
-          o[c] = 0;
-          continue;
-        }
-        const double noisy = z + axial_scale * z * z * normal[(bits >> 32) & 0xFFFF];
-        o[c] = Quantise(noisy, unit);
+        const double z = depth.ptr<float>(sr)[sc];
+        o[c] = Quantise(z + axial_scale * z * z * normal[(bits >> 24) & kNormalMask], per_unit);
       }
     }
   });

@@ -9,12 +9,12 @@
 ///  - dropout: no depth (0) with probability edge_dropout on depth edges (a neighbour more than
 ///    edge_jump nearer or farther, or missing) and with probability
 ///    dark_dropout * (1 - luminance / dark_luminance) on dark surfaces, which return little of
-///    the projector's IR pattern (luminance from the colour image, 0-1);
+///    the projector's IR pattern (luminance: the colour image's grey level, 0-1);
 ///  - axial noise N(0, sigma_z) with sigma_z = z^2 * subpixel_px / (fx * baseline), the stereo
 ///    depth RMS error of Intel's D400-series tuning guide;
 ///  - quantisation to depth_unit; depths beyond the 16-bit range become 0.
 /// Random numbers are counter-based on (seed, pixel), so the image is the same for a seed
-/// whatever the thread count. Normals come from a 65536-entry inverse-CDF table (|z| <= 4.4).
+/// whatever the thread count. Normals come from a 4096-entry inverse-CDF table (|z| <= 3.5).
 
 #include <cstdint>
 

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "sim/mujoco_runtime.h"
 
@@ -80,33 +81,43 @@ void Renderer::RenderSegmentation(std::vector<unsigned char>* rgb, std::vector<f
   mjr_readPixels(rgb->data(), depth ? depth->data() : nullptr, viewport, &context_);
 }
 
-uint16_t Renderer::InstanceOf(const unsigned char* px,
-                              const std::vector<uint16_t>& geom_instance) const {
-  const int id = px[0] | (px[1] << 8) | (px[2] << 16);
-  if (id == 0 || id > scene_.ngeom) return 0;
-  const mjvGeom& g = scene_.geoms[id - 1];
-  if (g.segid != id - 1 || g.objtype != mjOBJ_GEOM || g.objid < 0 || g.objid >= static_cast<int>(geom_instance.size())) {
-    return 0;
-  }
-  return geom_instance[g.objid];
-}
-
 void Renderer::RenderDepthAndInstances(mjData* d, int camera,
                                        const std::vector<uint16_t>& geom_instance, cv::Mat* depth,
                                        cv::Mat* instances) {
   Update(d, camera);
   RenderSegmentation(&rgb_buffer_, &depth_buffer_);
+  const std::vector<uint16_t> by_colour = InstanceBySegmentColour(geom_instance);
   depth->create(height_, width_, CV_32FC1);
   instances->create(height_, width_, CV_16UC1);
-  for (int r = 0; r < height_; ++r) {
-    const size_t src_row = static_cast<size_t>(height_ - 1 - r) * width_;
-    float* drow = depth->ptr<float>(r);
-    uint16_t* irow = instances->ptr<uint16_t>(r);
-    for (int c = 0; c < width_; ++c) {
-      drow[c] = WindowToMetric(depth_buffer_[src_row + c]);
-      irow[c] = InstanceOf(&rgb_buffer_[3 * (src_row + c)], geom_instance);
+  const float n = static_cast<float>(znear_), f = static_cast<float>(zfar_);
+  cv::parallel_for_(cv::Range(0, height_), [&](const cv::Range& rows) {
+    for (int r = rows.start; r < rows.end; ++r) {
+      const size_t src_row = static_cast<size_t>(height_ - 1 - r) * width_;
+      const float* window = &depth_buffer_[src_row];
+      const unsigned char* colour = &rgb_buffer_[3 * src_row];
+      float* drow = depth->ptr<float>(r);
+      uint16_t* irow = instances->ptr<uint16_t>(r);
+      for (int c = 0; c < width_; ++c) {
+        const float w = window[c];
+        drow[c] = w >= 1.0f ? 0.0f : n * f / (f - w * (f - n));
+        const unsigned id = colour[3 * c] | (colour[3 * c + 1] << 8) | (colour[3 * c + 2] << 16);
+        irow[c] = id < by_colour.size() ? by_colour[id] : 0;
+      }
+    }
+  });
+}
+
+std::vector<uint16_t> Renderer::InstanceBySegmentColour(
+    const std::vector<uint16_t>& geom_instance) const {
+  // colour id = segid + 1, segid the geom's index in the scene
+  std::vector<uint16_t> table(scene_.ngeom + 1, 0);
+  for (int i = 0; i < scene_.ngeom; ++i) {
+    const mjvGeom& g = scene_.geoms[i];
+    if (g.objtype == mjOBJ_GEOM && g.objid >= 0 && g.objid < static_cast<int>(geom_instance.size())) {
+      table[g.segid + 1] = geom_instance[g.objid];
     }
   }
+  return table;
 }
 
 std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
@@ -135,9 +146,11 @@ std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
     }
     scene_.ngeom = kept;
     RenderSegmentation(&rgb_buffer_, nullptr);
+    const std::vector<uint16_t> by_colour = InstanceBySegmentColour(geom_instance);
     for (size_t p = 0; p < depth_buffer_.size(); ++p) {
-      const uint16_t instance = InstanceOf(&rgb_buffer_[3 * p], geom_instance);
-      if (instance) ++counts[instance];
+      const unsigned char* px = &rgb_buffer_[3 * p];
+      const unsigned id = px[0] | (px[1] << 8) | (px[2] << 16);
+      if (id < by_colour.size() && by_colour[id]) ++counts[by_colour[id]];
     }
   }
   return counts;

@@ -44,8 +44,8 @@ class Renderer {
  private:
   void Update(mjData* d, int camera);
   void RenderSegmentation(std::vector<unsigned char>* rgb, std::vector<float>* depth);
-  // instance id of a segmentation colour
-  uint16_t InstanceOf(const unsigned char* px, const std::vector<uint16_t>& geom_instance) const;
+  // instance id of each segmentation colour id (segid + 1) of the current scene
+  std::vector<uint16_t> InstanceBySegmentColour(const std::vector<uint16_t>& geom_instance) const;
 
   const mjModel* m_;
   int width_ = 0, height_ = 0;

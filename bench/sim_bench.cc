@@ -1,0 +1,106 @@
+// Benchmarks of the simulated cell on the default scene: building the model, settling the
+// tray, and rendering one 1280x720 RGB-D + mask frame. The OpenGL backend is the one
+// TRAYTWIN_GL selects (scripts/bench.sh runs both). Every benchmark reports the process's peak
+// resident memory so far as peak_rss_MB.
+
+#include <sys/resource.h>
+
+#include <benchmark/benchmark.h>
+
+#include "sim/capture.h"
+#include "sim/cell.h"
+#include "sim/gl_context.h"
+#include "sim/renderer.h"
+
+namespace traytwin::sim {
+namespace {
+
+const Scene& DefaultScene() {
+  static const Scene scene = LoadScene(std::string(TRAYTWIN_SOURCE_DIR) + "/scenes/default.yaml");
+  return scene;
+}
+
+double PeakRssMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+void BM_BuildCell(benchmark::State& state) {
+  for (auto _ : state) {
+    Cell cell(DefaultScene());
+    benchmark::DoNotOptimize(cell.model());
+  }
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_BuildCell)->Unit(benchmark::kMillisecond);
+
+// Settling the 64-part tray from its start poses (the model already built).
+void BM_SettleTray(benchmark::State& state) {
+  Cell cell(DefaultScene());
+  double sim_time = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    cell.Reset();
+    state.ResumeTiming();
+    const SettleReport r = cell.Settle();
+    if (!r.all_at_rest || !r.all_in_hole) state.SkipWithError("the tray did not settle");
+    sim_time = r.sim_time;
+  }
+  state.counters["simulated_s"] = sim_time;
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_SettleTray)->Unit(benchmark::kMillisecond);
+
+// Build and settle together: what a new tray costs before the first frame.
+void BM_BuildAndSettleTray(benchmark::State& state) {
+  for (auto _ : state) {
+    Cell cell(DefaultScene());
+    benchmark::DoNotOptimize(cell.Settle().steps);
+  }
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_BuildAndSettleTray)->Unit(benchmark::kMillisecond);
+
+// One frame: colour pass, segmentation pass (depth + mask) and the d415 sensor model.
+void BM_RenderFrame(benchmark::State& state) {
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  Cell cell(DefaultScene());
+  cell.Settle();
+  Renderer renderer(cell.model());
+  CaptureFrame(cell, renderer, nullptr, false);  // compiles the shaders
+  CaptureTiming sum;
+  for (auto _ : state) {
+    const Capture cap = CaptureFrame(cell, renderer, nullptr, false);
+    sum.rgb += cap.timing.rgb;
+    sum.depth_mask += cap.timing.depth_mask;
+    sum.sensor += cap.timing.sensor;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["rgb_ms"] = 1e3 * sum.rgb / n;
+  state.counters["depth_mask_ms"] = 1e3 * sum.depth_mask / n;
+  state.counters["sensor_ms"] = 1e3 * sum.sensor / n;
+  state.counters["peak_rss_MB"] = PeakRssMb();
+  state.SetLabel(std::string(GlBackendName(gl->backend())) + ", " + gl->description() + ", " +
+                 gl->Renderer());
+}
+BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// The ground truth's extra passes (visible fraction of every part).
+void BM_GroundTruth(benchmark::State& state) {
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  Cell cell(DefaultScene());
+  const SettleReport settle = cell.Settle();
+  Renderer renderer(cell.model());
+  CaptureFrame(cell, renderer, &settle, true);
+  double truth = 0;
+  for (auto _ : state) truth += CaptureFrame(cell, renderer, &settle, true).timing.truth;
+  state.counters["truth_ms"] = 1e3 * truth / static_cast<double>(state.iterations());
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_GroundTruth)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace traytwin::sim
+
+BENCHMARK_MAIN();
