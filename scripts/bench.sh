@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Builds and runs the benchmarks: model build, settling and one 1280x720 RGB-D + mask frame,
+# once per OpenGL backend, with the peak resident memory of each run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh traytwin_bench
+bench="${TRAYTWIN_BUILD_DIR:-build}/bench/traytwin_bench"
+for gl in egl osmesa; do
+  echo "== TRAYTWIN_GL=$gl"
+  if [[ $gl == egl ]]; then
+    TRAYTWIN_GL=$gl "$bench" "$@"
+  else
+    TRAYTWIN_GL=$gl "$bench" --benchmark_filter='Render|GroundTruth' "$@"
+  fi
+done

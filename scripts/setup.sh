@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Installs what traytwin needs from Debian 12's packages and builds it (Release, 2 jobs).
+#
+#   scripts/setup.sh            packages, then build everything (tool, tests, benchmarks)
+#   scripts/setup.sh traytwin   packages, then build only the traytwin tool
+#
+# Idempotent: packages already installed are left alone and nothing is printed for them.
+# Run as root, or as a user who may sudo.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  cmake g++ make pkg-config
+  libmujoco-dev libqhull-dev                                      # MuJoCo 2.2.2
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libosmesa6-dev   # headless OpenGL
+  libopencv-dev libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  if [[ $(id -u) -ne 0 ]]; then
+    command -v sudo >/dev/null || { echo "setup: need root to install: ${missing[*]}" >&2; exit 1; }
+    SUDO=sudo
+  else
+    SUDO=
+  fi
+  echo "setup: installing ${#missing[@]} Debian packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+BUILD_DIR=${TRAYTWIN_BUILD_DIR:-build}
+if [[ ! -f "$BUILD_DIR/CMakeCache.txt" ]]; then
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+fi
+if (($#)); then
+  cmake --build "$BUILD_DIR" -j2 --target "$@"
+else
+  cmake --build "$BUILD_DIR" -j2
+fi
