@@ -191,7 +191,9 @@ void CheckCells(const Scene& s, const yaml::SourceMap& src, const std::string& k
   }
 }
 
-control::ScaraModel ScaraOf(const Scene& s) {
+}  // namespace
+
+control::ScaraModel ScaraModelOf(const Scene& s) {
   control::ScaraModel m;
   m.base_position = s.robot.base_position;
   m.base_yaw = s.robot.base_yaw;
@@ -205,6 +207,8 @@ control::ScaraModel ScaraOf(const Scene& s) {
   m.j4_limit = s.robot.j4_limit;
   return m;
 }
+
+namespace {
 
 void CheckCamera(const Scene& s, const yaml::SourceMap& src) {
   const CameraConfig& cam = s.camera;
@@ -237,7 +241,7 @@ void CheckCamera(const Scene& s, const yaml::SourceMap& src) {
 }
 
 void CheckRobot(const Scene& s, const PartDims& part, const yaml::SourceMap& src) {
-  const control::ScaraModel m = ScaraOf(s);
+  const control::ScaraModel m = ScaraModelOf(s);
   const double part_top = part.length - s.tray.hole_depth;  // above the tray surface
   const double tray_z = s.tray.position.z();
   const double lowest_needed = tray_z + part_top - s.gripper.pad_height;

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include "common/yaml_fields.h"
+#include "control/scara_model.h"
 
 namespace traytwin::sim {
 
@@ -222,6 +223,9 @@ std::string SaveScene(const Scene& scene);
 
 /// Markdown table of every key, default, unit, range and meaning.
 std::string DescribeSceneSchema();
+
+/// The arm's kinematic model as the scene describes it.
+control::ScaraModel ScaraModelOf(const Scene& scene);
 
 /// The checks that need several fields together; `source` gives lines for the messages.
 void ValidateScene(const Scene& scene, const yaml::SourceMap& source);

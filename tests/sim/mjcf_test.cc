@@ -17,21 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-control::ScaraModel ScaraOf(const Scene& s) {
-  control::ScaraModel m;
-  m.base_position = s.robot.base_position;
-  m.base_yaw = s.robot.base_yaw;
-  m.link1 = s.robot.link1;
-  m.link2 = s.robot.link2;
-  m.column_height = s.robot.column_height;
-  m.tool_length = s.robot.tool_length;
-  m.z_stroke = s.robot.z_stroke;
-  m.j1_limit = s.robot.j1_limit;
-  m.j2_limit = s.robot.j2_limit;
-  m.j4_limit = s.robot.j4_limit;
-  return m;
-}
-
 TEST(Mjcf, ExportedFileLoadsWithMujocosOwnLoader) {
   const Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
   const fs::path path = fs::temp_directory_path() / "traytwin_mjcf_test.xml";
@@ -48,7 +33,7 @@ TEST(Mjcf, ExportedFileLoadsWithMujocosOwnLoader) {
 
 TEST(Mjcf, ArmReachesEveryHoleWhereTheKinematicsSays) {
   Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
-  const control::ScaraModel scara = ScaraOf(cell.scene());
+  const control::ScaraModel scara = ScaraModelOf(cell.scene());
   const mjModel* m = cell.model();
   mjData* d = cell.data();
   const int tool = RequireId(m, mjOBJ_SITE, mjcf_names::kToolSite);

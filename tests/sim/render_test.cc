@@ -13,6 +13,7 @@
 #include "perception/depth_to_cloud.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
+#include "sim/depth_sensor.h"
 #include "sim/gl_context.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/tray_mesh.h"
@@ -67,6 +68,44 @@ TEST(Render, DepthOfAPlaneAtAKnownDistanceIsMetric) {
     }
   }
   EXPECT_GT(plane, 70000);
+}
+
+TEST(Render, D415NoiseOnARenderedPlaneAtOneMetreMatchesTheStereoFormula) {
+  Gl();
+  const ModelPtr m = LoadModelFromXml(R"(
+    <mujoco>
+      <statistic extent="1"/>
+      <visual><global offwidth="640" offheight="480"/><map znear="0.3" zfar="2"/>
+        <quality offsamples="0"/><headlight ambient="0.6 0.6 0.6" diffuse="0.4 0.4 0.4"/></visual>
+      <worldbody>
+        <camera name="c" pos="0 0 0" xyaxes="1 0 0 0 1 0" fovy="42"/>
+        <geom type="box" size="3 3 0.01" pos="0 0 -1.01" rgba="0.8 0.8 0.8 1"/>
+      </worldbody>
+    </mujoco>)");
+  DataPtr d = MakeData(m.get());
+  mj_forward(m.get(), d.get());
+  Renderer renderer(m.get());
+  const cv::Mat rgb = renderer.RenderRgb(d.get(), 0);
+  cv::Mat depth, instances;
+  renderer.RenderDepthAndInstances(d.get(), 0, std::vector<uint16_t>(m->ngeom, 0), &depth, &instances);
+  CameraConfig cam;  // d415 defaults
+  const double fx = perception::IntrinsicsFromFovy(640, 480, 42 * M_PI / 180).fx;
+  const cv::Mat raw = SimulateDepth(depth, rgb, cam, fx, 1);
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (int v = 140; v < 340; ++v) {
+    for (int u = 220; u < 420; ++u) {
+      const double z = raw.at<uint16_t>(v, u) * cam.depth_unit;
+      ASSERT_GT(z, 0) << "a bright flat patch loses no depth";
+      sum += z;
+      sum2 += z * z;
+      ++n;
+    }
+  }
+  const double mean = sum / n, stddev = std::sqrt(sum2 / n - mean * mean);
+  const double expected = StereoDepthSigma(1.0, fx, cam.noise);
+  EXPECT_NEAR(mean, 1.0, 0.2e-3);
+  EXPECT_NEAR(stddev, expected, 0.2 * expected);
 }
 
 // The default tray with ideal depth, settled and captured once per test.
