@@ -5,10 +5,15 @@
 #include <optional>
 #include <string>
 
+#include "sim/scene.h"
+
 namespace traytwin::apps {
 
 /// Exit statuses shared by every subcommand.
 enum ExitStatus { kOk = 0, kFailure = 1, kBadInput = 2, kNotSettled = 3 };
+
+/// Overrides the scene's seed from --seed; throws InputError for a negative one.
+void ApplySeed(const std::optional<int>& seed, sim::Scene* scene);
 
 struct RenderArgs {
   std::string scene;

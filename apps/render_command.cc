@@ -39,7 +39,7 @@ double PeakRssMb() {
 int Render(const RenderArgs& args) {
   // everything that can be wrong with the input is checked before anything is written
   sim::Scene scene = sim::LoadScene(args.scene);
-  if (args.seed) scene.seed = *args.seed;
+  ApplySeed(args.seed, &scene);
   if (args.depth_model) {
     if (*args.depth_model == "ideal") scene.camera.depth_model = sim::DepthModel::kIdeal;
     else if (*args.depth_model == "d415") scene.camera.depth_model = sim::DepthModel::kD415;

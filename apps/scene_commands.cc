@@ -3,15 +3,22 @@
 #include <cstdio>
 
 #include "apps/commands.h"
+#include "common/errors.h"
 #include "perception/json_io.h"
 #include "sim/cell.h"
 #include "sim/scene.h"
 
 namespace traytwin::apps {
 
+void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
+  if (!seed) return;
+  if (*seed < 0) throw InputError("", 0, "--seed", std::to_string(*seed) + " is out of range; allowed [0, 2147483647]");
+  scene->seed = *seed;
+}
+
 int ExportMjcf(const ExportMjcfArgs& args) {
   sim::Scene scene = sim::LoadScene(args.scene);
-  if (args.seed) scene.seed = *args.seed;
+  ApplySeed(args.seed, &scene);
   // compiling the model proves the file loads in MuJoCo before it is written
   const sim::Cell cell(scene);
   perception::WriteFileAtomically(args.out, cell.mjcf());
