@@ -31,15 +31,7 @@ void Cell::Reset() {
   mj_forward(model_.get(), data_.get());
 }
 
-Eigen::Isometry3d Cell::PartPose(int k) const {
-  const int b = joints_[k].body;
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 3; ++i) {
-    X.translation()[i] = data_->xpos[3 * b + i];
-    for (int j = 0; j < 3; ++j) X.linear()(i, j) = data_->xmat[9 * b + 3 * i + j];
-  }
-  return X;
-}
+Eigen::Isometry3d Cell::PartPose(int k) const { return BodyPose(data_.get(), joints_[k].body); }
 
 SettleReport Cell::Settle() {
   return sim::Settle(model_.get(), data_.get(), joints_, layout_, scene_.physics);

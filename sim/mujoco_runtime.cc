@@ -64,6 +64,15 @@ DataPtr MakeData(const mjModel* m) {
   return DataPtr(d);
 }
 
+Eigen::Isometry3d BodyPose(const mjData* d, int body) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < 3; ++i) {
+    X.translation()[i] = d->xpos[3 * body + i];
+    for (int j = 0; j < 3; ++j) X.linear()(i, j) = d->xmat[9 * body + 3 * i + j];
+  }
+  return X;
+}
+
 int RequireId(const mjModel* m, mjtObj type, const std::string& name) {
   const int id = mj_name2id(m, type, name.c_str());
   if (id < 0) throw MujocoError("the model has no object named '" + name + "'");

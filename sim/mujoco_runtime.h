@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <mujoco/mujoco.h>
 
 namespace traytwin::sim {
@@ -39,6 +40,9 @@ std::vector<std::string> TakeMujocoWarnings();
 ModelPtr LoadModelFromXml(const std::string& xml);
 
 DataPtr MakeData(const mjModel* m);
+
+/// Pose of body `body` in the world after mj_kinematics (xpos, xmat).
+Eigen::Isometry3d BodyPose(const mjData* d, int body);
 
 /// Id of a named object; throws MujocoError when there is none.
 int RequireId(const mjModel* m, mjtObj type, const std::string& name);

@@ -9,15 +9,6 @@
 namespace traytwin::sim {
 namespace {
 
-Eigen::Isometry3d BodyPose(const mjData* d, int body) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 3; ++i) {
-    X.translation()[i] = d->xpos[3 * body + i];
-    for (int j = 0; j < 3; ++j) X.linear()(i, j) = d->xmat[9 * body + 3 * i + j];
-  }
-  return X;
-}
-
 double LinearSpeed(const mjData* d, const PartJoint& j) {
   const mjtNum* v = d->qvel + j.qvel;
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -30,8 +21,7 @@ double AngularSpeed(const mjData* d, const PartJoint& j) {
 
 }  // namespace
 
-PartSettle InspectPart(const mjModel* m, const mjData* d, const PartJoint& joint,
-                       const Layout& layout, int k) {
+PartSettle InspectPart(const mjData* d, const PartJoint& joint, const Layout& layout, int k) {
   const PartPlacement& p = layout.parts[k];
   const Eigen::Isometry3d X_HP = layout.holes[p.hole_index].X_WH.inverse() * BodyPose(d, joint.body);
   const Eigen::Vector3d bottom = X_HP * Eigen::Vector3d(0, 0, -0.5 * layout.part.length);
@@ -48,7 +38,6 @@ PartSettle InspectPart(const mjModel* m, const mjData* d, const PartJoint& joint
 SettleReport Settle(const mjModel* m, mjData* d, const std::vector<PartJoint>& joints,
                     const Layout& layout, const PhysicsConfig& physics) {
   InstallMujocoHandlers();
-  TakeMujocoWarnings();
   const auto start = std::chrono::steady_clock::now();
   SettleReport report;
   const int n = static_cast<int>(joints.size());
@@ -90,7 +79,7 @@ SettleReport Settle(const mjModel* m, mjData* d, const std::vector<PartJoint>& j
   report.sim_time = d->time - t0;
   report.all_at_rest = report.all_in_hole = true;
   for (int k = 0; k < n; ++k) {
-    PartSettle s = InspectPart(m, d, joints[k], layout, k);
+    PartSettle s = InspectPart(d, joints[k], layout, k);
     s.at_rest = still[k];
     char buf[160];
     if (!s.in_hole) {

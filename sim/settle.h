@@ -28,7 +28,9 @@ struct SettleReport {
   double wall_time = 0;  ///< seconds
   int steps = 0;
   std::vector<PartSettle> parts;
-  std::vector<std::string> warnings;  ///< MuJoCo warnings raised while settling
+  /// MuJoCo warnings raised since they were last taken (building the model included), and
+  /// buffer overflows or instabilities while settling
+  std::vector<std::string> warnings;
 };
 
 /// The part k body's free-joint address in qpos and qvel.
@@ -45,7 +47,6 @@ SettleReport Settle(const mjModel* m, mjData* d, const std::vector<PartJoint>& j
                     const Layout& layout, const PhysicsConfig& physics);
 
 /// Checks (in hole, tilt) of part k against its hole without stepping.
-PartSettle InspectPart(const mjModel* m, const mjData* d, const PartJoint& joint,
-                       const Layout& layout, int k);
+PartSettle InspectPart(const mjData* d, const PartJoint& joint, const Layout& layout, int k);
 
 }  // namespace traytwin::sim

@@ -90,7 +90,7 @@ TEST_F(SettledDefaultTray, SeatsReallyHoldTheTilts) {
   for (int k = 0; k < cell_->num_parts(); ++k) {
     const PartPlacement& p = cell_->layout().parts[k];
     if (!p.tilted || p.requested_tilt < 4 * kDeg) continue;
-    const PartSettle s = InspectPart(m, cell_->data(), cell_->part_joint(k), cell_->layout(), k);
+    const PartSettle s = InspectPart(cell_->data(), cell_->part_joint(k), cell_->layout(), k);
     EXPECT_LT(s.tilt, 1.0 * kDeg) << "part at [" << p.row << ", " << p.col << "] drawn at "
                                    << p.requested_tilt / kDeg << " deg";
   }
