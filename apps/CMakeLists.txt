@@ -1,5 +1,6 @@
 add_executable(traytwin
   main.cc
+  perceive_command.cc
   render_command.cc
   scene_commands.cc
 )

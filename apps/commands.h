@@ -32,6 +32,21 @@ struct ExportMjcfArgs {
 };
 int ExportMjcf(const ExportMjcfArgs& args);
 
+struct PerceiveArgs {
+  std::string frame;
+  std::string scene;
+  std::optional<std::string> detector;
+  std::string out;  ///< empty: FRAME/poses.json
+};
+int Perceive(const PerceiveArgs& args);
+
+struct EvalArgs {
+  std::string frame;
+  std::string poses;
+  std::string out;  ///< empty: eval.json beside the poses
+};
+int Evaluate(const EvalArgs& args);
+
 struct SceneArgs {
   std::string scene;  ///< empty: the defaults
   bool schema = false;

@@ -35,6 +35,21 @@ int main(int argc, char** argv) {
   mjcf_cmd->add_option("--out", mjcf.out, "Output .xml file")->required();
   mjcf_cmd->add_option("--seed", mjcf.seed, "Override the scene's seed");
 
+  traytwin::apps::PerceiveArgs perceive;
+  CLI::App* perceive_cmd = app.add_subcommand(
+      "perceive", "Find every part of a frame and estimate its pose and grasp; write poses.json");
+  perceive_cmd->add_option("--frame", perceive.frame, "Frame directory (camera.json, rgb.png, depth.png, tray.json)")->required();
+  perceive_cmd->add_option("--scene", perceive.scene, "Scene YAML: the part, gripper, arm and perception options")->required();
+  perceive_cmd->add_option("--detector", perceive.detector, "classical or oracle (overrides perception.detector.kind)");
+  perceive_cmd->add_option("--out", perceive.out, "Output file (default FRAME/poses.json)");
+
+  traytwin::apps::EvalArgs eval;
+  CLI::App* eval_cmd = app.add_subcommand(
+      "eval", "Score a poses.json against the frame's ground truth; write eval.json");
+  eval_cmd->add_option("--frame", eval.frame, "Frame directory with gt.json")->required();
+  eval_cmd->add_option("--poses", eval.poses, "poses.json written by perceive")->required();
+  eval_cmd->add_option("--out", eval.out, "Output file (default eval.json beside the poses)");
+
   traytwin::apps::SceneArgs scene;
   CLI::App* scene_cmd = app.add_subcommand(
       "scene", "Check a scene and print it with every default filled in, or print the schema");
@@ -46,6 +61,8 @@ int main(int argc, char** argv) {
     if (*render_cmd) return traytwin::apps::Render(render);
     if (*mjcf_cmd) return traytwin::apps::ExportMjcf(mjcf);
     if (*scene_cmd) return traytwin::apps::ShowScene(scene);
+    if (*perceive_cmd) return traytwin::apps::Perceive(perceive);
+    if (*eval_cmd) return traytwin::apps::Evaluate(eval);
   } catch (const traytwin::InputError& e) {
     std::fprintf(stderr, "traytwin: error: %s\n", e.what());
     return ExitStatus::kBadInput;

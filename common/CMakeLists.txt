@@ -1,5 +1,6 @@
 add_library(traytwin_common
   errors.cc
+  lean.cc
   mesh.cc
   rng.cc
   yaml_fields.cc

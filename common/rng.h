@@ -30,6 +30,8 @@ enum class RngStream : uint64_t {
   kTilt = 2,
   kDepthNoise = 3,
   kPartJitter = 4,
+  kDetector = 5,
+  kPerception = 6,
 };
 
 /// Sequential generator (xoshiro256**).

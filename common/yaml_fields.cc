@@ -323,6 +323,8 @@ double PerSi(Unit unit) {
     case Unit::kSecond:
     case Unit::kPixel:
       return 1.0;
+    case Unit::kMm2:
+      return 1e6;
     case Unit::kMm:
     case Unit::kGram:
     case Unit::kMs:
@@ -339,6 +341,7 @@ const char* UnitName(Unit unit) {
   switch (unit) {
     case Unit::kNone: return "";
     case Unit::kMm: return "mm";
+    case Unit::kMm2: return "mm^2";
     case Unit::kDeg: return "deg";
     case Unit::kGram: return "g";
     case Unit::kMs: return "ms";

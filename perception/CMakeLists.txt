@@ -1,9 +1,22 @@
 add_library(traytwin_perception
   camera.cc
+  coarse_pose.cc
   depth_to_cloud.cc
+  evaluation.cc
+  detector.cc
   frame.cc
+  grasp.cc
   ground_truth.cc
+  icp.cc
   json_io.cc
+  kd_tree.cc
+  model_cloud.cc
+  options.cc
+  pipeline.cc
+  poses_io.cc
+  segmentation.cc
+  shape_fit.cc
+  silhouette.cc
   tray_prior.cc
 )
 target_include_directories(traytwin_perception PUBLIC ${PROJECT_SOURCE_DIR})

@@ -152,6 +152,7 @@ void Scene::Fields(FieldVisitor& v) {
   v.Section("gripper", [this](FieldVisitor& f) { gripper.Fields(f); }, "parallel gripper");
   v.Section("physics", [this](FieldVisitor& f) { physics.Fields(f); }, "simulation");
   v.Section("lighting", [this](FieldVisitor& f) { lighting.Fields(f); }, "lights");
+  v.Section("perception", [this](FieldVisitor& f) { perception.Fields(f); }, "perception pipeline");
 }
 
 namespace {

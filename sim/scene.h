@@ -16,6 +16,7 @@
 
 #include "common/yaml_fields.h"
 #include "control/scara_model.h"
+#include "perception/options.h"
 
 namespace traytwin::sim {
 
@@ -203,6 +204,7 @@ struct Scene {
   GripperConfig gripper;
   PhysicsConfig physics;
   LightingConfig lighting;
+  perception::PerceptionOptions perception;
 
   /// Folder of the scene file, for relative paths (empty: the working directory).
   std::string base_dir;

@@ -4,28 +4,11 @@
 #include <cmath>
 
 #include "common/errors.h"
+#include "common/lean.h"
 
 namespace traytwin::sim {
-namespace {
-
-// Room left across the hole when the part leans by t with its side at the rim.
-double Slack(const HoleGeometry& hole, const PartDims& part, double t) {
-  return 2 * hole.radius - kRimGap - hole.depth * std::tan(t) - 2 * part.radius * std::cos(t);
-}
-
-}  // namespace
-
 double MaxTilt(const HoleGeometry& hole, const PartDims& part) {
-  if (Slack(hole, part, 0.0) <= 0) return 0.0;
-  // Slack falls with t while depth / cos^2(t) > part diameter * sin(t): true for any hole
-  // deeper than the part's radius, which validation demands.
-  double lo = 0.0, hi = 1.2;
-  if (Slack(hole, part, hi) > 0) return hi;
-  for (int i = 0; i < 60; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (Slack(hole, part, mid) > 0 ? lo : hi) = mid;
-  }
-  return lo;
+  return MaxLean(hole.radius, hole.depth, part.radius, kRimGap);
 }
 
 PartRest UprightRest(const HoleGeometry& hole, const PartDims& part, const Eigen::Vector2d& offset,

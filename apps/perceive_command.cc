@@ -1,0 +1,112 @@
+// traytwin perceive and traytwin eval: the perception pipeline on a frame directory, and its
+// score against the frame's ground truth.
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "apps/commands.h"
+#include "common/errors.h"
+#include "control/scara_model.h"
+#include "perception/evaluation.h"
+#include "perception/frame.h"
+#include "perception/json_io.h"
+#include "perception/pipeline.h"
+#include "perception/poses_io.h"
+#include "sim/part_geometry.h"
+#include "sim/scene.h"
+
+namespace traytwin::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string InFrame(const std::string& dir, const char* name) { return (fs::path(dir) / name).string(); }
+
+}  // namespace
+
+int Perceive(const PerceiveArgs& args) {
+  sim::Scene scene = sim::LoadScene(args.scene);
+  perception::PerceptionOptions options = scene.perception;
+  if (args.detector) {
+    if (*args.detector == "classical") options.detector.kind = perception::DetectorKind::kClassical;
+    else if (*args.detector == "oracle") options.detector.kind = perception::DetectorKind::kOracle;
+    else throw InputError("", 0, "--detector", "'" + *args.detector + "' is not one of: classical, oracle");
+  }
+  const perception::Frame frame = perception::ReadFrame(args.frame);
+  const perception::TrayPrior tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
+  std::optional<perception::GroundTruth> truth;
+  if (options.detector.kind == perception::DetectorKind::kOracle) {
+    truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"));
+    if (frame.mask.empty()) throw InputError(InFrame(args.frame, "mask.png"), 0, "", "the oracle detector needs it");
+  }
+  const sim::PartGeometry geometry = sim::ResolvePartGeometry(scene.part, scene.base_dir);
+  perception::PartModel part;
+  part.shape = {geometry.dims.radius, geometry.dims.length};
+  part.mesh = geometry.mesh;
+  const perception::GripperShape gripper{scene.gripper.opening, scene.gripper.pad_height};
+  const perception::Pipeline pipeline(options, part, gripper, static_cast<uint64_t>(scene.seed));
+  const auto detector = perception::MakeDetector(options.detector, part.shape, tray,
+                                                 truth ? &*truth : nullptr, static_cast<uint64_t>(scene.seed));
+  // the arm must reach the grasp: the tool point sits half a pad below the grasp point
+  const control::ScaraModel scara = sim::ScaraModelOf(scene);
+  const perception::ReachCheck reach = [&](const Eigen::Vector3d& grasp_W, double yaw) {
+    control::ToolPose target;
+    target.p_W = grasp_W - Eigen::Vector3d(0, 0, 0.5 * scene.gripper.pad_height);
+    target.yaw = yaw;
+    const control::IkResult ik = control::InverseKinematics(scara, target);
+    return ik.ok ? std::string() : ik.reason;
+  };
+  const perception::FrameResult result = pipeline.Run(frame, tray, *detector, reach);
+  const std::string out = args.out.empty() ? InFrame(args.frame, "poses.json") : args.out;
+  perception::WritePoses(out, result, tray, detector->name(), part.shape, geometry.mesh_path);
+
+  std::map<std::string, int> by_status;
+  for (const auto& r : result.parts) ++by_status[perception::StatusName(r.status)];
+  std::printf("traytwin perceive: %s with the %s detector\n", args.frame.c_str(), detector->name());
+  std::printf("  %zu holes:", result.parts.size());
+  for (const auto& [status, n] : by_status) std::printf(" %d %s;", n, status.c_str());
+  std::printf(" %zu detections\n", result.detections.size());
+  for (const auto& r : result.parts) {
+    if (r.status != perception::PartStatus::kOk && r.status != perception::PartStatus::kNotFound) {
+      std::printf("    [%d, %d] %s: %s\n", r.hole[0], r.hole[1], perception::StatusName(r.status), r.reason.c_str());
+    }
+  }
+  const auto& t = result.timing_ms;
+  std::printf("  %.1f ms (detection %.1f, segmentation %.1f, coarse %.1f, icp %.1f, grasp %.1f)\n",
+              t.at("total"), t.at("detection"), t.at("segmentation"), t.at("coarse"), t.at("icp"), t.at("grasp"));
+  std::printf("  wrote %s\n", out.c_str());
+  return kOk;
+}
+
+int Evaluate(const EvalArgs& args) {
+  const perception::PosesFile poses = perception::ReadPoses(args.poses);
+  const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"));
+  perception::ModelCloud model;
+  if (poses.mesh_path.empty()) {
+    model = perception::SampleCylinder(poses.part.radius, poses.part.length, 2000, 1);
+  } else {
+    // the mesh as perception used it: centred on its bounding box, like the simulator's
+    sim::PartConfig config;
+    config.shape = sim::PartShape::kMesh;
+    config.mesh = poses.mesh_path;
+    const sim::PartGeometry g = sim::ResolvePartGeometry(config, "");
+    model = perception::SampleMesh(*g.mesh, 2000, 1);
+  }
+  const perception::Evaluation e = perception::Evaluate(poses, truth, model);
+  nlohmann::json j = perception::EvaluationToJson(e);
+  j["frame"] = args.frame;
+  j["poses"] = args.poses;
+  j["detector"] = poses.detector;
+  j["timing_ms"] = poses.timing_ms;
+  const std::string out =
+      args.out.empty() ? (fs::path(args.poses).parent_path() / "eval.json").string() : args.out;
+  perception::WriteJsonFile(out, j);
+  std::printf("traytwin eval: %s against %s (%s detector)\n%s  wrote %s\n", args.poses.c_str(),
+              InFrame(args.frame, "gt.json").c_str(), poses.detector.c_str(),
+              perception::EvaluationSummary(e).c_str(), out.c_str());
+  return kOk;
+}
+
+}  // namespace traytwin::apps

@@ -1,0 +1,88 @@
+#include "perception/coarse_pose.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace traytwin::perception {
+
+Eigen::Isometry3d PaperFrame(const Eigen::Vector3d& axis, const Eigen::Vector3d& plane_normal,
+                             const Eigen::Vector3d& origin) {
+  const Eigen::Vector3d z_prime = plane_normal.normalized();
+  const Eigen::Vector3d y_prime = z_prime.cross(axis).normalized();
+  const Eigen::Vector3d x_prime = y_prime.cross(z_prime);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear().col(0) = y_prime;
+  X.linear().col(1) = z_prime;
+  X.linear().col(2) = x_prime;
+  X.translation() = origin;
+  return X;
+}
+
+CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
+                              const Eigen::Vector3d& up_W, const Eigen::Vector3d& camera_W,
+                              const PartShape& part, const CoarsePoseOptions& options, Rng& rng,
+                              const Eigen::Vector3d* axis_W) {
+  CoarsePose out;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero(), axis;
+  if (axis_W) {
+    axis = axis_W->normalized();
+    out.line.ok = true;
+    out.line.direction = axis;
+    out.line.inliers = static_cast<int>(segment_W.size());
+  } else if (options.init == InitKind::kPca) {
+    PrincipalAxis(segment_W, &centroid, &axis);
+    out.line.ok = true;
+    out.line.point = centroid;
+    out.line.direction = axis;
+    out.line.inliers = static_cast<int>(segment_W.size());
+  } else {
+    out.line = FitLineRansac(segment_W, options.line_inlier, options.ransac_iterations, rng);
+    if (!out.line.ok || out.line.inliers < 3) {
+      out.reason = "RANSAC found no axis line";
+      return out;
+    }
+    axis = out.line.direction;
+  }
+  if (axis.dot(up_W) < 0) axis = -axis;
+  out.line.direction = axis;
+  out.plane = FitPlaneParallelRansac(segment_W, axis, options.plane_inlier, options.ransac_iterations, rng);
+  if (!out.plane.ok || out.plane.inliers < 3) {
+    out.reason = "RANSAC found no plane parallel to the axis";
+    return out;
+  }
+  for (const auto& p : segment_W) centroid += p;
+  centroid /= static_cast<double>(segment_W.size());
+  if (options.init == InitKind::kPca && !axis_W) centroid = out.line.point;
+  Eigen::Vector3d normal = out.plane.normal;
+  if (normal.dot(camera_W - centroid) < 0) normal = -normal;
+  out.plane.normal = normal;
+
+  Eigen::Vector3d origin = centroid;
+  if (options.centre_origin) {
+    // the top: the median of the highest third of the points along the axis
+    std::vector<double> along;
+    along.reserve(segment_W.size());
+    for (const auto& p : segment_W) along.push_back(axis.dot(p - centroid));
+    std::vector<double> sorted = along;
+    const size_t k = sorted.size() - 1 - sorted.size() / 6;
+    std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
+    const double top = sorted[k];
+    // the side: points clearly below the top face; the axis lies a radius behind them
+    std::vector<Eigen::Vector3d> side;
+    for (size_t i = 0; i < segment_W.size(); ++i) {
+      if (along[i] < top - 2e-3) side.push_back(segment_W[i]);
+    }
+    Eigen::Vector3d on_axis = centroid - (2 / M_PI) * part.radius * normal;
+    if (side.size() >= 8) on_axis = FitCylinderAxisPoint(side, axis, part.radius, on_axis);
+    // keep it near the centroid: a bad circle fit must not throw the start far away
+    if ((on_axis - centroid - axis * axis.dot(on_axis - centroid)).norm() > 2 * part.radius) {
+      on_axis = centroid - (2 / M_PI) * part.radius * normal;
+    }
+    origin = on_axis + axis * (top - axis.dot(on_axis - centroid) - 0.5 * part.length);
+  }
+  out.X_WP = PaperFrame(axis, normal, origin);
+  out.ok = true;
+  return out;
+}
+
+}  // namespace traytwin::perception

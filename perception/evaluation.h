@@ -1,0 +1,65 @@
+#pragma once
+/// Scoring a poses.json against the frame's ground truth (gt.json).
+///
+/// Per part: the distance from the grasp point to the true axis (the line through the part's
+/// true axis end points) and the angle between the axes; the BOP benchmark's symmetric pose
+/// errors for a part symmetric about its axis: ADD-S (mean distance from each model point in
+/// the estimated pose to the nearest model point in the true pose) and MSSD (the largest model
+/// point distance, minimised over rotations about the axis). The BOP thresholds are fractions
+/// of the object diameter (the largest distance between two model points, 31.6 mm for the
+/// 10 x 30 mm pin), too coarse for a 17 mm gripper, so the recalls are also given at 1, 2 and
+/// 3 mm. Detection: the detector's boxes against the visible ground-truth boxes at IoU 0.5.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "perception/ground_truth.h"
+#include "perception/poses_io.h"
+#include "perception/tray_prior.h"
+
+namespace traytwin::perception {
+
+struct PartError {
+  std::array<int, 2> hole{};
+  bool present = false;  ///< a part stands in the hole (ground truth)
+  bool posed = false;    ///< perception gave a pose (status ok)
+  std::string status;
+  double grasp_error = 0;  ///< metres, from the grasp point to the true axis
+  double axis_error = 0;   ///< radians
+  double add_s = 0;        ///< metres
+  double mssd = 0;         ///< metres
+};
+
+struct Summary3 {
+  double median = 0, p95 = 0, max = 0;
+};
+
+struct Evaluation {
+  std::vector<PartError> parts;
+  int present = 0;        ///< parts in the tray
+  int posed = 0;          ///< present parts given a pose
+  int found = 0;          ///< present parts perception found (any status)
+  int false_found = 0;    ///< empty holes reported as holding a part
+  double recall = 0;      ///< posed / present
+  double precision = 0;   ///< posed present parts / all holes given a pose
+  int detections = 0, detection_tp = 0;
+  double detection_recall = 0, detection_precision = 0;
+  Summary3 grasp_error, axis_error;  ///< metres, radians
+  double diameter = 0;               ///< of the part model, metres
+  std::vector<double> thresholds;    ///< metres: 1, 2, 3 mm, then the BOP fractions of the diameter
+  std::vector<double> add_s_recall, mssd_recall;  ///< per threshold
+  double bop_mssd_recall = 0;  ///< mean MSSD recall over 0.05..0.5 of the diameter (BOP's AR_MSSD)
+};
+
+/// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's).
+Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model);
+
+nlohmann::json EvaluationToJson(const Evaluation& e);
+
+/// A few lines for a terminal.
+std::string EvaluationSummary(const Evaluation& e);
+
+}  // namespace traytwin::perception

@@ -1,0 +1,104 @@
+#include "perception/options.h"
+
+namespace traytwin::perception {
+
+using yaml::FieldVisitor;
+using yaml::Unit;
+
+void ClassicalDetectorOptions::Fields(FieldVisitor& v) {
+  v.Number("dark_threshold", &dark_threshold, Unit::kNone, {0.01, 0.99},
+           "grey level (0-1) below which a pixel may be a part");
+  v.Integer("open_radius_px", &open_radius_px, {0, 10}, "opening that removes specks");
+  v.Number("min_area_ratio", &min_area_ratio, Unit::kNone, {0, 100},
+           "smallest blob, in expected part areas");
+  v.Number("max_area_ratio", &max_area_ratio, Unit::kNone, {0, 100},
+           "largest blob, in expected part areas");
+}
+
+void OracleDetectorOptions::Fields(FieldVisitor& v) {
+  v.Number("miss_rate", &miss_rate, Unit::kNone, {0, 1}, "probability a part is not detected");
+  v.Number("false_positives", &false_positives, Unit::kNone, {0, 1000},
+           "expected false boxes per frame");
+  v.Number("jitter_px", &jitter_px, Unit::kPixel, {0, 100}, "box edge jitter (standard deviation)");
+  v.Number("scale_error", &scale_error, Unit::kNone, {0, 1}, "relative box size error (std)");
+  v.Flag("masks", &masks, "pass the ground-truth masks on with the boxes");
+}
+
+void DetectorOptions::Fields(FieldVisitor& v) {
+  v.Enum("kind", &kind, {"classical", "oracle"}, "2D detector");
+  v.Section("classical", [this](FieldVisitor& f) { classical.Fields(f); }, "threshold detector");
+  v.Section("oracle", [this](FieldVisitor& f) { oracle.Fields(f); }, "ground truth with errors");
+}
+
+void SegmentationOptions::Fields(FieldVisitor& v) {
+  v.Number("virtual_box_mm", &virtual_box_size, Unit::kMm, {1, 1000},
+           "footprint of each hole's virtual box (paper: 60)");
+  v.Number("virtual_box_margin_mm", &virtual_box_margin, Unit::kMm, {0, 100},
+           "virtual box height above the highest possible part top");
+  v.Flag("use_virtual_boxes", &use_virtual_boxes, "crop with the virtual boxes");
+  v.Flag("use_detected_boxes", &use_detected_boxes, "crop with the detected boxes");
+  v.Enum("crop", &crop, {"boxes", "mask"}, "box union and region growing, or detector masks");
+  v.Number("surface_clearance_mm", &surface_clearance, Unit::kMm, {0, 100},
+           "points this close above the tray top are the tray");
+  v.Number("grow_distance_mm", &grow_distance, Unit::kMm, {0.1, 100}, "region growing distance");
+  v.Integer("grow_radius_px", &grow_radius_px, {1, 10}, "region growing neighbourhood");
+  v.Integer("min_found_points", &min_found_points, {1, 100000}, "fewest points that make a part");
+  v.Integer("min_points", &min_points, {3, 100000}, "fewest points of a part segment to fit");
+}
+
+void CoarsePoseOptions::Fields(FieldVisitor& v) {
+  v.Number("line_inlier_mm", &line_inlier, Unit::kMm, {0.1, 100}, "axis RANSAC inlier distance (paper: 4)");
+  v.Number("plane_inlier_mm", &plane_inlier, Unit::kMm, {0.1, 100}, "plane RANSAC inlier distance (paper: 2)");
+  v.Integer("ransac_iterations", &ransac_iterations, {1, 100000}, "RANSAC samples per fit");
+  v.Enum("init", &init, {"paper", "pca", "multi_start"}, "ICP starting frame");
+  v.Integer("starts", &starts, {1, 360}, "starting frames about the axis for multi_start");
+  v.Flag("centre_origin", &centre_origin, "place the origin on the axis, not at the centroid");
+  v.Flag("tray_normal_start", &tray_normal_start, "also start ICP upright, keep the better fit");
+}
+
+void IcpOptions::Fields(FieldVisitor& v) {
+  v.Enum("variant", &variant, {"point_to_point", "point_to_plane"}, "ICP error");
+  v.Integer("max_iterations", &max_iterations, {1, 1000}, "stop rule 1 (paper: 20)");
+  v.Number("transformation_epsilon", &transformation_epsilon, Unit::kNone, {0, 1},
+           "stop rule 2: rad + m of one step (paper: 1e-6 in mm)");
+  v.Number("mse_change_mm2", &mse_change, Unit::kMm2, {0, 10000}, "stop rule 3 (paper: 0.1)");
+  v.Number("max_correspondence_mm", &max_correspondence, Unit::kMm, {0.01, 100},
+           "stop rule 4: correspondence distance (paper: 2)");
+  v.Integer("model_points", &model_points, {10, 1000000}, "points of the model cloud");
+  v.Flag("hole_prior", &hole_prior, "the part's bottom lies within its hole (point_to_plane)");
+  v.Flag("sensor_weights", &sensor_weights, "weight residuals by the depth noise (point_to_plane)");
+  v.Number("depth_sigma_1m_mm", &depth_sigma_1m, Unit::kMm, {0.001, 100}, "depth noise at 1 m");
+  v.Number("lateral_sigma_px", &lateral_sigma_px, Unit::kPixel, {0.01, 10}, "pixel position noise");
+}
+
+void RefineOptions::Fields(FieldVisitor& v) {
+  v.Flag("silhouette", &silhouette, "refine with the detector's mask outline after ICP");
+  v.Number("outline_sigma_px", &outline_sigma_px, Unit::kPixel, {0.05, 20}, "outline noise");
+  v.Integer("iterations", &iterations, {1, 100}, "Gauss-Newton steps");
+}
+
+void GraspOptions::Fields(FieldVisitor& v) {
+  v.Number("depth_below_top_mm", &depth_below_top, Unit::kMm, {0, 1000},
+           "grasp point on the axis, below the top");
+  v.Number("clearance_mm", &clearance, Unit::kMm, {0, 100}, "room each jaw needs beyond the part");
+}
+
+void AcceptanceOptions::Fields(FieldVisitor& v) {
+  v.Number("max_rmse_mm", &max_rmse, Unit::kMm, {0.01, 100}, "largest RMS error of a trusted fit");
+  v.Number("min_inlier_fraction", &min_inlier_fraction, Unit::kNone, {0, 1},
+           "smallest fraction of segment points matched");
+  v.Number("max_bottom_offset_mm", &max_bottom_offset, Unit::kMm, {0.01, 1000},
+           "largest distance of the fitted bottom outside the hole's floor");
+}
+
+void PerceptionOptions::Fields(FieldVisitor& v) {
+  v.Section("detector", [this](FieldVisitor& f) { detector.Fields(f); }, "2D detection");
+  v.Section("segmentation", [this](FieldVisitor& f) { segmentation.Fields(f); }, "3D crop");
+  v.Section("coarse", [this](FieldVisitor& f) { coarse.Fields(f); }, "axis and plane fit");
+  v.Section("icp", [this](FieldVisitor& f) { icp.Fields(f); }, "model registration");
+  v.Section("refine", [this](FieldVisitor& f) { refine.Fields(f); }, "refinement by the outline");
+  v.Section("grasp", [this](FieldVisitor& f) { grasp.Fields(f); }, "grasp pose");
+  v.Section("acceptance", [this](FieldVisitor& f) { acceptance.Fields(f); }, "trusting a fit");
+}
+
+}  // namespace traytwin::perception

@@ -1,0 +1,161 @@
+#pragma once
+/// Every threshold of the perception pipeline, with its default and meaning. The defaults are
+/// the values of the paper (Wang et al., "Accurate rapid grasping of small industrial parts from
+/// charging tray in clutter scenes") where it gives one. Loaded from the `perception:` section
+/// of a scene file (keys carry their unit) through the same field lists as the scene.
+
+#include "common/yaml_fields.h"
+
+namespace traytwin::perception {
+
+enum class DetectorKind { kClassical, kOracle };
+
+/// Dark parts against a light tray, found by thresholding (OpenCV only, no training).
+struct ClassicalDetectorOptions {
+  /// Grey level (0-1) below which a pixel may belong to a part.
+  double dark_threshold = 0.14;
+  /// Radius of the morphological opening that removes specks, pixels.
+  int open_radius_px = 1;
+  /// Connected components smaller or larger than these multiples of a part's expected image
+  /// area are not parts.
+  double min_area_ratio = 0.2;
+  double max_area_ratio = 4.0;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// Boxes (and masks) from the ground truth, passed through a detector error model.
+struct OracleDetectorOptions {
+  double miss_rate = 0.0;            ///< probability that a part is not detected
+  double false_positives = 0.0;      ///< expected false boxes per frame
+  double jitter_px = 1.0;            ///< standard deviation of each box edge
+  double scale_error = 0.05;         ///< standard deviation of the relative box size error
+  bool masks = true;                 ///< hand the ground-truth masks on with the boxes
+  void Fields(yaml::FieldVisitor& v);
+};
+
+struct DetectorOptions {
+  DetectorKind kind = DetectorKind::kClassical;
+  ClassicalDetectorOptions classical;
+  OracleDetectorOptions oracle;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+enum class CropKind { kBoxes, kMask };
+
+struct SegmentationOptions {
+  /// Footprint of the virtual box around each hole (paper: 6 cm x 6 cm).
+  double virtual_box_size = 0.06;
+  /// The virtual box reaches this far above the highest point a part can have.
+  double virtual_box_margin = 0.003;
+  bool use_virtual_boxes = true;
+  bool use_detected_boxes = true;
+  /// `boxes`: union of virtual and detected boxes, then region growing; `mask`: the detector's
+  /// mask where it gives one (boxes otherwise).
+  CropKind crop = CropKind::kBoxes;
+  /// Points less than this above the tray's top surface are the tray (twice the depth noise
+  /// at 1 m keeps the noisy tray surface out).
+  double surface_clearance = 0.003;
+  /// Region growing joins neighbouring pixels whose points are closer than this.
+  double grow_distance = 0.003;
+  /// Pixel radius of the neighbourhood region growing looks at (bridges missing depth).
+  int grow_radius_px = 2;
+  /// Fewer points than `min_found_points` in a hole are noise, not a part; a part needs
+  /// `min_points` for a fit.
+  int min_found_points = 8;
+  int min_points = 25;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+enum class InitKind { kPaper, kPca, kMultiStart };
+
+struct CoarsePoseOptions {
+  /// RANSAC inlier distances of the axis line (paper: 4 mm) and of the plane parallel to it
+  /// (paper: 2 mm).
+  double line_inlier = 0.004;
+  double plane_inlier = 0.002;
+  int ransac_iterations = 200;
+  /// `paper`: the paper's frame (Z' the plane normal, Y' = Z' x axis, X' = Y' x Z'); `pca`:
+  /// axis from the segment's principal direction; `multi_start`: the paper's frame turned about
+  /// the axis `starts` times, the ICP result with the lowest RMSE kept.
+  InitKind init = InitKind::kPaper;
+  int starts = 6;
+  /// Move the origin from the centroid of the seen surface to where the part's centre must be
+  /// for that surface (a circle of the part's radius about the axis, the top at the highest
+  /// points). The paper's origin at the centroid lies about 0.6 radius in front of the axis and
+  /// half the part's length too high, outside ICP's 2 mm correspondence distance.
+  bool centre_origin = true;
+  /// Also start ICP with the axis along the tray's normal, and keep the better fit.
+  bool tray_normal_start = true;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+enum class IcpKind { kPointToPoint, kPointToPlane };
+
+struct IcpOptions {
+  IcpKind variant = IcpKind::kPointToPlane;
+  /// The paper's four stop rules, read as PCL (which the paper's settings name) applies them
+  /// to clouds in millimetres: 20 iterations; a step smaller than 1e-6 (rotation in radians
+  /// plus translation in millimetres, so 1 nanometre-scale: here 1e-9 m + rad); a change of
+  /// the mean squared correspondence distance under 0.1 mm^2; correspondences within 2 mm.
+  int max_iterations = 20;
+  double transformation_epsilon = 1e-9;
+  double mse_change = 1e-7;
+  double max_correspondence = 0.002;
+  /// Points sampled uniformly over the part's surface for the model cloud (the second paper
+  /// used 38,046).
+  int model_points = 4000;
+  /// The part's bottom rests on its hole's floor, within the play between part and hole: add
+  /// that as a prior to the point-to-plane error (standard deviation: half the play). A few
+  /// dozen noisy depth points leave the axis direction uncertain by several degrees; the prior
+  /// bounds it by the hole.
+  bool hole_prior = true;
+  /// Weight point-to-plane residuals by the depth sensor's noise along each normal (below).
+  bool sensor_weights = true;
+  double depth_sigma_1m = 1.55e-3;  ///< D415 at 1280x720: 0.08 px subpixel, 55 mm baseline
+  /// Across the line of sight a depth point is good to about a pixel: stereo matching blurs
+  /// depth edges over its window, so points at a part's outline may carry the next pixel's depth.
+  double lateral_sigma_px = 1.0;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// After ICP, the pose is refined with the detector's mask outline where it gives one (see
+/// silhouette.h).
+struct RefineOptions {
+  bool silhouette = true;
+  /// How far (pixels, standard deviation) a mask's outline strays from the true one.
+  double outline_sigma_px = 0.5;
+  int iterations = 8;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+struct GraspOptions {
+  /// The grasp point lies on the axis this far below the part's top.
+  double depth_below_top = 0.006;
+  /// Room each jaw needs beyond the part at the grasp.
+  double clearance = 0.001;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+struct AcceptanceOptions {
+  /// A fit is trusted when the RMS distance of its correspondences is below this ...
+  double max_rmse = 0.0025;
+  /// ... and at least this fraction of the segment's points found a model point.
+  double min_inlier_fraction = 0.6;
+  /// A fit whose part's bottom lies farther than this outside its hole's floor (beyond the
+  /// play, above or below the floor) has diverged.
+  double max_bottom_offset = 0.003;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+struct PerceptionOptions {
+  DetectorOptions detector;
+  SegmentationOptions segmentation;
+  CoarsePoseOptions coarse;
+  IcpOptions icp;
+  RefineOptions refine;
+  GraspOptions grasp;
+  AcceptanceOptions acceptance;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+}  // namespace traytwin::perception

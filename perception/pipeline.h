@@ -1,0 +1,102 @@
+#pragma once
+/// The perception pipeline on one RGB-D frame of a tray: 2D detection, 3D crops from virtual
+/// and detected boxes, region growing, the coarse pose from the axis and plane fits, ICP
+/// against the part's model cloud, and the grasp. One result per hole, each with a status and
+/// a reason; a pose is only given when the status is ok, and never holds NaN.
+
+#include <array>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "common/mesh.h"
+#include "perception/detector.h"
+#include "perception/frame.h"
+#include "perception/grasp.h"
+#include "perception/icp.h"
+#include "perception/options.h"
+#include "perception/tray_prior.h"
+
+namespace traytwin::perception {
+
+enum class PartStatus {
+  kOk,
+  kNotFound,      ///< nothing stands in the hole
+  kTooFewPoints,  ///< something stands there, with too few depth points to fit
+  kRansacFailed,
+  kIcpDiverged,
+  kFitTooPoor,
+  kDoesNotFit,    ///< the part's section does not fit the open gripper
+  kOutOfReach,
+};
+
+const char* StatusName(PartStatus status);
+
+struct PartResult {
+  std::array<int, 2> hole{};
+  bool found = false;       ///< a part stands in the hole (whatever the status)
+  bool detected = false;    ///< a 2D detection was associated with the hole
+  PartStatus status = PartStatus::kNotFound;
+  std::string reason;
+  int points = 0;           ///< in the segment
+  // valid when status == kOk
+  Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d axis_W = Eigen::Vector3d::UnitZ();
+  Grasp grasp;
+  double tilt = 0;          ///< radians from the tray normal
+  // of the fit (also set when it was too poor)
+  double rmse = 0;
+  double inlier_fraction = 0;
+  int icp_iterations = 0;
+  std::string icp_stop;
+};
+
+struct FrameResult {
+  std::vector<PartResult> parts;  ///< one per hole, row-major
+  std::vector<Detection> detections;
+  std::vector<int> detection_hole;  ///< hole index of each detection, -1 if none
+  /// Milliseconds: detection, segmentation (points, boxes, crops, region growing), coarse,
+  /// icp, grasp, and total (the whole frame, file loading excluded).
+  std::map<std::string, double> timing_ms;
+};
+
+/// What the caller's robot says about a grasp: empty if it can reach it, else why not.
+using ReachCheck = std::function<std::string(const Eigen::Vector3d& grasp_W, double yaw)>;
+
+struct PartModel {
+  PartShape shape;
+  std::optional<TriangleMesh> mesh;  ///< in the part frame; the model cloud samples it if set
+};
+
+class Pipeline {
+ public:
+  /// Samples the model cloud and builds its search tree once, for every frame.
+  Pipeline(PerceptionOptions options, PartModel part, GripperShape gripper, uint64_t seed = 1);
+
+  FrameResult Run(const Frame& frame, const TrayPrior& tray, const Detector& detector,
+                  const ReachCheck& reach = {}) const;
+
+  const PerceptionOptions& options() const { return options_; }
+  const PartModel& part() const { return part_; }
+  const ModelIndex& model() const { return *model_; }
+
+ private:
+  PerceptionOptions options_;
+  PartModel part_;
+  GripperShape gripper_;
+  uint64_t seed_;
+  std::unique_ptr<ModelIndex> model_;
+};
+
+/// The detector the options name: classical, or the oracle on the frame's ground truth
+/// (`truth` must then be given).
+std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const PartShape& part,
+                                       const TrayPrior& tray, const GroundTruth* truth,
+                                       uint64_t seed);
+
+}  // namespace traytwin::perception

@@ -1,0 +1,111 @@
+#include "perception/poses_io.h"
+
+#include "common/errors.h"
+#include "perception/json_io.h"
+
+namespace traytwin::perception {
+namespace {
+
+constexpr double kDeg = 180.0 / M_PI;
+
+PartStatus StatusFromName(const std::string& name, const std::string& file) {
+  for (PartStatus s : {PartStatus::kOk, PartStatus::kNotFound, PartStatus::kTooFewPoints,
+                       PartStatus::kRansacFailed, PartStatus::kIcpDiverged, PartStatus::kFitTooPoor,
+                       PartStatus::kDoesNotFit, PartStatus::kOutOfReach}) {
+    if (name == StatusName(s)) return s;
+  }
+  throw InputError(file, 0, "parts[].status", "unknown status '" + name + "'");
+}
+
+}  // namespace
+
+void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
+                const std::string& detector, const PartShape& part, const std::string& mesh_path) {
+  nlohmann::json j;
+  j["detector"] = detector;
+  j["model"] = {{"radius", part.radius}, {"length", part.length}, {"mesh", mesh_path}};
+  nlohmann::json parts = nlohmann::json::array();
+  for (const PartResult& r : result.parts) {
+    nlohmann::json p;
+    p["hole"] = {r.hole[0], r.hole[1]};
+    p["found"] = r.found;
+    p["detected"] = r.detected;
+    p["status"] = StatusName(r.status);
+    p["reason"] = r.reason;
+    p["points"] = r.points;
+    const bool posed = r.status == PartStatus::kOk || r.status == PartStatus::kDoesNotFit ||
+                       r.status == PartStatus::kOutOfReach;
+    const bool ok = r.status == PartStatus::kOk;
+    p["grasp_W"] = ok ? VectorToJson(r.grasp.p_W) : nlohmann::json();
+    p["closing_W"] = ok ? VectorToJson(r.grasp.closing_W) : nlohmann::json();
+    p["yaw_rad"] = ok ? nlohmann::json(r.grasp.yaw) : nlohmann::json();
+    // a pose that only failed at the grasp is still a measured pose
+    p["axis_W"] = posed ? VectorToJson(r.axis_W) : nlohmann::json();
+    p["X_WP"] = posed ? PoseToJson(r.X_WP) : nlohmann::json();
+    p["tilt_deg"] = posed ? nlohmann::json(r.tilt * kDeg) : nlohmann::json();
+    p["grasp_width_mm"] = posed ? nlohmann::json(r.grasp.width * 1e3) : nlohmann::json();
+    const bool fitted = posed || r.status == PartStatus::kFitTooPoor || r.status == PartStatus::kIcpDiverged;
+    p["rmse_mm"] = fitted && std::isfinite(r.rmse) ? nlohmann::json(r.rmse * 1e3) : nlohmann::json();
+    p["inlier_fraction"] = fitted ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
+    p["icp_iterations"] = r.icp_iterations;
+    p["icp_stop"] = r.icp_stop;
+    parts.push_back(p);
+  }
+  j["parts"] = parts;
+  nlohmann::json detections = nlohmann::json::array();
+  for (size_t i = 0; i < result.detections.size(); ++i) {
+    const Detection& d = result.detections[i];
+    const int h = result.detection_hole[i];
+    detections.push_back({{"box", {d.box.x, d.box.y, d.box.x + d.box.width - 1, d.box.y + d.box.height - 1}},
+                          {"score", d.score},
+                          {"hole", h >= 0 ? nlohmann::json({tray.holes[h].hole[0], tray.holes[h].hole[1]})
+                                          : nlohmann::json()}});
+  }
+  j["detections"] = detections;
+  j["timing_ms"] = result.timing_ms;
+  j["units"] = "metres and radians unless the key says otherwise";
+  WriteJsonFile(path, j);
+}
+
+PosesFile ReadPoses(const std::string& path) {
+  const nlohmann::json j = ReadJsonFile(path);
+  PosesFile f;
+  try {
+    f.detector = j.at("detector").get<std::string>();
+    f.part.radius = GetNumber(j.at("model"), "radius", path);
+    f.part.length = GetNumber(j.at("model"), "length", path);
+    f.mesh_path = j.at("model").value("mesh", "");
+    for (const auto& p : j.at("parts")) {
+      PartResult r;
+      r.hole = {p.at("hole")[0].get<int>(), p.at("hole")[1].get<int>()};
+      r.found = p.at("found").get<bool>();
+      r.detected = p.value("detected", false);
+      r.status = StatusFromName(p.at("status").get<std::string>(), path);
+      r.reason = p.value("reason", "");
+      r.points = p.value("points", 0);
+      if (!p.at("X_WP").is_null()) {
+        r.X_WP = GetPose(p, "X_WP", path);
+        r.axis_W = GetVector(p, "axis_W", path);
+      }
+      if (!p.at("grasp_W").is_null()) {
+        r.grasp.p_W = GetVector(p, "grasp_W", path);
+        r.grasp.yaw = GetNumber(p, "yaw_rad", path);
+      }
+      if (p.contains("rmse_mm") && !p["rmse_mm"].is_null()) r.rmse = p["rmse_mm"].get<double>() * 1e-3;
+      f.parts.push_back(r);
+    }
+    for (const auto& d : j.at("detections")) {
+      Detection det;
+      const auto& b = d.at("box");
+      det.box = cv::Rect(cv::Point(b[0].get<int>(), b[1].get<int>()), cv::Point(b[2].get<int>() + 1, b[3].get<int>() + 1));
+      det.score = d.value("score", 0.0);
+      f.detections.push_back(det);
+    }
+    if (j.contains("timing_ms")) f.timing_ms = j["timing_ms"].get<std::map<std::string, double>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, 0, "", std::string("malformed poses file: ") + e.what());
+  }
+  return f;
+}
+
+}  // namespace traytwin::perception

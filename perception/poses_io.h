@@ -1,0 +1,34 @@
+#pragma once
+/// poses.json: what perception concluded about every hole of a frame.
+///
+/// {"detector": "...", "model": {"radius", "length", "mesh"},
+///  "parts": [{"hole": [r, c], "found", "detected", "status", "reason", "points",
+///             "grasp_W", "closing_W", "axis_W", "X_WP", "tilt_deg", "yaw_rad",
+///             "grasp_width_mm", "rmse_mm", "inlier_fraction", "icp_iterations", "icp_stop"}],
+///  "detections": [{"box": [x0, y0, x1, y1], "score", "hole": [r, c] or null}],
+///  "timing_ms": {"total", "detection", "segmentation", "coarse", "icp", "grasp"}}
+/// Pose keys are null unless status is "ok"; no value is ever NaN.
+
+#include <string>
+
+#include "perception/pipeline.h"
+
+namespace traytwin::perception {
+
+void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
+                const std::string& detector, const PartShape& part, const std::string& mesh_path);
+
+/// What evaluation needs back from a poses.json.
+struct PosesFile {
+  std::string detector;
+  PartShape part;
+  std::string mesh_path;  ///< empty for a cylinder
+  std::vector<PartResult> parts;
+  std::vector<Detection> detections;  ///< boxes and scores only
+  std::map<std::string, double> timing_ms;
+};
+
+/// Throws InputError naming the file and key for anything missing or malformed.
+PosesFile ReadPoses(const std::string& path);
+
+}  // namespace traytwin::perception

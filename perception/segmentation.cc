@@ -1,0 +1,223 @@
+#include "perception/segmentation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace traytwin::perception {
+namespace {
+
+// Height above the tray top that no part can exceed.
+double TopLimit(const TrayPrior& tray, const PartShape& part, double max_lean) {
+  return std::max(0.0, part.length - tray.hole_depth) + 2 * part.radius * std::sin(max_lean);
+}
+
+// Image rectangle of the tray-frame box [lo, hi].
+cv::Rect Footprint(const Frame& frame, const Eigen::Isometry3d& X_CT, const Eigen::Vector3d& lo,
+                   const Eigen::Vector3d& hi) {
+  const CameraIntrinsics& k = frame.camera.intrinsics;
+  double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d p_T(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+    const Eigen::Vector3d p_C = X_CT * p_T;
+    if (p_C.z() <= 1e-6) return {};
+    const Eigen::Vector2d px = k.Project(p_C);
+    u0 = std::min(u0, px.x());
+    v0 = std::min(v0, px.y());
+    u1 = std::max(u1, px.x());
+    v1 = std::max(v1, px.y());
+  }
+  const cv::Rect image(0, 0, k.width, k.height);
+  return cv::Rect(cv::Point(std::floor(u0), std::floor(v0)), cv::Point(std::ceil(u1) + 1, std::ceil(v1) + 1)) & image;
+}
+
+struct VirtualBox {
+  Eigen::Vector3d lo, hi;  // in T
+  cv::Rect footprint;
+};
+
+VirtualBox VirtualBoxOf(const Frame& frame, const TrayPrior& tray, int h, const PartShape& part,
+                        const SegmentationOptions& options, double max_lean) {
+  const Eigen::Vector3d c = tray.X_WT.inverse() * tray.holes[h].p_W;
+  const double half = 0.5 * options.virtual_box_size;
+  VirtualBox box;
+  box.lo = Eigen::Vector3d(c.x() - half, c.y() - half, -tray.hole_depth);
+  box.hi = Eigen::Vector3d(c.x() + half, c.y() + half, TopLimit(tray, part, max_lean) + options.virtual_box_margin);
+  box.footprint = Footprint(frame, frame.camera.X_WC.inverse() * tray.X_WT, box.lo, box.hi);
+  return box;
+}
+
+bool Inside(const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+}
+
+}  // namespace
+
+TrayPointImage::TrayPointImage(const Frame& frame, const Eigen::Isometry3d& X_WT, cv::Rect roi)
+    : roi_(roi & cv::Rect(0, 0, frame.depth.cols, frame.depth.rows)) {
+  points_.create(roi_.height, roi_.width, CV_32FC3);
+  valid_.create(roi_.height, roi_.width, CV_8UC1);
+  const Eigen::Isometry3d X_TC = X_WT.inverse() * frame.camera.X_WC;
+  const CameraIntrinsics& k = frame.camera.intrinsics;
+  for (int r = 0; r < roi_.height; ++r) {
+    const uint16_t* d = frame.depth.ptr<uint16_t>(roi_.y + r);
+    cv::Vec3f* p = points_.ptr<cv::Vec3f>(r);
+    uint8_t* ok = valid_.ptr<uint8_t>(r);
+    for (int c = 0; c < roi_.width; ++c) {
+      const int u = roi_.x + c;
+      ok[c] = d[u] != 0;
+      if (!ok[c]) continue;
+      const Eigen::Vector3d q = X_TC * k.BackProject(u, roi_.y + r, d[u] * frame.camera.depth_scale);
+      p[c] = cv::Vec3f(q.x(), q.y(), q.z());
+    }
+  }
+}
+
+bool TrayPointImage::Valid(int u, int v) const {
+  if (!roi_.contains({u, v})) return false;
+  return valid_.at<uint8_t>(v - roi_.y, u - roi_.x) != 0;
+}
+
+Eigen::Vector3d TrayPointImage::At(int u, int v) const {
+  const cv::Vec3f& p = points_.at<cv::Vec3f>(v - roi_.y, u - roi_.x);
+  return {p[0], p[1], p[2]};
+}
+
+cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const PartShape& part,
+                               const SegmentationOptions& options, double max_lean) {
+  cv::Rect all;
+  for (size_t h = 0; h < tray.holes.size(); ++h) {
+    const cv::Rect f = VirtualBoxOf(frame, tray, static_cast<int>(h), part, options, max_lean).footprint;
+    all = all.area() ? (all | f) : f;
+  }
+  return all;
+}
+
+std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
+                                     const TrayPointImage& points, const TrayPrior& tray,
+                                     const SegmentationOptions& options) {
+  const Eigen::Isometry3d X_TW = tray.X_WT.inverse();
+  std::vector<int> hole(detections.size(), -1);
+  for (size_t i = 0; i < detections.size(); ++i) {
+    const Detection& d = detections[i];
+    // the detection's highest points (a part stands out of the tray) locate it
+    std::vector<Eigen::Vector3d> pts;
+    for (int v = d.box.y; v < d.box.y + d.box.height; ++v) {
+      for (int u = d.box.x; u < d.box.x + d.box.width; ++u) {
+        if (!points.Valid(u, v)) continue;
+        if (!d.mask.empty() && !d.mask.at<uint8_t>(v - d.box.y, u - d.box.x)) continue;
+        const Eigen::Vector3d p = points.At(u, v);
+        if (p.z() > options.surface_clearance) pts.push_back(p);
+      }
+    }
+    if (pts.empty()) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : pts) mean += p;
+    mean /= static_cast<double>(pts.size());
+    double best = 0.5 * tray.pitch;
+    for (size_t h = 0; h < tray.holes.size(); ++h) {
+      const Eigen::Vector3d c = X_TW * tray.holes[h].p_W;
+      const double dist = std::hypot(mean.x() - c.x(), mean.y() - c.y());
+      if (dist < best) {
+        best = dist;
+        hole[i] = static_cast<int>(h);
+      }
+    }
+  }
+  return hole;
+}
+
+HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartShape& part,
+                        double max_lean, const TrayPointImage& points,
+                        const std::vector<Detection>& detections,
+                        const std::vector<int>& detection_hole, const SegmentationOptions& options) {
+  HoleSegment seg;
+  seg.hole = tray.holes[h].hole;
+  const Eigen::Vector3d centre = tray.X_WT.inverse() * tray.holes[h].p_W;
+  const VirtualBox vbox = VirtualBoxOf(frame, tray, h, part, options, max_lean);
+  const double top = TopLimit(tray, part, max_lean) + options.virtual_box_margin;
+
+  // the crop: pixels (and whether each is in) of the virtual box and the detected boxes
+  std::vector<int> mine;
+  for (size_t i = 0; i < detections.size(); ++i) {
+    if (detection_hole[i] == h) mine.push_back(static_cast<int>(i));
+  }
+  seg.detections = mine;
+  const bool by_mask = options.crop == CropKind::kMask && !mine.empty() &&
+                       std::all_of(mine.begin(), mine.end(), [&](int i) { return !detections[i].mask.empty(); });
+  cv::Rect area;
+  if (by_mask || !options.use_virtual_boxes) {
+    for (int i : mine) area = area.area() ? (area | detections[i].box) : detections[i].box;
+  } else {
+    area = vbox.footprint;
+    if (options.use_detected_boxes) {
+      for (int i : mine) area |= detections[i].box;
+    }
+  }
+  area &= points.roi();
+  if (area.area() == 0) return seg;
+  cv::Mat in(area.size(), CV_8UC1, cv::Scalar(0));
+  for (int v = area.y; v < area.y + area.height; ++v) {
+    for (int u = area.x; u < area.x + area.width; ++u) {
+      if (!points.Valid(u, v)) continue;
+      const Eigen::Vector3d p = points.At(u, v);
+      if (p.z() < options.surface_clearance || p.z() > top) continue;  // the tray, or too high
+      bool keep = false;
+      if (by_mask) {
+        for (int i : mine) {
+          const Detection& d = detections[i];
+          keep = keep || (d.box.contains({u, v}) && d.mask.at<uint8_t>(v - d.box.y, u - d.box.x));
+        }
+      } else {
+        keep = options.use_virtual_boxes && Inside(p, vbox.lo, vbox.hi);
+        if (options.use_detected_boxes) {
+          for (int i : mine) keep = keep || detections[i].box.contains({u, v});
+        }
+      }
+      in.at<uint8_t>(v - area.y, u - area.x) = keep;
+    }
+  }
+
+  // region growing from the point nearest the hole's axis
+  int seed_u = -1, seed_v = -1;
+  double best = std::numeric_limits<double>::infinity();
+  for (int v = area.y; v < area.y + area.height; ++v) {
+    for (int u = area.x; u < area.x + area.width; ++u) {
+      if (!in.at<uint8_t>(v - area.y, u - area.x)) continue;
+      const Eigen::Vector3d p = points.At(u, v);
+      const double dist = std::hypot(p.x() - centre.x(), p.y() - centre.y());
+      if (dist < best) {
+        best = dist;
+        seed_u = u;
+        seed_v = v;
+      }
+    }
+  }
+  if (seed_u < 0) return seg;
+  seg.seed_offset = best;
+  const int radius = options.grow_radius_px;
+  const double grow2 = options.grow_distance * options.grow_distance;
+  std::vector<cv::Point> stack = {{seed_u, seed_v}};
+  in.at<uint8_t>(seed_v - area.y, seed_u - area.x) = 2;  // 2: in the segment
+  const Eigen::Isometry3d& X_WT = tray.X_WT;
+  while (!stack.empty()) {
+    const cv::Point q = stack.back();
+    stack.pop_back();
+    const Eigen::Vector3d pq = points.At(q.x, q.y);
+    seg.points_W.push_back(X_WT * pq);
+    for (int dv = -radius; dv <= radius; ++dv) {
+      for (int du = -radius; du <= radius; ++du) {
+        const int u = q.x + du, v = q.y + dv;
+        if (!area.contains({u, v})) continue;
+        uint8_t& flag = in.at<uint8_t>(v - area.y, u - area.x);
+        if (flag != 1) continue;
+        if ((points.At(u, v) - pq).squaredNorm() > grow2) continue;
+        flag = 2;
+        stack.push_back({u, v});
+      }
+    }
+  }
+  return seg;
+}
+
+}  // namespace traytwin::perception

@@ -1,0 +1,205 @@
+#include "perception/silhouette.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <opencv2/imgproc.hpp>
+
+namespace traytwin::perception {
+namespace {
+
+constexpr int kRimPoints = 24;
+
+// Pose perturbed by (rotation w about the top centre, translation t), world frame.
+Eigen::Isometry3d Perturb(const Eigen::Isometry3d& X, const Eigen::Matrix<double, 6, 1>& d,
+                          const Eigen::Vector3d& pivot) {
+  Eigen::Isometry3d out = X;
+  const double angle = d.head<3>().norm();
+  const Eigen::Matrix3d R =
+      angle > 0 ? Eigen::AngleAxisd(angle, d.head<3>() / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  out.linear() = R * X.linear();
+  out.translation() = R * (X.translation() - pivot) + pivot + d.tail<3>();
+  return out;
+}
+
+struct DepthPair {
+  Eigen::Vector3d s_W;
+  int m;
+  double sqrt_w;
+};
+
+}  // namespace
+
+SilhouetteObservation ObserveSilhouette(const cv::Mat& mask, const cv::Rect& box) {
+  SilhouetteObservation obs;
+  if (mask.empty() || cv::countNonZero(mask) < 8) return obs;
+  const int pad = 6;
+  obs.roi = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad);
+  cv::Mat m(obs.roi.size(), CV_8UC1, cv::Scalar(0));
+  mask.copyTo(m(cv::Rect(pad, pad, box.width, box.height)));
+  m = m != 0;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(m.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return obs;
+  const auto& largest = *std::max_element(contours.begin(), contours.end(),
+                                          [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  for (const cv::Point& p : largest) obs.contour.emplace_back(p.x + obs.roi.x, p.y + obs.roi.y);
+  obs.ok = obs.contour.size() >= 8;
+  return obs;
+}
+
+namespace {
+
+// The outline: the convex hull of the top rim and of the part's side down to where the tray
+// hides it. Above the tray surface the whole side shows; below it, a point shows when the line
+// of sight to it passes through the hole's opening (the play between part and hole lets the
+// camera see a few millimetres down the near side).
+void PredictOutline(const Eigen::Isometry3d& X_WP, const PartShape& part, const CameraInfo& camera,
+                    const Eigen::Isometry3d& X_WT, const Eigen::Vector3d& hole_W, double hole_radius,
+                    std::vector<cv::Point2f>* hull) {
+  const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
+  const Eigen::Isometry3d X_TW = X_WT.inverse();
+  const Eigen::Vector3d camera_T = X_TW * camera.X_WC.translation();
+  const Eigen::Vector3d hole_T = X_TW * hole_W;
+  const Eigen::Isometry3d X_TP = X_TW * X_WP;
+  std::vector<cv::Point2f> pts;
+  pts.reserve(4 * kRimPoints);
+  auto add = [&](const Eigen::Vector3d& p_T) {
+    const Eigen::Vector3d p_C = X_CW * (X_WT * p_T);
+    if (p_C.z() <= 1e-6) return;
+    const Eigen::Vector2d px = camera.intrinsics.Project(p_C);
+    pts.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
+  };
+  const double half = 0.5 * part.length;
+  for (int i = 0; i < kRimPoints; ++i) {
+    const double t = 2 * M_PI * i / kRimPoints;
+    const Eigen::Vector2d rim(part.radius * std::cos(t), part.radius * std::sin(t));
+    add(X_TP * Eigen::Vector3d(rim.x(), rim.y(), half));
+    // down this side line from the top: the lowest point still seen
+    Eigen::Vector3d lowest = X_TP * Eigen::Vector3d(rim.x(), rim.y(), half);
+    for (double z = half - 1e-3; z > -half; z -= 1e-3) {
+      const Eigen::Vector3d p = X_TP * Eigen::Vector3d(rim.x(), rim.y(), z);
+      if (p.z() < 0) {
+        const double s = camera_T.z() / (camera_T.z() - p.z());  // the sight line at z = 0
+        const Eigen::Vector3d at = camera_T + s * (p - camera_T);
+        if (std::hypot(at.x() - hole_T.x(), at.y() - hole_T.y()) > hole_radius) break;
+      }
+      lowest = p;
+    }
+    add(lowest);
+  }
+  hull->clear();
+  if (pts.size() >= 3) cv::convexHull(pts, *hull);
+}
+
+double SegmentDistance(const cv::Point2f& p, const cv::Point2f& a, const cv::Point2f& b) {
+  const cv::Point2f ab = b - a;
+  const float len2 = ab.dot(ab);
+  const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+  return cv::norm(p - (a + t * ab));
+}
+
+}  // namespace
+
+std::vector<cv::Point2f> PredictSilhouette(const Eigen::Isometry3d& X_WP, const PartShape& part,
+                                           const CameraInfo& camera, const Eigen::Isometry3d& X_WT,
+                                           const Eigen::Vector3d& hole_W, double hole_radius) {
+  std::vector<cv::Point2f> hull;
+  PredictOutline(X_WP, part, camera, X_WT, hole_W, hole_radius, &hull);
+  return hull;
+}
+
+SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
+                                          const SilhouetteInputs& in, int iterations) {
+  SilhouetteRefinement out;
+  out.X_WP = X_WP_start;
+  const double inv_sigma = 1.0 / in.outline_sigma_px;
+  const double max2 = in.max_correspondence * in.max_correspondence;
+
+  std::vector<DepthPair> pairs;
+  auto residuals = [&](const Eigen::Isometry3d& X, std::vector<double>* r) {
+    r->clear();
+    std::vector<cv::Point2f> hull;
+    PredictOutline(X, in.part, in.camera, in.X_WT, in.hole_W, in.hole_radius, &hull);
+    if (hull.size() < 3) return;
+    // observed outline pixels onto the predicted outline: the centre of a boundary pixel lies
+    // half a pixel inside the true outline; pixels far off it (a neighbour's shadow, a cut by
+    // the box) count no more than three standard deviations
+    for (const cv::Point2f& o : in.observed.contour) {
+      double best = INFINITY;
+      for (size_t i = 0; i < hull.size(); ++i) best = std::min(best, SegmentDistance(o, hull[i], hull[(i + 1) % hull.size()]));
+      const double inside = cv::pointPolygonTest(hull, o, false) >= 0 ? best : -best;
+      r->push_back(std::clamp(inv_sigma * (inside - 0.5), -3.0, 3.0));
+    }
+    // depth points on the model, weighted by their noise along the normal
+    const Eigen::Isometry3d X_PW = X.inverse();
+    for (const DepthPair& d : pairs) {
+      const Eigen::Vector3d q = X_PW * d.s_W;
+      r->push_back(d.sqrt_w * (q - in.model.model.points[d.m]).dot(in.model.model.normals[d.m]));
+    }
+    // the bottom over the hole
+    if (in.anchor) {
+      const Eigen::Vector3d a = in.anchor->Residuals(X);
+      r->insert(r->end(), {a.x(), a.y(), a.z()});
+    }
+  };
+
+  std::vector<double> r0, r1;
+  for (int it = 0; it < iterations; ++it) {
+    // depth correspondences at the current pose, fixed for this step
+    pairs.clear();
+    const Eigen::Isometry3d X_PW = out.X_WP.inverse();
+    for (const auto& s : in.points_W) {
+      double d2 = 0;
+      const int m = in.model.tree.Nearest(X_PW * s, &d2, max2);
+      if (m < 0) continue;
+      // the sensor weight of a point, as ICP uses it
+      const Eigen::Vector3d ray = s - in.sensor.camera_W;
+      const double z = ray.norm();
+      const double depth = in.sensor.depth_sigma_1m * z * z, lateral = in.sensor.lateral_sigma_px * z / in.sensor.fx;
+      const double c = (out.X_WP.linear() * in.model.model.normals[m]).dot(ray) / z;
+      pairs.push_back({s, m, 1.0 / std::sqrt(lateral * lateral + (depth * depth - lateral * lateral) * c * c)});
+    }
+    residuals(out.X_WP, &r0);
+    if (r0.empty()) break;
+    const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
+    Eigen::MatrixXd J(r0.size(), 6);
+    bool consistent = true;
+    for (int k = 0; k < 6; ++k) {
+      Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+      d[k] = k < 3 ? 1e-4 : 1e-5;  // radians, metres
+      residuals(Perturb(out.X_WP, d, pivot), &r1);
+      if (r1.size() != r0.size()) {
+        consistent = false;
+        break;
+      }
+      for (size_t i = 0; i < r0.size(); ++i) J(i, k) = (r1[i] - r0[i]) / d[k];
+    }
+    if (!consistent) break;
+    const Eigen::Map<const Eigen::VectorXd> r(r0.data(), r0.size());
+    Eigen::Matrix<double, 6, 6> A = J.transpose() * J;
+    // rotation about the part's own axis is not observable: damp it, and every step a little
+    A.diagonal().array() += 1e-6 * A.trace() / 6;
+    const Eigen::Matrix<double, 6, 1> step = A.ldlt().solve(-J.transpose() * r);
+    if (!step.allFinite()) break;
+    const Eigen::Isometry3d next = Perturb(out.X_WP, step, pivot);
+    residuals(next, &r1);
+    const double before = r.squaredNorm();
+    double after = 0;
+    for (double x : r1) after += x * x;
+    if (r1.empty() || after > before) break;
+    out.X_WP = next;
+    out.iterations = it + 1;
+    if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-6) break;
+  }
+  // report the outline agreement alone
+  const std::vector<cv::Point2f> hull =
+      PredictSilhouette(out.X_WP, in.part, in.camera, in.X_WT, in.hole_W, in.hole_radius);
+  double sum = 0;
+  for (const cv::Point2f& o : in.observed.contour) sum += std::pow(cv::pointPolygonTest(hull, o, true), 2);
+  out.outline_rms_px = in.observed.contour.empty() ? 0 : std::sqrt(sum / in.observed.contour.size());
+  return out;
+}
+
+}  // namespace traytwin::perception
