@@ -74,6 +74,14 @@ CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
     }
     Eigen::Vector3d on_axis = centroid - (2 / M_PI) * part.radius * normal;
     if (side.size() >= 8) on_axis = FitCylinderAxisPoint(side, axis, part.radius, on_axis);
+    if (options.fit_cylinder && !axis_W && side.size() >= 12) {
+      // the side's curvature gives the axis better than the line does
+      const CylinderAxis fit = FitCylinderAxis(side, part.radius, axis, on_axis);
+      if (fit.ok && std::fabs(fit.direction.dot(axis)) > std::cos(20 * M_PI / 180)) {
+        axis = fit.direction.dot(up_W) < 0 ? -fit.direction : fit.direction;
+        on_axis = fit.point;
+      }
+    }
     // keep it near the centroid: a bad circle fit must not throw the start far away
     if ((on_axis - centroid - axis * axis.dot(on_axis - centroid)).norm() > 2 * part.radius) {
       on_axis = centroid - (2 / M_PI) * part.radius * normal;

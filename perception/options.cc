@@ -53,6 +53,7 @@ void CoarsePoseOptions::Fields(FieldVisitor& v) {
   v.Enum("init", &init, {"paper", "pca", "multi_start"}, "ICP starting frame");
   v.Integer("starts", &starts, {1, 360}, "starting frames about the axis for multi_start");
   v.Flag("centre_origin", &centre_origin, "place the origin on the axis, not at the centroid");
+  v.Flag("fit_cylinder", &fit_cylinder, "refine the axis with a cylinder fit to the side");
   v.Flag("tray_normal_start", &tray_normal_start, "also start ICP upright, keep the better fit");
 }
 

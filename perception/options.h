@@ -84,6 +84,9 @@ struct CoarsePoseOptions {
   /// points). The paper's origin at the centroid lies about 0.6 radius in front of the axis and
   /// half the part's length too high, outside ICP's 2 mm correspondence distance.
   bool centre_origin = true;
+  /// With centre_origin: also refine the line's direction by a cylinder of the part's radius
+  /// fitted to the side points.
+  bool fit_cylinder = true;
   /// Also start ICP with the axis along the tray's normal, and keep the better fit.
   bool tray_normal_start = true;
   void Fields(yaml::FieldVisitor& v);

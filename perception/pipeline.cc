@@ -95,7 +95,8 @@ FrameResult Pipeline::Run(const Frame& frame, const TrayPrior& tray, const Detec
   cv::Rect roi = VirtualBoxesFootprint(frame, tray, part, so, max_lean);
   for (const Detection& d : out.detections) roi = roi.area() ? (roi | d.box) : d.box;
   const TrayPointImage points(frame, tray.X_WT, roi);
-  out.detection_hole = AssociateDetections(out.detections, points, tray, so);
+  out.detection_hole = AssociateDetections(out.detections, points, frame, tray,
+                                           std::max(0.0, part.length - tray.hole_depth), so);
   std::vector<HoleSegment> segments;
   segments.reserve(tray.holes.size());
   for (size_t h = 0; h < tray.holes.size(); ++h) {
@@ -121,6 +122,14 @@ FrameResult Pipeline::Run(const Frame& frame, const TrayPrior& tray, const Detec
     out.parts.push_back(r);
     PartResult& res = out.parts.back();
     if (seg.seed_offset < 0 || seg.seed_offset > reach_out || res.points < so.min_found_points) {
+      if (res.detected) {
+        // the image shows a part where the depth has (almost) nothing: missing depth
+        res.found = true;
+        res.status = PartStatus::kTooFewPoints;
+        res.reason = Format("detected in the image, but only %.0f depth points stand above the tray there (a fit needs %.0f)",
+                            seg.seed_offset < 0 || seg.seed_offset > reach_out ? 0 : res.points, so.min_points);
+        continue;
+      }
       res.status = PartStatus::kNotFound;
       res.reason = "nothing stands above the tray within " + Format("%.1f mm of the hole's centre", reach_out * 1e3);
       continue;

@@ -67,6 +67,18 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
   WriteJsonFile(path, j);
 }
 
+PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartShape& part,
+                  const std::string& mesh_path) {
+  PosesFile f;
+  f.detector = detector;
+  f.part = part;
+  f.mesh_path = mesh_path;
+  f.parts = result.parts;
+  for (const Detection& d : result.detections) f.detections.push_back({d.box, d.score, {}});
+  f.timing_ms = result.timing_ms;
+  return f;
+}
+
 PosesFile ReadPoses(const std::string& path) {
   const nlohmann::json j = ReadJsonFile(path);
   PosesFile f;

@@ -31,4 +31,8 @@ struct PosesFile {
 /// Throws InputError naming the file and key for anything missing or malformed.
 PosesFile ReadPoses(const std::string& path);
 
+/// The same content as writing `result` and reading it back, without the file.
+PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartShape& part,
+                  const std::string& mesh_path = "");
+
 }  // namespace traytwin::perception

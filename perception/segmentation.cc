@@ -94,7 +94,8 @@ cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const 
 }
 
 std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
-                                     const TrayPointImage& points, const TrayPrior& tray,
+                                     const TrayPointImage& points, const Frame& frame,
+                                     const TrayPrior& tray, double lift,
                                      const SegmentationOptions& options) {
   const Eigen::Isometry3d X_TW = tray.X_WT.inverse();
   std::vector<int> hole(detections.size(), -1);
@@ -110,7 +111,26 @@ std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
         if (p.z() > options.surface_clearance) pts.push_back(p);
       }
     }
-    if (pts.empty()) continue;
+    if (pts.empty()) {
+      // no depth: the hole whose centre, lifted to the part's mid height, projects nearest
+      const CameraIntrinsics& k = frame.camera.intrinsics;
+      const Eigen::Isometry3d X_CW = frame.camera.X_WC.inverse();
+      const Eigen::Vector3d up = tray.X_WT.linear().col(2);
+      const cv::Point2d centre(d.box.x + 0.5 * d.box.width, d.box.y + 0.5 * d.box.height);
+      double best_px = INFINITY;
+      for (size_t h = 0; h < tray.holes.size(); ++h) {
+        const Eigen::Vector3d p_C = X_CW * (tray.holes[h].p_W + 0.5 * lift * up);
+        if (p_C.z() <= 0) continue;
+        const Eigen::Vector2d px = k.Project(p_C);
+        // within half a pitch, in pixels at that depth
+        const double dist = std::hypot(px.x() - centre.x, px.y() - centre.y);
+        if (dist < best_px && dist < 0.5 * tray.pitch * k.fx / p_C.z()) {
+          best_px = dist;
+          hole[i] = static_cast<int>(h);
+        }
+      }
+      continue;
+    }
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const auto& p : pts) mean += p;
     mean /= static_cast<double>(pts.size());

@@ -46,9 +46,12 @@ struct HoleSegment {
   double seed_offset = -1;
 };
 
-/// The hole each detection belongs to (index into tray.holes), or -1.
+/// The hole each detection belongs to (index into tray.holes), or -1: the hole nearest the
+/// mean of its points above the tray, or, where it has no depth, the hole whose centre lifted by
+/// `lift / 2` (a part's height above the tray) projects nearest the box's centre.
 std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
-                                     const TrayPointImage& points, const TrayPrior& tray,
+                                     const TrayPointImage& points, const Frame& frame,
+                                     const TrayPrior& tray, double lift,
                                      const SegmentationOptions& options);
 
 /// Image rectangle covering every hole's virtual box (the pixels worth back-projecting).

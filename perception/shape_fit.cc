@@ -53,15 +53,28 @@ LineFit FitLineRansac(const std::vector<Eigen::Vector3d>& points, double inlier,
     }
   }
   if (best < 2) return fit;
+  // refine: the principal direction of the inliers, and the inliers of that line, a few times
+  Eigen::Vector3d p0 = best_p, d0 = best_d;
   std::vector<Eigen::Vector3d> in;
-  for (const auto& p : points) {
-    const Eigen::Vector3d r = p - best_p;
-    if ((r - r.dot(best_d) * best_d).squaredNorm() < inlier2) in.push_back(p);
+  for (int round = 0; round < 5; ++round) {
+    in.clear();
+    for (const auto& p : points) {
+      const Eigen::Vector3d r = p - p0;
+      if ((r - r.dot(d0) * d0).squaredNorm() < inlier2) in.push_back(p);
+    }
+    if (in.size() < 2) break;
+    Eigen::Vector3d c, d;
+    PrincipalAxis(in, &c, &d);
+    if (d.dot(d0) < 0) d = -d;
+    const bool settled = (c - p0).norm() < 1e-7 && (d - d0).norm() < 1e-7;
+    p0 = c;
+    d0 = d;
+    if (settled) break;
   }
-  PrincipalAxis(in, &fit.point, &fit.direction);
-  if (fit.direction.dot(best_d) < 0) fit.direction = -fit.direction;
+  fit.point = p0;
+  fit.direction = d0;
   fit.inliers = static_cast<int>(in.size());
-  fit.ok = true;
+  fit.ok = in.size() >= 2;
   return fit;
 }
 
@@ -109,6 +122,54 @@ PlaneFit FitPlaneParallelRansac(const std::vector<Eigen::Vector3d>& points,
   fit.inliers = static_cast<int>(in.size());
   fit.ok = true;
   return fit;
+}
+
+CylinderAxis FitCylinderAxis(const std::vector<Eigen::Vector3d>& points, double radius,
+                             const Eigen::Vector3d& direction_guess, const Eigen::Vector3d& point_guess) {
+  CylinderAxis out;
+  if (points.size() < 5) return out;
+  Eigen::Vector3d d = direction_guess.normalized(), p = point_guess;
+  auto residuals = [&](const Eigen::Vector3d& dir, const Eigen::Vector3d& at, Eigen::VectorXd* r) {
+    r->resize(points.size());
+    for (size_t i = 0; i < points.size(); ++i) (*r)[i] = (points[i] - at).cross(dir).norm() - radius;
+  };
+  Eigen::VectorXd r0, r1;
+  for (int it = 0; it < 20; ++it) {
+    Eigen::Vector3d u, v;
+    Complete(d, &u, &v);
+    // parameters: tilt of the direction toward u and v, shift of the point along u and v
+    auto apply = [&](const Eigen::Vector4d& x, Eigen::Vector3d* dir, Eigen::Vector3d* at) {
+      *dir = (d + x[0] * u + x[1] * v).normalized();
+      *at = p + x[2] * u + x[3] * v;
+    };
+    residuals(d, p, &r0);
+    Eigen::MatrixXd J(points.size(), 4);
+    for (int k = 0; k < 4; ++k) {
+      Eigen::Vector4d x = Eigen::Vector4d::Zero();
+      x[k] = k < 2 ? 1e-6 : 1e-8;
+      Eigen::Vector3d dir, at;
+      apply(x, &dir, &at);
+      residuals(dir, at, &r1);
+      J.col(k) = (r1 - r0) / x[k];
+    }
+    Eigen::Matrix4d A = J.transpose() * J;
+    A.diagonal().array() += 1e-9 * (A.trace() / 4 + 1e-12);
+    const Eigen::Vector4d step = A.ldlt().solve(-J.transpose() * r0);
+    if (!step.allFinite()) return out;
+    Eigen::Vector3d dir, at;
+    apply(step, &dir, &at);
+    residuals(dir, at, &r1);
+    if (r1.squaredNorm() > r0.squaredNorm()) break;
+    d = dir;
+    p = at;
+    if (step.head<2>().norm() < 1e-9 && step.tail<2>().norm() < 1e-9) break;
+  }
+  residuals(d, p, &r0);
+  out.ok = true;
+  out.direction = d;
+  out.point = p;
+  out.rms = std::sqrt(r0.squaredNorm() / points.size());
+  return out;
 }
 
 Eigen::Vector3d FitCylinderAxisPoint(const std::vector<Eigen::Vector3d>& points,

@@ -41,6 +41,20 @@ PlaneFit FitPlaneParallelRansac(const std::vector<Eigen::Vector3d>& points,
 void PrincipalAxis(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* centroid,
                    Eigen::Vector3d* direction);
 
+struct CylinderAxis {
+  bool ok = false;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< on the axis
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< unit
+  double rms = 0;                                        ///< radial error, metres
+};
+
+/// The axis (direction and position) of a cylinder of known `radius` through `points` on its
+/// side: least squares of the radial error, Gauss-Newton from the guesses. Unlike a line or
+/// principal-direction fit, it uses the curvature of the side, so it holds for a short, wide
+/// patch of surface.
+CylinderAxis FitCylinderAxis(const std::vector<Eigen::Vector3d>& points, double radius,
+                             const Eigen::Vector3d& direction_guess, const Eigen::Vector3d& point_guess);
+
 /// Point on the axis of a cylinder of `radius` along `direction` (unit) that best fits
 /// `points` on its surface (least squares of the radial error, Gauss-Newton from `guess`).
 Eigen::Vector3d FitCylinderAxisPoint(const std::vector<Eigen::Vector3d>& points,

@@ -1,0 +1,147 @@
+// The grasp, the scoring against ground truth, and poses.json.
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include <gtest/gtest.h>
+
+#include "common/errors.h"
+#include "perception/evaluation.h"
+#include "perception/grasp.h"
+#include "perception/model_cloud.h"
+#include "perception/poses_io.h"
+
+namespace traytwin::perception {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+const PartShape kPart{0.005, 0.030};
+const GripperShape kGripper{0.017, 0.012};
+const Eigen::Vector3d kUp = Eigen::Vector3d::UnitZ();
+const Eigen::Vector3d kDiagonal = Eigen::Vector3d(1, 1, 0).normalized();
+
+Eigen::Isometry3d Leaning(double tilt, double azimuth) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d u(std::cos(azimuth), std::sin(azimuth), 0);
+  X.linear() = Eigen::AngleAxisd(tilt, kUp.cross(u)).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(0.01, 0.02, 0.0);
+  return X;
+}
+
+TEST(Grasp, UprightPartIsClosedOnAcrossTheTrayDiagonal) {
+  const Grasp g = PlanGrasp(Leaning(0, 0), kPart, kGripper, kUp, kDiagonal, GraspOptions{});
+  EXPECT_NEAR(std::fabs(g.closing_W.dot(kDiagonal)), 1.0, 1e-12);
+  EXPECT_NEAR(g.width, 0.010, 1e-12);
+  EXPECT_TRUE(g.fits);
+  EXPECT_NEAR(g.p_W.z(), 0.015 - 0.006, 1e-12);  // on the axis, 6 mm below the top
+  EXPECT_GE(g.yaw, -M_PI / 2);
+  EXPECT_LT(g.yaw, M_PI / 2);
+}
+
+TEST(Grasp, LeaningPartIsClosedOnAcrossItsLean) {
+  const Eigen::Isometry3d X = Leaning(12 * kDeg, 0.7);
+  const Grasp g = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{});
+  EXPECT_NEAR(g.closing_W.dot(X.linear().col(2)), 0.0, 1e-12);  // across the axis
+  EXPECT_NEAR(g.closing_W.z(), 0.0, 1e-12);                       // horizontal
+  EXPECT_NEAR(g.width, 0.010, 1e-9);
+  EXPECT_TRUE(g.fits);
+  // the grasp point lies on the axis
+  const Eigen::Vector3d r = g.p_W - X.translation();
+  EXPECT_LT((r - r.dot(X.linear().col(2)) * X.linear().col(2)).norm(), 1e-12);
+}
+
+TEST(Grasp, APartWiderThanTheOpeningDoesNotFit) {
+  const Grasp g = PlanGrasp(Leaning(0, 0), {0.0078, 0.03}, kGripper, kUp, kDiagonal, GraspOptions{});
+  EXPECT_FALSE(g.fits);  // 15.6 mm + 1 mm per jaw > 17 mm
+  EXPECT_TRUE(std::regex_search(g.reason, std::regex(R"(15\.6 mm across)"))) << g.reason;
+}
+
+PartTruth TruthAt(int row, int col, const Eigen::Isometry3d& X) {
+  PartTruth t;
+  t.hole = {row, col};
+  t.X_WP = X;
+  t.axis_W = X.linear().col(2);
+  t.top_W = X * Eigen::Vector3d(0, 0, 0.015);
+  t.bottom_W = X * Eigen::Vector3d(0, 0, -0.015);
+  t.bbox = {10, 10, 20, 25};
+  return t;
+}
+
+PartResult PosedAt(int row, int col, const Eigen::Isometry3d& X) {
+  PartResult r;
+  r.hole = {row, col};
+  r.found = true;
+  r.status = PartStatus::kOk;
+  r.X_WP = X;
+  r.axis_W = X.linear().col(2);
+  r.grasp = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{});
+  return r;
+}
+
+TEST(Evaluation, MeasuresGraspAndAxisErrorsAndCountsEmptyHoles) {
+  const Eigen::Isometry3d truth = Leaning(5 * kDeg, 1.0);
+  Eigen::Isometry3d shifted = truth;
+  shifted.translation() += Eigen::Vector3d(0.001, 0, 0);  // 1 mm off, same axis direction
+  Eigen::Isometry3d turned = truth;
+  turned.linear() = Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitX()) * truth.linear();
+  GroundTruth gt;
+  gt.parts = {TruthAt(0, 0, truth), TruthAt(0, 1, truth)};
+  PosesFile poses;
+  poses.part = kPart;
+  PartResult empty_claimed = PosedAt(0, 2, truth);  // no part there
+  poses.parts = {PosedAt(0, 0, shifted), PosedAt(0, 1, turned), empty_claimed};
+  poses.detections = {{cv::Rect(10, 10, 11, 16), 1.0, {}}, {cv::Rect(100, 100, 10, 10), 0.5, {}}};
+  const Evaluation e = Evaluate(poses, gt, SampleCylinder(0.005, 0.030, 3000, 1));
+  ASSERT_EQ(e.parts.size(), 3u);
+  EXPECT_NEAR(e.parts[0].grasp_error, 0.001 * std::sqrt(1 - std::pow(truth.linear()(0, 2), 2)), 1e-9);
+  EXPECT_NEAR(e.parts[0].axis_error, 0.0, 1e-9);
+  EXPECT_NEAR(e.parts[1].axis_error,
+              std::acos(turned.linear().col(2).dot(truth.linear().col(2))), 1e-9);
+  // a 1 mm shift across the axis: ADD-S counts only its part across the surface (about 2/pi of
+  // it on the side, almost none on the caps); MSSD the whole millimetre
+  EXPECT_GT(e.parts[0].add_s, 0.4e-3);
+  EXPECT_LT(e.parts[0].add_s, 0.8e-3);
+  EXPECT_NEAR(e.parts[0].mssd, 0.001, 0.0001);
+  EXPECT_EQ(e.present, 2);
+  EXPECT_EQ(e.posed, 2);
+  EXPECT_EQ(e.false_found, 1);
+  EXPECT_DOUBLE_EQ(e.recall, 1.0);
+  EXPECT_NEAR(e.precision, 2.0 / 3, 1e-12);
+  EXPECT_EQ(e.detection_tp, 1);  // the second box matches nothing
+  EXPECT_NEAR(e.detection_recall, 0.5, 1e-12);
+  EXPECT_NEAR(e.diameter, std::hypot(0.010, 0.030), 0.0005);
+}
+
+TEST(PosesFile, WriteThenReadKeepsEveryPartAndNeverWritesNaN) {
+  FrameResult result;
+  result.parts = {PosedAt(0, 0, Leaning(3 * kDeg, 0.2))};
+  PartResult missing;
+  missing.hole = {0, 1};
+  missing.status = PartStatus::kTooFewPoints;
+  missing.reason = "detected in the image, but only 0 depth points";
+  missing.rmse = NAN;  // never written as such
+  result.parts.push_back(missing);
+  result.timing_ms = {{"total", 12.5}};
+  TrayPrior tray;
+  tray.holes = {{{0, 0}, {}}, {{0, 1}, {}}};
+  const std::string path = (std::filesystem::temp_directory_path() / "traytwin_poses_test.json").string();
+  WritePoses(path, result, tray, "classical", kPart, "");
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.find("NaN"), std::string::npos);
+  EXPECT_EQ(text.find("nan"), std::string::npos);
+  const PosesFile back = ReadPoses(path);
+  ASSERT_EQ(back.parts.size(), 2u);
+  EXPECT_EQ(back.parts[0].status, PartStatus::kOk);
+  EXPECT_LT((back.parts[0].grasp.p_W - result.parts[0].grasp.p_W).norm(), 1e-12);
+  EXPECT_EQ(back.parts[1].status, PartStatus::kTooFewPoints);
+  EXPECT_EQ(back.parts[1].reason, missing.reason);
+  EXPECT_DOUBLE_EQ(back.timing_ms.at("total"), 12.5);
+  std::ofstream(path) << "{\"detector\": 3}";
+  EXPECT_THROW(ReadPoses(path), InputError);
+}
+
+}  // namespace
+}  // namespace traytwin::perception

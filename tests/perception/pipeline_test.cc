@@ -1,0 +1,137 @@
+// The perception pipeline on rendered frames of the default cell, with the d415 noise model:
+// the accuracy targets, the union rule, empty holes, and frames that lack depth.
+
+#include <cmath>
+#include <memory>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "perception/evaluation.h"
+#include "perception/pipeline.h"
+#include "perception/poses_io.h"
+#include "sim/capture.h"
+#include "sim/cell.h"
+#include "sim/gl_context.h"
+#include "tests/sim/test_scenes.h"
+
+namespace traytwin::perception {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+sim::GlContext& Gl() {
+  static std::unique_ptr<sim::GlContext> gl = sim::GlContext::Create();
+  return *gl;
+}
+
+// A rendered, settled tray and the perception set up for it.
+struct Rendered {
+  sim::Scene scene;
+  sim::Capture cap;
+  PartModel part;
+};
+
+Rendered Render(const std::string& scene_file, int seed) {
+  Gl();
+  Rendered r;
+  r.scene = sim::LoadScene(sim::test_scenes::SceneFile(scene_file));
+  r.scene.seed = seed;
+  sim::Cell cell(r.scene);
+  const sim::SettleReport settle = cell.Settle();
+  sim::Renderer renderer(cell.model());
+  r.cap = sim::CaptureFrame(cell, renderer, &settle);
+  r.part.shape = {cell.layout().part.radius, cell.layout().part.length};
+  r.part.mesh = cell.part_geometry().mesh;
+  return r;
+}
+
+struct Outcome {
+  FrameResult result;
+  Evaluation eval;
+};
+
+Outcome Perceive(const Rendered& r, const PerceptionOptions& options) {
+  const Pipeline pipeline(options, r.part, {r.scene.gripper.opening, r.scene.gripper.pad_height},
+                          static_cast<uint64_t>(r.scene.seed));
+  const auto detector = MakeDetector(options.detector, r.part.shape, r.cap.tray, &r.cap.truth,
+                                     static_cast<uint64_t>(r.scene.seed));
+  Outcome o;
+  o.result = pipeline.Run(r.cap.frame, r.cap.tray, *detector);
+  o.eval = Evaluate(PosesOf(o.result, detector->name(), r.part.shape), r.cap.truth,
+                    SampleCylinder(r.part.shape.radius, r.part.shape.length, 2000, 1));
+  return o;
+}
+
+class DefaultTray : public ::testing::TestWithParam<int> {};
+
+TEST_P(DefaultTray, ClassicalDetectorMeetsTheAccuracyTargets) {
+  const Rendered r = Render("default.yaml", GetParam());
+  const Outcome o = Perceive(r, r.scene.perception);
+  const Evaluation& e = o.eval;
+  EXPECT_GE(e.posed, 63) << "of 64";
+  EXPECT_EQ(e.false_found, 0);
+  EXPECT_LE(e.grasp_error.median, 1.0e-3);
+  EXPECT_LE(e.grasp_error.p95, 3.0e-3);
+  EXPECT_LE(e.axis_error.median, 1.5 * kDeg);
+  EXPECT_GE(e.detection_recall, 0.95);
+  EXPECT_GE(e.detection_precision, 0.95);
+  for (const PartResult& p : o.result.parts) {
+    if (p.status != PartStatus::kOk) continue;
+    ASSERT_TRUE(p.X_WP.matrix().allFinite());
+    ASSERT_TRUE(p.grasp.p_W.allFinite());
+  }
+}
+
+TEST_P(DefaultTray, UnionRuleFindsThePartsTheDetectorMisses) {
+  const Rendered r = Render("default.yaml", GetParam());
+  PerceptionOptions options = r.scene.perception;
+  options.detector.kind = DetectorKind::kOracle;
+  options.detector.oracle.miss_rate = 0.2;
+  const Outcome with_union = Perceive(r, options);
+  int missed = 0;
+  for (const PartResult& p : with_union.result.parts) missed += !p.detected;
+  EXPECT_GE(missed, 6);  // about 13 of 64 boxes dropped
+  EXPECT_EQ(with_union.eval.found, 64);
+  EXPECT_GE(with_union.eval.posed, 63);
+  // without the virtual boxes the missed parts are lost
+  options.segmentation.use_virtual_boxes = false;
+  const Outcome boxes_only = Perceive(r, options);
+  EXPECT_LE(boxes_only.eval.found, 64 - missed);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, DefaultTray, ::testing::Values(1, 2, 3));
+
+TEST(Pipeline, EmptyHolesAreNotReportedAsParts) {
+  const Rendered r = Render("sparse_tray.yaml", 3);
+  const Outcome o = Perceive(r, r.scene.perception);
+  EXPECT_EQ(o.eval.false_found, 0);
+  EXPECT_EQ(o.eval.found, o.eval.present);
+  int not_found = 0;
+  for (const PartResult& p : o.result.parts) not_found += p.status == PartStatus::kNotFound;
+  EXPECT_EQ(not_found, 64 - o.eval.present);
+}
+
+TEST(Pipeline, MissingDepthGivesAReasonPerPartAndNoPose) {
+  Rendered r = Render("default.yaml", 1);
+  r.cap.frame.depth.setTo(0);
+  const Outcome o = Perceive(r, r.scene.perception);
+  for (const PartResult& p : o.result.parts) {
+    EXPECT_NE(p.status, PartStatus::kOk);
+    if (p.detected) {
+      EXPECT_EQ(p.status, PartStatus::kTooFewPoints);
+      EXPECT_NE(p.reason.find("depth points"), std::string::npos) << p.reason;
+    }
+  }
+  EXPECT_EQ(o.eval.posed, 0);
+  // a band of missing depth across the tray: only the parts in it fail
+  Rendered band = Render("default.yaml", 1);
+  band.cap.frame.depth(cv::Rect(0, 340, 1280, 40)).setTo(0);
+  const Outcome b = Perceive(band, band.scene.perception);
+  EXPECT_GT(b.eval.posed, 40);
+  EXPECT_LT(b.eval.posed, 64);
+  EXPECT_LE(b.eval.grasp_error.p95, 3.0e-3);
+}
+
+}  // namespace
+}  // namespace traytwin::perception
