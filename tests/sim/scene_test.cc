@@ -59,7 +59,8 @@ TEST(Scene, SchemaTableInTheDocsIsCurrent) {
   int rows = 0;
   while (std::getline(table, row)) {
     EXPECT_NE(docs.str().find(row), std::string::npos)
-        << "scenes/README.md lacks this row of `traytwin scene --schema`:\n" << row;
+        << "scenes/README.md lacks this row of `traytwin scene --schema` "
+           "(scripts/update_schema_docs.sh rewrites the table):\n" << row;
     ++rows;
   }
   EXPECT_GT(rows, 60);
