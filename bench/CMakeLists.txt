@@ -2,3 +2,18 @@ add_executable(traytwin_bench sim_bench.cc)
 target_include_directories(traytwin_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(traytwin_bench PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(traytwin_bench PRIVATE traytwin_sim benchmark::benchmark)
+
+# perception against a PCL baseline; PCL is only needed here, and only in pcl_baseline.cc
+find_package(PCL 1.10 QUIET COMPONENTS common search kdtree sample_consensus segmentation registration)
+if(PCL_FOUND)
+  add_executable(traytwin_perception_bench perception_bench.cc pcl_baseline.cc)
+  target_include_directories(traytwin_perception_bench PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(traytwin_perception_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(traytwin_perception_bench PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # templates compiled here, without OpenMP: Debian's precompiled PCL opens an OpenMP region
+  # per nearest-neighbour query, 8x slower on clouds this small
+  set_source_files_properties(pcl_baseline.cc PROPERTIES COMPILE_DEFINITIONS PCL_NO_PRECOMPILE)
+  target_link_libraries(traytwin_perception_bench PRIVATE traytwin_sim ${PCL_LIBRARIES})
+else()
+  message(STATUS "PCL not found: traytwin_perception_bench (the PCL baseline) is not built")
+endif()

@@ -18,6 +18,41 @@ Eigen::Isometry3d PaperFrame(const Eigen::Vector3d& axis, const Eigen::Vector3d&
   return X;
 }
 
+void CentreOnPart(const std::vector<Eigen::Vector3d>& segment_W, const Eigen::Vector3d& up_W,
+                  const Eigen::Vector3d& normal, const PartShape& part, bool fit_cylinder,
+                  Eigen::Vector3d* axis_io, Eigen::Vector3d* origin_io) {
+  Eigen::Vector3d& axis = *axis_io;
+  const Eigen::Vector3d centroid = *origin_io;
+  // the top: the median of the highest third of the points along the axis
+  std::vector<double> along;
+  along.reserve(segment_W.size());
+  for (const auto& p : segment_W) along.push_back(axis.dot(p - centroid));
+  std::vector<double> sorted = along;
+  const size_t k = sorted.size() - 1 - sorted.size() / 6;
+  std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
+  const double top = sorted[k];
+  // the side: points clearly below the top face; the axis lies a radius behind them
+  std::vector<Eigen::Vector3d> side;
+  for (size_t i = 0; i < segment_W.size(); ++i) {
+    if (along[i] < top - 2e-3) side.push_back(segment_W[i]);
+  }
+  Eigen::Vector3d on_axis = centroid - (2 / M_PI) * part.radius * normal;
+  if (side.size() >= 8) on_axis = FitCylinderAxisPoint(side, axis, part.radius, on_axis);
+  if (fit_cylinder && side.size() >= 12) {
+    // the side's curvature gives the axis better than the line does
+    const CylinderAxis fit = FitCylinderAxis(side, part.radius, axis, on_axis);
+    if (fit.ok && std::fabs(fit.direction.dot(axis)) > std::cos(20 * M_PI / 180)) {
+      axis = fit.direction.dot(up_W) < 0 ? -fit.direction : fit.direction;
+      on_axis = fit.point;
+    }
+  }
+  // keep it near the centroid: a bad circle fit must not throw the start far away
+  if ((on_axis - centroid - axis * axis.dot(on_axis - centroid)).norm() > 2 * part.radius) {
+    on_axis = centroid - (2 / M_PI) * part.radius * normal;
+  }
+  *origin_io = on_axis + axis * (top - axis.dot(on_axis - centroid) - 0.5 * part.length);
+}
+
 CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
                               const Eigen::Vector3d& up_W, const Eigen::Vector3d& camera_W,
                               const PartShape& part, const CoarsePoseOptions& options, Rng& rng,
@@ -59,34 +94,7 @@ CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
 
   Eigen::Vector3d origin = centroid;
   if (options.centre_origin) {
-    // the top: the median of the highest third of the points along the axis
-    std::vector<double> along;
-    along.reserve(segment_W.size());
-    for (const auto& p : segment_W) along.push_back(axis.dot(p - centroid));
-    std::vector<double> sorted = along;
-    const size_t k = sorted.size() - 1 - sorted.size() / 6;
-    std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
-    const double top = sorted[k];
-    // the side: points clearly below the top face; the axis lies a radius behind them
-    std::vector<Eigen::Vector3d> side;
-    for (size_t i = 0; i < segment_W.size(); ++i) {
-      if (along[i] < top - 2e-3) side.push_back(segment_W[i]);
-    }
-    Eigen::Vector3d on_axis = centroid - (2 / M_PI) * part.radius * normal;
-    if (side.size() >= 8) on_axis = FitCylinderAxisPoint(side, axis, part.radius, on_axis);
-    if (options.fit_cylinder && !axis_W && side.size() >= 12) {
-      // the side's curvature gives the axis better than the line does
-      const CylinderAxis fit = FitCylinderAxis(side, part.radius, axis, on_axis);
-      if (fit.ok && std::fabs(fit.direction.dot(axis)) > std::cos(20 * M_PI / 180)) {
-        axis = fit.direction.dot(up_W) < 0 ? -fit.direction : fit.direction;
-        on_axis = fit.point;
-      }
-    }
-    // keep it near the centroid: a bad circle fit must not throw the start far away
-    if ((on_axis - centroid - axis * axis.dot(on_axis - centroid)).norm() > 2 * part.radius) {
-      on_axis = centroid - (2 / M_PI) * part.radius * normal;
-    }
-    origin = on_axis + axis * (top - axis.dot(on_axis - centroid) - 0.5 * part.length);
+    CentreOnPart(segment_W, up_W, normal, part, options.fit_cylinder && !axis_W, &axis, &origin);
   }
   out.X_WP = PaperFrame(axis, normal, origin);
   out.ok = true;

@@ -40,6 +40,14 @@ CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
                               const PartShape& part, const CoarsePoseOptions& options, Rng& rng,
                               const Eigen::Vector3d* axis_W = nullptr);
 
+/// The `centre_origin` step: from the centroid of the segment (`*origin_io` on entry) to the
+/// part's centre, on the axis of a cylinder of the part's radius fitted to the side points, half
+/// the part's length below its top; with `fit_cylinder` the axis direction (`*axis_io`) is
+/// refined by that fit too.
+void CentreOnPart(const std::vector<Eigen::Vector3d>& segment_W, const Eigen::Vector3d& up_W,
+                  const Eigen::Vector3d& normal, const PartShape& part, bool fit_cylinder,
+                  Eigen::Vector3d* axis_io, Eigen::Vector3d* origin_io);
+
 /// The paper's frame as a part pose: z along `axis`, y along the plane normal, origin `origin`.
 Eigen::Isometry3d PaperFrame(const Eigen::Vector3d& axis, const Eigen::Vector3d& plane_normal,
                              const Eigen::Vector3d& origin);

@@ -20,6 +20,7 @@
 #include "perception/grasp.h"
 #include "perception/icp.h"
 #include "perception/options.h"
+#include "perception/segmentation.h"
 #include "perception/tray_prior.h"
 
 namespace traytwin::perception {
@@ -81,11 +82,27 @@ class Pipeline {
   FrameResult Run(const Frame& frame, const TrayPrior& tray, const Detector& detector,
                   const ReachCheck& reach = {}) const;
 
+  /// The stages before the fits, for tools that fit the segments their own way.
+  struct Segmentation {
+    std::vector<HoleSegment> holes;   ///< one per hole
+    std::vector<int> detection_hole;  ///< hole index of each detection, -1 if none
+    double max_lean = 0;              ///< the largest lean the tray's holes allow
+  };
+  Segmentation Segment(const Frame& frame, const TrayPrior& tray,
+                       const std::vector<Detection>& detections) const;
+
   const PerceptionOptions& options() const { return options_; }
   const PartModel& part() const { return part_; }
   const ModelIndex& model() const { return *model_; }
 
  private:
+  struct StageTimes {
+    double coarse = 0, icp = 0, silhouette = 0, grasp = 0;  // milliseconds
+  };
+  PartResult FitHole(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
+                     const std::vector<Detection>& detections, double max_lean,
+                     const ReachCheck& reach, StageTimes* times) const;
+
   PerceptionOptions options_;
   PartModel part_;
   GripperShape gripper_;

@@ -15,6 +15,7 @@ PACKAGES=(
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libosmesa6-dev   # headless OpenGL
   libopencv-dev libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libpcl-dev                                                      # the PCL baseline benchmark
 )
 
 missing=()

@@ -99,9 +99,33 @@ TEST(Cli, BadSceneFailsWithTheMessageAndWritesNothing) {
   EXPECT_FALSE(fs::exists(dir / "frame"));
 }
 
+TEST(Cli, PerceiveThenEvalScoreAFrame) {
+  const fs::path dir = Scratch("perceive");
+  const std::string frame = (dir / "frame").string();
+  ASSERT_EQ(Traytwin("render --scene scenes/default.yaml --out " + frame, dir).status, 0);
+  const CliRun p = Traytwin("perceive --frame " + frame + " --scene scenes/default.yaml", dir);
+  ASSERT_EQ(p.status, 0) << p.err;
+  EXPECT_TRUE(std::regex_search(p.out, std::regex(R"(64 holes: .*\d+ ok)"))) << p.out;
+  const std::string poses = Slurp(dir / "frame/poses.json");
+  EXPECT_NE(poses.find("\"timing_ms\""), std::string::npos);
+  EXPECT_EQ(poses.find("NaN"), std::string::npos);
+  const CliRun e = Traytwin("eval --frame " + frame + " --poses " + frame + "/poses.json", dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  EXPECT_TRUE(std::regex_search(e.out, std::regex(R"(grasp point to true axis: median \d\.\d\d mm)"))) << e.out;
+  EXPECT_TRUE(fs::exists(dir / "frame/eval.json"));
+  // the oracle detector needs the ground truth; a real capture has none
+  fs::remove(dir / "frame/gt.json");
+  const CliRun o = Traytwin("perceive --frame " + frame + " --scene scenes/default.yaml --detector oracle", dir);
+  EXPECT_EQ(o.status, 2);
+  EXPECT_TRUE(std::regex_search(o.err, std::regex(R"(gt\.json: cannot open the file)"))) << o.err;
+  const CliRun missing = Traytwin("perceive --frame " + (dir / "nowhere").string() + " --scene scenes/default.yaml", dir);
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_TRUE(std::regex_search(missing.err, std::regex(R"(camera\.json: cannot open the file)"))) << missing.err;
+}
+
 TEST(Cli, EverySubcommandHasHelp) {
   const fs::path dir = Scratch("help");
-  for (const char* sub : {"render", "export-mjcf", "scene"}) {
+  for (const char* sub : {"render", "export-mjcf", "scene", "perceive", "eval"}) {
     const CliRun r = Traytwin(std::string(sub) + " --help", dir);
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.out.find("--"), std::string::npos) << sub;
