@@ -74,8 +74,9 @@ int Perceive(const PerceiveArgs& args) {
     }
   }
   const auto& t = result.timing_ms;
-  std::printf("  %.1f ms (detection %.1f, segmentation %.1f, coarse %.1f, icp %.1f, grasp %.1f)\n",
-              t.at("total"), t.at("detection"), t.at("segmentation"), t.at("coarse"), t.at("icp"), t.at("grasp"));
+  std::printf("  %.1f ms (detection %.1f, segmentation %.1f, coarse %.1f, icp %.1f, outline %.1f, grasp %.1f)\n",
+              t.at("total"), t.at("detection"), t.at("segmentation"), t.at("coarse"), t.at("icp"),
+              t.at("silhouette"), t.at("grasp"));
   std::printf("  wrote %s\n", out.c_str());
   return kOk;
 }

@@ -96,6 +96,14 @@ int main(int argc, char** argv) {
       ours.frame_ms.push_back(t.at("total"));
       ours.pose_ms.push_back(t.at("coarse") + t.at("icp") + t.at("silhouette") + t.at("grasp"));
     }
+    if (std::getenv("TRAYTWIN_BENCH_DEBUG")) {
+      for (const auto& p : result.parts) {
+        if (p.status != perception::PartStatus::kOk) {
+          std::fprintf(stderr, "frame %d hole [%d,%d]: %s: %s\n", f + 1, p.hole[0], p.hole[1],
+                       perception::StatusName(p.status), p.reason.c_str());
+        }
+      }
+    }
     ours.Add(perception::Evaluate(perception::PosesOf(result, detector->name(), part.shape), cap.truth, eval_model));
 
     // PCL, on the same detections and segments, for the parts traytwin fitted or tried to

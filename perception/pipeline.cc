@@ -178,7 +178,7 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   IcpResult best;
   best.rmse = INFINITY;
   for (const CoarsePose* c : {&coarse, &upright}) {
-    if (!c->ok) return res;
+    if (!c->ok) continue;
     for (int s = 0; s < starts; ++s) {
       Eigen::Isometry3d start_pose = c->X_WP;
       start_pose.linear() = c->X_WP.linear() *

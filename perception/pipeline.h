@@ -62,7 +62,8 @@ struct FrameResult {
   std::vector<Detection> detections;
   std::vector<int> detection_hole;  ///< hole index of each detection, -1 if none
   /// Milliseconds: detection, segmentation (points, boxes, crops, region growing), coarse,
-  /// icp, grasp, and total (the whole frame, file loading excluded).
+  /// icp, silhouette (the outline refinement), grasp, and total (the whole frame, file loading
+  /// excluded).
   std::map<std::string, double> timing_ms;
 };
 

@@ -6,7 +6,7 @@
 ///             "grasp_W", "closing_W", "axis_W", "X_WP", "tilt_deg", "yaw_rad",
 ///             "grasp_width_mm", "rmse_mm", "inlier_fraction", "icp_iterations", "icp_stop"}],
 ///  "detections": [{"box": [x0, y0, x1, y1], "score", "hole": [r, c] or null}],
-///  "timing_ms": {"total", "detection", "segmentation", "coarse", "icp", "grasp"}}
+///  "timing_ms": {"total", "detection", "segmentation", "coarse", "icp", "silhouette", "grasp"}}
 /// Pose keys are null unless status is "ok"; no value is ever NaN.
 
 #include <string>

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "perception/evaluation.h"
 #include "perception/pipeline.h"
@@ -101,6 +102,45 @@ TEST_P(DefaultTray, UnionRuleFindsThePartsTheDetectorMisses) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, DefaultTray, ::testing::Values(1, 2, 3));
+
+TEST(Pipeline, EachStepBeyondThePaperPaysItsWay) {
+  const Rendered r = Render("default.yaml", 1);
+  const PerceptionOptions full = r.scene.perception;
+  PerceptionOptions no_outline = full;
+  no_outline.refine.silhouette = false;
+  PerceptionOptions centred_only = no_outline;
+  centred_only.coarse.tray_normal_start = centred_only.coarse.fit_cylinder = false;
+  centred_only.icp.hole_prior = centred_only.icp.sensor_weights = false;
+  PerceptionOptions paper = centred_only;
+  paper.coarse.centre_origin = false;
+  const Evaluation e_full = Perceive(r, full).eval;
+  const Evaluation e_no_outline = Perceive(r, no_outline).eval;
+  const Evaluation e_centred = Perceive(r, centred_only).eval;
+  const Evaluation e_paper = Perceive(r, paper).eval;
+  // from the centroid, 4 mm in front of the axis, ICP's 2 mm reach poses almost nothing
+  EXPECT_LT(e_paper.posed, 16);
+  // centred, most fits fail or lean wrongly without the upright start, the weights and the prior
+  EXPECT_LT(e_centred.posed, 48);
+  EXPECT_GE(e_no_outline.posed, 63);
+  // the outline refinement halves the axis error
+  EXPECT_GT(e_no_outline.axis_error.median, 1.5 * e_full.axis_error.median);
+  EXPECT_GT(e_no_outline.grasp_error.median, 1.5 * e_full.grasp_error.median);
+}
+
+TEST(Pipeline, SameFrameSameResultWhateverTheThreadCount) {
+  const Rendered r = Render("default.yaml", 2);
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const Outcome one = Perceive(r, r.scene.perception);
+  cv::setNumThreads(4);
+  const Outcome four = Perceive(r, r.scene.perception);
+  cv::setNumThreads(threads);
+  ASSERT_EQ(one.result.parts.size(), four.result.parts.size());
+  for (size_t h = 0; h < one.result.parts.size(); ++h) {
+    EXPECT_EQ(one.result.parts[h].status, four.result.parts[h].status);
+    EXPECT_EQ(one.result.parts[h].X_WP.matrix(), four.result.parts[h].X_WP.matrix()) << "hole " << h;
+  }
+}
 
 TEST(Pipeline, EmptyHolesAreNotReportedAsParts) {
   const Rendered r = Render("sparse_tray.yaml", 3);
