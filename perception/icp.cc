@@ -22,17 +22,6 @@ struct Context {
   const IcpSensor* sensor;
 };
 
-// Variance of a depth point's error along the surface normal n (unit, world frame): small
-// across the line of sight, the stereo depth error along it.
-double NormalVariance(const IcpSensor& s, const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W) {
-  const Eigen::Vector3d ray = p_W - s.camera_W;
-  const double z = ray.norm();
-  const double depth = s.depth_sigma_1m * z * z;
-  const double lateral = s.lateral_sigma_px * z / s.fx;
-  const double c = n_W.dot(ray) / z;
-  return lateral * lateral + (depth * depth - lateral * lateral) * c * c;
-}
-
 // Correspondences of the scene (in the model frame) within the distance limit.
 void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>* pairs,
            double* sum2) {
@@ -46,7 +35,7 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
     const int m = ctx.model.tree.Nearest(q, &d2, max2);
     if (m < 0) continue;
     double w = 1.0;
-    if (ctx.sensor) w = 1.0 / NormalVariance(*ctx.sensor, s, X_WP.linear() * ctx.model.model.normals[m]);
+    if (ctx.sensor) w = 1.0 / ctx.sensor->NormalVariance(s, X_WP.linear() * ctx.model.model.normals[m]);
     pairs->push_back({q, m, w});
     *sum2 += d2;
   }
@@ -125,6 +114,16 @@ Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& 
 }
 
 }  // namespace
+
+// small across the line of sight, the stereo depth error along it
+double IcpSensor::NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W) const {
+  const Eigen::Vector3d ray = p_W - camera_W;
+  const double z = ray.norm();
+  const double depth = depth_sigma_1m * z * z;
+  const double lateral = lateral_sigma_px * z / fx;
+  const double c = n_W.dot(ray) / z;
+  return lateral * lateral + (depth * depth - lateral * lateral) * c * c;
+}
 
 Eigen::Vector3d IcpAnchor::Residuals(const Eigen::Isometry3d& X_WP) const {
   const Eigen::Vector3d d = X_WP * p_P - target_W;

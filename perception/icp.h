@@ -60,6 +60,9 @@ struct IcpSensor {
   double fx = 1000;
   double depth_sigma_1m = 1.55e-3;  ///< depth standard deviation at 1 m
   double lateral_sigma_px = 0.5;
+
+  /// Variance of the error of a depth point at p_W along the unit normal n_W.
+  double NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W) const;
 };
 
 IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,

@@ -154,12 +154,9 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
       double d2 = 0;
       const int m = in.model.tree.Nearest(X_PW * s, &d2, max2);
       if (m < 0) continue;
-      // the sensor weight of a point, as ICP uses it
-      const Eigen::Vector3d ray = s - in.sensor.camera_W;
-      const double z = ray.norm();
-      const double depth = in.sensor.depth_sigma_1m * z * z, lateral = in.sensor.lateral_sigma_px * z / in.sensor.fx;
-      const double c = (out.X_WP.linear() * in.model.model.normals[m]).dot(ray) / z;
-      pairs.push_back({s, m, 1.0 / std::sqrt(lateral * lateral + (depth * depth - lateral * lateral) * c * c)});
+      // weighted by the sensor's noise along the normal, as ICP weighs it
+      const double variance = in.sensor.NormalVariance(s, out.X_WP.linear() * in.model.model.normals[m]);
+      pairs.push_back({s, m, 1.0 / std::sqrt(variance)});
     }
     residuals(out.X_WP, &r0);
     if (r0.empty()) break;
