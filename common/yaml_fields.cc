@@ -329,9 +329,11 @@ double PerSi(Unit unit) {
     case Unit::kGram:
     case Unit::kMs:
     case Unit::kMmPerS:
+    case Unit::kMmPerS2:
       return 1000.0;
     case Unit::kDeg:
     case Unit::kDegPerS:
+    case Unit::kDegPerS2:
       return 180.0 / kPi;
   }
   return 1.0;
@@ -349,6 +351,8 @@ const char* UnitName(Unit unit) {
     case Unit::kPixel: return "px";
     case Unit::kMmPerS: return "mm/s";
     case Unit::kDegPerS: return "deg/s";
+    case Unit::kMmPerS2: return "mm/s^2";
+    case Unit::kDegPerS2: return "deg/s^2";
   }
   return "";
 }

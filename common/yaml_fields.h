@@ -22,7 +22,8 @@
 namespace traytwin::yaml {
 
 /// The unit a value is written in, in files. Values in memory are SI.
-enum class Unit { kNone, kMm, kMm2, kDeg, kGram, kMs, kSecond, kPixel, kMmPerS, kDegPerS };
+enum class Unit { kNone, kMm, kMm2, kDeg, kGram, kMs, kSecond, kPixel, kMmPerS, kDegPerS,
+                  kMmPerS2, kDegPerS2 };
 
 /// How many file units make one SI unit (1000 for millimetres).
 double PerSi(Unit unit);

@@ -108,4 +108,13 @@ IkResult InverseKinematics(const ScaraModel& m, const ToolPose& target, const Jo
   return result;
 }
 
+std::string GraspReachProblem(const ScaraModel& model, const Eigen::Vector3d& grasp_W, double yaw,
+                              double pad_height) {
+  ToolPose target;
+  target.p_W = grasp_W - Eigen::Vector3d(0, 0, 0.5 * pad_height);
+  target.yaw = yaw;
+  const IkResult ik = InverseKinematics(model, target);
+  return ik.ok ? std::string() : ik.reason;
+}
+
 }  // namespace traytwin::control

@@ -56,6 +56,11 @@ struct IkResult {
 IkResult InverseKinematics(const ScaraModel& model, const ToolPose& target,
                            const JointPosition& seed = {});
 
+/// Why the gripper cannot reach a grasp (empty when it can): the tool point (the finger tips)
+/// sits half a pad height below the grasp point, the pads' centre.
+std::string GraspReachProblem(const ScaraModel& model, const Eigen::Vector3d& grasp_W, double yaw,
+                              double pad_height);
+
 /// Angle wrapped to [-pi, pi).
 double WrapAngle(double a);
 

@@ -1,0 +1,88 @@
+#include "control/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace traytwin::control {
+namespace {
+
+// Shortest time to cover `d` (>= 0) at most at speed v and acceleration a.
+double FastestTime(double d, double v, double a) {
+  if (d <= 0) return 0;
+  return d <= v * v / a ? 2 * std::sqrt(d / a) : d / v + v / a;
+}
+
+// The profile covering `d` in exactly T (>= the fastest time) accelerating at a: the cruise
+// speed solves d = v (T - v / a).
+JointProfile Fit(double start, double signed_d, double a, double T) {
+  JointProfile p;
+  p.start = start;
+  p.distance = signed_d;
+  p.duration = T;
+  const double d = std::fabs(signed_d);
+  if (d <= 0 || T <= 0) return p;
+  const double disc = std::max(0.0, a * a * T * T - 4 * a * d);
+  p.accel = a;
+  p.cruise = 0.5 * (a * T - std::sqrt(disc));
+  p.ramp = p.cruise / a;
+  return p;
+}
+
+}  // namespace
+
+double JointProfile::Position(double t) const {
+  if (distance == 0 || duration <= 0) return start;
+  t = std::clamp(t, 0.0, duration);
+  const double sign = distance > 0 ? 1.0 : -1.0;
+  double s;
+  if (t < ramp) {
+    s = 0.5 * accel * t * t;
+  } else if (t <= duration - ramp) {
+    s = 0.5 * accel * ramp * ramp + cruise * (t - ramp);
+  } else {
+    const double left = duration - t;
+    s = std::fabs(distance) - 0.5 * accel * left * left;
+  }
+  return start + sign * s;
+}
+
+double JointProfile::Velocity(double t) const {
+  if (distance == 0 || duration <= 0 || t <= 0 || t >= duration) return 0;
+  const double sign = distance > 0 ? 1.0 : -1.0;
+  if (t < ramp) return sign * accel * t;
+  if (t <= duration - ramp) return sign * cruise;
+  return sign * accel * (duration - t);
+}
+
+std::array<double, 4> AsArray(const JointPosition& q) { return {q.j1, q.j2, q.j3, q.j4}; }
+
+JointPosition FromArray(const std::array<double, 4>& a) { return {a[0], a[1], a[2], a[3]}; }
+
+JointPosition JointMove::PositionAt(double t) const {
+  std::array<double, 4> q;
+  for (int j = 0; j < 4; ++j) q[j] = joints[j].Position(t);
+  return FromArray(q);
+}
+
+JointPosition JointMove::VelocityAt(double t) const {
+  std::array<double, 4> v;
+  for (int j = 0; j < 4; ++j) v[j] = joints[j].Velocity(t);
+  return FromArray(v);
+}
+
+JointMove PlanMove(const JointPosition& from, const JointPosition& to, const JointLimits& limits,
+                   double speed_scale) {
+  JointMove move;
+  move.from = from;
+  move.to = to;
+  const auto a = AsArray(from), b = AsArray(to);
+  speed_scale = std::clamp(speed_scale, 1e-3, 1.0);
+  for (int j = 0; j < 4; ++j) {
+    move.duration = std::max(move.duration, FastestTime(std::fabs(b[j] - a[j]), speed_scale * limits.speed[j],
+                                                        limits.accel[j]));
+  }
+  for (int j = 0; j < 4; ++j) move.joints[j] = Fit(a[j], b[j] - a[j], limits.accel[j], move.duration);
+  return move;
+}
+
+}  // namespace traytwin::control
