@@ -3,16 +3,21 @@ add_library(traytwin_sim
   cell.cc
   contact_filter.cc
   depth_sensor.cc
+  geometric_scorer.cc
   gl_context.cc
   layout.cc
   mjcf_builder.cc
   mujoco_runtime.cc
+  pad_contact.cc
   part_geometry.cc
+  pick.cc
+  pick_video.cc
   plane_cylinder.cc
   renderer.cc
   scene.cc
   settle.cc
   tilt_geometry.cc
+  tray_run.cc
   tray_mesh.cc
 )
 target_include_directories(traytwin_sim PUBLIC ${PROJECT_SOURCE_DIR})
@@ -20,4 +25,4 @@ target_compile_definitions(traytwin_sim PRIVATE
   TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(traytwin_sim
   PUBLIC traytwin_common traytwin_perception traytwin_control mujoco::mujoco Eigen3::Eigen
-  PRIVATE opencv_core opencv_imgproc ${CMAKE_DL_LIBS})
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio ${CMAKE_DL_LIBS})

@@ -100,6 +100,17 @@ int CandidateAxes(const mjModel* m, const mjData* d, int g, Axis* out) {
 int TrayContactFilter(const mjModel* m, mjData* d, int g1, int g2) {
   if (DefaultRejects(m, g1, g2)) return 1;
   const double margin = std::fmax(m->geom_margin[g1], m->geom_margin[g2]);
+  // MuJoCo's bounding-sphere test comes after this callback; doing it first spares the axes
+  // of most pairs
+  {
+    const mjtNum* a = d->geom_xpos + 3 * g1;
+    const mjtNum* b = d->geom_xpos + 3 * g2;
+    const double reach = m->geom_rbound[g1] + m->geom_rbound[g2] + margin;
+    const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    if (m->geom_rbound[g1] > 0 && m->geom_rbound[g2] > 0 && dx * dx + dy * dy + dz * dz > reach * reach) {
+      return 1;
+    }
+  }
   Axis axes[16];
   const int count1 = CandidateAxes(m, d, g1, axes);
   const int count2 = CandidateAxes(m, d, g2, axes + count1);

@@ -65,7 +65,10 @@ Layout BuildLayout(const Scene& scene, const PartDims& part) {
 
   for (int r = 0; r < tray.rows; ++r) {
     for (int c = 0; c < tray.cols; ++c) {
-      HolePlacement h{r, c, layout.X_WT};
+      HolePlacement h;
+      h.row = r;
+      h.col = c;
+      h.X_WH = layout.X_WT;
       h.X_WH.translation() = layout.X_WT * HoleCentreInTray(tray, r, c);
       layout.holes.push_back(h);
     }
@@ -107,6 +110,8 @@ Layout BuildLayout(const Scene& scene, const PartDims& part) {
     // parts start a little above their rest so that physics, not placement, seats them
     p.X_WP = hole.X_WH * p.rest.X_HP;
     p.X_WP.translation().z() += kStartLift;
+    layout.holes[p.hole_index].has_seat = p.rest.has_seat;
+    layout.holes[p.hole_index].seat = p.rest.seat;
     layout.parts.push_back(p);
   }
   return layout;

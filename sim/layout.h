@@ -21,6 +21,9 @@ struct HolePlacement {
   int row = 0, col = 0;
   /// Hole frame: centre of the hole's top edge, axes of the tray.
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
+  /// The wedge under a tilted part (it stays when the part is picked).
+  bool has_seat = false;
+  Seat seat;
 };
 
 struct PartPlacement {

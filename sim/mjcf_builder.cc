@@ -11,6 +11,18 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// The arm's position loops, stiff like an industrial SCARA's: 15 N on the tool moves it by
+// about 0.1 mm. Each joint's damping is its loop's derivative term (MuJoCo integrates joint
+// damping implicitly, so it stays stable); the commanded position leads the reference by
+// damping / kp times the reference velocity, which makes the pair a PD loop on the trajectory
+// (see sim/pick.cc). J1, J2, J4 in N m/rad and N m s/rad, J3 in N/m and N s/m.
+struct Servo {
+  double kp, damping;
+};
+constexpr Servo kServo[4] = {{20000, 250}, {10000, 100}, {20000, 300}, {50, 1.5}};
+// The gripper motor's inertia seen at each finger.
+constexpr double kFingerArmature = 0.1;
+
 std::string Num(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", std::fabs(x) < 1e-15 ? 0.0 : x);
@@ -56,7 +68,7 @@ void Box(std::ostream& out, const char* cls, const Eigen::Vector3d& half,
 // the tray border along outer cells, and the seat under a tilted part. The hole floors are one
 // plane (see BuildMjcf).
 void WriteHoleBody(std::ostream& out, const Scene& scene, const Layout& layout,
-                   const HolePlacement& hole, const PartPlacement* part) {
+                   const HolePlacement& hole) {
   const TrayConfig& tray = scene.tray;
   const double R = layout.hole.radius, D = layout.hole.depth, h = 0.5 * tray.pitch;
   const int n = tray.wall_segments;
@@ -97,10 +109,10 @@ void WriteHoleBody(std::ostream& out, const Scene& scene, const Layout& layout,
       }
     }
   }
-  if (part && part->rest.has_seat) {
+  if (hole.has_seat) {
     out << "      <geom name=\"seat_" << hole.row << "_" << hole.col
-        << "\" class=\"seat\" type=\"box\" size=\"" << Vec(part->rest.seat.half_size) << "\" "
-        << PoseAttrs(part->rest.seat.X_HS) << "/>\n";
+        << "\" class=\"seat\" type=\"box\" size=\"" << Vec(hole.seat.half_size) << "\" "
+        << PoseAttrs(hole.seat.X_HS) << "/>\n";
   }
   out << "    </body>\n";
 }
@@ -128,6 +140,11 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
   const double gripper_len = housing + g.pad_height;
   const double quill_len = std::max(0.01, r.tool_length - gripper_len);
   const double finger_travel = 0.5 * g.opening;
+  const double phys_timestep = scene.physics.timestep;
+  // the motor drives the left finger and the coupling the right one, so it pushes with twice
+  // the force of one finger (gear 2); the two fingers' damping caps the free speed at the
+  // closing speed, so the jaws close at that speed and each squeezes with the force when blocked
+  const double finger_damping = g.force / g.closing_speed;
   out << "    <body name=\"scara_base\" pos=\"" << Vec(r.base_position) << "\" euler=\"0 0 "
       << Num(r.base_yaw) << "\">\n"
       << "      <geom class=\"robot\" type=\"cylinder\" size=\"0.06 " << Num(0.5 * r.column_height)
@@ -138,7 +155,7 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
       << "        <inertial pos=\"" << Num(0.5 * r.link1) << " 0 0.07\" mass=\"2\" diaginertia=\"0.002 0.02 0.02\"/>\n"
       << "        <joint name=\"scara_j1\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" range=\""
       << Num(-r.j1_limit) << " " << Num(r.j1_limit) << "\" ref=\"" << Num(r.park_j1)
-      << "\" armature=\"0.5\" damping=\"20\"/>\n"
+      << "\" armature=\"0.5\" damping=\"" << Num(kServo[0].damping) << "\"/>\n"
       << "        <geom class=\"robot\" type=\"box\" size=\"" << Num(0.5 * r.link1 + 0.045)
       << " 0.045 0.025\" pos=\"" << Num(0.5 * r.link1) << " 0 0.07\"/>\n"
       << "        <body name=\"scara_link2\" pos=\"" << Num(r.link1) << " 0 0\" euler=\"0 0 "
@@ -146,19 +163,19 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
       << "          <inertial pos=\"" << Num(0.5 * r.link2) << " 0 0.02\" mass=\"1.5\" diaginertia=\"0.001 0.01 0.01\"/>\n"
       << "          <joint name=\"scara_j2\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" range=\""
       << Num(-r.j2_limit) << " " << Num(r.j2_limit) << "\" ref=\"" << Num(r.park_j2)
-      << "\" armature=\"0.2\" damping=\"10\"/>\n"
+      << "\" armature=\"0.2\" damping=\"" << Num(kServo[1].damping) << "\"/>\n"
       << "          <geom class=\"robot\" type=\"box\" size=\"" << Num(0.5 * r.link2 + 0.035)
       << " 0.035 0.02\" pos=\"" << Num(0.5 * r.link2) << " 0 0.02\"/>\n"
       << "          <body name=\"scara_quill\" pos=\"" << Num(r.link2) << " 0 0\">\n"
       << "            <joint name=\"scara_j3\" type=\"slide\" axis=\"0 0 -1\" limited=\"true\" range=\"0 "
-      << Num(r.z_stroke) << "\" armature=\"0.5\" damping=\"50\"/>\n"
+      << Num(r.z_stroke) << "\" armature=\"0.5\" damping=\"" << Num(kServo[2].damping) << "\"/>\n"
       << "            <geom class=\"robot\" type=\"cylinder\" size=\"0.008 " << Num(0.5 * (quill_len + 0.1))
       << "\" pos=\"0 0 " << Num(0.5 * (0.1 - quill_len)) << "\" mass=\"0.4\"/>\n"
       << "            <body name=\"scara_wrist\" pos=\"0 0 " << Num(-quill_len) << "\" euler=\"0 0 "
       << Num(r.park_j4) << "\">\n"
       << "              <joint name=\"scara_j4\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" range=\""
       << Num(-r.j4_limit) << " " << Num(r.j4_limit) << "\" ref=\"" << Num(r.park_j4)
-      << "\" armature=\"0.01\" damping=\"0.5\"/>\n"
+      << "\" armature=\"0.01\" damping=\"" << Num(kServo[3].damping) << "\"/>\n"
       << "              <geom class=\"robot\" type=\"box\" size=\"" << Num(0.5 * g.opening + g.pad_thickness + 0.004)
       << " " << Num(0.5 * g.pad_width + 0.003) << " " << Num(0.5 * housing) << "\" pos=\"0 0 "
       << Num(-0.5 * housing) << "\" mass=\"0.15\"/>\n"
@@ -169,7 +186,9 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
     out << "              <body name=\"" << name << "\" pos=\"" << Num(side * (0.5 * g.opening + 0.5 * g.pad_thickness))
         << " 0 " << Num(-housing - 0.5 * g.pad_height) << "\">\n"
         << "                <joint name=\"" << name << "\" type=\"slide\" axis=\"" << -side
-        << " 0 0\" limited=\"true\" range=\"0 " << Num(finger_travel) << "\" armature=\"0.001\" damping=\"0.5\"/>\n"
+        << " 0 0\" limited=\"true\" range=\"0 " << Num(finger_travel) << "\" solreflimit=\"" << Num(2 * phys_timestep)
+        << " 1\" armature=\"" << Num(kFingerArmature) << "\" damping=\""
+        << Num(finger_damping) << "\"/>\n"
         << "                <geom name=\"pad_" << (side < 0 ? "left" : "right") << "\" class=\"pad\" type=\"box\" size=\""
         << Num(0.5 * g.pad_thickness) << " " << Num(0.5 * g.pad_width) << " " << Num(0.5 * g.pad_height)
         << "\" mass=\"0.02\"/>\n"
@@ -180,7 +199,8 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
 
 }  // namespace
 
-std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeometry& geometry) {
+std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeometry& geometry,
+                      const MjcfOptions& options) {
   const TrayConfig& tray = scene.tray;
   const PartConfig& part = scene.part;
   const CameraConfig& cam = scene.camera;
@@ -231,8 +251,8 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "\" shininess=\"0.5\"/>\n"
       << "    <material name=\"table\" rgba=\"0.32 0.33 0.35 1\" specular=\"0.1\"/>\n"
       << "    <material name=\"robot\" rgba=\"0.85 0.86 0.88 1\" specular=\"0.3\"/>\n"
-      << "    <material name=\"pad\" rgba=\"0.2 0.25 0.3 1\"/>\n"
-      << MeshAsset("tray", BuildTrayMesh(tray));
+      << "    <material name=\"pad\" rgba=\"0.2 0.25 0.3 1\"/>\n";
+  if (options.tray_visual) out << MeshAsset("tray", BuildTrayMesh(tray));
   if (geometry.mesh) out << MeshAsset("part", *geometry.mesh);
   out << "  </asset>\n";
 
@@ -240,12 +260,14 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "    <light name=\"overhead\" directional=\"true\" pos=\"0 0 2\" dir=\"0.2 0.3 -1\" diffuse=\""
       << Vec(Eigen::Vector3d::Constant(scene.lighting.diffuse))
       << "\" specular=\"0.2 0.2 0.2\" castshadow=\"false\"/>\n";
-  const Eigen::Vector3d table_top = layout.X_WT * Eigen::Vector3d(0, 0, -tray.thickness);
-  out << "    <geom name=\"table\" class=\"visual\" type=\"box\" size=\"2 2 0.01\" pos=\""
-      << Vec(table_top - Eigen::Vector3d(0, 0, 0.0101)) << "\" material=\"table\"/>\n";
-  Eigen::Isometry3d X_WT = layout.X_WT;
-  out << "    <geom name=\"tray\" class=\"visual\" type=\"mesh\" mesh=\"tray\" material=\"tray\" "
-      << PoseAttrs(X_WT) << "/>\n";
+  const Eigen::Isometry3d X_WT = layout.X_WT;
+  if (options.tray_visual) {
+    const Eigen::Vector3d table_top = layout.X_WT * Eigen::Vector3d(0, 0, -tray.thickness);
+    out << "    <geom name=\"table\" class=\"visual\" type=\"box\" size=\"2 2 0.01\" pos=\""
+        << Vec(table_top - Eigen::Vector3d(0, 0, 0.0101)) << "\" material=\"table\"/>\n"
+        << "    <geom name=\"tray\" class=\"visual\" type=\"mesh\" mesh=\"tray\" material=\"tray\" "
+        << PoseAttrs(X_WT) << "/>\n";
+  }
 
   // every hole floor lies in one plane: an analytic plane contact for each part standing in one
   const Eigen::Vector2d half = TrayHalfExtents(tray);
@@ -253,26 +275,23 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "      <geom name=\"hole_floor\" class=\"tray_collision\" type=\"plane\" size=\""
       << Num(half.x()) << " " << Num(half.y()) << " 0.001\" pos=\"0 0 " << Num(-layout.hole.depth)
       << "\"/>\n    </body>\n";
-  std::vector<const PartPlacement*> part_in_hole(layout.holes.size(), nullptr);
-  for (const auto& p : layout.parts) part_in_hole[p.hole_index] = &p;
-  for (size_t h = 0; h < layout.holes.size(); ++h) {
-    WriteHoleBody(out, scene, layout, layout.holes[h], part_in_hole[h]);
-  }
+  for (const HolePlacement& hole : layout.holes) WriteHoleBody(out, scene, layout, hole);
 
+  const std::string part_shape =
+      geometry.mesh ? "type=\"mesh\" mesh=\"part\"/>\n"
+                    : "type=\"cylinder\" size=\"" + Num(layout.part.radius) + " " +
+                          Num(0.5 * layout.part.length) + "\"/>\n";
   for (int k = 0; k < n_parts; ++k) {
     const PartPlacement& p = layout.parts[k];
     out << "    <body name=\"" << mjcf_names::kPartPrefix << k << "\" " << PoseAttrs(p.X_WP) << ">\n"
         << "      <freejoint/>\n"
         << "      <geom name=\"" << mjcf_names::kPartPrefix << k << "\" group=\"" << kGroupParts
         << "\" material=\"part\" mass=\"" << Num(part.mass) << "\" friction=\"" << Num(part.friction)
-        << " 0.005 0.0001\" ";
-    if (geometry.mesh) {
-      out << "type=\"mesh\" mesh=\"part\"/>\n";
-    } else {
-      out << "type=\"cylinder\" size=\"" << Num(layout.part.radius) << " "
-          << Num(0.5 * layout.part.length) << "\"/>\n";
-    }
-    out << "    </body>\n";
+        << " 0.005 0.0001\" " << part_shape << "    </body>\n";
+  }
+  for (const Eigen::Isometry3d& X : options.static_parts) {
+    out << "    <geom class=\"visual\" group=\"" << kGroupParts << "\" material=\"part\" "
+        << PoseAttrs(X) << " " << part_shape;
   }
 
   // MuJoCo cameras look along -z with y up: x = image right, y = image up
@@ -286,19 +305,14 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
 
   WriteExcludes(out, layout);
   const RobotConfig& r = scene.robot;
-  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 0 0\"/>\n"
+  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 0 0\" solref=\"" << Num(2 * phys.timestep) << " 1\"/>\n"
       << "  </equality>\n"
-      << "  <actuator>\n"
-      << "    <position name=\"a_j1\" joint=\"scara_j1\" kp=\"800\" ctrllimited=\"true\" ctrlrange=\""
-      << Num(-r.j1_limit) << " " << Num(r.j1_limit) << "\"/>\n"
-      << "    <position name=\"a_j2\" joint=\"scara_j2\" kp=\"400\" ctrllimited=\"true\" ctrlrange=\""
-      << Num(-r.j2_limit) << " " << Num(r.j2_limit) << "\"/>\n"
-      << "    <position name=\"a_j3\" joint=\"scara_j3\" kp=\"4000\" ctrllimited=\"true\" ctrlrange=\"0 "
-      << Num(r.z_stroke) << "\"/>\n"
-      << "    <position name=\"a_j4\" joint=\"scara_j4\" kp=\"20\" ctrllimited=\"true\" ctrlrange=\""
-      << Num(-r.j4_limit) << " " << Num(r.j4_limit) << "\"/>\n"
-      << "    <position name=\"a_grip\" joint=\"finger_left\" kp=\"400\" ctrllimited=\"true\" ctrlrange=\"0 "
-      << Num(0.5 * scene.gripper.opening) << "\" forcelimited=\"true\" forcerange=\""
+      << "  <actuator>\n";
+  for (int j = 0; j < 4; ++j) {
+    out << "    <position name=\"" << mjcf_names::kArmActuators[j] << "\" joint=\"" << mjcf_names::kJoints[j]
+        << "\" kp=\"" << Num(kServo[j].kp) << "\"/>\n";
+  }
+  out << "    <motor name=\"" << mjcf_names::kGripActuator << "\" joint=\"finger_left\" gear=\"2\" ctrllimited=\"true\" ctrlrange=\""
       << Num(-scene.gripper.force) << " " << Num(scene.gripper.force) << "\"/>\n"
       << "  </actuator>\n";
   // the settled-start state: parts where the layout put them, the arm parked and holding
@@ -307,7 +321,8 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
     out << Vec(p.X_WP.translation()) << " " << Quat(p.X_WP.linear()) << " ";
   }
   out << Num(r.park_j1) << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " 0 0\" ctrl=\""
-      << Num(r.park_j1) << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " 0\"/>\n"
+      << Num(r.park_j1) << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " "
+      << Num(-scene.gripper.force) << "\"/>\n"
       << "  </keyframe>\n"
       << "</mujoco>\n";
   return out.str();

@@ -7,6 +7,9 @@
 /// (hidden by default in MuJoCo's viewer and in traytwin's renders).
 
 #include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
 
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
@@ -20,6 +23,10 @@ inline constexpr const char* kCamera = "rgbd";
 inline constexpr const char* kPartPrefix = "part_";  ///< body and geom "part_<k>", k = mask_id - 1
 inline constexpr const char* kJoints[4] = {"scara_j1", "scara_j2", "scara_j3", "scara_j4"};
 inline constexpr const char* kFingerJoint = "finger_left";
+inline constexpr const char* kArmActuators[4] = {"a_j1", "a_j2", "a_j3", "a_j4"};
+/// A motor on the left finger: ctrl is the closing force (negative opens).
+inline constexpr const char* kGripActuator = "a_grip";
+inline constexpr const char* kPads[2] = {"pad_left", "pad_right"};
 inline constexpr const char* kToolSite = "tool";  ///< between the finger tips
 inline constexpr const char* kParkKey = "park";  ///< keyframe: start poses, arm parked
 }  // namespace mjcf_names
@@ -29,7 +36,16 @@ inline constexpr int kGroupParts = 1;
 inline constexpr int kGroupRobot = 2;
 inline constexpr int kGroupCollision = 3;
 
-/// The complete MJCF document.
-std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeometry& part);
+struct MjcfOptions {
+  /// The tray's visual mesh and the table (only seen, never touched).
+  bool tray_visual = true;
+  /// Parts drawn at these poses without joints or contacts.
+  std::vector<Eigen::Isometry3d> static_parts;
+};
+
+/// The MJCF document of the holes and parts in `layout` (a cell's whole layout, or the part of
+/// it a pick needs), the camera and the arm.
+std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeometry& part,
+                      const MjcfOptions& options = {});
 
 }  // namespace traytwin::sim

@@ -4,6 +4,8 @@
 #include <mutex>
 
 #include "sim/contact_filter.h"
+#include "sim/mjcf_builder.h"
+#include "sim/pad_contact.h"
 #include "sim/plane_cylinder.h"
 
 namespace traytwin::sim {
@@ -32,6 +34,7 @@ void InstallMujocoHandlers() {
   });
   InstallContactFilter();
   InstallRobustPlaneCylinder();
+  InstallPadCylinderContact(kGroupRobot);
 }
 
 std::vector<std::string> TakeMujocoWarnings() {

@@ -63,6 +63,16 @@ void Renderer::Update(mjData* d, int camera) {
 
 cv::Mat Renderer::RenderRgb(mjData* d, int camera) {
   Update(d, camera);
+  return ReadRgb();
+}
+
+cv::Mat Renderer::RenderRgb(mjData* d, const mjvCamera& camera) {
+  camera_ = camera;
+  mjv_updateScene(m_, d, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);
+  return ReadRgb();
+}
+
+cv::Mat Renderer::ReadRgb() {
   const mjrRect viewport = {0, 0, width_, height_};
   mjr_render(viewport, &scene_, &context_);
   mjr_readPixels(rgb_buffer_.data(), nullptr, viewport, &context_);

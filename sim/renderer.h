@@ -24,6 +24,8 @@ class Renderer {
 
   /// Colour image, CV_8UC3 in RGB order, top row first.
   cv::Mat RenderRgb(mjData* d, int camera);
+  /// The same from a free camera (mjCAMERA_FREE: lookat, distance, azimuth, elevation).
+  cv::Mat RenderRgb(mjData* d, const mjvCamera& camera);
 
   /// Planar depth (metres along the optical axis, CV_32FC1, 0 where nothing was hit) and,
   /// per pixel, the instance id of the geom seen there (CV_16UC1): geom_instance[geom id],
@@ -43,6 +45,7 @@ class Renderer {
 
  private:
   void Update(mjData* d, int camera);
+  cv::Mat ReadRgb();
   void RenderSegmentation(std::vector<unsigned char>* rgb, std::vector<float>* depth);
   // instance id of each segmentation colour id (segid + 1) of the current scene
   std::vector<uint16_t> InstanceBySegmentColour(const std::vector<uint16_t>& geom_instance) const;

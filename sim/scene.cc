@@ -110,6 +110,24 @@ void RobotConfig::Fields(FieldVisitor& v) {
   v.Number("park_j1_deg", &park_j1, Unit::kDeg, {-180, 180}, "J1 when parked");
   v.Number("park_j2_deg", &park_j2, Unit::kDeg, {-170, 170}, "J2 when parked");
   v.Number("park_j4_deg", &park_j4, Unit::kDeg, {-720, 720}, "J4 when parked");
+  static const std::string speed_keys[4] = {"j1_speed_deg_s", "j2_speed_deg_s", "j3_speed_mm_s",
+                                            "j4_speed_deg_s"};
+  static const std::string accel_keys[4] = {"j1_accel_deg_s2", "j2_accel_deg_s2",
+                                            "j3_accel_mm_s2", "j4_accel_deg_s2"};
+  static const std::string speed_docs[4] = {
+      "J1 rated speed", "J2 rated speed", "J3 (quill) rated speed", "J4 (wrist) rated speed"};
+  static const std::string accel_docs[4] = {"J1 acceleration", "J2 acceleration",
+                                            "J3 acceleration", "J4 acceleration"};
+  for (int j = 0; j < 4; ++j) {
+    const bool linear = j == 2;
+    v.Number(speed_keys[j].c_str(), &limits.speed[j], linear ? Unit::kMmPerS : Unit::kDegPerS,
+             Range{1, 10000}, speed_docs[j].c_str());
+  }
+  for (int j = 0; j < 4; ++j) {
+    const bool linear = j == 2;
+    v.Number(accel_keys[j].c_str(), &limits.accel[j], linear ? Unit::kMmPerS2 : Unit::kDegPerS2,
+             Range{10, 1e6}, accel_docs[j].c_str());
+  }
 }
 
 void GripperConfig::Fields(FieldVisitor& v) {
@@ -119,6 +137,8 @@ void GripperConfig::Fields(FieldVisitor& v) {
   v.Number("pad_height_mm", &pad_height, Unit::kMm, {1, 100}, "pad size along z");
   v.Number("force_n", &force, Unit::kNone, {0.1, 1000}, "largest closing force per finger, N");
   v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "pad friction coefficient");
+  v.Number("closing_speed_mm_s", &closing_speed, Unit::kMmPerS, {1, 2000},
+           "speed of each pad while closing or opening");
 }
 
 void PhysicsConfig::Fields(FieldVisitor& v) {
@@ -153,6 +173,7 @@ void Scene::Fields(FieldVisitor& v) {
   v.Section("physics", [this](FieldVisitor& f) { physics.Fields(f); }, "simulation");
   v.Section("lighting", [this](FieldVisitor& f) { lighting.Fields(f); }, "lights");
   v.Section("perception", [this](FieldVisitor& f) { perception.Fields(f); }, "perception pipeline");
+  v.Section("pick", [this](FieldVisitor& f) { pick.Fields(f); }, "pick sequence and its scoring");
 }
 
 namespace {

@@ -15,7 +15,9 @@
 #include <Eigen/Core>
 
 #include "common/yaml_fields.h"
+#include "control/pick_plan.h"
 #include "control/scara_model.h"
+#include "control/trajectory.h"
 #include "perception/options.h"
 
 namespace traytwin::sim {
@@ -153,6 +155,8 @@ struct RobotConfig {
   double park_j1 = 120.0 * 3.14159265358979323846 / 180.0;
   double park_j2 = 150.0 * 3.14159265358979323846 / 180.0;
   double park_j4 = 0.0;
+  /// Rated joint speeds and accelerations (J3 in m/s and m/s^2).
+  control::JointLimits limits;
 
   void Fields(yaml::FieldVisitor& v);
 };
@@ -166,6 +170,8 @@ struct GripperConfig {
   double pad_height = 0.012;
   double force = 15.0;
   double friction = 1.0;
+  /// Speed of each pad while closing and opening.
+  double closing_speed = 0.1;
 
   void Fields(yaml::FieldVisitor& v);
 };
@@ -205,6 +211,7 @@ struct Scene {
   PhysicsConfig physics;
   LightingConfig lighting;
   perception::PerceptionOptions perception;
+  control::PickOptions pick;
 
   /// Folder of the scene file, for relative paths (empty: the working directory).
   std::string base_dir;

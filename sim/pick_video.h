@@ -1,0 +1,24 @@
+#pragma once
+/// Videos of recorded picks, from a side camera that looks across the jaws, so an engineer can
+/// see why a pick failed. Needs a current OpenGL context (GlContext).
+
+#include <string>
+
+#include "sim/cell.h"
+#include "sim/pick.h"
+
+namespace traytwin::sim {
+
+struct PickVideo {
+  std::string path;     ///< the .mp4 file, or the folder of PNG frames
+  bool mp4 = false;
+  int frames = 0;
+};
+
+/// Writes `stem`.mp4 (MPEG-4 through OpenCV's VideoWriter) at half speed, or, where no encoder
+/// opens, the folder `stem`/ with one PNG per frame. `tool_yaw` is the closing direction: the
+/// camera looks along the pad faces. `caption` is drawn on every frame.
+PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, double tool_yaw,
+                         const std::string& stem, const std::string& caption);
+
+}  // namespace traytwin::sim

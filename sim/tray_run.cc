@@ -1,0 +1,183 @@
+#include "sim/tray_run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "perception/model_cloud.h"
+#include "perception/poses_io.h"
+#include "sim/geometric_scorer.h"
+
+namespace traytwin::sim {
+namespace {
+
+double Since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Lowest point of a cylinder of `dims` at pose X.
+double LowestPoint(const Eigen::Isometry3d& X, const PartDims& dims) {
+  const double az = std::fabs(X.linear()(2, 2));
+  return X.translation().z() - 0.5 * dims.length * az - dims.radius * std::sqrt(std::max(0.0, 1 - az * az));
+}
+
+}  // namespace
+
+const char* ScorerName(Scorer scorer) { return scorer == Scorer::kPhysics ? "physics" : "geometric"; }
+
+control::PickCell PickCellOf(const Scene& scene, const Layout& layout) {
+  control::PickCell c;
+  c.tray_top_z = layout.X_WT.translation().z();
+  c.highest_top_z = c.tray_top_z - layout.hole.depth + layout.part.length;
+  c.pad_height = scene.gripper.pad_height;
+  c.opening = scene.gripper.opening;
+  c.closing_speed = scene.gripper.closing_speed;
+  return c;
+}
+
+std::vector<int> PickOrder(const Scene& scene, const Layout& layout) {
+  const int rows = scene.tray.rows, cols = scene.tray.cols;
+  const Eigen::Vector2d drop = scene.pick.dropoff.head<2>();
+  auto Distance = [&](int r, int c) {
+    return (layout.holes[r * cols + c].X_WH.translation().head<2>() - drop).norm();
+  };
+  std::vector<int> row_order(rows);
+  std::iota(row_order.begin(), row_order.end(), 0);
+  std::stable_sort(row_order.begin(), row_order.end(), [&](int a, int b) {
+    return Distance(a, cols / 2) < Distance(b, cols / 2);
+  });
+  // the first row starts at its end nearer the drop-off; each next row comes back
+  bool forward = Distance(row_order.front(), 0) <= Distance(row_order.front(), cols - 1);
+  std::vector<int> order;
+  for (int r : row_order) {
+    for (int i = 0; i < cols; ++i) order.push_back(r * cols + (forward ? i : cols - 1 - i));
+    forward = !forward;
+  }
+  return order;
+}
+
+RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const Scene& scene = cell.scene();
+  const Layout& layout = cell.layout();
+  const PartGeometry& geometry = cell.part_geometry();
+  RunReport rep;
+  rep.scorer = options.scorer;
+
+  auto t = std::chrono::steady_clock::now();
+  rep.settle = cell.Settle();
+  rep.settle_wall = Since(t);
+
+  t = std::chrono::steady_clock::now();
+  rep.capture = CaptureFrame(cell, renderer, &rep.settle, true);
+  rep.capture_wall = Since(t);
+
+  // perception, on the frame alone (the ground truth only feeds the oracle detector, if chosen)
+  t = std::chrono::steady_clock::now();
+  perception::PartModel part_model;
+  part_model.shape = {geometry.dims.radius, geometry.dims.length};
+  part_model.mesh = geometry.mesh;
+  const perception::GripperShape gripper{scene.gripper.opening, scene.gripper.pad_height};
+  const uint64_t seed = static_cast<uint64_t>(scene.seed);
+  const perception::Pipeline pipeline(scene.perception, part_model, gripper, seed);
+  const auto detector = perception::MakeDetector(scene.perception.detector, part_model.shape,
+                                                 rep.capture.tray, &rep.capture.truth, seed);
+  const control::ScaraModel scara = ScaraModelOf(scene);
+  const perception::ReachCheck reach = [&](const Eigen::Vector3d& grasp_W, double yaw) {
+    return control::GraspReachProblem(scara, grasp_W, yaw, scene.gripper.pad_height);
+  };
+  rep.perception = pipeline.Run(rep.capture.frame, rep.capture.tray, *detector, reach);
+  rep.detector = detector->name();
+  rep.perception_wall = Since(t);
+  const perception::ModelCloud cloud = geometry.mesh ? perception::SampleMesh(*geometry.mesh, 2000, 1)
+                                                     : perception::SampleCylinder(geometry.dims.radius, geometry.dims.length, 2000, 1);
+  rep.evaluation = perception::Evaluate(
+      perception::PosesOf(rep.perception, detector->name(), part_model.shape, geometry.mesh_path),
+      rep.capture.truth, cloud);
+
+  const int n = cell.num_parts();
+  std::vector<int> part_at_hole(layout.holes.size(), -1);
+  rep.parts.resize(n);
+  for (int k = 0; k < n; ++k) {
+    const PartPlacement& p = layout.parts[k];
+    part_at_hole[p.hole_index] = k;
+    PartRun& pr = rep.parts[k];
+    pr.part = k;
+    pr.hole = {p.row, p.col};
+    pr.tilt = rep.settle.parts[k].tilt;
+    const perception::PartResult& r = rep.perception.parts[p.hole_index];
+    pr.perception_status = perception::StatusName(r.status);
+    pr.perception_reason = r.reason;
+    pr.posed = r.status == perception::PartStatus::kOk;
+    for (const perception::PartError& e : rep.evaluation.parts) {
+      if (e.hole == pr.hole && e.posed) {
+        pr.grasp_error = e.grasp_error;
+        pr.axis_error = e.axis_error;
+      }
+    }
+  }
+
+  // the picks
+  t = std::chrono::steady_clock::now();
+  PickSimulator picker(&cell);
+  const control::PickCell pick_cell = PickCellOf(scene, layout);
+  control::JointPosition q{scene.robot.park_j1, scene.robot.park_j2, 0, scene.robot.park_j4};
+  int order = 0;
+  for (const int h : PickOrder(scene, layout)) {
+    const perception::PartResult& r = rep.perception.parts[h];
+    const int k = part_at_hole[h];
+    PartRun* pr = k >= 0 ? &rep.parts[k] : nullptr;
+    if (r.status != perception::PartStatus::kOk) {
+      if (pr) {
+        pr->failure = r.status == perception::PartStatus::kOutOfReach ? PickFailure::kUnreachable
+                                                                       : PickFailure::kNoGrasp;
+        pr->detail = "perception: " + pr->perception_status + (r.reason.empty() ? "" : ": " + r.reason);
+      }
+      continue;
+    }
+    control::PickTarget target;
+    target.grasp_W = r.grasp.p_W;
+    target.yaw = r.grasp.yaw;
+    target.part_below_grasp = r.grasp.p_W.z() - LowestPoint(r.X_WP, geometry.dims);
+    const control::PickPlan plan = control::PlanPick(scara, scene.robot.limits, scene.pick, pick_cell, target, q);
+    if (!plan.ok) {
+      if (pr) {
+        pr->failure = PickFailure::kUnreachable;
+        pr->detail = plan.reason;
+      }
+      continue;
+    }
+    rep.motion_time += plan.cycle_time;
+    if (!pr) {
+      rep.phantoms.push_back({{h / scene.tray.cols, h % scene.tray.cols}, plan.cycle_time});
+      q = plan.End();
+      continue;
+    }
+    pr->order = order++;
+    pr->attempted = true;
+    pr->cycle_time = plan.cycle_time;
+    pr->grasp_raised = plan.raised_by;
+    pr->tool_yaw = control::ForwardKinematics(scara, plan.grasp_q).yaw;
+    if (options.scorer == Scorer::kPhysics) {
+      PickRecording recording;
+      pr->outcome = picker.Execute(k, plan, options.record_failures ? &recording : nullptr);
+      if (!pr->outcome.success && options.record_failures) pr->recording = std::move(recording);
+      rep.pick_sim_time += pr->outcome.simulated_time;
+    } else {
+      pr->outcome = ScoreGeometric(GeometricPickOf(cell, picker, k, plan));
+      if (pr->outcome.success) picker.Remove(k);
+    }
+    pr->success = pr->outcome.success;
+    pr->failure = pr->outcome.failure;
+    pr->detail = pr->outcome.detail;
+    ++rep.attempted;
+    rep.succeeded += pr->success ? 1 : 0;
+    q = plan.End();
+  }
+  rep.picks_wall = Since(t);
+  rep.total_wall = Since(start);
+  return rep;
+}
+
+}  // namespace traytwin::sim

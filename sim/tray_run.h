@@ -1,0 +1,88 @@
+#pragma once
+/// One tray end to end: settle the parts, capture the RGB-D frame, run perception on it, and
+/// pick every part it gives a grasp for, each pick planned in joint space and scored by the
+/// physics or by geometry. The picks run one after another in the same cell, so whatever a
+/// pick does to its neighbours, the next picks find.
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "perception/evaluation.h"
+#include "perception/pipeline.h"
+#include "sim/capture.h"
+#include "sim/cell.h"
+#include "sim/pick.h"
+#include "sim/renderer.h"
+
+namespace traytwin::sim {
+
+enum class Scorer { kPhysics, kGeometric };
+const char* ScorerName(Scorer scorer);
+
+struct RunOptions {
+  Scorer scorer = Scorer::kPhysics;
+  /// Keep the recording of every failed physics pick (for its video).
+  bool record_failures = true;
+};
+
+struct PartRun {
+  int part = -1;                 ///< cell part index
+  std::array<int, 2> hole{};
+  double tilt = 0;               ///< true tilt once settled, radians
+  int order = -1;                ///< place in the pick order (-1: not attempted)
+  // perception
+  std::string perception_status;
+  std::string perception_reason;
+  bool posed = false;
+  double grasp_error = 0;        ///< grasp point to the true axis, metres (posed only)
+  double axis_error = 0;         ///< radians (posed only)
+  // the pick
+  bool attempted = false;        ///< a pick was planned and executed
+  bool success = false;
+  PickFailure failure = PickFailure::kNone;
+  std::string detail;
+  double cycle_time = 0;         ///< of the planned motion, seconds
+  double grasp_raised = 0;       ///< how far the plan raised the grasp to keep the pads above the tray
+  PickOutcome outcome;
+  std::optional<PickRecording> recording;
+  double tool_yaw = 0;           ///< closing direction at the grasp (for the video's view)
+};
+
+/// A grasp perception gave for a hole that holds no part.
+struct PhantomPick {
+  std::array<int, 2> hole{};
+  double cycle_time = 0;
+};
+
+struct RunReport {
+  Scorer scorer = Scorer::kPhysics;
+  SettleReport settle;
+  Capture capture;
+  perception::FrameResult perception;
+  std::string detector;          ///< the detector's name
+  perception::Evaluation evaluation;
+  std::vector<PartRun> parts;    ///< one per part in the cell, in cell order
+  std::vector<PhantomPick> phantoms;
+  // wall-clock seconds
+  double settle_wall = 0, capture_wall = 0, perception_wall = 0, picks_wall = 0, total_wall = 0;
+  /// Simulated seconds the picks' physics ran.
+  double pick_sim_time = 0;
+  /// Planned motion time of all picks, phantoms included.
+  double motion_time = 0;
+  int attempted = 0, succeeded = 0;
+};
+
+/// Runs the whole job on a freshly built cell (Cell::Reset state). `renderer` must belong to
+/// the cell's model, with its GL context current.
+RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options = {});
+
+/// The pick order of the holes (row-major indices): row by row from the row nearest the
+/// drop-off, alternating direction, the order a teach pendant program would use.
+std::vector<int> PickOrder(const Scene& scene, const Layout& layout);
+
+/// The planner's view of the cell: the tray's top and the highest a standing part can reach.
+control::PickCell PickCellOf(const Scene& scene, const Layout& layout);
+
+}  // namespace traytwin::sim
