@@ -2,6 +2,7 @@ add_executable(traytwin
   main.cc
   perceive_command.cc
   render_command.cc
+  run_command.cc
   scene_commands.cc
 )
 target_include_directories(traytwin PRIVATE ${PROJECT_SOURCE_DIR})

@@ -47,6 +47,16 @@ struct EvalArgs {
 };
 int Evaluate(const EvalArgs& args);
 
+struct RunArgs {
+  std::string scene;
+  std::string out;  ///< empty: out/<scene file name without .yaml>
+  std::optional<int> seed;
+  std::string scorer = "physics";
+  std::string gl = "auto";
+  bool no_video = false;
+};
+int RunCell(const RunArgs& args);
+
 struct SceneArgs {
   std::string scene;  ///< empty: the defaults
   bool schema = false;

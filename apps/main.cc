@@ -17,6 +17,18 @@ int main(int argc, char** argv) {
                "from an 8x8 charging tray"};
   app.require_subcommand(1);
 
+  traytwin::apps::RunArgs run;
+  CLI::App* run_cmd = app.add_subcommand(
+      "run", "The whole cell on one tray: settle, capture, perceive, pick every part; write "
+             "results.json, the frame and a video of each failed pick");
+  run_cmd->add_option("--scene", run.scene, "Scene YAML file")->required();
+  run_cmd->add_option("--out", run.out, "Output directory (created; default out/SCENE_NAME)");
+  run_cmd->add_option("--seed", run.seed, "Override the scene's seed");
+  run_cmd->add_option("--scorer", run.scorer, "physics (simulated gripper closures) or geometric (fast)")
+      ->default_val("physics");
+  run_cmd->add_option("--gl", run.gl, "OpenGL backend: auto, egl or osmesa (default auto, or $TRAYTWIN_GL)");
+  run_cmd->add_flag("--no-video", run.no_video, "Skip the videos of failed picks");
+
   traytwin::apps::RenderArgs render;
   CLI::App* render_cmd = app.add_subcommand(
       "render", "Build a scene, let the parts settle, and write one RGB-D frame with ground truth");
@@ -58,6 +70,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*run_cmd) return traytwin::apps::RunCell(run);
     if (*render_cmd) return traytwin::apps::Render(render);
     if (*mjcf_cmd) return traytwin::apps::ExportMjcf(mjcf);
     if (*scene_cmd) return traytwin::apps::ShowScene(scene);

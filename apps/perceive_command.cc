@@ -49,14 +49,9 @@ int Perceive(const PerceiveArgs& args) {
   const perception::Pipeline pipeline(options, part, gripper, static_cast<uint64_t>(scene.seed));
   const auto detector = perception::MakeDetector(options.detector, part.shape, tray,
                                                  truth ? &*truth : nullptr, static_cast<uint64_t>(scene.seed));
-  // the arm must reach the grasp: the tool point sits half a pad below the grasp point
   const control::ScaraModel scara = sim::ScaraModelOf(scene);
   const perception::ReachCheck reach = [&](const Eigen::Vector3d& grasp_W, double yaw) {
-    control::ToolPose target;
-    target.p_W = grasp_W - Eigen::Vector3d(0, 0, 0.5 * scene.gripper.pad_height);
-    target.yaw = yaw;
-    const control::IkResult ik = control::InverseKinematics(scara, target);
-    return ik.ok ? std::string() : ik.reason;
+    return control::GraspReachProblem(scara, grasp_W, yaw, scene.gripper.pad_height);
   };
   const perception::FrameResult result = pipeline.Run(frame, tray, *detector, reach);
   const std::string out = args.out.empty() ? InFrame(args.frame, "poses.json") : args.out;
