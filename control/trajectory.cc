@@ -77,11 +77,32 @@ JointMove PlanMove(const JointPosition& from, const JointPosition& to, const Joi
   move.to = to;
   const auto a = AsArray(from), b = AsArray(to);
   speed_scale = std::clamp(speed_scale, 1e-3, 1.0);
+  // one path parameter s from 0 to 1 drives every joint (q = from + s (to - from)), so its
+  // speed and acceleration are bounded by the joint that each limit binds first
+  double s_speed = HUGE_VAL, s_accel = HUGE_VAL;
   for (int j = 0; j < 4; ++j) {
-    move.duration = std::max(move.duration, FastestTime(std::fabs(b[j] - a[j]), speed_scale * limits.speed[j],
-                                                        limits.accel[j]));
+    const double d = std::fabs(b[j] - a[j]);
+    if (d <= 0) continue;
+    s_speed = std::min(s_speed, speed_scale * limits.speed[j] / d);
+    s_accel = std::min(s_accel, limits.accel[j] / d);
   }
-  for (int j = 0; j < 4; ++j) move.joints[j] = Fit(a[j], b[j] - a[j], limits.accel[j], move.duration);
+  if (!std::isfinite(s_speed)) {  // no joint moves
+    for (int j = 0; j < 4; ++j) move.joints[j].start = a[j];
+    return move;
+  }
+  move.duration = FastestTime(1.0, s_speed, s_accel);
+  const JointProfile s = Fit(0.0, 1.0, s_accel, move.duration);
+  for (int j = 0; j < 4; ++j) {
+    JointProfile& p = move.joints[j];
+    const double d = b[j] - a[j];
+    p.start = a[j];
+    p.distance = d;
+    p.duration = move.duration;
+    if (d == 0) continue;
+    p.accel = std::fabs(d) * s.accel;
+    p.cruise = std::fabs(d) * s.cruise;
+    p.ramp = s.ramp;
+  }
   return move;
 }
 

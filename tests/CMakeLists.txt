@@ -22,14 +22,16 @@ endfunction()
 
 traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/rng_test.cc common/mesh_test.cc
               LABELS unit)
-traytwin_test(control_test SOURCES control/scara_model_test.cc LABELS unit)
+traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajectory_test.cc
+                           control/pick_plan_test.cc LABELS unit)
 traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
               perception/grasp_evaluation_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc LABELS unit)
-traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc LABELS sim)
+traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)
 traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc LABELS unit)
 traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
               ENV_VARIANTS TRAYTWIN_GL=egl TRAYTWIN_GL=osmesa)
 traytwin_test(cli_test SOURCES apps/cli_test.cc LABELS cli)
 add_dependencies(cli_test traytwin)
+traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)

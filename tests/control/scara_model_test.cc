@@ -6,21 +6,11 @@
 #include <gtest/gtest.h>
 
 #include "common/rng.h"
+#include "tests/control/yk400xg.h"
 
 namespace traytwin::control {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
-
-ScaraModel Yk400xg() {
-  ScaraModel m;
-  m.base_position = {-0.25, 0.0, -0.022};
-  m.base_yaw = 0.3;
-  m.j1_limit = 132 * kDeg;
-  m.j2_limit = 150 * kDeg;
-  m.j4_limit = 360 * kDeg;
-  return m;
-}
 
 TEST(Scara, ForwardOfInverseReturnsTheTargetOverTheWorkspace) {
   const ScaraModel m = Yk400xg();
