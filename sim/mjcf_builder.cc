@@ -242,7 +242,7 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "    <default class=\"robot\"><geom contype=\"0\" conaffinity=\"0\" group=\"" << kGroupRobot
       << "\" material=\"robot\"/></default>\n"
       << "    <default class=\"pad\"><geom group=\"" << kGroupRobot << "\" material=\"pad\" friction=\""
-      << Num(scene.gripper.friction) << " 0.005 0.0001\" condim=\"4\"/></default>\n"
+      << Num(scene.gripper.friction) << " 0.005 0.0001\" condim=\"4\" solimp=\"0.95 0.99 0.0005\" solmix=\"100\"/></default>\n"
       << "  </default>\n";
 
   out << "  <asset>\n"
@@ -305,7 +305,7 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
 
   WriteExcludes(out, layout);
   const RobotConfig& r = scene.robot;
-  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 0 0\" solref=\"" << Num(2 * phys.timestep) << " 1\"/>\n"
+  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 0 0\" solref=\"" << Num(2 * phys.timestep) << " 1\" solimp=\"0.95 0.99 0.0005\"/>\n"
       << "  </equality>\n"
       << "  <actuator>\n";
   for (int j = 0; j < 4; ++j) {

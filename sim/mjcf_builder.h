@@ -23,6 +23,8 @@ inline constexpr const char* kCamera = "rgbd";
 inline constexpr const char* kPartPrefix = "part_";  ///< body and geom "part_<k>", k = mask_id - 1
 inline constexpr const char* kJoints[4] = {"scara_j1", "scara_j2", "scara_j3", "scara_j4"};
 inline constexpr const char* kFingerJoint = "finger_left";
+/// Follows kFingerJoint through an equality (the gripper's rack and pinion).
+inline constexpr const char* kFollowerFingerJoint = "finger_right";
 inline constexpr const char* kArmActuators[4] = {"a_j1", "a_j2", "a_j3", "a_j4"};
 /// A motor on the left finger: ctrl is the closing force (negative opens).
 inline constexpr const char* kGripActuator = "a_grip";

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <cstdio>
 #include <functional>
 
@@ -30,6 +31,13 @@ std::string Format(const char* fmt, double a, double b = 0) {
   char buf[200];
   std::snprintf(buf, sizeof buf, fmt, a, b);
   return buf;
+}
+
+// A height relative to the tray's top surface, in words.
+std::string TrayHeight(double z) {
+  if (std::fabs(z) < 0.05e-3) return "level with the tray's top";
+  return z >= 0 ? Format("%.1f mm above the tray's top", z * 1e3)
+                : Format("%.1f mm below the tray's top (in its hole)", -z * 1e3);
 }
 
 double AngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
@@ -79,7 +87,7 @@ struct PickModel {
   DataPtr data;
   int arm_qpos[4], arm_dof[4], arm_act[4];
   double lead[4];  // damping / kp of each arm joint
-  int finger_qpos = -1, grip_act = -1, tool_site = -1;
+  int finger_qpos = -1, follower_qpos = -1, grip_act = -1, tool_site = -1;
   int pad_geom[2];
   std::vector<int> part_geom, part_qpos, part_qvel;
 
@@ -93,6 +101,7 @@ struct PickModel {
       lead[j] = m->dof_damping[arm_dof[j]] / m->actuator_gainprm[mjNGAIN * arm_act[j]];
     }
     finger_qpos = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, mjcf_names::kFingerJoint)];
+    follower_qpos = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, mjcf_names::kFollowerFingerJoint)];
     grip_act = RequireId(m, mjOBJ_ACTUATOR, mjcf_names::kGripActuator);
     tool_site = RequireId(m, mjOBJ_SITE, mjcf_names::kToolSite);
     for (int s = 0; s < 2; ++s) pad_geom[s] = RequireId(m, mjOBJ_GEOM, mjcf_names::kPads[s]);
@@ -195,7 +204,12 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
   for (const auto& s : plan.segments) {
     if (s.contact_phase) phase.push_back(&s);
   }
-  if (phase.empty() || removed_[target]) return out;
+  if (removed_[target]) throw std::invalid_argument("part " + std::to_string(target) + " was picked already");
+  if (!plan.ok || phase.empty()) {
+    out.failure = PickFailure::kUnreachable;
+    out.detail = plan.ok ? "the plan has no contact phase" : plan.reason;
+    return out;
+  }
 
   // the pick's model: the holes around the target and the parts that can be touched
   std::vector<Eigen::Isometry3d> before(n);
@@ -326,7 +340,7 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
       }
     }
     if (seg->kind == control::SegmentKind::kClose) {
-      out.grip_width = scene.gripper.opening - 2 * d->qpos[pm.finger_qpos];
+      out.grip_width = scene.gripper.opening - d->qpos[pm.finger_qpos] - d->qpos[pm.follower_qpos];
       if (out.grip_width < kEmptyGrip) {
         out.failure = PickFailure::kMissed;
         out.detail = Format("the jaws closed to %.1f mm with no part between them", out.grip_width * 1e3);
@@ -351,13 +365,13 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
       out.success = true;
     } else if (out.lift < scene.pick.success_margin && highest_lift >= scene.pick.success_margin) {
       out.failure = PickFailure::kDropped;
-      out.detail = Format("the part came %.1f mm out of the tray and fell back to %.1f mm",
-                          highest_lift * 1e3, out.lift * 1e3);
+      out.detail = "the part's lowest point rose to " + TrayHeight(highest_lift) + ", then it fell to " +
+                   TrayHeight(out.lift);
     } else {
       out.failure = PickFailure::kSlipped;
       if (out.lift < scene.pick.success_margin) {
-        out.detail = Format("the part's lowest point is %.1f mm above the tray after the lift (%.1f mm needed)",
-                            out.lift * 1e3, scene.pick.success_margin * 1e3);
+        out.detail = "the pads lifted without the part: its lowest point is " + TrayHeight(out.lift) +
+                     Format(" after the lift (%.1f mm above needed)", scene.pick.success_margin * 1e3);
       } else if (!between) {
         out.detail = "the part is no longer between the pads";
       } else {

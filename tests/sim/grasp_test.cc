@@ -1,0 +1,94 @@
+// The closed loop's acceptance tests (ctest -L grasp): the default tray end to end with the
+// physics scorer and the d415 depth noise, and how often the fast geometric scorer agrees with
+// the physics.
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "common/rng.h"
+#include "sim/geometric_scorer.h"
+#include "sim/gl_context.h"
+#include "sim/mujoco_runtime.h"
+#include "sim/tray_run.h"
+#include "tests/sim/pick_helpers.h"
+#include "tests/sim/test_scenes.h"
+
+namespace traytwin::sim {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+class DefaultTrayEndToEnd : public ::testing::TestWithParam<int> {};
+
+TEST_P(DefaultTrayEndToEnd, PhysicsPicksAtLeast98PercentOfTheParts) {
+  Scene scene = LoadScene(test_scenes::SceneFile("default.yaml"));
+  ASSERT_EQ(scene.camera.depth_model, DepthModel::kD415);
+  scene.seed = GetParam();
+  Cell cell(scene);
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  Renderer renderer(cell.model());
+  RunOptions options;
+  options.scorer = Scorer::kPhysics;
+  options.record_failures = false;
+  const RunReport rep = RunTray(cell, renderer, options);
+  ASSERT_EQ(rep.parts.size(), 64u);
+  EXPECT_TRUE(rep.settle.all_at_rest && rep.settle.all_in_hole);
+  std::map<std::string, int> failures;
+  for (const PartRun& p : rep.parts) {
+    if (!p.success) ++failures[FailureName(p.failure)];
+  }
+  std::printf("seed %d: %d of 64 picked (%d attempted)", scene.seed, rep.succeeded, rep.attempted);
+  for (const auto& [reason, n] : failures) std::printf(", %s %d", reason.c_str(), n);
+  std::printf("\n");
+  EXPECT_GE(rep.succeeded, 0.98 * 64) << "seed " << scene.seed;
+  EXPECT_TRUE(rep.phantoms.empty());
+  EXPECT_TRUE(TakeMujocoWarnings().empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, DefaultTrayEndToEnd, ::testing::Values(1, 2, 4));
+
+// Grasps around each part's true one, as perception's would fall: three in four off by
+// |N(0, 2 mm)| in a random direction, the yaw by N(0, 8 deg) and the height by N(0, 1 mm);
+// every fourth a gross error of 8-14 mm and up to 90 degrees. Each scored by both scorers from
+// the same settled tray.
+TEST(Scorers, GeometricAgreesWithPhysicsOnAtLeast98PercentOfGrasps) {
+  Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
+  cell.Settle();
+  const test_picks::CellState settled(cell);
+  Rng rng(1);
+  const int trials = 300;
+  int agree = 0, physics_successes = 0;
+  std::map<std::string, int> confusion;
+  for (int i = 0; i < trials; ++i) {
+    settled.Restore(cell);
+    PickSimulator picker(&cell);
+    const int k = i % cell.num_parts();
+    const bool gross = i % 4 == 3;
+    const double r = gross ? rng.Uniform(0.008, 0.014) : std::fabs(0.002 * rng.Normal());
+    const double yaw = gross ? rng.Uniform(-90 * kDeg, 90 * kDeg) : 8 * kDeg * rng.Normal();
+    const double a = rng.Uniform(0, 2 * M_PI);
+    const Eigen::Vector3d offset(r * std::cos(a), r * std::sin(a), 0.001 * rng.Normal());
+    const control::PickPlan plan = test_picks::PlanFromPark(cell, test_picks::TrueGrasp(cell, picker, k, offset, yaw));
+    ASSERT_TRUE(plan.ok) << plan.reason;
+    const PickOutcome geometric = ScoreGeometric(GeometricPickOf(cell, picker, k, plan));
+    const PickOutcome physics = picker.Execute(k, plan);
+    agree += physics.success == geometric.success;
+    physics_successes += physics.success;
+    ++confusion[std::string(FailureName(physics.failure)) + " / " + FailureName(geometric.failure)];
+  }
+  std::printf("physics / geometric outcome over %d grasps:\n", trials);
+  for (const auto& [pair, n] : confusion) std::printf("  %-36s %4d\n", pair.c_str(), n);
+  std::printf("agreement %.1f %%; physics success %.1f %%\n", 100.0 * agree / trials,
+              100.0 * physics_successes / trials);
+  // a mix the scorers can disagree on: neither nearly all successes nor nearly all failures
+  EXPECT_GT(physics_successes, trials / 3);
+  EXPECT_LT(physics_successes, trials * 9 / 10);
+  EXPECT_GE(agree, 0.98 * trials);
+}
+
+}  // namespace
+}  // namespace traytwin::sim
