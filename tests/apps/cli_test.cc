@@ -12,6 +12,7 @@
 
 #include "perception/frame.h"
 #include "perception/ground_truth.h"
+#include "perception/json_io.h"
 #include "perception/tray_prior.h"
 
 namespace traytwin {
@@ -123,9 +124,65 @@ TEST(Cli, PerceiveThenEvalScoreAFrame) {
   EXPECT_TRUE(std::regex_search(missing.err, std::regex(R"(camera\.json: cannot open the file)"))) << missing.err;
 }
 
+// A gripper too weak to hold the part (0.1 N a pad, 0.16 N of friction against 0.18 N of
+// weight) on a 3 x 3 tray: a completed run with failures is still exit status 0, and every
+// failed pick has its video.
+TEST(Cli, RunWritesResultsAndAVideoOfEachFailedPick) {
+  const fs::path dir = Scratch("run");
+  std::ofstream(dir / "weak.yaml") << "seed: 1\ntray:\n  rows: 3\n  cols: 3\ngripper:\n  force_n: 0.1\n";
+  const fs::path out = dir / "out";
+  const CliRun r = Traytwin("run --scene " + (dir / "weak.yaml").string() + " --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(9 parts, 9 picked: \d succeeded)"))) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(Slurp(out / "results.json"));
+  const nlohmann::json& s = j.at("summary");
+  EXPECT_EQ(j.at("scorer"), "physics");
+  EXPECT_EQ(s.at("parts"), 9);
+  EXPECT_EQ(s.at("attempted"), 9);
+  int failed = 0;
+  for (const auto& [reason, n] : s.at("failures").items()) failed += n.get<int>();
+  EXPECT_EQ(s.at("succeeded").get<int>() + failed, 9);
+  EXPECT_GT(failed, 0);
+  EXPECT_NEAR(s.at("success_rate").get<double>(), s.at("succeeded").get<double>() / 9, 1e-12);
+  ASSERT_EQ(j.at("parts").size(), 9u);
+  for (const nlohmann::json& p : j.at("parts")) {
+    EXPECT_GT(p.at("cycle_time_s").get<double>(), 0.5);
+    EXPECT_LT(p.at("perception").at("grasp_error_mm").get<double>(), 2.0);
+    if (p.at("success")) {
+      EXPECT_EQ(p.at("reason"), "none");
+      continue;
+    }
+    EXPECT_TRUE(p.at("reason") == "slipped" || p.at("reason") == "dropped") << p.at("reason");
+    ASSERT_TRUE(p.contains("video")) << p.at("hole");
+    EXPECT_TRUE(fs::exists(out / p.at("video").get<std::string>())) << p.at("video");
+  }
+  for (const char* file : {"rgb.png", "depth.png", "mask.png", "camera.json", "gt.json", "poses.json"}) {
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  }
+}
+
+TEST(Cli, RunIsRepeatableAndRefusesAnUnknownScorer) {
+  const fs::path dir = Scratch("run_repeat");
+  nlohmann::json parts[2];
+  for (int i = 0; i < 2; ++i) {
+    const fs::path out = dir / std::to_string(i);
+    const CliRun r = Traytwin("run --scene scenes/default.yaml --seed 3 --scorer geometric --out " + out.string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(Slurp(out / "results.json"));
+    EXPECT_EQ(j.at("scorer"), "geometric");
+    EXPECT_EQ(j.at("summary").at("parts"), 64);
+    parts[i] = j.at("parts");
+  }
+  EXPECT_EQ(parts[0], parts[1]);
+  const CliRun bad = Traytwin("run --scene scenes/default.yaml --scorer fancy --out " + (dir / "bad").string(), dir);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_TRUE(std::regex_search(bad.err, std::regex(R"(--scorer: 'fancy' is not one of: physics, geometric)"))) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 TEST(Cli, EverySubcommandHasHelp) {
   const fs::path dir = Scratch("help");
-  for (const char* sub : {"render", "export-mjcf", "scene", "perceive", "eval"}) {
+  for (const char* sub : {"render", "export-mjcf", "scene", "perceive", "eval", "run"}) {
     const CliRun r = Traytwin(std::string(sub) + " --help", dir);
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.out.find("--"), std::string::npos) << sub;

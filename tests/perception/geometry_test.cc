@@ -67,7 +67,9 @@ TEST(ModelCloud, CylinderPointsLieOnTheSurfaceSpreadByArea) {
     const Eigen::Vector3d& p = m.points[i];
     const bool cap = std::fabs(std::fabs(p.z()) - 0.5 * kLength) < 1e-12;
     on_caps += cap;
-    if (!cap) ASSERT_NEAR(std::hypot(p.x(), p.y()), kRadius, 1e-12);
+    if (!cap) {
+      ASSERT_NEAR(std::hypot(p.x(), p.y()), kRadius, 1e-12);
+    }
     ASSERT_NEAR(m.normals[i].norm(), 1.0, 1e-12);
     ASSERT_GT(m.normals[i].dot(p), 0.0);  // outward
   }
