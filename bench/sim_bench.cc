@@ -1,9 +1,13 @@
 // Benchmarks of the simulated cell on the default scene: building the model, settling the
-// tray, and rendering one 1280x720 RGB-D + mask frame. The OpenGL backend is the one
+// tray, rendering one 1280x720 RGB-D + mask frame, one physics pick, and the whole tray end
+// to end (traytwin run's job). The OpenGL backend is the one
 // TRAYTWIN_GL selects (scripts/bench.sh runs both). Every benchmark reports the process's peak
 // resident memory so far as peak_rss_MB.
 
 #include <sys/resource.h>
+
+#include <chrono>
+#include <memory>
 
 #include <benchmark/benchmark.h>
 
@@ -11,6 +15,8 @@
 #include "sim/cell.h"
 #include "sim/gl_context.h"
 #include "sim/renderer.h"
+#include "sim/tray_run.h"
+#include "tests/sim/pick_helpers.h"
 
 namespace traytwin::sim {
 namespace {
@@ -99,6 +105,65 @@ void BM_GroundTruth(benchmark::State& state) {
   state.counters["peak_rss_MB"] = PeakRssMb();
 }
 BENCHMARK(BM_GroundTruth)->Unit(benchmark::kMillisecond);
+
+// One physics pick (the contact phase: descend, close, lift, hold) of a part at its true grasp,
+// each from the settled tray, the parts taken in turn. One thread.
+void BM_PhysicsPick(benchmark::State& state) {
+  Cell cell(DefaultScene());
+  cell.Settle();
+  const test_picks::CellState settled(cell);
+  int k = 0, picked = 0;
+  double sim_time = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    settled.Restore(cell);
+    PickSimulator picker(&cell);
+    const control::PickPlan plan = test_picks::PlanFromPark(cell, test_picks::TrueGrasp(cell, picker, k));
+    state.ResumeTiming();
+    const PickOutcome out = picker.Execute(k, plan);
+    picked += out.success;
+    sim_time += out.simulated_time;
+    k = (k + 1) % cell.num_parts();
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["picks_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.counters["success_rate"] = picked / n;
+  state.counters["simulated_s"] = sim_time / n;
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_PhysicsPick)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// The whole tray as traytwin run does it: build the model, settle, render, perceive, and pick
+// all 64 parts one after another (arg 0: physics scorer, 1: geometric).
+void BM_FullTray(benchmark::State& state) {
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  RunOptions options;
+  options.scorer = state.range(0) == 0 ? Scorer::kPhysics : Scorer::kGeometric;
+  options.record_failures = false;
+  double build = 0, settle = 0, capture = 0, perceive = 0, picks = 0, succeeded = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Cell cell(DefaultScene());
+    Renderer renderer(cell.model());
+    build += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const RunReport r = RunTray(cell, renderer, options);
+    settle += r.settle_wall;
+    capture += r.capture_wall;
+    perceive += r.perception_wall;
+    picks += r.picks_wall;
+    succeeded += r.succeeded;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["build_s"] = build / n;
+  state.counters["settle_s"] = settle / n;
+  state.counters["render_s"] = capture / n;
+  state.counters["perceive_s"] = perceive / n;
+  state.counters["picks_s"] = picks / n;
+  state.counters["succeeded"] = succeeded / n;
+  state.counters["peak_rss_MB"] = PeakRssMb();
+  state.SetLabel(ScorerName(options.scorer));
+}
+BENCHMARK(BM_FullTray)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->MinTime(5.0);
 
 }  // namespace
 }  // namespace traytwin::sim

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Builds and runs the benchmarks: model build, settling and one 1280x720 RGB-D + mask frame,
+# Builds and runs the benchmarks: model build, settling, one 1280x720 RGB-D + mask frame, one
+# physics pick and the whole tray end to end (traytwin run),
 # once per OpenGL backend, with the peak resident memory of each run; then perception on
 # rendered frames, one core, against a PCL baseline of the same stages.
 set -euo pipefail

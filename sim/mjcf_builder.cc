@@ -305,7 +305,7 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
 
   WriteExcludes(out, layout);
   const RobotConfig& r = scene.robot;
-  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 0 0\" solref=\"" << Num(2 * phys.timestep) << " 1\" solimp=\"0.95 0.99 0.0005\"/>\n"
+  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 0 0\" solref=\"" << Num(2 * phys.timestep) << " 1\"/>\n"
       << "  </equality>\n"
       << "  <actuator>\n";
   for (int j = 0; j < 4; ++j) {
