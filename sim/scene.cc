@@ -291,6 +291,33 @@ void CheckRobot(const Scene& s, const PartDims& part, const yaml::SourceMap& src
   }
 }
 
+// The picked part must clear the others on its way to the drop-off, and the drop-off must be
+// in reach.
+void CheckPick(const Scene& s, const PartDims& part, const yaml::SourceMap& src) {
+  const control::ScaraModel m = ScaraModelOf(s);
+  const double tray_z = s.tray.position.z();
+  const double tops = tray_z + part.length - s.tray.hole_depth;
+  // held by its top end, a carried part hangs at most its length less a pad below the tool
+  const double hang = std::max(0.0, part.length - s.gripper.pad_height);
+  const double carry = tops + s.pick.travel_clearance + hang;
+  if (carry > m.ToolTopZ() + 1e-9) {
+    const double most = m.ToolTopZ() - tops - hang;
+    Refuse(src, "pick.travel_clearance_mm",
+           Mm(s.pick.travel_clearance) + " would carry the part higher than the quill lifts (the finger tips rise " +
+               Mm(m.ToolTopZ() - tray_z) + " mm above the tray, the part hangs " + Mm(hang) +
+               " mm below them); " +
+               (most >= 1e-3 ? "allowed [1, " + Mm(most) + "]" : std::string("raise robot.column_height_mm")));
+  }
+  control::ToolPose drop;
+  drop.p_W = s.pick.dropoff;
+  drop.p_W.z() = std::max(drop.p_W.z(), carry);
+  const control::IkResult ik = control::InverseKinematics(m, drop);
+  if (!ik.ok) {
+    Refuse(src, "pick.dropoff_mm", "the drop-off at the carrying height " + Mm(drop.p_W.z()) +
+                                       " mm is out of the arm's reach: " + ik.reason);
+  }
+}
+
 }  // namespace
 
 void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
@@ -380,6 +407,7 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   }
   CheckCamera(s, src);
   CheckRobot(s, part, src);
+  CheckPick(s, part, src);
 }
 
 Scene LoadSceneText(const std::string& text, const std::string& name, const std::string& base_dir) {

@@ -124,6 +124,15 @@ TEST(Scene, RobotMustReachEveryHole) {
   EXPECT_ERROR("robot:\n  column_height_mm: 400\n", R"(robot\.column_height_mm: the finger tips travel from)");
 }
 
+TEST(Scene, TheDropOffAndTheCarryingHeightMustBeWithinReach) {
+  EXPECT_ERROR("pick:\n  dropoff_mm: [600, 0, 60]\n",
+               R"(^bad\.yaml:2: pick\.dropoff_mm: the drop-off at the carrying height 60 mm is out of the arm's reach: target is \d+\.\d mm from the J1 axis)");
+  EXPECT_ERROR("pick:\n  dropoff_mm: [-50, -200, 400]\n", R"(pick\.dropoff_mm: .* outside the Z stroke)");
+  // the quill lifts the finger tips to 143 mm; the part tops stand at 15 mm and it hangs 18 mm
+  EXPECT_ERROR("pick:\n  travel_clearance_mm: 150\n",
+               R"(pick\.travel_clearance_mm: 150 would carry the part higher than the quill lifts .*; allowed \[1, 110\])");
+}
+
 TEST(Scene, SeedAndDefaultsOfAnEmptyFile) {
   const Scene s = LoadSceneText("", "empty.yaml");
   EXPECT_EQ(SaveScene(s), SaveScene(Scene{}));
