@@ -202,13 +202,24 @@ SourceMap LoadNode(const YAML::Node& root, const std::string& name, const FieldL
   return source;
 }
 
+// An SI value in its file unit. A value converted from degrees or millimetres carries the
+// conversion's rounding (420 deg/s comes back as 420.00000000000006): 12 significant digits
+// drop it and keep far more precision than a scene needs.
+std::string FormatInUnit(double si, Unit unit) {
+  const double v = si * PerSi(unit);
+  if (PerSi(unit) == 1.0 || !std::isfinite(v)) return FormatNumber(v);
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  return FormatNumber(std::strtod(buf, nullptr));
+}
+
 // Writes every field with its documentation as a comment.
 class Saver : public FieldVisitor {
  public:
   explicit Saver(YAML::Emitter* out) : out_(out) {}
 
   void Number(const char* key, double* value, Unit unit, Range range, const char* doc) override {
-    *out_ << YAML::Key << key << YAML::Value << Raw(FormatNumber(*value * PerSi(unit)))
+    *out_ << YAML::Key << key << YAML::Value << Raw(FormatInUnit(*value, unit))
           << YAML::Comment(Comment(doc, unit, range));
   }
   void Integer(const char* key, int* value, Range range, const char* doc) override {
@@ -231,7 +242,7 @@ class Saver : public FieldVisitor {
   void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range,
                const char* doc) override {
     *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
-    for (int i = 0; i < 3; ++i) *out_ << Raw(FormatNumber((*value)[i] * PerSi(unit)));
+    for (int i = 0; i < 3; ++i) *out_ << Raw(FormatInUnit((*value)[i], unit));
     *out_ << YAML::EndSeq << YAML::Comment(Comment(doc, unit, range));
   }
   void CellList(const char* key, std::vector<Cell>* value, const char* doc) override {
@@ -265,7 +276,7 @@ class Describer : public FieldVisitor {
   explicit Describer(std::string prefix, std::string* out) : prefix_(std::move(prefix)), out_(out) {}
 
   void Number(const char* key, double* value, Unit unit, Range range, const char* doc) override {
-    Row(key, FormatNumber(*value * PerSi(unit)), unit, RangeOrDash(range), doc);
+    Row(key, FormatInUnit(*value, unit), unit, RangeOrDash(range), doc);
   }
   void Integer(const char* key, int* value, Range range, const char* doc) override {
     Row(key, std::to_string(*value), Unit::kNone, RangeOrDash(range), doc);
@@ -285,7 +296,7 @@ class Describer : public FieldVisitor {
   void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range,
                const char* doc) override {
     std::string v = "[";
-    for (int i = 0; i < 3; ++i) v += (i ? ", " : "") + FormatNumber((*value)[i] * PerSi(unit));
+    for (int i = 0; i < 3; ++i) v += (i ? ", " : "") + FormatInUnit((*value)[i], unit);
     Row(key, v + "]", unit, RangeOrDash(range), doc);
   }
   void CellList(const char* key, std::vector<Cell>* value, const char* doc) override {

@@ -10,10 +10,13 @@
 
 namespace traytwin::control {
 
-/// Per joint: J1, J2, J4 in rad/s and rad/s^2, J3 in m/s and m/s^2.
+/// Per joint: J1, J2, J4 in rad/s and rad/s^2, J3 in m/s and m/s^2. The defaults are those
+/// of a YK400XG-class arm: 420, 720 and 2600 deg/s, 1.1 m/s; 2500, 4000 and 15000 deg/s^2,
+/// 6 m/s^2.
 struct JointLimits {
-  std::array<double, 4> speed{7.3, 12.6, 1.1, 45.0};
-  std::array<double, 4> accel{43.6, 69.8, 6.0, 262.0};
+  static constexpr double kDeg = 3.14159265358979323846 / 180;
+  std::array<double, 4> speed{420 * kDeg, 720 * kDeg, 1.1, 2600 * kDeg};
+  std::array<double, 4> accel{2500 * kDeg, 4000 * kDeg, 6.0, 15000 * kDeg};
 };
 
 /// One joint's profile over a move of duration T: accelerate at `accel` to `cruise`, hold,
