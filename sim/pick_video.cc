@@ -19,6 +19,9 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
                          const std::string& stem, const std::string& caption) {
   PickVideo video;
   const ModelPtr model = LoadModelFromXml(RecordingMjcf(cell, recording));
+  // the cell's near plane is the RGB-D camera's (tens of centimetres); this camera stands 14 cm
+  // from the jaws (MuJoCo's near plane is a fraction of the model's extent)
+  model->vis.map.znear = static_cast<float>(0.01 / model->stat.extent);
   const DataPtr data = MakeData(model.get());
   Renderer renderer(model.get());
 
@@ -31,9 +34,9 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
                                      : Eigen::Vector3d(recording.layout.parts.front().X_WP.translation());
   for (int i = 0; i < 3; ++i) camera.lookat[i] = target[i];
   camera.lookat[2] += 0.01;
-  camera.distance = 0.16;
+  camera.distance = 0.14;
   camera.azimuth = (tool_yaw + M_PI / 2) * 180 / M_PI;
-  camera.elevation = -15;
+  camera.elevation = -25;
 
   const int width = renderer.width() / 2, height = renderer.height() / 2;
   const double fps = 0.5 / recording.frame_interval;  // half speed

@@ -35,3 +35,4 @@ traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
 traytwin_test(cli_test SOURCES apps/cli_test.cc LABELS cli)
 add_dependencies(cli_test traytwin)
 traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
+target_link_libraries(grasp_test PRIVATE opencv_videoio)

@@ -2,10 +2,16 @@
 // physics scorer and the d415 depth noise, and how often the fast geometric scorer agrees with
 // the physics.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <filesystem>
 #include <memory>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <gtest/gtest.h>
 
@@ -13,6 +19,7 @@
 #include "sim/geometric_scorer.h"
 #include "sim/gl_context.h"
 #include "sim/mujoco_runtime.h"
+#include "sim/pick_video.h"
 #include "sim/tray_run.h"
 #include "tests/sim/pick_helpers.h"
 #include "tests/sim/test_scenes.h"
@@ -50,6 +57,62 @@ TEST_P(DefaultTrayEndToEnd, PhysicsPicksAtLeast98PercentOfTheParts) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, DefaultTrayEndToEnd, ::testing::Values(1, 2, 4));
+
+// The video of a failed pick shows the part: dark pixels (the blackened steel) fill much of the
+// middle of its frames, where the camera looks at the part's hole.
+TEST(PickVideo, AFailedPickIsFilmedWithThePartInView) {
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
+  cell.Settle();
+  PickSimulator picker(&cell);
+  const int k = 27;
+  const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(test_picks::TrueClosing(cell, k));
+  const control::PickTarget target = test_picks::TrueGrasp(cell, picker, k, 0.010 * across);
+  const control::PickPlan plan = test_picks::PlanFromPark(cell, target);
+  ASSERT_TRUE(plan.ok) << plan.reason;
+  PickRecording recording;
+  const PickOutcome out = picker.Execute(k, plan, &recording);
+  ASSERT_FALSE(out.success);
+  ASSERT_GT(recording.qpos.size(), 20u);
+  const std::string stem = (std::filesystem::temp_directory_path() / "traytwin_pick_video_test").string();
+  std::filesystem::remove_all(stem);
+  const PickVideo video = WritePickVideo(cell, recording, target.yaw, stem, "test");
+  EXPECT_EQ(video.frames, static_cast<int>(recording.qpos.size()));
+  std::vector<cv::Mat> frames;
+  if (video.mp4) {
+    cv::VideoCapture in(video.path);
+    for (cv::Mat f; in.read(f);) frames.push_back(f.clone());
+  } else {
+    frames.push_back(cv::imread(stem + "/frame_0000.png"));
+  }
+  ASSERT_FALSE(frames.empty());
+  // lit blackened steel: dark but not the black of empty space
+  auto PartPixels = [](const cv::Mat& image) {
+    const cv::Mat middle = image(cv::Rect(image.cols / 3, image.rows / 3, image.cols / 3, image.rows / 3));
+    int n = 0;
+    for (int y = 0; y < middle.rows; ++y) {
+      for (int x = 0; x < middle.cols; ++x) {
+        const cv::Vec3b p = middle.at<cv::Vec3b>(y, x);
+        const int hi = std::max({p[0], p[1], p[2]});
+        n += hi >= 4 && hi < 50;
+      }
+    }
+    return static_cast<double>(n) / middle.total();
+  };
+  const double part_share = PartPixels(frames.front());
+  std::printf("part pixels in the middle of the first frame: %.1f %%\n", 100 * part_share);
+  EXPECT_GT(part_share, 0.05) << "the middle of the first frame shows no part";
+  // the jaws come down into view and go again: some frame differs from the first
+  double changed = 0;
+  for (const cv::Mat& f : frames) {
+    cv::Mat diff;
+    cv::absdiff(frames.front(), f, diff);
+    cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+    changed = std::max(changed, static_cast<double>(cv::countNonZero(diff > 20)) / diff.total());
+  }
+  std::printf("most pixels changed from the first frame: %.1f %%\n", 100 * changed);
+  EXPECT_GT(changed, 0.01);
+}
 
 // Grasps around each part's true one, as perception's would fall: three in four off by
 // |N(0, 2 mm)| in a random direction, the yaw by N(0, 8 deg) and the height by N(0, 1 mm);
