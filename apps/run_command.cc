@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <numeric>
 
 #include <nlohmann/json.hpp>
 
@@ -90,7 +91,8 @@ nlohmann::json RunResultsJson(const sim::RunReport& rep, const sim::Scene& scene
       {"perception_time_s", rep.perception.timing_ms.at("total") * 1e-3},
       {"motion_time_s", rep.motion_time},
       {"cycle_time_s", Spread(cycle, 1.0)},
-      {"cycle_time_mean_s", cycle.empty() ? 0.0 : rep.motion_time / (cycle.size() + rep.phantoms.size())},
+      {"cycle_time_mean_s", cycle.empty() ? nlohmann::json(nullptr)
+                                          : nlohmann::json(std::accumulate(cycle.begin(), cycle.end(), 0.0) / cycle.size())},
       {"perception", {{"posed", grasp_err.size()},
                       {"grasp_error_mm", Spread(grasp_err, 1e3)},
                       {"axis_error_deg", Spread(axis_err, kDeg)}}},
@@ -167,11 +169,18 @@ int RunCell(const RunArgs& args_in) {
   std::printf("  perception %.0f ms: %d of %d posed, grasp error median %.2f mm\n",
               rep.perception.timing_ms.at("total"), posed, n,
               grasp_err.empty() ? 0.0 : grasp_err[grasp_err.size() / 2] * 1e3);
-  std::printf("  motion %.1f s planned, %.2f s per pick\n", rep.motion_time,
-              rep.attempted ? rep.motion_time / (rep.attempted + rep.phantoms.size()) : 0.0);
-  std::printf("  wall %.2f s: settle %.2f, capture %.2f, perception %.2f, picks %.2f (%.0f picks/s)\n",
+  std::vector<double> cycle;
+  for (const sim::PartRun& p : rep.parts) {
+    if (p.attempted) cycle.push_back(p.cycle_time);
+  }
+  std::sort(cycle.begin(), cycle.end());
+  if (!cycle.empty()) {
+    std::printf("  motion %.1f s planned; cycle time a pick: median %.2f s, max %.2f s\n", rep.motion_time,
+                cycle[cycle.size() / 2], cycle.back());
+  }
+  std::printf("  wall %.2f s: settle %.2f, capture %.2f, perception %.2f, picks %.2f (%.1f ms a pick)\n",
               rep.total_wall, rep.settle_wall, rep.capture_wall, rep.perception_wall, rep.picks_wall,
-              rep.picks_wall > 0 ? rep.attempted / rep.picks_wall : 0.0);
+              rep.attempted > 0 ? 1e3 * rep.picks_wall / rep.attempted : 0.0);
   for (const sim::PartRun& p : rep.parts) {
     if (p.success) continue;
     const auto v = videos.find(p.part);
