@@ -3,6 +3,7 @@ add_executable(traytwin
   perceive_command.cc
   render_command.cc
   run_command.cc
+  run_results.cc
   scene_commands.cc
 )
 target_include_directories(traytwin PRIVATE ${PROJECT_SOURCE_DIR})

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/run_results.h"
 #include "common/errors.h"
 #include "perception/json_io.h"
 #include "perception/poses_io.h"
@@ -27,86 +28,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kDeg = 180.0 / 3.14159265358979323846;
-
-nlohmann::json Hole(const std::array<int, 2>& h) { return nlohmann::json::array({h[0], h[1]}); }
-
-// Median, 95th percentile and maximum.
-nlohmann::json Spread(std::vector<double> v, double scale) {
-  if (v.empty()) return nullptr;
-  std::sort(v.begin(), v.end());
-  auto At = [&](double q) { return v[static_cast<size_t>(std::lround(q * (v.size() - 1)))] * scale; };
-  return {{"median", At(0.5)}, {"p95", At(0.95)}, {"max", v.back() * scale}};
-}
-
-nlohmann::json RunResultsJson(const sim::RunReport& rep, const sim::Scene& scene,
-                              const std::string& scene_file,
-                              const std::map<int, std::string>& videos) {
-  nlohmann::json parts = nlohmann::json::array();
-  std::map<std::string, int> failures;
-  for (int f = 1; f < sim::kNumPickFailures; ++f) failures[sim::FailureName(static_cast<sim::PickFailure>(f))] = 0;
-  std::vector<double> cycle, grasp_err, axis_err;
-  for (const sim::PartRun& p : rep.parts) {
-    if (!p.success) ++failures[sim::FailureName(p.failure)];
-    if (p.attempted) cycle.push_back(p.cycle_time);
-    if (p.posed) {
-      grasp_err.push_back(p.grasp_error);
-      axis_err.push_back(p.axis_error);
-    }
-    nlohmann::json knocked = nlohmann::json::array();
-    for (int k : p.outcome.knocked_out) knocked.push_back(Hole(rep.parts[k].hole));
-    const auto video = videos.find(p.part);
-    parts.push_back({
-        {"hole", Hole(p.hole)},
-        {"tilt_deg", p.tilt * kDeg},
-        {"order", p.order < 0 ? nlohmann::json(nullptr) : nlohmann::json(p.order)},
-        {"perception", {{"status", p.perception_status},
-                        {"reason", p.perception_reason},
-                        {"grasp_error_mm", p.posed ? nlohmann::json(p.grasp_error * 1e3) : nlohmann::json(nullptr)},
-                        {"axis_error_deg", p.posed ? nlohmann::json(p.axis_error * kDeg) : nlohmann::json(nullptr)}}},
-        {"attempted", p.attempted},
-        {"success", p.success},
-        {"reason", p.success ? "none" : sim::FailureName(p.failure)},
-        {"detail", p.detail},
-        {"cycle_time_s", p.attempted ? nlohmann::json(p.cycle_time) : nlohmann::json(nullptr)},
-        {"grasp_raised_mm", p.grasp_raised * 1e3},
-        {"lift_mm", p.outcome.lift * 1e3},
-        {"slip_mm", p.outcome.slip * 1e3},
-        {"grip_width_mm", p.outcome.grip_width * 1e3},
-        {"landing_force_n", p.outcome.landing_force},
-        {"live_parts", p.outcome.live_parts},
-        {"knocked_out", knocked},
-        {"video", video == videos.end() ? nlohmann::json(nullptr) : nlohmann::json(video->second)},
-    });
-  }
-  nlohmann::json phantoms = nlohmann::json::array();
-  for (const sim::PhantomPick& p : rep.phantoms) phantoms.push_back({{"hole", Hole(p.hole)}, {"cycle_time_s", p.cycle_time}});
-  const int n = static_cast<int>(rep.parts.size());
-  nlohmann::json summary = {
-      {"parts", n},
-      {"attempted", rep.attempted},
-      {"succeeded", rep.succeeded},
-      {"success_rate", n ? static_cast<double>(rep.succeeded) / n : 0.0},
-      {"failures", failures},
-      {"phantom_picks", rep.phantoms.size()},
-      {"perception_time_s", rep.perception.timing_ms.at("total") * 1e-3},
-      {"motion_time_s", rep.motion_time},
-      {"cycle_time_s", Spread(cycle, 1.0)},
-      {"cycle_time_mean_s", cycle.empty() ? nlohmann::json(nullptr)
-                                          : nlohmann::json(std::accumulate(cycle.begin(), cycle.end(), 0.0) / cycle.size())},
-      {"perception", {{"posed", grasp_err.size()},
-                      {"grasp_error_mm", Spread(grasp_err, 1e3)},
-                      {"axis_error_deg", Spread(axis_err, kDeg)}}},
-      {"pick_sim_time_s", rep.pick_sim_time},
-      {"wall_time_s", {{"settle", rep.settle_wall},
-                       {"capture", rep.capture_wall},
-                       {"perception", rep.perception_wall},
-                       {"picks", rep.picks_wall},
-                       {"total", rep.total_wall}}},
-      {"settled", rep.settle.all_at_rest && rep.settle.all_in_hole},
-  };
-  return {{"scene", scene_file}, {"seed", scene.seed}, {"scorer", sim::ScorerName(rep.scorer)},
-          {"summary", summary}, {"parts", parts}, {"phantoms", phantoms}};
-}
 
 }  // namespace
 
