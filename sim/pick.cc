@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 #include <cstdio>
 #include <functional>
+#include <stdexcept>
 
 #include "sim/mjcf_builder.h"
 
@@ -58,6 +58,7 @@ const char* FailureName(PickFailure f) {
     case PickFailure::kSlipped: return "slipped";
     case PickFailure::kDropped: return "dropped";
     case PickFailure::kNeighbourKnockedOut: return "neighbour_knocked_out";
+    case PickFailure::kSimulationError: return "simulation_error";
   }
   return "unknown";
 }
@@ -74,6 +75,7 @@ const char* FailureMeaning(PickFailure f) {
     case PickFailure::kSlipped: return "the part stayed in its hole or slid in the pads";
     case PickFailure::kDropped: return "the part came out of its hole and fell during the lift or hold";
     case PickFailure::kNeighbourKnockedOut: return "the pick pushed a neighbouring part out of its hole";
+    case PickFailure::kSimulationError: return "MuJoCo failed during the pick; the cell is left as it was before it";
   }
   return "";
 }

@@ -32,8 +32,9 @@ enum class PickFailure {
   kSlipped,              ///< the part stayed in its hole or slid in the pads
   kDropped,              ///< the part came out of its hole and fell during the lift or hold
   kNeighbourKnockedOut,  ///< the pick pushed a neighbouring part out of its hole
+  kSimulationError,      ///< MuJoCo failed during the pick (unstable contact, bad state)
 };
-inline constexpr int kNumPickFailures = 10;
+inline constexpr int kNumPickFailures = 11;
 
 /// Snake-case name used in results.json ("jaw_on_part").
 const char* FailureName(PickFailure failure);

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 #include "perception/model_cloud.h"
 #include "perception/poses_io.h"
@@ -161,8 +162,15 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
     pr->tool_yaw = control::ForwardKinematics(scara, plan.grasp_q).yaw;
     if (options.scorer == Scorer::kPhysics) {
       PickRecording recording;
-      pr->outcome = picker.Execute(k, plan, options.record_failures ? &recording : nullptr);
-      if (!pr->outcome.success && options.record_failures) pr->recording = std::move(recording);
+      try {
+        pr->outcome = picker.Execute(k, plan, options.record_failures ? &recording : nullptr);
+        if (!pr->outcome.success && options.record_failures) pr->recording = std::move(recording);
+      } catch (const std::exception& e) {
+        // one pick's model went wrong; the cell is untouched and the other picks go on
+        pr->outcome = PickOutcome();
+        pr->outcome.failure = PickFailure::kSimulationError;
+        pr->outcome.detail = std::string("simulation error: ") + e.what();
+      }
       rep.pick_sim_time += pr->outcome.simulated_time;
     } else {
       pr->outcome = ScoreGeometric(GeometricPickOf(cell, picker, k, plan));
