@@ -1,10 +1,16 @@
 add_executable(traytwin
+  campaign.cc
+  campaign_commands.cc
   main.cc
   perceive_command.cc
   render_command.cc
+  report.cc
   run_command.cc
   run_results.cc
   scene_commands.cc
 )
 target_include_directories(traytwin PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin PRIVATE traytwin_sim traytwin_perception CLI11::CLI11)
+target_link_libraries(traytwin PRIVATE yaml-cpp)
+# the report runs scripts/plot_report.py from the source tree
+target_compile_definitions(traytwin PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sim/scene.h"
 
@@ -56,6 +57,48 @@ struct RunArgs {
   bool no_video = false;
 };
 int RunCell(const RunArgs& args);
+
+/// What every campaign command (stress, sweep) shares.
+struct CampaignArgs {
+  std::string out;
+  int jobs = 1;
+  std::string shard;   ///< "K/M"; empty: Slurm's array variables, or the whole campaign
+  std::string scorer;  ///< empty: geometric for stress, the sweep file's for sweep
+  std::string gl = "auto";
+};
+
+struct StressArgs {
+  std::string scene;
+  int configs = 0;
+  std::optional<int> seed;
+  CampaignArgs campaign;
+};
+int Stress(const StressArgs& args);
+
+struct SweepArgs {
+  std::string sweep;
+  CampaignArgs campaign;
+};
+int Sweep(const SweepArgs& args);
+
+struct MergeArgs {
+  std::vector<std::string> dirs;
+  std::string out;
+};
+int Merge(const MergeArgs& args);
+
+struct ReplayArgs {
+  std::string dir;
+  int config = -1;
+  std::string gl = "auto";
+};
+int Replay(const ReplayArgs& args);
+
+struct ReportArgs {
+  std::string dir;
+  bool no_plots = false;
+};
+int Report(const ReportArgs& args);
 
 struct SceneArgs {
   std::string scene;  ///< empty: the defaults

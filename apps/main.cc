@@ -29,6 +29,49 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--gl", run.gl, "OpenGL backend: auto, egl or osmesa (default auto, or $TRAYTWIN_GL)");
   run_cmd->add_flag("--no-video", run.no_video, "Skip the videos of failed picks");
 
+  auto CampaignOptions = [](CLI::App* cmd, traytwin::apps::CampaignArgs* a) {
+    cmd->add_option("--out", a->out, "Campaign directory (created; re-running the same command resumes)")->required();
+    cmd->add_option("--jobs", a->jobs, "Worker processes")->default_val(1);
+    cmd->add_option("--shard", a->shard, "Run only configurations i with i mod M = K (K/M; default: Slurm's "
+                                         "SLURM_ARRAY_TASK_ID/COUNT when set)");
+    cmd->add_option("--scorer", a->scorer, "physics or geometric");
+    cmd->add_option("--gl", a->gl, "OpenGL backend: auto, egl or osmesa")->default_val("auto");
+  };
+  traytwin::apps::StressArgs stress;
+  CLI::App* stress_cmd = app.add_subcommand(
+      "stress", "Run a scene over N configurations, each with its own seed; append each result to "
+                "DIR/results.jsonl and write a report");
+  stress_cmd->add_option("--scene", stress.scene, "Scene YAML file")->required();
+  stress_cmd->add_option("--configs", stress.configs, "Number of configurations N")->required();
+  stress_cmd->add_option("--seed", stress.seed, "Base seed (default: the scene's)");
+  CampaignOptions(stress_cmd, &stress.campaign);
+
+  traytwin::apps::SweepArgs sweep;
+  CLI::App* sweep_cmd = app.add_subcommand(
+      "sweep", "Run a grid (or list) of scene overrides, K configurations per cell; append each result to "
+               "DIR/results.jsonl and write a report");
+  sweep_cmd->add_option("sweep", sweep.sweep, "Sweep YAML file")->required();
+  CampaignOptions(sweep_cmd, &sweep.campaign);
+
+  traytwin::apps::MergeArgs merge;
+  CLI::App* merge_cmd = app.add_subcommand(
+      "merge", "Join the shards of a campaign, checking that no configuration is missing or doubled");
+  merge_cmd->add_option("dirs", merge.dirs, "Campaign directories holding the shards' results")->required();
+  merge_cmd->add_option("--out", merge.out, "Directory of the merged campaign")->required();
+
+  traytwin::apps::ReplayArgs replay;
+  CLI::App* replay_cmd = app.add_subcommand(
+      "replay", "Run one configuration of a campaign again and compare it with its recorded result");
+  replay_cmd->add_option("dir", replay.dir, "Campaign directory")->required();
+  replay_cmd->add_option("config", replay.config, "Configuration index")->required();
+  replay_cmd->add_option("--gl", replay.gl, "OpenGL backend: auto, egl or osmesa")->default_val("auto");
+
+  traytwin::apps::ReportArgs report;
+  CLI::App* report_cmd = app.add_subcommand(
+      "report", "Write summary.csv, parts.csv, report.md and plots for a campaign directory");
+  report_cmd->add_option("dir", report.dir, "Campaign directory")->required();
+  report_cmd->add_flag("--no-plots", report.no_plots, "Skip the matplotlib plots");
+
   traytwin::apps::RenderArgs render;
   CLI::App* render_cmd = app.add_subcommand(
       "render", "Build a scene, let the parts settle, and write one RGB-D frame with ground truth");
@@ -71,6 +114,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run_cmd) return traytwin::apps::RunCell(run);
+    if (*stress_cmd) return traytwin::apps::Stress(stress);
+    if (*sweep_cmd) return traytwin::apps::Sweep(sweep);
+    if (*merge_cmd) return traytwin::apps::Merge(merge);
+    if (*replay_cmd) return traytwin::apps::Replay(replay);
+    if (*report_cmd) return traytwin::apps::Report(report);
     if (*render_cmd) return traytwin::apps::Render(render);
     if (*mjcf_cmd) return traytwin::apps::ExportMjcf(mjcf);
     if (*scene_cmd) return traytwin::apps::ShowScene(scene);

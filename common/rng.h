@@ -32,6 +32,8 @@ enum class RngStream : uint64_t {
   kPartJitter = 4,
   kDetector = 5,
   kPerception = 6,
+  kCampaign = 7,
+  kCalibration = 8,
 };
 
 /// Sequential generator (xoshiro256**).

@@ -96,6 +96,15 @@ std::string Save(const FieldList& fields);
 /// Markdown table rows: dotted key, default, unit, allowed range, meaning.
 std::string Describe(const FieldList& fields);
 
+/// Every dotted key the fields define ("tray.pitch_mm"), sections apart.
+std::vector<std::string> Keys(const FieldList& fields);
+
+/// `text` (a YAML map) with the dotted `key` set to `value` (YAML text: "15", "[1, 2, 3]"),
+/// the sections on the way created where missing. Comments are not kept. Throws InputError
+/// naming `name` when `value` is not YAML or a section on the way is not a map.
+std::string Override(const std::string& text, const std::string& name, const std::string& key,
+                     const std::string& value);
+
 /// Shortest decimal text that reads back as exactly `value`.
 std::string FormatNumber(double value);
 

@@ -85,7 +85,7 @@ PlaneFit FitPlaneParallelRansac(const std::vector<Eigen::Vector3d>& points,
   const size_t n = points.size();
   if (n < 3) return fit;
   int best = -1;
-  Eigen::Vector3d best_n;
+  Eigen::Vector3d best_n = Eigen::Vector3d::UnitZ();
   double best_off = 0;
   for (int it = 0; it < iterations; ++it) {
     const size_t i = rng.UniformInt(n), j = rng.UniformInt(n);

@@ -16,6 +16,7 @@ PACKAGES=(
   libopencv-dev libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libpcl-dev                                                      # the PCL baseline benchmark
+  python3-matplotlib                                              # campaign report plots
 )
 
 missing=()

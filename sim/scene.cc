@@ -1,9 +1,12 @@
 #include "sim/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <set>
+#include <sstream>
 
 #include "common/errors.h"
 #include "control/scara_model.h"
@@ -431,6 +434,28 @@ Scene LoadScene(const std::string& file) {
 std::string SaveScene(const Scene& scene) {
   Scene copy = scene;
   return yaml::Save([&copy](FieldVisitor& v) { copy.Fields(v); });
+}
+
+std::vector<std::string> SceneKeys() {
+  Scene defaults;
+  return yaml::Keys([&defaults](FieldVisitor& v) { defaults.Fields(v); });
+}
+
+Scene LoadSceneWithOverrides(const std::string& file, const std::vector<SceneOverride>& overrides,
+                             const std::string& name) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file, 0, "", "cannot open the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::vector<std::string> keys = SceneKeys();
+  for (const SceneOverride& o : overrides) {
+    if (std::find(keys.begin(), keys.end(), o.key) == keys.end()) {
+      throw InputError(name, 0, o.key, "is not a scene key (traytwin scene --schema lists them)");
+    }
+    yaml = yaml::Override(yaml, name, o.key, o.value);
+  }
+  return LoadSceneText(yaml, name, std::filesystem::path(file).parent_path().string());
 }
 
 std::string DescribeSceneSchema() {

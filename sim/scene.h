@@ -227,6 +227,21 @@ Scene LoadScene(const std::string& file);
 Scene LoadSceneText(const std::string& text, const std::string& name,
                     const std::string& base_dir = "");
 
+/// One changed key: dotted (`tray.hole_diameter_mm`), the value as YAML text in the file's
+/// unit ("15", "[0, 0, 900]").
+struct SceneOverride {
+  std::string key;
+  std::string value;
+};
+
+/// `file` with `overrides` applied, checked as a whole. Messages name `name` (say "sweep.yaml,
+/// cell 3"); a key that is no scene key is refused before anything is loaded.
+Scene LoadSceneWithOverrides(const std::string& file, const std::vector<SceneOverride>& overrides,
+                             const std::string& name);
+
+/// Every dotted scene key.
+std::vector<std::string> SceneKeys();
+
 /// YAML of every field with its meaning as a comment; LoadSceneText of it gives back `scene`.
 std::string SaveScene(const Scene& scene);
 

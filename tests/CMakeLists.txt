@@ -34,5 +34,7 @@ traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
               ENV_VARIANTS TRAYTWIN_GL=egl TRAYTWIN_GL=osmesa)
 traytwin_test(cli_test SOURCES apps/cli_test.cc LABELS cli)
 add_dependencies(cli_test traytwin)
+traytwin_test(campaign_test SOURCES apps/campaign_test.cc LABELS campaign)
+add_dependencies(campaign_test traytwin)
 traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
 target_link_libraries(grasp_test PRIVATE opencv_videoio)

@@ -14,43 +14,16 @@
 #include "perception/ground_truth.h"
 #include "perception/json_io.h"
 #include "perception/tray_prior.h"
+#include "tests/apps/cli_helpers.h"
 
 namespace traytwin {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path Scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("traytwin_cli_test_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-// Runs `traytwin <args>` from the source tree.
-CliRun Traytwin(const std::string& args, const fs::path& scratch) {
-  const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  const std::string cmd = std::string("cd ") + TRAYTWIN_SOURCE_DIR + " && " + TRAYTWIN_BINARY + " " +
-                          args + " > " + out.string() + " 2> " + err.string();
-  CliRun r;
-  const int raw = std::system(cmd.c_str());
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
-  return r;
-}
+using cli_test::CliRun;
+using cli_test::Scratch;
+using cli_test::Slurp;
+using cli_test::Traytwin;
 
 TEST(Cli, RenderWritesAFrameThatReadsBack) {
   const fs::path dir = Scratch("render");

@@ -1,0 +1,450 @@
+#include "apps/campaign.h"
+
+#include <poll.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "apps/run_results.h"
+#include "common/errors.h"
+#include "common/rng.h"
+#include "perception/json_io.h"
+#include "sim/cell.h"
+#include "sim/gl_context.h"
+#include "sim/renderer.h"
+#include "sim/tray_run.h"
+
+namespace traytwin::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string CellFile(const std::string& dir, int cell) {
+  char name[32];
+  std::snprintf(name, sizeof name, "cell_%03d.yaml", cell);
+  return (fs::path(dir) / "scenes" / name).string();
+}
+
+nlohmann::json OverridesJson(const std::vector<sim::SceneOverride>& overrides) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& o : overrides) j[o.key] = o.value;
+  return j;
+}
+
+// The record's identity: which configuration, its seed and cell.
+nlohmann::json RecordHead(const Campaign& c, int config) {
+  const int cell = c.CellOf(config);
+  return {{"config", config}, {"seed", c.SeedOf(config)}, {"cell", cell},
+          {"overrides", OverridesJson(c.cells[cell].overrides)}};
+}
+
+nlohmann::json RunWith(const Campaign& c, int config, sim::GlContext* /*current*/) {
+  nlohmann::json record = RecordHead(c, config);
+  const sim::Scene scene = c.SceneOf(config);
+  sim::Cell cell(scene);
+  sim::Renderer renderer(cell.model());
+  sim::RunOptions options;
+  options.scorer = c.scorer == "physics" ? sim::Scorer::kPhysics : sim::Scorer::kGeometric;
+  options.record_failures = false;
+  const sim::RunReport rep = sim::RunTray(cell, renderer, options);
+  record["summary"] = SummaryJson(rep);
+  record["parts"] = PartsJson(rep, true);
+  record["timing"] = TimingJson(rep);
+  return record;
+}
+
+std::string SignalText(int status) {
+  if (WIFSIGNALED(status)) {
+    return "worker died: signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+  }
+  if (WIFEXITED(status)) return "worker exited with status " + std::to_string(WEXITSTATUS(status));
+  return "worker vanished";
+}
+
+// A worker process: reads configuration indices from `in`, runs each, leaves the record in
+// `work`/<i>.json and answers the index on `out`.
+[[noreturn]] void WorkerMain(const Campaign& c, const std::string& work, const std::string& gl, int in, int out) {
+  std::unique_ptr<sim::GlContext> context;
+  FILE* from_parent = fdopen(in, "r");
+  char line[64];
+  while (from_parent && std::fgets(line, sizeof line, from_parent)) {
+    const int config = std::atoi(line);
+    // fault injection for the tests: this configuration kills its worker as a crash would
+    if (const char* crash = std::getenv("TRAYTWIN_CRASH_CONFIG"); crash && std::atoi(crash) == config) std::abort();
+    nlohmann::json record;
+    try {
+      if (!context) context = sim::GlContext::Create(sim::ParseGlBackend(gl));
+      record = RunWith(c, config, context.get());
+    } catch (const std::exception& e) {
+      record = RecordHead(c, config);
+      record["error"] = e.what();
+    }
+    const std::string file = (fs::path(work) / (std::to_string(config) + ".json")).string();
+    perception::WriteFileAtomically(file, record.dump());
+    const std::string answer = std::to_string(config) + "\n";
+    if (write(out, answer.data(), answer.size()) < 0) break;
+  }
+  std::fflush(nullptr);
+  _exit(0);
+}
+
+struct Worker {
+  pid_t pid = -1;
+  int to = -1, from = -1;
+  int config = -1;  // in flight, or -1
+  std::string buffer;
+};
+
+class Progress {
+ public:
+  Progress(int total, int done, bool enabled) : total_(total), done_(done), start_done_(done), enabled_(enabled),
+                                                 tty_(isatty(STDERR_FILENO)) {}
+  void Count(const nlohmann::json& record) {
+    ++done_;
+    if (record.contains("summary")) {
+      parts_ += record["summary"].value("parts", 0);
+      succeeded_ += record["summary"].value("succeeded", 0);
+    } else {
+      ++errors_;
+    }
+  }
+  void Show(bool final) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    if (!tty_ && !final && std::chrono::duration<double>(now - last_).count() < 10) return;
+    last_ = now;
+    const double rate = elapsed > 0 ? (done_ - start_done_) / elapsed : 0;
+    const double eta = rate > 0 ? (total_ - done_) / rate : 0;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%d/%d configurations, %.2f/s, ETA %.0f s, success %.2f %% of %ld parts%s",
+                  done_, total_, rate, eta, parts_ ? 100.0 * succeeded_ / parts_ : 0.0, parts_,
+                  errors_ ? (", " + std::to_string(errors_) + " errors").c_str() : "");
+    std::fprintf(stderr, tty_ ? "\r%s\033[K%s" : "%s%s", buf, tty_ && !final ? "" : "\n");
+    std::fflush(stderr);
+  }
+  void Seed(const nlohmann::json& record) {
+    if (record.contains("summary")) {
+      parts_ += record["summary"].value("parts", 0);
+      succeeded_ += record["summary"].value("succeeded", 0);
+    } else {
+      ++errors_;
+    }
+  }
+
+ private:
+  int total_, done_, start_done_;
+  bool enabled_, tty_;
+  long parts_ = 0, succeeded_ = 0;
+  int errors_ = 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
+};
+
+}  // namespace
+
+int Campaign::SeedOf(int config) const {
+  return static_cast<int>(DeriveSeed(static_cast<uint64_t>(base_seed), static_cast<uint64_t>(RngStream::kCampaign),
+                                     static_cast<uint64_t>(config)) &
+                          0x7fffffffu);
+}
+
+sim::Scene Campaign::SceneOf(int config) const {
+  const CampaignCell& cell = cells.at(CellOf(config));
+  char name[64];
+  std::snprintf(name, sizeof name, "campaign cell %d", CellOf(config));
+  sim::Scene scene = sim::LoadSceneText(cell.scene_yaml, name, cell.base_dir);
+  scene.seed = SeedOf(config);
+  return scene;
+}
+
+nlohmann::json Campaign::ToJson() const {
+  nlohmann::json j_cells = nlohmann::json::array();
+  for (const CampaignCell& c : cells) {
+    j_cells.push_back({{"overrides", OverridesJson(c.overrides)}, {"scene", c.scene_yaml}, {"base_dir", c.base_dir}});
+  }
+  return {{"kind", kind},
+          {"source", source},
+          {"scorer", scorer},
+          {"base_seed", base_seed},
+          {"configs_per_cell", configs_per_cell},
+          {"configs", size()},
+          {"swept_keys", swept_keys},
+          {"cells", j_cells}};
+}
+
+Campaign Campaign::FromJson(const nlohmann::json& j, const std::string& file) {
+  try {
+    Campaign c;
+    c.kind = j.at("kind");
+    c.source = j.at("source");
+    c.scorer = j.at("scorer");
+    c.base_seed = j.at("base_seed");
+    c.configs_per_cell = j.at("configs_per_cell");
+    c.swept_keys = j.at("swept_keys").get<std::vector<std::string>>();
+    for (const auto& jc : j.at("cells")) {
+      CampaignCell cell;
+      for (const auto& [k, v] : jc.at("overrides").items()) cell.overrides.push_back({k, v.get<std::string>()});
+      cell.scene_yaml = jc.at("scene");
+      cell.base_dir = jc.at("base_dir");
+      c.cells.push_back(cell);
+    }
+    return c;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file, 0, "", std::string("not a campaign description: ") + e.what());
+  }
+}
+
+std::string Shard::ResultsFile() const {
+  if (whole()) return "results.jsonl";
+  return "results." + std::to_string(index) + "-of-" + std::to_string(count) + ".jsonl";
+}
+
+Shard ParseShard(const std::string& text) {
+  Shard s;
+  char slash = 0;
+  std::istringstream in(text);
+  if (!(in >> s.index >> slash >> s.count) || slash != '/' || !in.eof() || s.count < 1 || s.index < 0 ||
+      s.index >= s.count) {
+    throw InputError("", 0, "--shard", "'" + text + "' is not K/M with 0 <= K < M (for example 2/8)");
+  }
+  return s;
+}
+
+std::optional<Shard> ShardFromEnvironment() {
+  const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
+  const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
+  if (!id || !count) return std::nullopt;
+  const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
+  const std::string text = std::to_string(std::atoi(id) - (min ? std::atoi(min) : 0)) + "/" + count;
+  try {
+    return ParseShard(text);
+  } catch (const InputError&) {
+    throw InputError("", 0, "SLURM_ARRAY_TASK_ID", "gives shard " + text + ", not K/M with 0 <= K < M");
+  }
+}
+
+std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, std::string* warning) {
+  std::vector<nlohmann::json> records;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return records;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  std::set<int> seen;
+  size_t pos = 0, good_end = 0;
+  int torn = 0, doubled = 0;
+  while (pos < text.size()) {
+    const size_t nl = text.find('\n', pos);
+    const std::string line = text.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
+    const bool complete = nl != std::string::npos;
+    pos = complete ? nl + 1 : text.size();
+    if (line.empty()) continue;
+    nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (!complete || j.is_discarded() || !j.is_object() || !j.contains("config")) {
+      ++torn;
+      continue;
+    }
+    good_end = pos;
+    if (!seen.insert(j["config"].get<int>()).second) {
+      ++doubled;
+      continue;
+    }
+    records.push_back(std::move(j));
+  }
+  if ((torn || doubled) && warning) {
+    *warning = path + ": " + std::to_string(torn) + " torn or unreadable line(s) dropped, " +
+               std::to_string(doubled) + " repeated configuration(s) ignored";
+  }
+  if (torn && repair && good_end < text.size()) {
+    // only a torn tail is cut (what a kill leaves); the good lines are kept as they are
+    fs::resize_file(path, good_end);
+  }
+  return records;
+}
+
+void PrepareCampaignDir(const Campaign& c, const std::string& dir) {
+  const fs::path manifest = fs::path(dir) / "campaign.json";
+  const nlohmann::json j = c.ToJson();
+  if (fs::exists(manifest)) {
+    const nlohmann::json old = perception::ReadJsonFile(manifest.string());
+    if (old != j) {
+      throw InputError(manifest.string(), 0, "",
+                       "holds a different campaign (scene, sweep, configuration count or scorer differ); "
+                       "give another --out, or remove the directory to start again");
+    }
+  } else {
+    fs::create_directories(dir);
+    perception::WriteFileAtomically(manifest.string(), j.dump(1) + "\n");
+  }
+  fs::create_directories(fs::path(dir) / "scenes");
+  for (size_t i = 0; i < c.cells.size(); ++i) {
+    const std::string file = CellFile(dir, static_cast<int>(i));
+    if (!fs::exists(file)) perception::WriteFileAtomically(file, c.cells[i].scene_yaml);
+  }
+}
+
+Campaign ReadCampaign(const std::string& dir) {
+  const std::string file = (fs::path(dir) / "campaign.json").string();
+  return Campaign::FromJson(perception::ReadJsonFile(file), file);
+}
+
+nlohmann::json RunConfiguration(const Campaign& c, int config, const std::string& gl) {
+  const auto context = sim::GlContext::Create(sim::ParseGlBackend(gl));
+  return RunWith(c, config, context.get());
+}
+
+std::string ReplayCommand(const Campaign& c, const std::string& dir, int config) {
+  return "traytwin run --scene " + CellFile(dir, c.CellOf(config)) + " --seed " + std::to_string(c.SeedOf(config)) +
+         " --scorer " + c.scorer + " --out " + (fs::path(dir) / "replay" / ("config_" + std::to_string(config))).string();
+}
+
+int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOptions& options) {
+  const std::string results = (fs::path(dir) / options.shard.ResultsFile()).string();
+  std::string warning;
+  const std::vector<nlohmann::json> old = ReadResults(results, true, &warning);
+  if (!warning.empty()) std::fprintf(stderr, "traytwin: warning: %s\n", warning.c_str());
+  std::set<int> done;
+  for (const auto& r : old) done.insert(r["config"].get<int>());
+  std::deque<int> pending;
+  int in_shard = 0;
+  for (int i = 0; i < c.size(); ++i) {
+    if (!options.shard.Contains(i)) continue;
+    ++in_shard;
+    if (!done.count(i)) pending.push_back(i);
+  }
+  Progress progress(in_shard, in_shard - static_cast<int>(pending.size()), options.progress);
+  for (const auto& r : old) {
+    if (options.shard.Contains(r["config"].get<int>())) progress.Seed(r);
+  }
+  if (pending.empty()) {
+    progress.Show(true);
+    return 0;
+  }
+  const fs::path work = fs::path(dir) / ".work";
+  fs::create_directories(work);
+  FILE* log = std::fopen(results.c_str(), "ab");
+  if (!log) throw std::runtime_error("cannot append to " + results + ": " + std::strerror(errno));
+  std::signal(SIGPIPE, SIG_IGN);
+
+  const pid_t parent = getpid();
+  std::vector<Worker> workers;
+  auto Spawn = [&]() {
+    int down[2], up[2];
+    if (pipe(down) != 0 || pipe(up) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    std::fflush(nullptr);
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+    if (pid == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed run leaves no workers behind
+      if (getppid() != parent) _exit(0);
+      close(down[1]);
+      close(up[0]);
+      // the other workers' pipe ends: held open here, a worker would never see its end of input
+      for (const Worker& other : workers) {
+        if (other.to >= 0) close(other.to);
+        if (other.from >= 0) close(other.from);
+      }
+      close(fileno(log));
+      WorkerMain(c, work.string(), options.gl, down[0], up[1]);
+    }
+    close(down[0]);
+    close(up[1]);
+    Worker w;
+    w.pid = pid;
+    w.to = down[1];
+    w.from = up[0];
+    return w;
+  };
+  auto Append = [&](const nlohmann::json& record) {
+    const std::string line = record.dump() + "\n";
+    std::fwrite(line.data(), 1, line.size(), log);
+    std::fflush(log);
+    fdatasync(fileno(log));
+    progress.Count(record);
+  };
+
+  const int jobs = std::max(1, std::min<int>(options.jobs, static_cast<int>(pending.size())));
+  for (int j = 0; j < jobs; ++j) workers.push_back(Spawn());
+  int ran = 0;
+  auto Busy = [&] {
+    for (const Worker& w : workers) {
+      if (w.config >= 0) return true;
+    }
+    return false;
+  };
+  while (!pending.empty() || Busy()) {
+    for (Worker& w : workers) {
+      if (w.config >= 0 || pending.empty() || w.pid < 0) continue;
+      w.config = pending.front();
+      pending.pop_front();
+      const std::string msg = std::to_string(w.config) + "\n";
+      if (write(w.to, msg.data(), msg.size()) < 0) {
+        // the worker is gone: its death is noticed below
+      }
+    }
+    std::vector<pollfd> fds;
+    for (const Worker& w : workers) fds.push_back({w.config >= 0 ? w.from : -1, POLLIN, 0});
+    poll(fds.data(), fds.size(), 1000);
+    for (size_t k = 0; k < workers.size(); ++k) {
+      Worker& w = workers[k];
+      if (w.config < 0 || !(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      char buf[256];
+      const ssize_t n = read(w.from, buf, sizeof buf);
+      if (n > 0) {
+        w.buffer.append(buf, static_cast<size_t>(n));
+        const size_t nl = w.buffer.find('\n');
+        if (nl == std::string::npos) continue;
+        const int config = std::atoi(w.buffer.substr(0, nl).c_str());
+        w.buffer.erase(0, nl + 1);
+        const fs::path file = work / (std::to_string(config) + ".json");
+        nlohmann::json record = nlohmann::json::parse(std::ifstream(file), nullptr, false);
+        if (record.is_discarded()) {
+          record = RecordHead(c, config);
+          record["error"] = "the worker's record could not be read";
+        }
+        Append(record);
+        fs::remove(file);
+        w.config = -1;
+        ++ran;
+        continue;
+      }
+      // the pipe closed: the worker died with a configuration in flight
+      int status = 0;
+      waitpid(w.pid, &status, 0);
+      close(w.to);
+      close(w.from);
+      w.to = w.from = -1;  // the numbers may come back with the next pipe
+      nlohmann::json record = RecordHead(c, w.config);
+      record["error"] = SignalText(status);
+      Append(record);
+      ++ran;
+      w = pending.empty() ? Worker() : Spawn();
+    }
+    progress.Show(false);
+  }
+  for (Worker& w : workers) {
+    if (w.pid < 0) continue;
+    close(w.to);
+    int status = 0;
+    waitpid(w.pid, &status, 0);
+    close(w.from);
+  }
+  std::fclose(log);
+  progress.Show(true);
+  return ran;
+}
+
+}  // namespace traytwin::apps

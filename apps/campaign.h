@@ -1,0 +1,97 @@
+#pragma once
+/// Campaigns: many tray runs from one description. A stress run is one scene run over N seeds;
+/// a sweep is a grid of scene overrides with K seeds per cell. Configuration i has its own seed
+/// derived from the base seed and i, so it can be run again alone.
+///
+/// A campaign directory holds `campaign.json` (the description, every cell's scene included),
+/// `scenes/cell_NNN.yaml` (to re-run a configuration with `traytwin run`), and the results: one
+/// JSON line per configuration, appended and flushed as each finishes, in `results.jsonl` or,
+/// for shard K of M, `results.K-of-M.jsonl`.
+
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/scene.h"
+
+namespace traytwin::apps {
+
+struct CampaignCell {
+  std::vector<sim::SceneOverride> overrides;  ///< empty for a stress run
+  std::string scene_yaml;                     ///< the whole scene of the cell (SaveScene)
+  std::string base_dir;                       ///< where the scene's relative files are found
+};
+
+struct Campaign {
+  std::string kind;    ///< "stress" or "sweep"
+  std::string source;  ///< the scene or sweep file it was made from
+  std::string scorer = "geometric";
+  int base_seed = 0;
+  int configs_per_cell = 1;
+  std::vector<std::string> swept_keys;  ///< in the order of the grid's axes
+  std::vector<CampaignCell> cells;
+
+  int size() const { return configs_per_cell * static_cast<int>(cells.size()); }
+  int CellOf(int config) const { return config / configs_per_cell; }
+  /// The seed of configuration `config`: derived from the base seed and the index, in
+  /// [0, 2^31) so that `traytwin run --seed` takes it.
+  int SeedOf(int config) const;
+  /// The scene of configuration `config`, its seed set.
+  sim::Scene SceneOf(int config) const;
+
+  nlohmann::json ToJson() const;
+  static Campaign FromJson(const nlohmann::json& j, const std::string& file);
+};
+
+/// Shard K of M: the configurations with i mod M = K.
+struct Shard {
+  int index = 0, count = 1;
+  bool Contains(int config) const { return config % count == index; }
+  bool whole() const { return count == 1; }
+  /// "results.jsonl", or "results.K-of-M.jsonl".
+  std::string ResultsFile() const;
+};
+
+/// Parses "K/M" (0 <= K < M); throws InputError naming --shard.
+Shard ParseShard(const std::string& text);
+/// K and M from a Slurm job array (SLURM_ARRAY_TASK_ID less SLURM_ARRAY_TASK_MIN, and
+/// SLURM_ARRAY_TASK_COUNT), when set.
+std::optional<Shard> ShardFromEnvironment();
+
+/// The valid records of a results file: each line a JSON object with `config`. A torn last
+/// line (a run killed mid-write) is dropped and, if `repair`, cut from the file; a config seen
+/// twice keeps its first record. Missing file: none.
+std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, std::string* warning = nullptr);
+
+struct CampaignRunOptions {
+  int jobs = 1;
+  Shard shard;
+  std::string gl = "auto";
+  /// Progress on stderr: a rewritten line on a terminal, plain lines every few seconds otherwise.
+  bool progress = true;
+};
+
+/// Runs the configurations of `campaign` in `shard` that `dir`'s results file does not hold
+/// yet, `jobs` worker processes at a time, appending each record as it finishes. A worker that
+/// dies (a crash, not an exception: those are recorded by the worker) has its configuration
+/// recorded with the signal, and a new worker takes over. Returns the number of configurations
+/// run now.
+int RunCampaign(const Campaign& campaign, const std::string& dir, const CampaignRunOptions& options);
+
+/// Writes `dir`/campaign.json and the cells' scenes, or checks that `dir` already holds the
+/// same campaign (throws InputError otherwise: resuming must not mix two campaigns).
+void PrepareCampaignDir(const Campaign& campaign, const std::string& dir);
+
+/// Reads `dir`/campaign.json.
+Campaign ReadCampaign(const std::string& dir);
+
+/// One configuration run in this process: the record that goes into the results file.
+nlohmann::json RunConfiguration(const Campaign& campaign, int config, const std::string& gl);
+
+/// The `traytwin run` command that reproduces configuration `config`.
+std::string ReplayCommand(const Campaign& campaign, const std::string& dir, int config);
+
+}  // namespace traytwin::apps

@@ -1,0 +1,267 @@
+// traytwin stress, sweep, merge, replay and report: campaigns of many tray runs.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "apps/campaign.h"
+#include "apps/commands.h"
+#include "apps/report.h"
+#include "common/errors.h"
+#include "perception/json_io.h"
+
+namespace traytwin::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void CheckScorer(const std::string& scorer) {
+  if (scorer != "physics" && scorer != "geometric") {
+    throw InputError("", 0, "--scorer", "'" + scorer + "' is not one of: physics, geometric");
+  }
+}
+
+Shard ShardOf(const std::string& flag) {
+  if (!flag.empty()) return ParseShard(flag);
+  if (const auto env = ShardFromEnvironment()) return *env;
+  return {};
+}
+
+int RunAndReport(const Campaign& c, const CampaignArgs& args) {
+  CampaignRunOptions options;
+  options.jobs = args.jobs;
+  options.shard = ShardOf(args.shard);
+  options.gl = args.gl;
+  if (args.jobs < 1 || args.jobs > 256) throw InputError("", 0, "--jobs", std::to_string(args.jobs) + " is out of range; allowed [1, 256]");
+  PrepareCampaignDir(c, args.out);
+  std::fprintf(stderr, "traytwin %s: %d configurations%s into %s\n", c.kind.c_str(), c.size(),
+               options.shard.whole() ? "" : (", shard " + std::to_string(options.shard.index) + "/" +
+                                             std::to_string(options.shard.count)).c_str(),
+               args.out.c_str());
+  RunCampaign(c, args.out, options);
+  if (options.shard.whole()) return WriteReport(args.out, true);
+  std::printf("shard %d/%d done: %s/%s; join the shards with traytwin merge\n", options.shard.index,
+              options.shard.count, args.out.c_str(), options.shard.ResultsFile().c_str());
+  return kOk;
+}
+
+std::string FlowYaml(const YAML::Node& node) {
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
+}
+
+}  // namespace
+
+int Stress(const StressArgs& args) {
+  const std::string scorer = args.campaign.scorer.empty() ? "geometric" : args.campaign.scorer;
+  CheckScorer(scorer);
+  if (args.configs < 1 || args.configs > 10000000) {
+    throw InputError("", 0, "--configs", std::to_string(args.configs) + " is out of range; allowed [1, 10000000]");
+  }
+  sim::Scene scene = sim::LoadScene(args.scene);
+  ApplySeed(args.seed, &scene);
+  Campaign c;
+  c.kind = "stress";
+  c.source = args.scene;
+  c.scorer = scorer;
+  c.base_seed = scene.seed;
+  c.configs_per_cell = args.configs;
+  c.cells.push_back({{}, sim::SaveScene(scene), scene.base_dir});
+  return RunAndReport(c, args.campaign);
+}
+
+Campaign LoadSweep(const std::string& file, const std::string& scorer_flag) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file);
+  } catch (const YAML::BadFile&) {
+    throw InputError(file, 0, "", "cannot open the file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(file, e.mark.line + 1, "", e.msg);
+  }
+  auto Line = [](const YAML::Node& n) { return n.Mark().line + 1; };
+  if (!root.IsMap()) throw InputError(file, 0, "", "a sweep is a map with base, configs_per_cell and grid or cells");
+  const std::set<std::string> known{"base", "configs_per_cell", "scorer", "seed", "grid", "cells"};
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    if (!known.count(key)) {
+      throw InputError(file, Line(kv.first), key, "unknown key; allowed: base, configs_per_cell, scorer, seed, grid, cells");
+    }
+  }
+  if (!root["base"]) throw InputError(file, 0, "base", "missing: the scene the sweep starts from");
+  const std::string base = (fs::path(file).parent_path() / root["base"].as<std::string>()).lexically_normal().string();
+  Campaign c;
+  c.kind = "sweep";
+  c.source = file;
+  c.scorer = scorer_flag.empty() ? (root["scorer"] ? root["scorer"].as<std::string>() : "geometric") : scorer_flag;
+  CheckScorer(c.scorer);
+  c.configs_per_cell = root["configs_per_cell"] ? root["configs_per_cell"].as<int>() : 10;
+  if (c.configs_per_cell < 1 || c.configs_per_cell > 1000000) {
+    throw InputError(file, Line(root["configs_per_cell"]), "configs_per_cell",
+                     std::to_string(c.configs_per_cell) + " is out of range; allowed [1, 1000000]");
+  }
+  std::vector<std::vector<sim::SceneOverride>> cells;
+  std::vector<int> lines;
+  if (root["grid"] && root["cells"]) throw InputError(file, Line(root["cells"]), "cells", "give either grid or cells");
+  if (root["grid"]) {
+    const YAML::Node grid = root["grid"];
+    if (!grid.IsMap() || grid.size() == 0) throw InputError(file, Line(grid), "grid", "a map of scene key to a list of values");
+    cells.push_back({});
+    for (const auto& kv : grid) {
+      const std::string key = kv.first.as<std::string>();
+      if (!kv.second.IsSequence() || kv.second.size() == 0) {
+        throw InputError(file, Line(kv.second), "grid." + key, "a list of values");
+      }
+      c.swept_keys.push_back(key);
+      std::vector<std::vector<sim::SceneOverride>> next;
+      for (const auto& prefix : cells) {
+        for (const auto& v : kv.second) {
+          auto cell = prefix;
+          cell.push_back({key, FlowYaml(v)});
+          next.push_back(cell);
+        }
+      }
+      cells = next;
+    }
+    lines.assign(cells.size(), Line(grid));
+  } else if (root["cells"]) {
+    for (const auto& entry : root["cells"]) {
+      if (!entry.IsMap()) throw InputError(file, Line(entry), "cells", "each cell is a map of scene key to value");
+      std::vector<sim::SceneOverride> cell;
+      for (const auto& kv : entry) {
+        const std::string key = kv.first.as<std::string>();
+        cell.push_back({key, FlowYaml(kv.second)});
+        if (std::find(c.swept_keys.begin(), c.swept_keys.end(), key) == c.swept_keys.end()) c.swept_keys.push_back(key);
+      }
+      cells.push_back(cell);
+      lines.push_back(Line(entry));
+    }
+  } else {
+    throw InputError(file, 0, "grid", "missing: give a grid (key: [values]) or a list of cells");
+  }
+  // every cell is loaded and checked before anything runs
+  const std::vector<std::string> keys = sim::SceneKeys();
+  for (size_t i = 0; i < cells.size(); ++i) {
+    std::string what = "cell " + std::to_string(i) + " (";
+    for (size_t k = 0; k < cells[i].size(); ++k) what += (k ? ", " : "") + cells[i][k].key + " = " + cells[i][k].value;
+    what += ")";
+    for (const auto& o : cells[i]) {
+      if (std::find(keys.begin(), keys.end(), o.key) == keys.end()) {
+        throw InputError(file, lines[i], o.key, "is not a scene key (traytwin scene --schema lists them)");
+      }
+    }
+    sim::Scene scene;
+    try {
+      scene = sim::LoadSceneWithOverrides(base, cells[i], base + " with " + what);
+    } catch (const InputError& e) {
+      throw InputError(file, lines[i], "", what + ": " + e.what());
+    }
+    if (i == 0) c.base_seed = root["seed"] ? root["seed"].as<int>() : scene.seed;
+    c.cells.push_back({cells[i], sim::SaveScene(scene), scene.base_dir});
+  }
+  return c;
+}
+
+int Sweep(const SweepArgs& args) {
+  const Campaign c = LoadSweep(args.sweep, args.campaign.scorer);
+  return RunAndReport(c, args.campaign);
+}
+
+int Merge(const MergeArgs& args) {
+  if (args.dirs.empty()) throw InputError("", 0, "DIR", "give the directories of the shards");
+  const Campaign c = ReadCampaign(args.dirs.front());
+  std::map<int, std::pair<nlohmann::json, std::string>> records;
+  std::vector<std::string> doubled;
+  for (const std::string& dir : args.dirs) {
+    if (ReadCampaign(dir).ToJson() != c.ToJson()) {
+      throw InputError((fs::path(dir) / "campaign.json").string(), 0, "",
+                       "is another campaign than " + args.dirs.front() + "'s");
+    }
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("results", 0) == 0 && e.path().extension() == ".jsonl") files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const fs::path& f : files) {
+      if (fs::equivalent(fs::path(args.out), fs::path(dir)) && f.filename() == "results.jsonl") continue;
+      std::string warning;
+      for (nlohmann::json& r : ReadResults(f.string(), false, &warning)) {
+        const int config = r["config"];
+        const auto [it, fresh] = records.emplace(config, std::make_pair(r, f.string()));
+        if (!fresh) doubled.push_back(std::to_string(config) + " (" + it->second.second + " and " + f.string() + ")");
+      }
+      if (!warning.empty()) std::fprintf(stderr, "traytwin: warning: %s\n", warning.c_str());
+    }
+  }
+  std::vector<int> missing;
+  for (int i = 0; i < c.size(); ++i) {
+    if (!records.count(i)) missing.push_back(i);
+  }
+  if (!doubled.empty()) {
+    std::string list;
+    for (size_t i = 0; i < doubled.size() && i < 10; ++i) list += (i ? "; " : "") + doubled[i];
+    throw InputError("", 0, "DIR", std::to_string(doubled.size()) + " configuration(s) appear twice: " + list);
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (size_t i = 0; i < missing.size() && i < 20; ++i) list += (i ? ", " : "") + std::to_string(missing[i]);
+    throw InputError("", 0, "DIR", std::to_string(missing.size()) + " of " + std::to_string(c.size()) +
+                                       " configurations are missing: " + list + (missing.size() > 20 ? ", ..." : "") +
+                                       "; run the shards that hold them again (they resume)");
+  }
+  PrepareCampaignDir(c, args.out);
+  std::string text;
+  for (const auto& [config, r] : records) text += r.first.dump() + "\n";
+  perception::WriteFileAtomically((fs::path(args.out) / "results.jsonl").string(), text);
+  std::printf("traytwin merge: %zu configurations from %zu directories into %s/results.jsonl\n", records.size(),
+              args.dirs.size(), args.out.c_str());
+  return WriteReport(args.out, true);
+}
+
+int Replay(const ReplayArgs& args) {
+  const Campaign c = ReadCampaign(args.dir);
+  if (args.config < 0 || args.config >= c.size()) {
+    throw InputError("", 0, "CONFIG", std::to_string(args.config) + " is out of range; allowed [0, " +
+                                          std::to_string(c.size() - 1) + "]");
+  }
+  std::printf("configuration %d: seed %d, cell %d\n  %s\n", args.config, c.SeedOf(args.config), c.CellOf(args.config),
+              ReplayCommand(c, args.dir, args.config).c_str());
+  const nlohmann::json now = RunConfiguration(c, args.config, args.gl);
+  std::optional<nlohmann::json> recorded;
+  for (const auto& e : fs::directory_iterator(args.dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("results", 0) != 0 || e.path().extension() != ".jsonl") continue;
+    for (nlohmann::json& r : ReadResults(e.path().string(), false)) {
+      if (r["config"] == args.config) recorded = r;
+    }
+  }
+  const auto& s = now.at("summary");
+  std::printf("  now: %d of %d picked\n", s["succeeded"].get<int>(), s["parts"].get<int>());
+  if (!recorded) {
+    std::printf("  no recorded result for it in %s\n", args.dir.c_str());
+    return kOk;
+  }
+  if (recorded->contains("error")) {
+    std::printf("  recorded: error: %s\n", (*recorded)["error"].get<std::string>().c_str());
+    return kOk;
+  }
+  const bool same = (*recorded)["summary"] == s && (*recorded)["parts"] == now["parts"];
+  std::printf("  recorded: %d of %d picked; %s\n", (*recorded)["summary"]["succeeded"].get<int>(),
+              (*recorded)["summary"]["parts"].get<int>(), same ? "identical" : "DIFFERENT");
+  return same ? kOk : kFailure;
+}
+
+int Report(const ReportArgs& args) { return WriteReport(args.dir, !args.no_plots); }
+
+}  // namespace traytwin::apps

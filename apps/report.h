@@ -1,0 +1,20 @@
+#pragma once
+/// The report of a campaign directory: `summary.csv` (one row per cell: success rate with its
+/// 95 % Wilson interval, failures by reason, perception error percentiles, mean cycle time),
+/// `parts.csv` (one row per part of every configuration, for plotting), `report.md`, and the
+/// plots that scripts/plot_report.py draws with matplotlib: success rate against tilt, error
+/// histograms, and a heat map over two swept keys.
+
+#include <string>
+
+namespace traytwin::apps {
+
+/// The Wilson score interval of `successes` in `n` trials at 95 %.
+void WilsonInterval(long successes, long n, double* lo, double* hi);
+
+/// Writes the report of `dir` (its campaign.json and every results*.jsonl); with `plots`,
+/// runs the plotting script (a missing python3-matplotlib is reported, not fatal). Returns an
+/// exit status.
+int WriteReport(const std::string& dir, bool plots);
+
+}  // namespace traytwin::apps
