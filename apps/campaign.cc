@@ -173,7 +173,9 @@ sim::Scene Campaign::SceneOf(int config) const {
 nlohmann::json Campaign::ToJson() const {
   nlohmann::json j_cells = nlohmann::json::array();
   for (const CampaignCell& c : cells) {
-    j_cells.push_back({{"overrides", OverridesJson(c.overrides)}, {"scene", c.scene_yaml}, {"base_dir", c.base_dir}});
+    nlohmann::json pairs = nlohmann::json::array();  // in the sweep's order
+    for (const auto& o : c.overrides) pairs.push_back({o.key, o.value});
+    j_cells.push_back({{"overrides", pairs}, {"scene", c.scene_yaml}, {"base_dir", c.base_dir}});
   }
   return {{"kind", kind},
           {"source", source},
@@ -196,7 +198,7 @@ Campaign Campaign::FromJson(const nlohmann::json& j, const std::string& file) {
     c.swept_keys = j.at("swept_keys").get<std::vector<std::string>>();
     for (const auto& jc : j.at("cells")) {
       CampaignCell cell;
-      for (const auto& [k, v] : jc.at("overrides").items()) cell.overrides.push_back({k, v.get<std::string>()});
+      for (const auto& kv : jc.at("overrides")) cell.overrides.push_back({kv.at(0), kv.at(1)});
       cell.scene_yaml = jc.at("scene");
       cell.base_dir = jc.at("base_dir");
       c.cells.push_back(cell);

@@ -164,7 +164,8 @@ Campaign LoadSweep(const std::string& file, const std::string& scorer_flag) {
     try {
       scene = sim::LoadSceneWithOverrides(base, cells[i], base + " with " + what);
     } catch (const InputError& e) {
-      throw InputError(file, lines[i], "", what + ": " + e.what());
+      // the line numbers of the merged scene mean nothing to the user: the key and message do
+      throw InputError(file, lines[i], "", what + ": " + (e.key().empty() ? "" : e.key() + ": ") + e.message());
     }
     if (i == 0) c.base_seed = root["seed"] ? root["seed"].as<int>() : scene.seed;
     c.cells.push_back({cells[i], sim::SaveScene(scene), scene.base_dir});

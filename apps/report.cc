@@ -137,13 +137,13 @@ int WriteReport(const std::string& dir, bool plots) {
     const double cycle_mean = s.cycle.empty() ? NAN : std::accumulate(s.cycle.begin(), s.cycle.end(), 0.0) / s.cycle.size();
     summary << i;
     table << "| " << i << " |";
-    for (const auto& o : c.cells[i].overrides) {
-      summary << "," << CsvField(o.value);
-      table << " " << o.value << " |";
-    }
-    for (size_t k = c.cells[i].overrides.size(); k < c.swept_keys.size(); ++k) {
-      summary << ",";
-      table << " |";
+    for (const std::string& key : c.swept_keys) {
+      std::string value;
+      for (const auto& o : c.cells[i].overrides) {
+        if (o.key == key) value = o.value;
+      }
+      summary << "," << CsvField(value);
+      table << " " << value << " |";
     }
     summary << "," << s.configs << "," << s.errors << "," << s.parts << "," << s.succeeded << "," << Num(rate, 6)
             << "," << Num(lo, 6) << "," << Num(hi, 6);
@@ -169,7 +169,9 @@ int WriteReport(const std::string& dir, bool plots) {
   std::vector<std::string> images;
   if (plots) {
     const std::string script = std::string(TRAYTWIN_SOURCE_DIR) + "/scripts/plot_report.py";
-    const std::string cmd = "python3 '" + script + "' '" + dir + "'";
+    // Debian's interpreter, the one python3-matplotlib is installed for
+    const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+    const std::string cmd = python + " '" + script + "' '" + dir + "'";
     const int rc = std::system(cmd.c_str());
     if (rc != 0) plot_note = "The plots were not drawn (`" + cmd + "` failed; it needs python3-matplotlib).\n\n";
     for (const char* png : {"success_vs_tilt.png", "errors.png", "heatmap.png"}) {

@@ -44,8 +44,8 @@ def main(directory):
         bins[b] = (s + int(r["success"]), n + 1)
     xs = sorted(bins)
     rate = [bins[b][0] / bins[b][1] for b in xs]
-    lo = [rate[i] - wilson(*bins[b])[0] for i, b in enumerate(xs)]
-    hi = [wilson(*bins[b])[1] - rate[i] for i, b in enumerate(xs)]
+    lo = [max(0.0, rate[i] - wilson(*bins[b])[0]) for i, b in enumerate(xs)]
+    hi = [max(0.0, wilson(*bins[b])[1] - rate[i]) for i, b in enumerate(xs)]
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.errorbar([b + 0.5 for b in xs], [100 * r for r in rate], yerr=[[100 * v for v in lo], [100 * v for v in hi]],
                 fmt="o-", capsize=3)

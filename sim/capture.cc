@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/rng.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
@@ -17,6 +18,28 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }
 
 }  // namespace
+
+void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC, perception::TrayPrior* tray) {
+  const CalibrationConfig& c = scene.calibration;
+  Rng rng(DeriveSeed(static_cast<uint64_t>(scene.seed), static_cast<uint64_t>(RngStream::kCalibration)));
+  auto Direction = [&rng] {
+    Eigen::Vector3d u(rng.Normal(), rng.Normal(), rng.Normal());
+    return Eigen::Vector3d(u.norm() > 1e-12 ? u.normalized() : Eigen::Vector3d::UnitX());
+  };
+  // each pose turned about its own origin and moved, in directions drawn in a fixed order
+  auto Error = [&](double distance, double angle, const Eigen::Vector3d& centre) {
+    const Eigen::Vector3d move = distance * Direction();
+    const Eigen::AngleAxisd turn(angle, Direction());
+    Eigen::Isometry3d e = Eigen::Isometry3d::Identity();
+    e.translate(centre + move).rotate(turn).translate(-centre);
+    return e;
+  };
+  const Eigen::Isometry3d camera_error = Error(c.camera_position_error, c.camera_rotation_error, X_WC->translation());
+  const Eigen::Isometry3d tray_error = Error(c.tray_position_error, c.tray_rotation_error, tray->X_WT.translation());
+  *X_WC = camera_error * *X_WC;
+  tray->X_WT = tray_error * tray->X_WT;
+  for (perception::TrayHole& h : tray->holes) h.p_W = tray_error * h.p_W;
+}
 
 perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout) {
   perception::TrayPrior t;
@@ -56,6 +79,7 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
                           static_cast<uint64_t>(scene.seed));
   cap.timing.sensor = Seconds(t0);
   cap.tray = TrayPriorOf(scene, cell.layout());
+  ApplyCalibrationError(scene, &f.camera.X_WC, &cap.tray);
   if (!with_truth) return cap;
 
   t0 = std::chrono::steady_clock::now();

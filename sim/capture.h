@@ -31,6 +31,10 @@ struct Capture {
 Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle = nullptr,
                      bool with_truth = true);
 
+/// Moves the camera pose and the tray prior by the scene's calibration errors (what perception
+/// believes; identity when the errors are 0).
+void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC, perception::TrayPrior* tray);
+
 /// The tray prior of a cell's layout: the true hole positions.
 perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout);
 

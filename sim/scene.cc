@@ -177,6 +177,19 @@ void Scene::Fields(FieldVisitor& v) {
   v.Section("lighting", [this](FieldVisitor& f) { lighting.Fields(f); }, "lights");
   v.Section("perception", [this](FieldVisitor& f) { perception.Fields(f); }, "perception pipeline");
   v.Section("pick", [this](FieldVisitor& f) { pick.Fields(f); }, "pick sequence and its scoring");
+  v.Section("calibration", [this](FieldVisitor& f) { calibration.Fields(f); },
+            "calibration errors of what perception is given");
+}
+
+void CalibrationConfig::Fields(FieldVisitor& v) {
+  v.Number("camera_position_error_mm", &camera_position_error, Unit::kMm, {0, 100},
+           "the camera pose perception is given is this far off (hand-eye error)");
+  v.Number("camera_rotation_error_deg", &camera_rotation_error, Unit::kDeg, {0, 10},
+           "... and turned this much about its optical centre");
+  v.Number("tray_position_error_mm", &tray_position_error, Unit::kMm, {0, 100},
+           "the tray pose (hole array) perception is given is this far off");
+  v.Number("tray_rotation_error_deg", &tray_rotation_error, Unit::kDeg, {0, 10},
+           "... and turned this much about the tray's centre");
 }
 
 namespace {

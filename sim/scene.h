@@ -199,6 +199,19 @@ struct LightingConfig {
   void Fields(yaml::FieldVisitor& v);
 };
 
+/// How far the calibration perception is given is off the truth: the camera pose (hand-eye)
+/// and the tray's pose (the hole array), each moved by a set distance and turned by a set angle
+/// in directions drawn from the seed. The frame is rendered from the true camera; camera.json
+/// and tray.json carry the believed poses, gt.json the true ones.
+struct CalibrationConfig {
+  double camera_position_error = 0;
+  double camera_rotation_error = 0;
+  double tray_position_error = 0;
+  double tray_rotation_error = 0;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
 struct Scene {
   int seed = 1;
   TrayConfig tray;
@@ -212,6 +225,7 @@ struct Scene {
   LightingConfig lighting;
   perception::PerceptionOptions perception;
   control::PickOptions pick;
+  CalibrationConfig calibration;
 
   /// Folder of the scene file, for relative paths (empty: the working directory).
   std::string base_dir;
