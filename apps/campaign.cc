@@ -53,9 +53,11 @@ nlohmann::json RecordHead(const Campaign& c, int config) {
 
 nlohmann::json RunWith(const Campaign& c, int config, sim::GlContext* /*current*/) {
   nlohmann::json record = RecordHead(c, config);
+  const auto start = std::chrono::steady_clock::now();
   const sim::Scene scene = c.SceneOf(config);
   sim::Cell cell(scene);
   sim::Renderer renderer(cell.model());
+  const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   sim::RunOptions options;
   options.scorer = c.scorer == "physics" ? sim::Scorer::kPhysics : sim::Scorer::kGeometric;
   options.record_failures = false;
@@ -63,6 +65,15 @@ nlohmann::json RunWith(const Campaign& c, int config, sim::GlContext* /*current*
   record["summary"] = SummaryJson(rep);
   record["parts"] = PartsJson(rep, true);
   record["timing"] = TimingJson(rep);
+  record["timing"]["wall_time_s"]["build"] = build;
+  // the process's resident memory after the configuration, to see a leak across a long run
+  long pages = 0, resident = 0;
+  if (FILE* statm = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(statm, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(statm);
+  }
+  record["timing"]["rss_mb"] = resident * (sysconf(_SC_PAGESIZE) / 1048576.0);
+  record["timing"]["pid"] = getpid();
   return record;
 }
 
