@@ -1,6 +1,8 @@
 #include "apps/campaign.h"
 
+#include <fcntl.h>
 #include <poll.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -326,6 +328,13 @@ std::string ReplayCommand(const Campaign& c, const std::string& dir, int config)
 
 int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOptions& options) {
   const std::string results = (fs::path(dir) / options.shard.ResultsFile()).string();
+  // one run per results file: a second one at the same time would record configurations twice
+  const std::string lock_file = results + ".lock";
+  const int lock = open(lock_file.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  if (lock < 0 || flock(lock, LOCK_EX | LOCK_NB) != 0) {
+    throw InputError(results, 0, "", "another traytwin is running these configurations now (" + lock_file +
+                                         " is locked); wait for it or give another --out or --shard");
+  }
   std::string warning;
   const std::vector<nlohmann::json> old = ReadResults(results, true, &warning);
   if (!warning.empty()) std::fprintf(stderr, "traytwin: warning: %s\n", warning.c_str());
@@ -343,6 +352,7 @@ int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOpti
     if (options.shard.Contains(r["config"].get<int>())) progress.Seed(r);
   }
   if (pending.empty()) {
+    close(lock);
     progress.Show(true);
     return 0;
   }
@@ -371,6 +381,7 @@ int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOpti
         if (other.from >= 0) close(other.from);
       }
       close(fileno(log));
+      close(lock);
       WorkerMain(c, work.string(), options.gl, down[0], up[1]);
     }
     close(down[0]);
@@ -456,6 +467,7 @@ int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOpti
     close(w.from);
   }
   std::fclose(log);
+  close(lock);
   progress.Show(true);
   return ran;
 }

@@ -136,6 +136,12 @@ TEST(Campaign, SurvivesKillsAndCrashesWithoutLosingOrDoublingResults) {
     for (int wait = 0; wait < 600 && (!fs::exists(results) || Lines(results) < before + 4); ++wait) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
+    if (kill == 0) {
+      // a second run of the same configurations meanwhile is refused
+      const CliRun twice = Traytwin(cmd.substr(std::string(TRAYTWIN_BINARY).size() + 1), dir);
+      EXPECT_EQ(twice.status, 2);
+      EXPECT_TRUE(std::regex_search(twice.err, std::regex("another traytwin is running these configurations"))) << twice.err;
+    }
     ASSERT_EQ(::kill(pid, SIGKILL), 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     ASSERT_LT(Lines(results), n) << "the run finished before it could be killed";

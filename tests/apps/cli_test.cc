@@ -155,7 +155,8 @@ TEST(Cli, RunIsRepeatableAndRefusesAnUnknownScorer) {
 
 TEST(Cli, EverySubcommandHasHelp) {
   const fs::path dir = Scratch("help");
-  for (const char* sub : {"render", "export-mjcf", "scene", "perceive", "eval", "run"}) {
+  for (const char* sub : {"render", "export-mjcf", "scene", "perceive", "eval", "run", "stress", "sweep", "merge",
+                          "replay", "report"}) {
     const CliRun r = Traytwin(std::string(sub) + " --help", dir);
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.out.find("--"), std::string::npos) << sub;
