@@ -22,7 +22,7 @@ chown -R munge:munge /etc/munge /run/munge 2>/dev/null || true
 chmod 400 /etc/munge/munge.key
 cat > /etc/slurm/slurm.conf <<CONF
 ClusterName=traytwin
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
@@ -36,17 +36,19 @@ StateSaveLocation=/var/spool/slurmctld
 SlurmdSpoolDir=/var/spool/slurmd
 SlurmctldLogFile=/var/log/slurm/slurmctld.log
 SlurmdLogFile=/var/log/slurm/slurmd.log
-NodeName=$host CPUs=$cpus State=UNKNOWN
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
 PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
 pkill -x slurmctld 2>/dev/null || true
 pkill -x slurmd 2>/dev/null || true
-pgrep -x munged > /dev/null || runuser -u munge -- /usr/sbin/munged 2>/dev/null || /usr/sbin/munged --force
+# munged is up when its socket answers (a munged of another root file system does not count)
+[[ -S /run/munge/munge.socket.2 ]] || runuser -u munge -- /usr/sbin/munged 2>/dev/null || /usr/sbin/munged --force
 slurmctld -c
 slurmd
 trap 'pkill -x slurmctld || true; pkill -x slurmd || true' EXIT
 for i in $(seq 60); do sinfo -h -o %T 2>/dev/null | grep -qE "idle|mixed" && break; sleep 1; done
 sinfo
+sinfo -h -o %T | grep -qE "idle|mixed" || { echo "slurm_test: the node did not come up:"; tail -5 /var/log/slurm/slurmd.log; exit 1; }
 
 work=$(mktemp -d /tmp/traytwin_slurm.XXXX)
 printf 'seed: 4\ntray:\n  rows: 3\n  cols: 3\n' > "$work/small.yaml"
@@ -55,7 +57,7 @@ jid=$(TRAYTWIN=$bin sbatch --parsable --export=ALL scripts/stress.sbatch "$work/
 mid=$(sbatch --parsable --dependency=afterok:$jid --output="$work/merge.log" \
   --wrap "$bin merge $work/campaign --out $work/merged")
 echo "submitted array $jid and merge $mid"
-for i in $(seq 600); do
+for i in $(seq 300); do
   squeue -h -j "$jid,$mid" 2>/dev/null | grep -q . || break
   sleep 1
 done
