@@ -53,7 +53,8 @@ nlohmann::json RecordHead(const Campaign& c, int config) {
           {"overrides", OverridesJson(c.cells[cell].overrides)}};
 }
 
-nlohmann::json RunWith(const Campaign& c, int config, sim::GlContext* /*current*/) {
+// Runs configuration `config` with the calling thread's current OpenGL context.
+nlohmann::json RunWith(const Campaign& c, int config) {
   nlohmann::json record = RecordHead(c, config);
   const auto start = std::chrono::steady_clock::now();
   const sim::Scene scene = c.SceneOf(config);
@@ -100,7 +101,7 @@ std::string SignalText(int status) {
     nlohmann::json record;
     try {
       if (!context) context = sim::GlContext::Create(sim::ParseGlBackend(gl));
-      record = RunWith(c, config, context.get());
+      record = RunWith(c, config);
     } catch (const std::exception& e) {
       record = RecordHead(c, config);
       record["error"] = e.what();
@@ -125,14 +126,10 @@ class Progress {
  public:
   Progress(int total, int done, bool enabled) : total_(total), done_(done), start_done_(done), enabled_(enabled),
                                                  tty_(isatty(STDERR_FILENO)) {}
+  // a configuration finished now
   void Count(const nlohmann::json& record) {
     ++done_;
-    if (record.contains("summary")) {
-      parts_ += record["summary"].value("parts", 0);
-      succeeded_ += record["summary"].value("succeeded", 0);
-    } else {
-      ++errors_;
-    }
+    Seed(record);
   }
   void Show(bool final) {
     if (!enabled_) return;
@@ -149,6 +146,7 @@ class Progress {
     std::fprintf(stderr, tty_ ? "\r%s\033[K%s" : "%s%s", buf, tty_ && !final ? "" : "\n");
     std::fflush(stderr);
   }
+  // a configuration finished earlier: it counts in the success rate, not in the rate
   void Seed(const nlohmann::json& record) {
     if (record.contains("summary")) {
       parts_ += record["summary"].value("parts", 0);
@@ -318,7 +316,7 @@ Campaign ReadCampaign(const std::string& dir) {
 
 nlohmann::json RunConfiguration(const Campaign& c, int config, const std::string& gl) {
   const auto context = sim::GlContext::Create(sim::ParseGlBackend(gl));
-  return RunWith(c, config, context.get());
+  return RunWith(c, config);
 }
 
 std::string ReplayCommand(const Campaign& c, const std::string& dir, int config) {

@@ -1,6 +1,14 @@
 #include "common/errors.h"
 
+#include <cstdio>
+
 namespace traytwin {
+
+std::string Format(const char* fmt, double a, double b) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, a, b);
+  return buf;
+}
 
 std::string FormatLocation(const std::string& file, int line, const std::string& key,
                            const std::string& message) {

@@ -31,6 +31,9 @@ class InputError : public std::runtime_error {
   int line_;
 };
 
+/// printf of one or two numbers into a message ("%.1f mm off, %.0f points").
+std::string Format(const char* fmt, double a, double b = 0);
+
 /// Formats "file:line: key: message" leaving out empty parts.
 std::string FormatLocation(const std::string& file, int line, const std::string& key,
                            const std::string& message);

@@ -10,30 +10,6 @@ namespace {
 using yaml::Unit;
 constexpr double kPi = 3.14159265358979323846;
 
-Segment Still(const std::string& name, SegmentKind kind, const JointPosition& q, double duration,
-              bool contact_phase) {
-  Segment s;
-  s.name = name;
-  s.kind = kind;
-  s.move.from = s.move.to = q;
-  for (int j = 0; j < 4; ++j) s.move.joints[j].start = AsArray(q)[j];
-  s.move.duration = s.duration = duration;
-  for (auto& p : s.move.joints) p.duration = duration;
-  s.contact_phase = contact_phase;
-  return s;
-}
-
-Segment Move(const std::string& name, const JointPosition& from, const JointPosition& to,
-             const JointLimits& limits, double speed_scale, bool contact_phase) {
-  Segment s;
-  s.name = name;
-  s.kind = SegmentKind::kMove;
-  s.move = PlanMove(from, to, limits, speed_scale);
-  s.duration = s.move.duration;
-  s.contact_phase = contact_phase;
-  return s;
-}
-
 }  // namespace
 
 void PickOptions::Fields(yaml::FieldVisitor& v) {
@@ -56,6 +32,36 @@ void PickOptions::Fields(yaml::FieldVisitor& v) {
   v.Number("landing_force_n", &landing_force, Unit::kNone, {0.01, 1000},
            "a pad contact force above this during the descent is a crash, N");
   v.Number("video_fps", &video_fps, Unit::kNone, {1, 1000}, "frame rate of the failed-pick videos, simulated time");
+}
+
+Segment StillSegment(const std::string& name, SegmentKind kind, const JointPosition& q, double duration,
+                     bool contact_phase) {
+  Segment s;
+  s.name = name;
+  s.kind = kind;
+  s.move.from = s.move.to = q;
+  for (int j = 0; j < 4; ++j) s.move.joints[j].start = AsArray(q)[j];
+  s.move.duration = s.duration = duration;
+  for (auto& p : s.move.joints) p.duration = duration;
+  s.contact_phase = contact_phase;
+  return s;
+}
+
+Segment MoveSegment(const std::string& name, const JointPosition& from, const JointPosition& to,
+                    const JointLimits& limits, double speed_scale, bool contact_phase) {
+  Segment s;
+  s.name = name;
+  s.kind = SegmentKind::kMove;
+  s.move = PlanMove(from, to, limits, speed_scale);
+  s.duration = s.move.duration;
+  s.contact_phase = contact_phase;
+  return s;
+}
+
+JointLimits VerticalLimits(const JointLimits& limits, const PickOptions& options) {
+  JointLimits z = limits;
+  z.speed[2] = std::min(limits.speed[2], options.z_speed);
+  return z;
 }
 
 JointPosition PickPlan::End() const { return segments.empty() ? grasp_q : segments.back().move.to; }
@@ -158,18 +164,17 @@ PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const Pick
   plan.grasp_q = grasp;
 
   // vertical moves at the pick speed: J3 alone, its speed limited to z_speed
-  JointLimits z_limits = limits;
-  z_limits.speed[2] = std::min(limits.speed[2], options.z_speed);
+  const JointLimits z_limits = VerticalLimits(limits, options);
   const double close_time = std::max(0.0, 0.5 * cell.opening) / std::max(1e-6, cell.closing_speed);
   const double scale = options.transit_speed_scale;
-  plan.segments.push_back(Move("transit", from, approach, limits, scale, false));
-  plan.segments.push_back(Move("descend", approach, grasp, z_limits, 1.0, true));
-  plan.segments.push_back(Still("dwell", SegmentKind::kWait, grasp, options.dwell, true));
-  plan.segments.push_back(Still("close", SegmentKind::kClose, grasp, close_time + options.grip_settle, true));
-  plan.segments.push_back(Move("lift", grasp, lifted, z_limits, 1.0, true));
-  plan.segments.push_back(Still("hold", SegmentKind::kWait, lifted, options.hold, true));
-  plan.segments.push_back(Move("transfer", lifted, over_drop, limits, scale, false));
-  plan.segments.push_back(Still("release", SegmentKind::kOpen, release, close_time, false));
+  plan.segments.push_back(MoveSegment("transit", from, approach, limits, scale, false));
+  plan.segments.push_back(MoveSegment("descend", approach, grasp, z_limits, 1.0, true));
+  plan.segments.push_back(StillSegment("dwell", SegmentKind::kWait, grasp, options.dwell, true));
+  plan.segments.push_back(StillSegment("close", SegmentKind::kClose, grasp, close_time + options.grip_settle, true));
+  plan.segments.push_back(MoveSegment("lift", grasp, lifted, z_limits, 1.0, true));
+  plan.segments.push_back(StillSegment("hold", SegmentKind::kWait, lifted, options.hold, true));
+  plan.segments.push_back(MoveSegment("transfer", lifted, over_drop, limits, scale, false));
+  plan.segments.push_back(StillSegment("release", SegmentKind::kOpen, release, close_time, false));
   for (const Segment& s : plan.segments) {
     const std::string why = CheckMove(model, limits, s.move);
     if (!why.empty()) {

@@ -99,6 +99,15 @@ struct PickPlan {
   double ContactPhaseTime() const;
 };
 
+/// A segment in which the arm stands still at q for `duration` (a wait, or the gripper moving).
+Segment StillSegment(const std::string& name, SegmentKind kind, const JointPosition& q, double duration,
+                     bool contact_phase);
+/// A joint move from `from` to `to` as fast as `limits` (speeds scaled by `speed_scale`) allow.
+Segment MoveSegment(const std::string& name, const JointPosition& from, const JointPosition& to,
+                    const JointLimits& limits, double speed_scale, bool contact_phase);
+/// The limits of the vertical moves near the parts: J3 no faster than the pick's z speed.
+JointLimits VerticalLimits(const JointLimits& limits, const PickOptions& options);
+
 /// Plans a pick starting from the arm's current joint position `from`.
 PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const PickOptions& options,
                   const PickCell& cell, const PickTarget& target, const JointPosition& from);

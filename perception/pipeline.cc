@@ -19,18 +19,12 @@ double Ms(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
 }
 
-std::string Format(const char* fmt, double a, double b = 0) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, fmt, a, b);
-  return buf;
-}
-
 // Whether hole h is the nearest hole (horizontally) to the centroid of `points_W`.
 bool NearestHoleIs(size_t h, const std::vector<Eigen::Vector3d>& points_W, const TrayPrior& tray) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : points_W) c += p;
-  c = tray.X_WT.inverse() * (c / static_cast<double>(points_W.size()));
   const Eigen::Isometry3d X_TW = tray.X_WT.inverse();
+  c = X_TW * (c / static_cast<double>(points_W.size()));
   size_t best = h;
   double best_d = INFINITY;
   for (size_t k = 0; k < tray.holes.size(); ++k) {
@@ -109,7 +103,6 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   // a part's top stays within this horizontal distance of its hole's centre
   const double reach_out = 0.5 * tray.hole_diameter +
                            std::max(0.0, part.length - tray.hole_depth) * std::tan(max_lean) + 2e-3;
-  auto t = Clock::now();
   PartResult res;
   res.hole = tray.holes[h].hole;
   res.detected = !seg.detections.empty();
@@ -141,7 +134,7 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
     return res;
   }
 
-  t = Clock::now();
+  auto t = Clock::now();
   Rng rng(DeriveSeed(seed_, static_cast<uint64_t>(RngStream::kPerception), h));
   const CoarsePose coarse = EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse, rng);
   // parts stand in holes: the tray's normal is always a start as well, which rescues the

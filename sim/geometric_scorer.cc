@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+
+#include "common/errors.h"
 
 namespace traytwin::sim {
 namespace {
@@ -10,7 +11,8 @@ namespace {
 constexpr double kSlice = 2.5e-4;
 // Neighbours within this many pitches can meet the jaws.
 constexpr double kReachPitches = 2.5;
-// Calibrated against the physics scorer (tests/sim/scorer_agreement_test.cc). A pad whose
+// Calibrated against the physics scorer (Scorers.GeometricAgreesWithPhysics... in
+// tests/sim/grasp_test.cc). A pad whose
 // edge clips the target's rim by less than this shoves it toward the middle of the jaws
 // instead of landing on it ...
 constexpr double kShove = 1.5e-4;
@@ -72,12 +74,6 @@ double Intrusion(const Section& s, double r, const Vec2& lo, const Vec2& hi) {
   // the map is a scaling along one axis in a rotated frame: the corners stay counter-clockwise
   const std::vector<Vec2> poly = {ToCircle(lo), ToCircle({hi.x(), lo.y()}), ToCircle(hi), ToCircle({lo.x(), hi.y()})};
   return r - DistanceToPolygon(Vec2::Zero(), poly);
-}
-
-std::string Format(const char* fmt, double a, double b = 0) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, fmt, a, b);
-  return buf;
 }
 
 }  // namespace

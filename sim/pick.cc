@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <functional>
 #include <stdexcept>
 
+#include "common/errors.h"
 #include "sim/mjcf_builder.h"
 
 namespace traytwin::sim {
@@ -26,12 +26,6 @@ constexpr double kFallTime = 0.25;
 // Holes within this many pitches of the target are in the pick's model: every hole a live
 // part stands in or leans over.
 constexpr double kHoleRadiusPitches = kLiveRadiusPitches + 1.0;
-
-std::string Format(const char* fmt, double a, double b = 0) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, fmt, a, b);
-  return buf;
-}
 
 // A height relative to the tray's top surface, in words.
 std::string TrayHeight(double z) {
@@ -153,21 +147,6 @@ struct PickModel {
   }
 };
 
-double LowestPointOf(const Eigen::Isometry3d& X, const PartDims& dims) {
-  const double az = std::fabs(X.linear()(2, 2));
-  return X.translation().z() - 0.5 * dims.length * az -
-         dims.radius * std::sqrt(std::max(0.0, 1 - az * az));
-}
-
-control::Segment StillSegment(control::SegmentKind kind, const control::JointPosition& q, double duration,
-                              const control::JointLimits& limits) {
-  control::Segment s;
-  s.kind = kind;
-  s.move = control::PlanMove(q, q, limits);
-  s.duration = duration;
-  return s;
-}
-
 }  // namespace
 
 std::string RecordingMjcf(const Cell& cell, const PickRecording& recording) {
@@ -180,7 +159,7 @@ std::string RecordingMjcf(const Cell& cell, const PickRecording& recording) {
 PickSimulator::PickSimulator(Cell* cell) : cell_(cell), removed_(cell->num_parts(), 0) {}
 
 double PickSimulator::LowestPoint(int k) const {
-  return LowestPointOf(cell_->PartPose(k), cell_->layout().part);
+  return LowestPointZ(cell_->PartPose(k), cell_->layout().part);
 }
 
 void PickSimulator::Remove(int k) {
@@ -316,7 +295,7 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
     }
   };
   double highest_lift = -1;
-  auto WatchLift = [&] { highest_lift = std::max(highest_lift, LowestPointOf(pm.PartPose(0), dims) - tray_top); };
+  auto WatchLift = [&] { highest_lift = std::max(highest_lift, LowestPointZ(pm.PartPose(0), dims) - tray_top); };
 
   Record();
   Eigen::Isometry3d held_ref = Eigen::Isometry3d::Identity();
@@ -357,7 +336,7 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
   if (!stopped) {
     const Eigen::Isometry3d held = PartInTool();
     out.slip = (held.translation() - held_ref.translation()).norm();
-    out.lift = LowestPointOf(pm.PartPose(0), dims) - tray_top;
+    out.lift = LowestPointZ(pm.PartPose(0), dims) - tray_top;
     const Eigen::Vector3d p = held.translation();
     const GripperConfig& g = scene.gripper;
     const bool between = std::fabs(p.x()) < 0.5 * g.opening &&
@@ -385,17 +364,14 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
 
   if (!out.success) {
     // let go and withdraw to the travel height; what the gripper held falls back
-    control::JointLimits z_limits = scene.robot.limits;
-    z_limits.speed[2] = std::min(z_limits.speed[2], scene.pick.z_speed);
+    const control::JointLimits z_limits = control::VerticalLimits(scene.robot.limits, scene.pick);
     const control::JointPosition here = pm.Arm();
     control::JointPosition up = here;
     up.j3 = phase.front()->move.from.j3;
-    control::Segment open = StillSegment(control::SegmentKind::kOpen, here,
-                                               0.5 * scene.gripper.opening / scene.gripper.closing_speed, z_limits);
-    control::Segment withdraw;
-    withdraw.move = control::PlanMove(here, up, z_limits);
-    withdraw.duration = withdraw.move.duration;
-    control::Segment fall = StillSegment(control::SegmentKind::kWait, up, kFallTime, z_limits);
+    const control::Segment open = control::StillSegment(
+        "open", control::SegmentKind::kOpen, here, 0.5 * scene.gripper.opening / scene.gripper.closing_speed, false);
+    const control::Segment withdraw = control::MoveSegment("withdraw", here, up, z_limits, 1.0, false);
+    const control::Segment fall = control::StillSegment("fall", control::SegmentKind::kWait, up, kFallTime, false);
     for (const control::Segment* seg : {&open, &withdraw, &fall}) Run(*seg, {});
   }
   out.simulated_time = out.steps * dt;

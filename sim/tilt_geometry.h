@@ -26,6 +26,9 @@ struct PartDims {
   double length = 0;  ///< along the central axis
 };
 
+/// World height of the lowest point of a part's bounding cylinder at pose X_WP.
+double LowestPointZ(const Eigen::Isometry3d& X_WP, const PartDims& part);
+
 /// Clearance kept between the leaning side and the rim when a tilted part is placed.
 inline constexpr double kRimGap = 3e-4;
 

@@ -17,12 +17,6 @@ double Since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Lowest point of a cylinder of `dims` at pose X.
-double LowestPoint(const Eigen::Isometry3d& X, const PartDims& dims) {
-  const double az = std::fabs(X.linear()(2, 2));
-  return X.translation().z() - 0.5 * dims.length * az - dims.radius * std::sqrt(std::max(0.0, 1 - az * az));
-}
-
 }  // namespace
 
 const char* ScorerName(Scorer scorer) { return scorer == Scorer::kPhysics ? "physics" : "geometric"; }
@@ -140,7 +134,7 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
     control::PickTarget target;
     target.grasp_W = r.grasp.p_W;
     target.yaw = r.grasp.yaw;
-    target.part_below_grasp = r.grasp.p_W.z() - LowestPoint(r.X_WP, geometry.dims);
+    target.part_below_grasp = r.grasp.p_W.z() - LowestPointZ(r.X_WP, geometry.dims);
     const control::PickPlan plan = control::PlanPick(scara, scene.robot.limits, scene.pick, pick_cell, target, q);
     if (!plan.ok) {
       if (pr) {
