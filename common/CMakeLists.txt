@@ -1,4 +1,5 @@
 add_library(traytwin_common
+  assets.cc
   errors.cc
   lean.cc
   mesh.cc
@@ -6,4 +7,6 @@ add_library(traytwin_common
   yaml_fields.cc
 )
 target_include_directories(traytwin_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(traytwin_common PRIVATE
+  TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(traytwin_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)

@@ -21,8 +21,6 @@ add_library(traytwin_sim
   tray_mesh.cc
 )
 target_include_directories(traytwin_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(traytwin_sim PRIVATE
-  TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(traytwin_sim
   PUBLIC traytwin_common traytwin_perception traytwin_control mujoco::mujoco Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio ${CMAKE_DL_LIBS})

@@ -6,18 +6,9 @@
 
 #include "common/errors.h"
 
-#ifndef TRAYTWIN_SOURCE_ASSETS_DIR
-#define TRAYTWIN_SOURCE_ASSETS_DIR "assets"
-#endif
-
 namespace traytwin::sim {
 
 namespace fs = std::filesystem;
-
-std::string AssetsDir() {
-  if (const char* env = std::getenv("TRAYTWIN_ASSETS")) return env;
-  return TRAYTWIN_SOURCE_ASSETS_DIR;
-}
 
 std::string FindMeshFile(const std::string& name, const std::string& base_dir) {
   if (name.empty()) return "";

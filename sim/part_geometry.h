@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "common/assets.h"
 #include "common/mesh.h"
 #include "sim/scene.h"
 #include "sim/tilt_geometry.h"
@@ -18,9 +19,6 @@ struct PartGeometry {
   /// The file the mesh came from.
   std::string mesh_path;
 };
-
-/// Where the project's assets/ folder is: $TRAYTWIN_ASSETS, else the source tree's.
-std::string AssetsDir();
 
 /// Finds a mesh named in a scene: as given when absolute, else in `base_dir`, else in assets/.
 /// Returns an empty string when none exists.
