@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 #include "common/rng.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
@@ -53,7 +55,8 @@ perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout) {
   return t;
 }
 
-Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle, bool with_truth) {
+Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle, bool with_truth,
+                     bool with_silhouettes) {
   const Scene& scene = cell.scene();
   const mjModel* m = cell.model();
   mjData* d = cell.data();
@@ -101,7 +104,16 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
   // neighbours never share a group, so each group renders without mutual occlusion
   std::vector<int> group(n + 1, 0);
   for (int k = 0; k < n; ++k) group[k + 1] = 2 * (layout.parts[k].row % 2) + layout.parts[k].col % 2;
-  const std::vector<int> alone = renderer.IsolatedPixelCounts(d, camera, geom_instance, group);
+  std::vector<cv::Mat> group_ids;
+  const std::vector<int> alone = renderer.IsolatedPixelCounts(d, camera, geom_instance, group,
+                                                              with_silhouettes ? &group_ids : nullptr);
+  for (int k = 0; k < n && with_silhouettes; ++k) {
+    const cv::Mat& ids = group_ids.at(group[k + 1]);
+    Silhouette s;
+    s.box = cv::boundingRect(ids == k + 1);
+    if (!s.box.empty()) s.mask = ids(s.box) == k + 1;
+    cap.silhouettes.push_back(s);
+  }
 
   cap.truth.seed = scene.seed;
   for (int k = 0; k < n; ++k) {

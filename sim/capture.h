@@ -18,18 +18,26 @@ struct CaptureTiming {
   double truth = 0;       ///< ground truth, with the visibility passes
 };
 
+/// A part's whole silhouette, as if neither the tray nor other parts hid any of it.
+struct Silhouette {
+  cv::Rect box;  ///< pixels; empty when the part is out of view
+  cv::Mat mask;  ///< CV_8UC1 over `box`, non-zero on the part
+};
+
 struct Capture {
   perception::Frame frame;
   perception::GroundTruth truth;
   perception::TrayPrior tray;
   CaptureTiming timing;
+  std::vector<Silhouette> silhouettes;  ///< per part, with `with_silhouettes` only
 };
 
 /// Renders the cell's RGB-D camera in its current state. `settle` (optional) marks parts that
 /// did not come to rest or left their hole in the ground truth. `with_truth` false skips the
-/// ground truth and its visibility passes (for benchmarks and perception-only loops).
+/// ground truth and its visibility passes (for benchmarks and perception-only loops);
+/// `with_silhouettes` keeps each part's whole silhouette from those passes (for datasets).
 Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle = nullptr,
-                     bool with_truth = true);
+                     bool with_truth = true, bool with_silhouettes = false);
 
 /// Moves the camera pose and the tray prior by the scene's calibration errors (what perception
 /// believes; identity when the errors are 0).

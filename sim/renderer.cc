@@ -132,8 +132,10 @@ std::vector<uint16_t> Renderer::InstanceBySegmentColour(
 
 std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
                                                const std::vector<uint16_t>& geom_instance,
-                                               const std::vector<int>& instance_group) {
+                                               const std::vector<int>& instance_group,
+                                               std::vector<cv::Mat>* group_instances) {
   std::vector<int> counts(instance_group.size(), 0);
+  if (group_instances) group_instances->clear();
   const int groups =
       instance_group.size() > 1
           ? *std::max_element(instance_group.begin() + 1, instance_group.end()) + 1
@@ -161,6 +163,18 @@ std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
       const unsigned char* px = &rgb_buffer_[3 * p];
       const unsigned id = px[0] | (px[1] << 8) | (px[2] << 16);
       if (id < by_colour.size() && by_colour[id]) ++counts[by_colour[id]];
+    }
+    if (group_instances) {
+      cv::Mat ids(height_, width_, CV_16UC1);
+      for (int r = 0; r < height_; ++r) {
+        const unsigned char* colour = &rgb_buffer_[3 * static_cast<size_t>(height_ - 1 - r) * width_];
+        uint16_t* row = ids.ptr<uint16_t>(r);
+        for (int c = 0; c < width_; ++c) {
+          const unsigned id = colour[3 * c] | (colour[3 * c + 1] << 8) | (colour[3 * c + 2] << 16);
+          row[c] = id < by_colour.size() ? by_colour[id] : 0;
+        }
+      }
+      group_instances->push_back(ids);
     }
   }
   return counts;

@@ -35,10 +35,13 @@ class Renderer {
 
   /// How many pixels each instance (1..n) would cover with nothing else in the scene. Instances
   /// are drawn a group at a time (`instance_group[id]`, 0-based; index 0 unused), so instances
-  /// of one group must not overlap each other in the image.
+  /// of one group must not overlap each other in the image. `group_instances` (optional)
+  /// receives each group's image of instance ids (CV_16UC1, top row first): every instance's
+  /// whole silhouette, as if nothing hid it.
   std::vector<int> IsolatedPixelCounts(mjData* d, int camera,
                                        const std::vector<uint16_t>& geom_instance,
-                                       const std::vector<int>& instance_group);
+                                       const std::vector<int>& instance_group,
+                                       std::vector<cv::Mat>* group_instances = nullptr);
 
   /// Converts MuJoCo's window depth (0..1) to metres for this model; 0 for the far plane.
   float WindowToMetric(float window_depth) const;
