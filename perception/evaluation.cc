@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 
+#include "perception/detection_metrics.h"
 #include "perception/kd_tree.h"
 
 namespace traytwin::perception {
@@ -31,11 +32,6 @@ double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const 
   const Eigen::Vector3d d = (b - a).normalized();
   const Eigen::Vector3d r = p - a;
   return (r - r.dot(d) * d).norm();
-}
-
-double Iou(const cv::Rect& a, const cv::Rect& b) {
-  const double inter = (a & b).area();
-  return inter / (a.area() + b.area() - inter);
 }
 
 double AddS(const ModelCloud& model, const Eigen::Isometry3d& est, const Eigen::Isometry3d& gt) {
@@ -132,25 +128,7 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
   for (const PartTruth& t : truth.parts) {
     if (t.bbox[0] >= 0) truth_boxes.emplace_back(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
   }
-  std::vector<const Detection*> order;
-  for (const Detection& d : poses.detections) order.push_back(&d);
-  std::stable_sort(order.begin(), order.end(), [](const Detection* a, const Detection* b) { return a->score > b->score; });
-  std::vector<bool> taken(truth_boxes.size(), false);
-  for (const Detection* d : order) {
-    int best = -1;
-    double best_iou = 0.5;
-    for (size_t i = 0; i < truth_boxes.size(); ++i) {
-      const double iou = taken[i] ? 0 : Iou(d->box, truth_boxes[i]);
-      if (iou >= best_iou) {
-        best_iou = iou;
-        best = static_cast<int>(i);
-      }
-    }
-    if (best >= 0) {
-      taken[best] = true;
-      ++e.detection_tp;
-    }
-  }
+  for (int m : MatchDetections(poses.detections, truth_boxes)) e.detection_tp += m >= 0;
   e.detections = static_cast<int>(poses.detections.size());
   e.detection_recall = truth_boxes.empty() ? 0 : double(e.detection_tp) / truth_boxes.size();
   e.detection_precision = e.detections ? double(e.detection_tp) / e.detections : 0;
