@@ -34,6 +34,8 @@ enum class RngStream : uint64_t {
   kPerception = 6,
   kCampaign = 7,
   kCalibration = 8,
+  kDataset = 9,
+  kAugment = 10,
 };
 
 /// Sequential generator (xoshiro256**).
