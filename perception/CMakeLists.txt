@@ -1,6 +1,8 @@
 add_library(traytwin_perception
   camera.cc
   coarse_pose.cc
+  datasets.cc
+  detection_metrics.cc
   depth_to_cloud.cc
   evaluation.cc
   detector.cc
@@ -11,6 +13,7 @@ add_library(traytwin_perception
   json_io.cc
   kd_tree.cc
   model_cloud.cc
+  onnx_detector.cc
   options.cc
   pipeline.cc
   poses_io.cc
@@ -22,4 +25,4 @@ add_library(traytwin_perception
 target_include_directories(traytwin_perception PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin_perception
   PUBLIC traytwin_common Eigen3::Eigen opencv_core nlohmann_json::nlohmann_json
-  PRIVATE opencv_imgproc opencv_imgcodecs)
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_dnn)

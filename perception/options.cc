@@ -24,10 +24,20 @@ void OracleDetectorOptions::Fields(FieldVisitor& v) {
   v.Flag("masks", &masks, "pass the ground-truth masks on with the boxes");
 }
 
+void OnnxDetectorOptions::Fields(FieldVisitor& v) {
+  v.Text("model", &model, ".onnx file, its .json beside it (working folder, then assets/)");
+  v.Integer("input_width", &input_width, {16, 8192}, "network input width, pixels");
+  v.Integer("input_height", &input_height, {16, 8192}, "network input height, pixels");
+  v.Number("score_threshold", &score_threshold, Unit::kNone, {0, 1}, "lowest score of a box kept");
+  v.Number("nms_threshold", &nms_threshold, Unit::kNone, {0, 1}, "IoU above which the weaker box goes");
+  v.Integer("max_detections", &max_detections, {1, 100000}, "most boxes per frame");
+}
+
 void DetectorOptions::Fields(FieldVisitor& v) {
-  v.Enum("kind", &kind, {"classical", "oracle"}, "2D detector");
+  v.Enum("kind", &kind, {"classical", "oracle", "onnx"}, "2D detector");
   v.Section("classical", [this](FieldVisitor& f) { classical.Fields(f); }, "threshold detector");
   v.Section("oracle", [this](FieldVisitor& f) { oracle.Fields(f); }, "ground truth with errors");
+  v.Section("onnx", [this](FieldVisitor& f) { onnx.Fields(f); }, "learned SSD-style detector");
 }
 
 void SegmentationOptions::Fields(FieldVisitor& v) {

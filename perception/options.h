@@ -4,11 +4,13 @@
 /// charging tray in clutter scenes") where it gives one. Loaded from the `perception:` section
 /// of a scene file (keys carry their unit) through the same field lists as the scene.
 
+#include <string>
+
 #include "common/yaml_fields.h"
 
 namespace traytwin::perception {
 
-enum class DetectorKind { kClassical, kOracle };
+enum class DetectorKind { kClassical, kOracle, kOnnx };
 
 /// Dark parts against a light tray, found by thresholding (OpenCV only, no training).
 struct ClassicalDetectorOptions {
@@ -33,10 +35,28 @@ struct OracleDetectorOptions {
   void Fields(yaml::FieldVisitor& v);
 };
 
+/// The learned SSD-style detector (onnx_detector.h).
+struct OnnxDetectorOptions {
+  /// The .onnx file (its description is the .json beside it): as given when absolute, else
+  /// in the working folder, else in assets/.
+  std::string model = "models/part_ssd.onnx";
+  /// The frame is resized to this before the network sees it (multiples of the model's
+  /// stride). The committed model was trained at the D415's 1280x720.
+  int input_width = 1280;
+  int input_height = 720;
+  /// Boxes scoring below this are dropped ...
+  double score_threshold = 0.5;
+  /// ... and of boxes overlapping more than this (IoU) only the best is kept.
+  double nms_threshold = 0.3;
+  int max_detections = 1000;
+  void Fields(yaml::FieldVisitor& v);
+};
+
 struct DetectorOptions {
   DetectorKind kind = DetectorKind::kClassical;
   ClassicalDetectorOptions classical;
   OracleDetectorOptions oracle;
+  OnnxDetectorOptions onnx;
   void Fields(yaml::FieldVisitor& v);
 };
 

@@ -7,6 +7,7 @@
 #include "common/errors.h"
 #include "common/lean.h"
 #include "common/rng.h"
+#include "perception/onnx_detector.h"
 #include "perception/segmentation.h"
 #include "perception/silhouette.h"
 
@@ -69,6 +70,7 @@ std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const Par
   if (options.kind == DetectorKind::kClassical) {
     return MakeClassicalDetector(options.classical, part, tray.hole_depth);
   }
+  if (options.kind == DetectorKind::kOnnx) return MakeOnnxDetector(options.onnx);
   if (!truth) throw InputError("gt.json", 0, "", "the oracle detector needs the frame's ground truth");
   return MakeOracleDetector(options.oracle, *truth, seed);
 }

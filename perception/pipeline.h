@@ -111,7 +111,7 @@ class Pipeline {
   std::unique_ptr<ModelIndex> model_;
 };
 
-/// The detector the options name: classical, or the oracle on the frame's ground truth
+/// The detector the options name: classical, onnx, or the oracle on the frame's ground truth
 /// (`truth` must then be given).
 std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const PartShape& part,
                                        const TrayPrior& tray, const GroundTruth* truth,
