@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "perception/options.h"
 #include "sim/scene.h"
 
 namespace traytwin::apps {
@@ -15,6 +16,10 @@ enum ExitStatus { kOk = 0, kFailure = 1, kBadInput = 2, kNotSettled = 3 };
 
 /// Overrides the scene's seed from --seed; throws InputError for a negative one.
 void ApplySeed(const std::optional<int>& seed, sim::Scene* scene);
+
+/// Overrides the scene's detector from --detector (classical, oracle or onnx); throws
+/// InputError naming the flag otherwise.
+void ApplyDetector(const std::optional<std::string>& name, perception::DetectorOptions* options);
 
 struct RenderArgs {
   std::string scene;
@@ -54,6 +59,7 @@ struct RunArgs {
   std::optional<int> seed;
   std::string scorer = "physics";
   std::string gl = "auto";
+  std::optional<std::string> detector;
   bool no_video = false;
 };
 int RunCell(const RunArgs& args);
@@ -99,6 +105,29 @@ struct ReportArgs {
   bool no_plots = false;
 };
 int Report(const ReportArgs& args);
+
+struct DatasetArgs {
+  std::string scene;
+  int images = 0;
+  std::string out;
+  std::string format = "coco";
+  int first_seed = 1000;
+  int augment = 0;  ///< augmented copies per rendered frame
+  bool randomize = true;
+  std::string gl = "auto";
+};
+int Dataset(const DatasetArgs& args);
+
+struct DetectEvalArgs {
+  std::string scene;
+  int images = 0;
+  std::string detector = "onnx";  ///< classical, oracle, onnx or all
+  int first_seed = 1;
+  bool randomize = false;
+  std::string out;  ///< empty: print only
+  std::string gl = "auto";
+};
+int DetectEval(const DetectEvalArgs& args);
 
 struct SceneArgs {
   std::string scene;  ///< empty: the defaults

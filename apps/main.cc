@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--scorer", run.scorer, "physics (simulated gripper closures) or geometric (fast)")
       ->default_val("physics");
   run_cmd->add_option("--gl", run.gl, "OpenGL backend: auto, egl or osmesa (default auto, or $TRAYTWIN_GL)");
+  run_cmd->add_option("--detector", run.detector, "classical, oracle or onnx (overrides perception.detector.kind)");
   run_cmd->add_flag("--no-video", run.no_video, "Skip the videos of failed picks");
 
   auto CampaignOptions = [](CLI::App* cmd, traytwin::apps::CampaignArgs* a) {
@@ -72,6 +73,35 @@ int main(int argc, char** argv) {
   report_cmd->add_option("dir", report.dir, "Campaign directory")->required();
   report_cmd->add_flag("--no-plots", report.no_plots, "Skip the matplotlib plots");
 
+  traytwin::apps::DatasetArgs dataset;
+  CLI::App* dataset_cmd = app.add_subcommand(
+      "dataset", "Render N labelled frames over seeds, lighting, tilts and camera placement; write them as "
+                 "Pascal VOC, COCO or BOP for training and scoring elsewhere");
+  dataset_cmd->add_option("--scene", dataset.scene, "Scene YAML file")->required();
+  dataset_cmd->add_option("--images", dataset.images, "Frames to render N")->required();
+  dataset_cmd->add_option("--out", dataset.out, "Dataset directory (created)")->required();
+  dataset_cmd->add_option("--format", dataset.format, "voc, coco or bop")->default_val("coco");
+  dataset_cmd->add_option("--first-seed", dataset.first_seed, "Seed of the first frame; frame i uses first + i")
+      ->default_val(1000);
+  dataset_cmd->add_option("--augment", dataset.augment, "Augmented copies (rotation, colour) per frame")
+      ->default_val(0);
+  dataset_cmd->add_flag("!--no-randomize", dataset.randomize,
+                        "Render the scene as it is (default: lighting, tilts, fill and camera drawn per frame)");
+  dataset_cmd->add_option("--gl", dataset.gl, "OpenGL backend: auto, egl or osmesa")->default_val("auto");
+
+  traytwin::apps::DetectEvalArgs detect_eval;
+  CLI::App* detect_eval_cmd = app.add_subcommand(
+      "detect-eval", "mAP@0.5 and recall of 2D detectors on N frames rendered from seeds not used in training");
+  detect_eval_cmd->add_option("--scene", detect_eval.scene, "Scene YAML file")->required();
+  detect_eval_cmd->add_option("--images", detect_eval.images, "Frames to render N")->required();
+  detect_eval_cmd->add_option("--detector", detect_eval.detector, "classical, oracle, onnx or all")
+      ->default_val("onnx");
+  detect_eval_cmd->add_option("--first-seed", detect_eval.first_seed, "Seed of the first frame")->default_val(1);
+  detect_eval_cmd->add_flag("--randomize", detect_eval.randomize,
+                            "Draw lighting, tilts, fill and camera per frame as `dataset` does");
+  detect_eval_cmd->add_option("--out", detect_eval.out, "Write the figures to this JSON file");
+  detect_eval_cmd->add_option("--gl", detect_eval.gl, "OpenGL backend: auto, egl or osmesa")->default_val("auto");
+
   traytwin::apps::RenderArgs render;
   CLI::App* render_cmd = app.add_subcommand(
       "render", "Build a scene, let the parts settle, and write one RGB-D frame with ground truth");
@@ -95,7 +125,7 @@ int main(int argc, char** argv) {
       "perceive", "Find every part of a frame and estimate its pose and grasp; write poses.json");
   perceive_cmd->add_option("--frame", perceive.frame, "Frame directory (camera.json, rgb.png, depth.png, tray.json)")->required();
   perceive_cmd->add_option("--scene", perceive.scene, "Scene YAML: the part, gripper, arm and perception options")->required();
-  perceive_cmd->add_option("--detector", perceive.detector, "classical or oracle (overrides perception.detector.kind)");
+  perceive_cmd->add_option("--detector", perceive.detector, "classical, oracle or onnx (overrides perception.detector.kind)");
   perceive_cmd->add_option("--out", perceive.out, "Output file (default FRAME/poses.json)");
 
   traytwin::apps::EvalArgs eval;
@@ -120,6 +150,8 @@ int main(int argc, char** argv) {
     if (*replay_cmd) return traytwin::apps::Replay(replay);
     if (*report_cmd) return traytwin::apps::Report(report);
     if (*render_cmd) return traytwin::apps::Render(render);
+    if (*dataset_cmd) return traytwin::apps::Dataset(dataset);
+    if (*detect_eval_cmd) return traytwin::apps::DetectEval(detect_eval);
     if (*mjcf_cmd) return traytwin::apps::ExportMjcf(mjcf);
     if (*scene_cmd) return traytwin::apps::ShowScene(scene);
     if (*perceive_cmd) return traytwin::apps::Perceive(perceive);

@@ -29,11 +29,7 @@ std::string InFrame(const std::string& dir, const char* name) { return (fs::path
 int Perceive(const PerceiveArgs& args) {
   sim::Scene scene = sim::LoadScene(args.scene);
   perception::PerceptionOptions options = scene.perception;
-  if (args.detector) {
-    if (*args.detector == "classical") options.detector.kind = perception::DetectorKind::kClassical;
-    else if (*args.detector == "oracle") options.detector.kind = perception::DetectorKind::kOracle;
-    else throw InputError("", 0, "--detector", "'" + *args.detector + "' is not one of: classical, oracle");
-  }
+  ApplyDetector(args.detector, &options.detector);
   const perception::Frame frame = perception::ReadFrame(args.frame);
   const perception::TrayPrior tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
   std::optional<perception::GroundTruth> truth;

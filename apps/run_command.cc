@@ -36,6 +36,7 @@ int RunCell(const RunArgs& args_in) {
   if (args.out.empty()) args.out = (fs::path("out") / fs::path(args.scene).stem()).string();
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
+  ApplyDetector(args.detector, &scene.perception.detector);
   sim::RunOptions options;
   if (args.scorer == "physics") options.scorer = sim::Scorer::kPhysics;
   else if (args.scorer == "geometric") options.scorer = sim::Scorer::kGeometric;

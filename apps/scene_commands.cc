@@ -16,6 +16,14 @@ void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
   scene->seed = *seed;
 }
 
+void ApplyDetector(const std::optional<std::string>& name, perception::DetectorOptions* options) {
+  if (!name) return;
+  if (*name == "classical") options->kind = perception::DetectorKind::kClassical;
+  else if (*name == "oracle") options->kind = perception::DetectorKind::kOracle;
+  else if (*name == "onnx") options->kind = perception::DetectorKind::kOnnx;
+  else throw InputError("", 0, "--detector", "'" + *name + "' is not one of: classical, oracle, onnx");
+}
+
 int ExportMjcf(const ExportMjcfArgs& args) {
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
