@@ -2,7 +2,9 @@
 // default cell (d415 noise), on one core, against a plain PCL implementation of the same pose
 // stages on the same segments.
 //
-//   traytwin_perception_bench [frames] [repeats]      (defaults: 3 frames, 5 repeats)
+//   traytwin_perception_bench [frames] [repeats] [detector]
+//                             (defaults: 3 frames, 5 repeats, the scene's detector; or classical,
+//                              oracle, onnx)
 //
 // Prints, per implementation, the median time per frame (detection included, file loading
 // excluded) and per part, and the accuracy against the ground truth.
@@ -69,6 +71,8 @@ void Print(const char* name, const Tally& t, double per_frame_parts) {
 int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 3;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 5;
+  // the detector: the scene's (classical), or as the third argument classical, oracle or onnx
+  const std::string detector_name = argc > 3 ? argv[3] : "";
   const std::string scene_file = std::string(TRAYTWIN_SOURCE_DIR) + "/scenes/default.yaml";
   auto gl = sim::GlContext::Create();
   cv::setNumThreads(1);  // one core, as the targets are stated
@@ -85,6 +89,9 @@ int main(int argc, char** argv) {
     part.shape = {cell.layout().part.radius, cell.layout().part.length};
     const perception::Pipeline pipeline(scene.perception, part, {scene.gripper.opening, scene.gripper.pad_height},
                                         static_cast<uint64_t>(scene.seed));
+    if (detector_name == "classical") scene.perception.detector.kind = perception::DetectorKind::kClassical;
+    if (detector_name == "oracle") scene.perception.detector.kind = perception::DetectorKind::kOracle;
+    if (detector_name == "onnx") scene.perception.detector.kind = perception::DetectorKind::kOnnx;
     const auto detector = perception::MakeDetector(scene.perception.detector, part.shape, cap.tray, &cap.truth, 1);
     const perception::ModelCloud eval_model = perception::SampleCylinder(part.shape.radius, part.shape.length, 2000, 1);
 

@@ -1,6 +1,6 @@
 // Benchmarks of the simulated cell on the default scene: building the model, settling the
 // tray, rendering one 1280x720 RGB-D + mask frame, one physics pick, and the whole tray end
-// to end (traytwin run's job). The OpenGL backend is the one
+// to end (traytwin run's job), and the 2D detectors on one frame. The OpenGL backend is the one
 // TRAYTWIN_GL selects (scripts/bench.sh runs both). Every benchmark reports the process's peak
 // resident memory so far as peak_rss_MB.
 
@@ -11,6 +11,10 @@
 
 #include <benchmark/benchmark.h>
 
+#include <opencv2/core.hpp>
+
+#include "perception/detection_metrics.h"
+#include "perception/pipeline.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "sim/gl_context.h"
@@ -105,6 +109,35 @@ void BM_GroundTruth(benchmark::State& state) {
   state.counters["peak_rss_MB"] = PeakRssMb();
 }
 BENCHMARK(BM_GroundTruth)->Unit(benchmark::kMillisecond);
+
+// The learned detector on one 1280x720 frame, on one core (target: at most 60 ms), with the
+// classical one beside it. Counters: parts found at IoU 0.5 of the visible ones.
+void BM_Detect(benchmark::State& state) {
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  Cell cell(DefaultScene());
+  const SettleReport settle = cell.Settle();
+  Renderer renderer(cell.model());
+  const Capture cap = CaptureFrame(cell, renderer, &settle, true);
+  perception::DetectorOptions options = DefaultScene().perception.detector;
+  options.kind = state.range(0) ? perception::DetectorKind::kOnnx : perception::DetectorKind::kClassical;
+  const auto detector = perception::MakeDetector(options, {cell.layout().part.radius, cell.layout().part.length},
+                                                 cap.tray, &cap.truth, 1);
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  std::vector<perception::Detection> found = detector->Detect(cap.frame, cap.tray);  // warm-up
+  for (auto _ : state) found = detector->Detect(cap.frame, cap.tray);
+  cv::setNumThreads(threads);
+  std::vector<cv::Rect> truth;
+  for (const auto& t : cap.truth.parts) {
+    if (t.bbox[0] >= 0) truth.emplace_back(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
+  }
+  int hits = 0;
+  for (int m : perception::MatchDetections(found, truth)) hits += m >= 0;
+  state.counters["found"] = hits;
+  state.counters["visible"] = static_cast<double>(truth.size());
+  state.SetLabel(std::string(detector->name()) + ", one core");
+}
+BENCHMARK(BM_Detect)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 // One physics pick (the contact phase: descend, close, lift, hold) of a part at its true grasp,
 // each from the settled tray, the parts taken in turn. One thread.
