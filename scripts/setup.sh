@@ -3,6 +3,8 @@
 #
 #   scripts/setup.sh            packages, then build everything (tool, tests, benchmarks)
 #   scripts/setup.sh traytwin   packages, then build only the traytwin tool
+#   scripts/setup.sh --training also python3-torch and python3-pil, for the optional step of
+#                               training the detector (scripts/train_detector.py)
 #
 # Idempotent: packages already installed are left alone and nothing is printed for them.
 # Run as root, or as a user who may sudo.
@@ -18,6 +20,11 @@ PACKAGES=(
   libpcl-dev                                                      # the PCL baseline benchmark
   python3-matplotlib                                              # campaign report plots
 )
+
+if [[ "${1:-}" == "--training" ]]; then
+  PACKAGES+=(python3-torch python3-pil)
+  shift
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
