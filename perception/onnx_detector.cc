@@ -79,9 +79,27 @@ class OnnxDetector : public Detector {
       Detection d;
       d.box = boxes[k];
       d.score = kept_scores[k];
+      if (options_.mask_dark_threshold > 0) {
+        cv::Mat grey;
+        cv::cvtColor(frame.rgb(d.box), grey, cv::COLOR_RGB2GRAY);
+        d.mask = DarkMask(grey);
+      }
       out.push_back(d);
     }
     return out;
+  }
+
+  /// The largest connected set of dark pixels in a box: the part's outline for the
+  /// silhouette refinement (the network gives boxes only). Empty when nothing is dark.
+  cv::Mat DarkMask(const cv::Mat& grey) const {
+    const cv::Mat dark = grey < options_.mask_dark_threshold * 255;
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(dark, labels, stats, centroids, 8, CV_32S);
+    int best = 0;
+    for (int i = 1; i < n; ++i) {
+      if (!best || stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
+    }
+    return best ? cv::Mat(labels == best) : cv::Mat();
   }
 
  private:

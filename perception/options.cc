@@ -31,6 +31,8 @@ void OnnxDetectorOptions::Fields(FieldVisitor& v) {
   v.Number("score_threshold", &score_threshold, Unit::kNone, {0, 1}, "lowest score of a box kept");
   v.Number("nms_threshold", &nms_threshold, Unit::kNone, {0, 1}, "IoU above which the weaker box goes");
   v.Integer("max_detections", &max_detections, {1, 100000}, "most boxes per frame");
+  v.Number("mask_dark_threshold", &mask_dark_threshold, Unit::kNone, {0, 1},
+           "mask of each box: its dark pixels below this grey level (0: no masks)");
 }
 
 void DetectorOptions::Fields(FieldVisitor& v) {

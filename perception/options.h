@@ -49,6 +49,9 @@ struct OnnxDetectorOptions {
   /// ... and of boxes overlapping more than this (IoU) only the best is kept.
   double nms_threshold = 0.3;
   int max_detections = 1000;
+  /// Each box is given a mask: its largest connected set of pixels darker than this grey
+  /// level (0-1), whose outline the silhouette refinement fits; 0: boxes only.
+  double mask_dark_threshold = 0.14;
   void Fields(yaml::FieldVisitor& v);
 };
 

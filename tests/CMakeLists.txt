@@ -25,7 +25,7 @@ traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/rng_test.cc 
 traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajectory_test.cc
                            control/pick_plan_test.cc LABELS unit)
 traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
-              perception/grasp_evaluation_test.cc LABELS unit)
+              perception/grasp_evaluation_test.cc perception/datasets_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc LABELS unit)
 traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)
@@ -34,6 +34,8 @@ traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
               ENV_VARIANTS TRAYTWIN_GL=egl TRAYTWIN_GL=osmesa)
 traytwin_test(cli_test SOURCES apps/cli_test.cc LABELS cli)
 add_dependencies(cli_test traytwin)
+traytwin_test(detector_test SOURCES apps/detector_test.cc LABELS detector)
+add_dependencies(detector_test traytwin)
 traytwin_test(campaign_test SOURCES apps/campaign_test.cc LABELS campaign)
 add_dependencies(campaign_test traytwin)
 traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
