@@ -36,12 +36,6 @@ constexpr double kPi = 3.14159265358979323846;
 /// or against a detector.
 constexpr double kDifficultVisibleFraction = 0.25;
 
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 /// The scene of one dataset frame: `file` at `seed`, with lighting, tilts, fill and camera
 /// placement drawn from the seed when `randomize` (domain randomisation about the scene's own
 /// values, so that a detector trained on it meets what sweeps and real cells vary).
@@ -54,15 +48,15 @@ sim::Scene FrameScene(const std::string& file, const sim::Scene& base, int seed,
   Rng rng(DeriveSeed(static_cast<uint64_t>(seed), static_cast<uint64_t>(RngStream::kDataset)));
   auto scaled = [&](double v, double lo, double hi) { return std::clamp(v * rng.Uniform(lo, hi), 0.0, 1.0); };
   std::vector<sim::SceneOverride> o;
-  o.push_back({"lighting.ambient", Number(scaled(base.lighting.ambient, 0.6, 1.4))});
-  o.push_back({"lighting.diffuse", Number(scaled(base.lighting.diffuse, 0.6, 1.4))});
-  o.push_back({"lighting.headlight", Number(scaled(base.lighting.headlight, 0.6, 1.4))});
-  o.push_back({"tilt.fraction", Number(rng.Uniform(0.2, 0.9))});
+  o.push_back({"lighting.ambient", Format("%.6g", scaled(base.lighting.ambient, 0.6, 1.4))});
+  o.push_back({"lighting.diffuse", Format("%.6g", scaled(base.lighting.diffuse, 0.6, 1.4))});
+  o.push_back({"lighting.headlight", Format("%.6g", scaled(base.lighting.headlight, 0.6, 1.4))});
+  o.push_back({"tilt.fraction", Format("%.6g", rng.Uniform(0.2, 0.9))});
   const double max_deg = base.tilt.max * 180 / kPi, min_deg = base.tilt.min * 180 / kPi;
-  o.push_back({"tilt.max_deg", Number(std::max(min_deg, rng.Uniform(0.5, 1.0) * max_deg))});
-  if (base.occupancy.filled.empty()) o.push_back({"occupancy.fill_fraction", Number(rng.Uniform(0.6, 1.0))});
-  o.push_back({"camera.distance_mm", Number(1e3 * base.camera.distance * rng.Uniform(0.85, 1.2))});
-  o.push_back({"camera.tilt_deg", Number(std::clamp(base.camera.tilt * 180 / kPi + rng.Uniform(-10, 10), 0.0, 40.0))});
+  o.push_back({"tilt.max_deg", Format("%.6g", std::max(min_deg, rng.Uniform(0.5, 1.0) * max_deg))});
+  if (base.occupancy.filled.empty()) o.push_back({"occupancy.fill_fraction", Format("%.6g", rng.Uniform(0.6, 1.0))});
+  o.push_back({"camera.distance_mm", Format("%.6g", 1e3 * base.camera.distance * rng.Uniform(0.85, 1.2))});
+  o.push_back({"camera.tilt_deg", Format("%.6g", std::clamp(base.camera.tilt * 180 / kPi + rng.Uniform(-10, 10), 0.0, 40.0))});
   sim::Scene s = sim::LoadSceneWithOverrides(file, o, file + ", randomised frame of seed " + std::to_string(seed));
   s.seed = seed;
   return s;
@@ -96,10 +90,8 @@ perception::LabelledImage Labelled(const Rendered& r) {
     const perception::PartTruth& t = r.capture.truth.parts[k];
     perception::LabelledPart p;
     p.X_CP = X_CW * t.X_WP;
-    if (t.bbox[0] >= 0) {
-      p.box_visib = cv::Rect(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
-      p.mask_visib = f.mask(p.box_visib) == t.mask_id;
-    }
+    p.box_visib = perception::VisibleBox(t);
+    if (!p.box_visib.empty()) p.mask_visib = f.mask(p.box_visib) == t.mask_id;
     p.box_obj = r.capture.silhouettes.at(k).box;
     p.mask_obj = r.capture.silhouettes.at(k).mask;
     p.px_count_valid = perception::ValidDepthPixels(p.box_obj, p.mask_obj, image.depth);
@@ -201,42 +193,39 @@ int DetectEval(const DetectEvalArgs& args) {
   constexpr double kRankingThreshold = 0.05;
   std::map<perception::DetectorKind, double> operating;
   for (auto kind : kinds) operating[kind] = kind == perception::DetectorKind::kOnnx ? base.perception.detector.onnx.score_threshold : 0.0;
-  json training_seeds;
+  std::optional<std::array<int, 2>> training_seeds;
   if (std::count(kinds.begin(), kinds.end(), perception::DetectorKind::kOnnx)) {
-    const std::string model = perception::FindModelFile(base.perception.detector.onnx.model);
-    const json info = perception::ReadJsonFile(perception::ReadOnnxModelInfo(model).info_path);
-    if (info.contains("training") && info["training"].contains("seeds")) training_seeds = info["training"]["seeds"];
+    training_seeds =
+        perception::ReadOnnxModelInfo(perception::FindModelFile(base.perception.detector.onnx.model)).training_seeds;
   }
-  if (training_seeds.is_array() && training_seeds.size() == 2) {
-    const int lo = training_seeds[0], hi = training_seeds[1];
-    if (args.first_seed <= hi && args.first_seed + args.images - 1 >= lo) {
-      std::printf("  warning: seeds %d-%d overlap the model's training seeds %d-%d\n", args.first_seed,
-                  args.first_seed + args.images - 1, lo, hi);
-    }
+  if (training_seeds && args.first_seed <= (*training_seeds)[1] &&
+      args.first_seed + args.images - 1 >= (*training_seeds)[0]) {
+    std::printf("  warning: seeds %d-%d overlap the model's training seeds %d-%d\n", args.first_seed,
+                args.first_seed + args.images - 1, (*training_seeds)[0], (*training_seeds)[1]);
   }
 
   auto gl = sim::GlContext::Create(backend);
   std::map<perception::DetectorKind, perception::DetectionMetrics> metrics;
   std::map<perception::DetectorKind, double> seconds;
-  std::map<perception::DetectorKind, std::string> names;
+  // the oracle works from each frame's ground truth; the others are made once
+  std::map<perception::DetectorKind, std::unique_ptr<perception::Detector>> detectors;
   for (auto kind : kinds) metrics.emplace(kind, perception::DetectionMetrics(operating[kind]));
   for (int i = 0; i < args.images; ++i) {
     const int seed = args.first_seed + i;
     const Rendered r = RenderFrame(FrameScene(args.scene, base, seed, args.randomize), false);
-    std::vector<cv::Rect> truth;
+    const std::vector<cv::Rect> truth = perception::VisibleBoxes(r.capture.truth);
     std::vector<bool> difficult;
     for (const perception::PartTruth& t : r.capture.truth.parts) {
-      if (t.bbox[0] < 0) continue;
-      truth.emplace_back(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
-      difficult.push_back(t.visible_fraction < kDifficultVisibleFraction);
+      if (t.bbox[0] >= 0) difficult.push_back(t.visible_fraction < kDifficultVisibleFraction);
     }
     for (auto kind : kinds) {
-      perception::DetectorOptions options = r.scene.perception.detector;
-      options.kind = kind;
-      options.onnx.score_threshold = std::min(options.onnx.score_threshold, kRankingThreshold);
-      const auto detector = perception::MakeDetector(options, part, r.capture.tray,
-                                                     &r.capture.truth, static_cast<uint64_t>(seed));
-      names[kind] = detector->name();
+      std::unique_ptr<perception::Detector>& detector = detectors[kind];
+      if (!detector || kind == perception::DetectorKind::kOracle) {
+        perception::DetectorOptions options = base.perception.detector;
+        options.kind = kind;
+        options.onnx.score_threshold = std::min(options.onnx.score_threshold, kRankingThreshold);
+        detector = perception::MakeDetector(options, part, r.capture.tray, &r.capture.truth, static_cast<uint64_t>(seed));
+      }
       const auto t0 = std::chrono::steady_clock::now();
       const std::vector<perception::Detection> found = detector->Detect(r.capture.frame, r.capture.tray);
       seconds[kind] += Seconds(t0);
@@ -253,13 +242,13 @@ int DetectEval(const DetectEvalArgs& args) {
               "ms/frame");
   json out = {{"scene", args.scene}, {"images", args.images}, {"first_seed", args.first_seed},
               {"randomized", args.randomize}, {"iou", 0.5}, {"detectors", json::object()}};
-  if (!training_seeds.is_null()) out["model_training_seeds"] = training_seeds;
+  if (training_seeds) out["model_training_seeds"] = *training_seeds;
   for (auto kind : kinds) {
     const perception::DetectionScores s = metrics.at(kind).Scores();
     const double ms = 1e3 * seconds[kind] / args.images;
-    std::printf("  %-10s %7.4f %7.4f %9.4f %6d %10.2f %9.1f\n", names[kind].c_str(), s.ap50, s.recall, s.precision,
+    std::printf("  %-10s %7.4f %7.4f %9.4f %6d %10.2f %9.1f\n", detectors.at(kind)->name(), s.ap50, s.recall, s.precision,
                 s.truths, operating[kind], ms);
-    out["detectors"][names[kind]] = {{"map50", s.ap50}, {"recall", s.recall}, {"precision", s.precision},
+    out["detectors"][detectors.at(kind)->name()] = {{"map50", s.ap50}, {"recall", s.recall}, {"precision", s.precision},
                                      {"truths", s.truths}, {"detections", s.detections},
                                      {"true_positives", s.true_positives}, {"score_threshold", operating[kind]},
                                      {"ms_per_frame", ms}};

@@ -127,10 +127,7 @@ void BM_Detect(benchmark::State& state) {
   std::vector<perception::Detection> found = detector->Detect(cap.frame, cap.tray);  // warm-up
   for (auto _ : state) found = detector->Detect(cap.frame, cap.tray);
   cv::setNumThreads(threads);
-  std::vector<cv::Rect> truth;
-  for (const auto& t : cap.truth.parts) {
-    if (t.bbox[0] >= 0) truth.emplace_back(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
-  }
+  const std::vector<cv::Rect> truth = perception::VisibleBoxes(cap.truth);
   int hits = 0;
   for (int m : perception::MatchDetections(found, truth)) hits += m >= 0;
   state.counters["found"] = hits;

@@ -40,34 +40,21 @@ void MakeDirs(const fs::path& dir) {
   }
 }
 
-void WritePng(const fs::path& path, const cv::Mat& image) {
-  bool ok = false;
-  try {
-    ok = cv::imwrite(path.string(), image);
-  } catch (const cv::Exception& e) {
-    throw InputError(path.string(), 0, "", std::string("cannot write the image: ") + e.what());
-  }
-  if (!ok) throw InputError(path.string(), 0, "", "cannot write the image");
-}
-
 void WriteRgb(const fs::path& path, const cv::Mat& rgb) {
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  WritePng(path, bgr);
-}
-
-cv::Mat ReadImage(const fs::path& path, int flags, int type) {
-  if (!fs::exists(path)) throw InputError(path.string(), 0, "", "no such file");
-  cv::Mat img = cv::imread(path.string(), flags);
-  if (img.empty()) throw InputError(path.string(), 0, "", "not an image OpenCV can read");
-  if (img.type() != type) throw InputError(path.string(), 0, "", "unexpected pixel type");
-  return img;
+  WriteImageFile(path.string(), bgr);
 }
 
 cv::Mat ReadRgb(const fs::path& path) {
   cv::Mat rgb;
-  cv::cvtColor(ReadImage(path, cv::IMREAD_COLOR, CV_8UC3), rgb, cv::COLOR_BGR2RGB);
+  cv::cvtColor(ReadImageFile(path.string(), cv::IMREAD_COLOR, CV_8UC3, "an 8-bit colour image"), rgb,
+               cv::COLOR_BGR2RGB);
   return rgb;
+}
+
+cv::Mat ReadMask(const fs::path& path) {
+  return ReadImageFile(path.string(), cv::IMREAD_GRAYSCALE, CV_8UC1, "an 8-bit mask");
 }
 
 /// The part's mask over the whole image.
@@ -340,7 +327,7 @@ class BopWriter : public DatasetWriter {
     const std::string stem = Numbered(count_, "");
     if (count_ == 0) camera_ = image.camera;
     WriteRgb(scene_ / "rgb" / (stem + ".png"), image.rgb);
-    WritePng(scene_ / "depth" / (stem + ".png"), image.depth);
+    WriteImageFile((scene_ / "depth" / (stem + ".png")).string(), image.depth);
     const CameraIntrinsics& k = image.camera.intrinsics;
     const Eigen::Isometry3d X_CW = image.camera.X_WC.inverse();
     cameras_[id] = {{"cam_K", {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0}},
@@ -363,8 +350,9 @@ class BopWriter : public DatasetWriter {
                       {"px_count_visib", p.PixelsVisible()},
                       {"visib_fract", p.VisibleFraction()}});
       const std::string mask_name = stem + "_" + Numbered(static_cast<int>(i), ".png");
-      WritePng(scene_ / "mask" / mask_name, FullMask(p.box_obj, p.mask_obj, image.rgb.size()));
-      WritePng(scene_ / "mask_visib" / mask_name, FullMask(p.box_visib, p.mask_visib, image.rgb.size()));
+      WriteImageFile((scene_ / "mask" / mask_name).string(), FullMask(p.box_obj, p.mask_obj, image.rgb.size()));
+      WriteImageFile((scene_ / "mask_visib" / mask_name).string(),
+                     FullMask(p.box_visib, p.mask_visib, image.rgb.size()));
     }
     gts_[id] = gt;
     infos_[id] = info;
@@ -398,7 +386,8 @@ std::vector<LabelledImage> ReadBop(const fs::path& dir) {
       const json& c = cameras.at(id);
       LabelledImage image;
       image.rgb = ReadRgb(scene / "rgb" / (stem + ".png"));
-      image.depth = ReadImage(scene / "depth" / (stem + ".png"), cv::IMREAD_ANYDEPTH, CV_16UC1);
+      image.depth = ReadImageFile((scene / "depth" / (stem + ".png")).string(), cv::IMREAD_ANYDEPTH, CV_16UC1,
+                                  "a 16-bit single-channel image");
       const std::vector<double> K = c.at("cam_K").get<std::vector<double>>();
       if (K.size() != 9) throw InputError((scene / "scene_camera.json").string(), 0, id + ".cam_K", "expected 9 numbers");
       image.camera.intrinsics = {image.rgb.cols, image.rgb.rows, K[0], K[4], K[2], K[5]};
@@ -417,8 +406,8 @@ std::vector<LabelledImage> ReadBop(const fs::path& dir) {
         p.X_CP.translation() = 1e-3 * Vector3(gt[k].at("cam_t_m2c"), "scene_gt.json");
         p.px_count_valid = info[k].at("px_count_valid").get<int>();
         const std::string mask_name = stem + "_" + Numbered(static_cast<int>(k), ".png");
-        CropMask(ReadImage(scene / "mask" / mask_name, cv::IMREAD_GRAYSCALE, CV_8UC1), &p.box_obj, &p.mask_obj);
-        CropMask(ReadImage(scene / "mask_visib" / mask_name, cv::IMREAD_GRAYSCALE, CV_8UC1), &p.box_visib, &p.mask_visib);
+        CropMask(ReadMask(scene / "mask" / mask_name), &p.box_obj, &p.mask_obj);
+        CropMask(ReadMask(scene / "mask_visib" / mask_name), &p.box_visib, &p.mask_visib);
         if (p.box_obj != RectOf(info[k].at("bbox_obj"), "scene_gt_info.json") ||
             p.box_visib != RectOf(info[k].at("bbox_visib"), "scene_gt_info.json")) {
           throw InputError((scene / "scene_gt_info.json").string(), 0, id + ".bbox", "disagrees with the masks");

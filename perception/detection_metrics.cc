@@ -11,6 +11,19 @@ double Iou(const cv::Rect& a, const cv::Rect& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
+cv::Rect VisibleBox(const PartTruth& t) {
+  if (t.bbox[0] < 0) return {};
+  return cv::Rect(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
+}
+
+std::vector<cv::Rect> VisibleBoxes(const GroundTruth& truth) {
+  std::vector<cv::Rect> out;
+  for (const PartTruth& t : truth.parts) {
+    if (t.bbox[0] >= 0) out.push_back(VisibleBox(t));
+  }
+  return out;
+}
+
 std::vector<int> MatchDetections(const std::vector<Detection>& detections, const std::vector<cv::Rect>& truth,
                                  double min_iou) {
   std::vector<size_t> order(detections.size());

@@ -14,6 +14,12 @@ namespace traytwin::perception {
 
 double Iou(const cv::Rect& a, const cv::Rect& b);
 
+/// A part's visible box from the ground truth (whose bbox corners are inclusive); empty when
+/// none of the part shows.
+cv::Rect VisibleBox(const PartTruth& part);
+/// The visible boxes of a frame's parts, in order, leaving out parts out of view.
+std::vector<cv::Rect> VisibleBoxes(const GroundTruth& truth);
+
 /// For each detection, the index of the true box it matched, or -1.
 std::vector<int> MatchDetections(const std::vector<Detection>& detections, const std::vector<cv::Rect>& truth,
                                  double min_iou = 0.5);

@@ -124,10 +124,7 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
   for (int k = 0; k < 10; ++k) e.bop_mssd_recall += e.mssd_recall[3 + k] / 10;
 
   // detection: greedy by score at IoU 0.5 against the visible true boxes
-  std::vector<cv::Rect> truth_boxes;
-  for (const PartTruth& t : truth.parts) {
-    if (t.bbox[0] >= 0) truth_boxes.emplace_back(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
-  }
+  const std::vector<cv::Rect> truth_boxes = VisibleBoxes(truth);
   for (int m : MatchDetections(poses.detections, truth_boxes)) e.detection_tp += m >= 0;
   e.detections = static_cast<int>(poses.detections.size());
   e.detection_recall = truth_boxes.empty() ? 0 : double(e.detection_tp) / truth_boxes.size();

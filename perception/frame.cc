@@ -53,27 +53,16 @@ void WriteCameraJson(const std::string& path, const CameraInfo& cam) {
   WriteJsonFile(path, j);
 }
 
-namespace {
-
-cv::Mat ReadImage(const std::string& path, int flags, int type, const CameraIntrinsics& k,
-                  const char* what) {
+cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what) {
   if (!fs::exists(path)) throw InputError(path, 0, "", "missing");
   cv::Mat img = cv::imread(path, flags);
   if (img.empty()) throw InputError(path, 0, "", "cannot be read as an image");
-  if (img.type() != type) {
-    throw InputError(path, 0, "", std::string("must be ") + what);
-  }
-  if (img.cols != k.width || img.rows != k.height) {
-    throw InputError(path, 0, "",
-                     "is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                         " but camera.json says " + std::to_string(k.width) + "x" +
-                         std::to_string(k.height));
-  }
+  if (img.type() != type) throw InputError(path, 0, "", std::string("must be ") + what);
   return img;
 }
 
-void WriteImage(const std::string& path, const cv::Mat& img) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + ".png";
+void WriteImageFile(const std::string& path, const cv::Mat& img) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + fs::path(path).extension().string();
   bool ok = false;
   try {
     ok = cv::imwrite(tmp, img);
@@ -84,6 +73,20 @@ void WriteImage(const std::string& path, const cv::Mat& img) {
     std::remove(tmp.c_str());
     throw InputError(path, 0, "", "cannot write the image");
   }
+}
+
+namespace {
+
+cv::Mat ReadImage(const std::string& path, int flags, int type, const CameraIntrinsics& k,
+                  const char* what) {
+  cv::Mat img = ReadImageFile(path, flags, type, what);
+  if (img.cols != k.width || img.rows != k.height) {
+    throw InputError(path, 0, "",
+                     "is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                         " but camera.json says " + std::to_string(k.width) + "x" +
+                         std::to_string(k.height));
+  }
+  return img;
 }
 
 }  // namespace
@@ -111,11 +114,11 @@ void WriteFrame(const std::string& dir, const Frame& f) {
   TT_DEMAND(f.rgb.type() == CV_8UC3 && f.depth.type() == CV_16UC1);
   cv::Mat bgr;
   cv::cvtColor(f.rgb, bgr, cv::COLOR_RGB2BGR);
-  WriteImage((fs::path(dir) / "rgb.png").string(), bgr);
-  WriteImage((fs::path(dir) / "depth.png").string(), f.depth);
+  WriteImageFile((fs::path(dir) / "rgb.png").string(), bgr);
+  WriteImageFile((fs::path(dir) / "depth.png").string(), f.depth);
   if (!f.mask.empty()) {
     TT_DEMAND(f.mask.type() == CV_16UC1);
-    WriteImage((fs::path(dir) / "mask.png").string(), f.mask);
+    WriteImageFile((fs::path(dir) / "mask.png").string(), f.mask);
   }
   WriteCameraJson((fs::path(dir) / "camera.json").string(), f.camera);
 }

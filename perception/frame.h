@@ -36,6 +36,13 @@ Frame ReadFrame(const std::string& dir);
 /// reader never sees a half-written file. Throws InputError when the directory is not writable.
 void WriteFrame(const std::string& dir, const Frame& frame);
 
+/// Reads one image file (OpenCV's imread `flags`). Throws InputError naming the file when it is
+/// missing, unreadable, or not of `type` (`what` says what it must be: "an 8-bit colour image").
+cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what);
+/// Writes an image (format by extension) to a temporary name renamed into place. Throws
+/// InputError naming the file on failure.
+void WriteImageFile(const std::string& path, const cv::Mat& image);
+
 CameraInfo ReadCameraJson(const std::string& path);
 void WriteCameraJson(const std::string& path, const CameraInfo& camera);
 

@@ -142,6 +142,11 @@ OnnxModelInfo ReadOnnxModelInfo(const std::string& model_path) {
   } catch (const nlohmann::json::exception& e) {
     throw InputError(info.info_path, 0, "decoding", std::string("missing or malformed: ") + e.what());
   }
+  const nlohmann::json::json_pointer seeds_at("/training/seeds");
+  const nlohmann::json seeds = j.contains(seeds_at) ? j.at(seeds_at) : nlohmann::json();
+  if (seeds.is_array() && seeds.size() == 2 && seeds[0].is_number_integer() && seeds[1].is_number_integer()) {
+    info.training_seeds = std::array<int, 2>{seeds[0].get<int>(), seeds[1].get<int>()};
+  }
   if (info.stride < 1 || info.anchors.empty()) {
     throw InputError(info.info_path, 0, "decoding", "needs a stride >= 1 and at least one anchor");
   }

@@ -9,7 +9,9 @@
 /// non-maximum suppression. The model's description (input normalisation, stride, anchors,
 /// variances) is the JSON file beside the .onnx file, with the same name.
 
+#include <array>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "perception/detector.h"
@@ -25,6 +27,8 @@ struct OnnxModelInfo {
   int stride = 4;                        ///< pixels per output cell
   std::vector<cv::Size2d> anchors;       ///< pixels (width, height), one per anchor channel
   double centre_variance = 0.1, size_variance = 0.2;
+  /// The first and last seed of the frames it was trained on, where the JSON says.
+  std::optional<std::array<int, 2>> training_seeds;
 };
 
 /// Finds the model as given when absolute, else in the working folder, else in assets/.

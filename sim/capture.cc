@@ -1,5 +1,6 @@
 #include "sim/capture.h"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -17,6 +18,23 @@ constexpr double kPi = 3.14159265358979323846;
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+/// Box [x0, y0, x1, y1] (inclusive; x1 = -1 when absent) of each instance 1..n in an image of
+/// instance ids, and, when `pixels` is given, how many pixels each covers.
+std::vector<std::array<int, 4>> InstanceBoxes(const cv::Mat& ids, int n, std::vector<int>* pixels) {
+  std::vector<std::array<int, 4>> box(n + 1, {INT32_MAX, INT32_MAX, -1, -1});
+  for (int v = 0; v < ids.rows; ++v) {
+    const uint16_t* row = ids.ptr<uint16_t>(v);
+    for (int u = 0; u < ids.cols; ++u) {
+      const int id = row[u];
+      if (id == 0 || id > n) continue;
+      if (pixels) ++(*pixels)[id];
+      auto& b = box[id];
+      b = {std::min(b[0], u), std::min(b[1], v), std::max(b[2], u), std::max(b[3], v)};
+    }
+  }
+  return box;
 }
 
 }  // namespace
@@ -90,29 +108,22 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
   const int n = cell.num_parts();
   // visible pixels and box of each part in the mask
   std::vector<int> visible(n + 1, 0);
-  std::vector<std::array<int, 4>> box(n + 1, {INT32_MAX, INT32_MAX, -1, -1});
-  for (int v = 0; v < f.mask.rows; ++v) {
-    const uint16_t* row = f.mask.ptr<uint16_t>(v);
-    for (int u = 0; u < f.mask.cols; ++u) {
-      const int id = row[u];
-      if (id == 0 || id > n) continue;
-      ++visible[id];
-      auto& b = box[id];
-      b = {std::min(b[0], u), std::min(b[1], v), std::max(b[2], u), std::max(b[3], v)};
-    }
-  }
+  const std::vector<std::array<int, 4>> box = InstanceBoxes(f.mask, n, &visible);
   // neighbours never share a group, so each group renders without mutual occlusion
   std::vector<int> group(n + 1, 0);
   for (int k = 0; k < n; ++k) group[k + 1] = 2 * (layout.parts[k].row % 2) + layout.parts[k].col % 2;
   std::vector<cv::Mat> group_ids;
   const std::vector<int> alone = renderer.IsolatedPixelCounts(d, camera, geom_instance, group,
                                                               with_silhouettes ? &group_ids : nullptr);
-  for (int k = 0; k < n && with_silhouettes; ++k) {
-    const cv::Mat& ids = group_ids.at(group[k + 1]);
-    Silhouette s;
-    s.box = cv::boundingRect(ids == k + 1);
-    if (!s.box.empty()) s.mask = ids(s.box) == k + 1;
-    cap.silhouettes.push_back(s);
+  if (with_silhouettes) cap.silhouettes.resize(n);
+  for (const cv::Mat& ids : group_ids) {
+    const std::vector<std::array<int, 4>> whole = InstanceBoxes(ids, n, nullptr);
+    for (int k = 0; k < n; ++k) {
+      if (whole[k + 1][2] < 0) continue;  // not in this group, or out of view
+      Silhouette& s = cap.silhouettes[k];
+      s.box = cv::Rect(cv::Point(whole[k + 1][0], whole[k + 1][1]), cv::Point(whole[k + 1][2] + 1, whole[k + 1][3] + 1));
+      s.mask = ids(s.box) == k + 1;
+    }
   }
 
   cap.truth.seed = scene.seed;

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "perception/datasets.h"
+#include "perception/detection_metrics.h"
 #include "perception/ground_truth.h"
 #include "perception/json_io.h"
 #include "tests/apps/cli_helpers.h"
@@ -96,18 +97,10 @@ perception::GroundTruth RenderTruth(const fs::path& dir, int seed) {
   return perception::ReadGroundTruth(frame + "/gt.json");
 }
 
-std::vector<cv::Rect> TruthBoxes(const perception::GroundTruth& gt) {
-  std::vector<cv::Rect> out;
-  for (const auto& t : gt.parts) {
-    if (t.bbox[0] >= 0) out.emplace_back(cv::Point(t.bbox[0], t.bbox[1]), cv::Point(t.bbox[2] + 1, t.bbox[3] + 1));
-  }
-  return out;
-}
-
 TEST(Detector, EachExportFormatReadsBackAsTheRenderedGroundTruth) {
   const fs::path dir = Scratch("dataset_formats");
   const perception::GroundTruth gt = RenderTruth(dir, 5);
-  const std::vector<cv::Rect> truth = TruthBoxes(gt);
+  const std::vector<cv::Rect> truth = perception::VisibleBoxes(gt);
   ASSERT_EQ(truth.size(), 64u);
   for (const char* format : {"voc", "coco", "bop"}) {
     SCOPED_TRACE(format);
