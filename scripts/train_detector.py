@@ -11,12 +11,13 @@ resolution and predicts on a 4-pixel grid:
 
     input   1 x 3 x 720 x 1280, RGB, (pixel - 127.5) / 127.5
     stem    conv 4x4 stride 4, 3 -> 16, batch norm, ReLU               (180 x 320)
-    block   depthwise 3x3 + pointwise 1x1, 16 -> 32, BN, ReLU           dilation 1
-    block   depthwise 3x3 + pointwise 1x1, 32 -> 32, BN, ReLU           dilation 2
-    block   depthwise 3x3 + pointwise 1x1, 32 -> 32, BN, ReLU           dilation 4
+    block   depthwise 3x3 + pointwise 1x1, 16 -> 32, BN, ReLU
+    block   depthwise 3x3 + pointwise 1x1, 32 -> 32, BN, ReLU            (three of these)
     heads   1x1 conv -> `scores` A (sigmoid), 1x1 conv -> `boxes` 4A    (A anchors per cell)
 
-The receptive field is 60 pixels, enough to see a part with its hole and neighbours. Anchor
+The receptive field is 36 pixels, a part with its hole's rim around it. (Dilated depthwise
+convolutions would see farther for the same work, but OpenCV 4.6's DNN module runs them on
+its generic path, 50 times slower than undilated 3x3 ones: 19 ms a layer at 1280x720.) Anchor
 sizes are k-means clusters of the training boxes. Anchors match true boxes as SSD matches
 them (IoU >= 0.5, and each true box its best anchor); the score loss is the focal loss over
 every anchor, the box loss smooth L1 on the positives. Training runs on crops at the frame's
@@ -65,7 +66,7 @@ class PartSSD(nn.Module):
         self.anchors = anchors
         self.stem = nn.Sequential(nn.Conv2d(3, 16, STRIDE, STRIDE, bias=False), nn.BatchNorm2d(16),
                                   nn.ReLU(inplace=True))
-        self.body = nn.Sequential(dw_block(16, 32, 1), dw_block(32, 32, 2), dw_block(32, 32, 4))
+        self.body = nn.Sequential(dw_block(16, 32, 1), dw_block(32, 32, 1), dw_block(32, 32, 1), dw_block(32, 32, 1))
         self.score = nn.Conv2d(32, anchors, 1)
         self.box = nn.Conv2d(32, 4 * anchors, 1)
         # start from a low part probability everywhere (focal loss's prior)
@@ -374,8 +375,8 @@ def main():
                       output_names=["scores", "boxes"], opset_version=11)
     info = {
         "format": "traytwin PartSSD 1",
-        "architecture": "stem conv4x4/4 3-16; depthwise-separable blocks 16-32 (dilation 1), 32-32 (2), "
-                        "32-32 (4); 1x1 heads: scores (sigmoid) and SSD box offsets",
+        "architecture": "stem conv4x4/4 3-16; depthwise-separable 3x3 blocks 16-32, 32-32, 32-32, 32-32; "
+                        "1x1 heads: scores (sigmoid) and SSD box offsets",
         "input": {"width": w, "height": h, "channels": "RGB"},
         "decoding": {"input_scale": INPUT_SCALE, "input_mean": INPUT_MEAN, "stride": STRIDE,
                      "anchors_px": [[round(float(a), 3), round(float(b), 3)] for a, b in anchors_wh],
