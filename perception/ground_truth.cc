@@ -9,6 +9,11 @@ GroundTruth ReadGroundTruth(const std::string& path) {
   const nlohmann::json j = ReadJsonFile(path);
   GroundTruth gt;
   gt.seed = GetInt(j, "seed", path);
+  if (j.contains("X_WC") && j.contains("X_WT")) {
+    gt.X_WC = GetPose(j, "X_WC", path);
+    gt.X_WT = GetPose(j, "X_WT", path);
+    gt.has_poses = true;
+  }
   if (!j.contains("parts") || !j["parts"].is_array()) throw InputError(path, 0, "parts", "missing");
   for (const auto& p : j["parts"]) {
     PartTruth t;
@@ -39,6 +44,10 @@ void WriteGroundTruth(const std::string& path, const GroundTruth& gt) {
   nlohmann::json j;
   j["seed"] = gt.seed;
   j["frame"] = "W: origin at the tray's top-surface centre (default scene), z up; metres";
+  if (gt.has_poses) {
+    j["X_WC"] = PoseToJson(gt.X_WC);
+    j["X_WT"] = PoseToJson(gt.X_WT);
+  }
   nlohmann::json parts = nlohmann::json::array();
   for (const PartTruth& t : gt.parts) {
     nlohmann::json p;

@@ -28,6 +28,12 @@ struct PartTruth {
 
 struct GroundTruth {
   int seed = 0;
+  /// The true poses of the camera and of the tray's top-surface centre (camera.json and
+  /// tray.json carry the calibrated ones, which the scene's calibration errors move). Identity
+  /// when a gt.json predates them (`has_poses` false).
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  bool has_poses = false;
   std::vector<PartTruth> parts;
 };
 

@@ -14,6 +14,8 @@ TrayPrior ReadTrayPrior(const std::string& path) {
   t.hole_diameter = GetNumber(j, "hole_diameter", path);
   t.hole_depth = GetNumber(j, "hole_depth", path);
   t.X_WT = GetPose(j, "X_WT", path);
+  if (j.contains("margin")) t.margin = GetNumber(j, "margin", path);
+  if (j.contains("thickness")) t.thickness = GetNumber(j, "thickness", path);
   if (!j.contains("holes") || !j["holes"].is_array()) throw InputError(path, 0, "holes", "missing");
   for (const auto& h : j["holes"]) {
     TrayHole hole;
@@ -36,6 +38,8 @@ void WriteTrayPrior(const std::string& path, const TrayPrior& t) {
   j["pitch"] = t.pitch;
   j["hole_diameter"] = t.hole_diameter;
   j["hole_depth"] = t.hole_depth;
+  j["margin"] = t.margin;
+  j["thickness"] = t.thickness;
   j["X_WT"] = PoseToJson(t.X_WT);
   j["units"] = "metres";
   nlohmann::json holes = nlohmann::json::array();

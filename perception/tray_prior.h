@@ -18,6 +18,10 @@ struct TrayHole {
 struct TrayPrior {
   int rows = 0, cols = 0;
   double pitch = 0, hole_diameter = 0, hole_depth = 0;
+  /// The top face's border beyond the outer hole cells (its outline is cols x pitch + 2 margin
+  /// by rows x pitch + 2 margin, centred on X_WT) and the tray's thickness below it; 0 when
+  /// unknown (a tray.json without them).
+  double margin = 0, thickness = 0;
   Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();  ///< tray top-surface centre, z up
   std::vector<TrayHole> holes;  ///< row-major
 };

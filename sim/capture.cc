@@ -68,6 +68,8 @@ perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout) {
   t.pitch = scene.tray.pitch;
   t.hole_diameter = scene.tray.hole_diameter;
   t.hole_depth = scene.tray.hole_depth;
+  t.margin = scene.tray.margin;
+  t.thickness = scene.tray.thickness;
   t.X_WT = layout.X_WT;
   for (const HolePlacement& h : layout.holes) t.holes.push_back({{h.row, h.col}, h.X_WH.translation()});
   return t;
@@ -127,6 +129,9 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
   }
 
   cap.truth.seed = scene.seed;
+  cap.truth.X_WC = CameraPose(scene.camera, cell.layout().X_WT);
+  cap.truth.X_WT = cell.layout().X_WT;
+  cap.truth.has_poses = true;
   for (int k = 0; k < n; ++k) {
     const PartPlacement& p = layout.parts[k];
     perception::PartTruth t;

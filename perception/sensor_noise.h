@@ -1,0 +1,37 @@
+#pragma once
+/// The depth sensor's noise as perception models it: an active-IR stereo camera such as the
+/// Intel RealSense D415, whose depth error grows with the square of the distance. Every
+/// threshold perception derives for a cell (cell_thresholds.h) starts from these figures at the
+/// depth of each hole.
+
+#include <cmath>
+
+namespace traytwin::perception {
+
+struct DepthNoise {
+  /// Stereo baseline, metres (D415: 55 mm).
+  double baseline = 0.055;
+  /// Standard deviation of the disparity, pixels (D415 tuned: 0.08). 0: no stereo noise.
+  double subpixel_px = 0.08;
+  /// Standard deviation of a depth sample's position in the image, pixels.
+  double lateral_px = 0.3;
+  /// Quantisation step of the depth image, metres.
+  double depth_unit = 0.0001;
+
+  /// Standard deviation of planar depth at depth `z` (metres) for a focal length of `fx`
+  /// pixels: z^2 subpixel / (fx baseline), the stereo depth RMS error of Intel's D400-series
+  /// tuning guide, with the depth image's quantisation added in quadrature.
+  double AxialSigma(double z, double fx) const {
+    const double stereo = baseline > 0 ? z * z * subpixel_px / (fx * baseline) : 0.0;
+    return std::sqrt(stereo * stereo + depth_unit * depth_unit / 12);
+  }
+  /// Metres one pixel spans at depth `z`.
+  static double Footprint(double z, double fx) { return z / fx; }
+  /// Standard deviation of a sample's position across the line of sight at depth `z`: the
+  /// lateral jitter and the pixel's own width (a uniform pixel has sigma 1/sqrt(12) pixel).
+  double LateralSigma(double z, double fx) const {
+    return Footprint(z, fx) * std::sqrt(lateral_px * lateral_px + 1.0 / 12);
+  }
+};
+
+}  // namespace traytwin::perception
