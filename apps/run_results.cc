@@ -80,6 +80,8 @@ nlohmann::json PartsJson(const sim::RunReport& rep, bool compact, const std::map
     const nlohmann::json axis_error = OrNull(p.posed, p.axis_error * kDeg);
     if (compact) {
       j["perception_status"] = p.perception_status;
+      if (!p.perception_reason.empty()) j["perception_reason"] = p.perception_reason;
+      j["points"] = p.points;
       j["grasp_error_mm"] = grasp_error;
       j["axis_error_deg"] = axis_error;
       if (!p.success) j["detail"] = p.detail;
@@ -92,6 +94,7 @@ nlohmann::json PartsJson(const sim::RunReport& rep, bool compact, const std::map
     j["order"] = p.order < 0 ? nlohmann::json(nullptr) : nlohmann::json(p.order);
     j["perception"] = {{"status", p.perception_status},
                        {"reason", p.perception_reason},
+                       {"points", p.points},
                        {"grasp_error_mm", grasp_error},
                        {"axis_error_deg", axis_error}};
     j["attempted"] = p.attempted;

@@ -28,8 +28,9 @@ nlohmann::json SummaryJson(const sim::RunReport& rep);
 /// Wall-clock and simulated times of the run's stages.
 nlohmann::json TimingJson(const sim::RunReport& rep);
 
-/// One record per part. `compact` keeps what a report needs (hole, tilt, perception errors,
-/// outcome, cycle time, and the detail of failures); otherwise every figure of the pick, and
+/// One record per part. `compact` keeps what a report needs (hole, tilt, perception status,
+/// its reason when there is one, depth points and errors, outcome, cycle time, and the detail
+/// of failures); otherwise every figure of the pick, and
 /// the video path from `videos` (part index to path).
 nlohmann::json PartsJson(const sim::RunReport& rep, bool compact,
                          const std::map<int, std::string>& videos = {});

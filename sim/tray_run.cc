@@ -104,6 +104,7 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
     const perception::PartResult& r = rep.perception.parts[p.hole_index];
     pr.perception_status = perception::StatusName(r.status);
     pr.perception_reason = r.reason;
+    pr.points = r.points;
     pr.posed = r.status == perception::PartStatus::kOk;
     for (const perception::PartError& e : rep.evaluation.parts) {
       if (e.hole == pr.hole && e.posed) {

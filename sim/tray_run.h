@@ -35,6 +35,7 @@ struct PartRun {
   // perception
   std::string perception_status;
   std::string perception_reason;
+  int points = 0;                ///< depth points perception segmented for the part
   bool posed = false;
   double grasp_error = 0;        ///< grasp point to the true axis, metres (posed only)
   double axis_error = 0;         ///< radians (posed only)
