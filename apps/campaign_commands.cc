@@ -54,6 +54,26 @@ int RunAndReport(const Campaign& c, const CampaignArgs& args) {
   return kOk;
 }
 
+// whether `now` holds everything `recorded` does: a record made before a key was added to the
+// records is compared on the keys it has
+bool Holds(const nlohmann::json& now, const nlohmann::json& recorded) {
+  if (recorded.is_object()) {
+    if (!now.is_object()) return false;
+    for (const auto& [key, value] : recorded.items()) {
+      if (!now.contains(key) || !Holds(now[key], value)) return false;
+    }
+    return true;
+  }
+  if (recorded.is_array()) {
+    if (!now.is_array() || now.size() != recorded.size()) return false;
+    for (size_t i = 0; i < recorded.size(); ++i) {
+      if (!Holds(now[i], recorded[i])) return false;
+    }
+    return true;
+  }
+  return now == recorded;
+}
+
 std::string FlowYaml(const YAML::Node& node) {
   YAML::Emitter out;
   out << YAML::Flow << node;
@@ -257,7 +277,7 @@ int Replay(const ReplayArgs& args) {
     std::printf("  recorded: error: %s\n", (*recorded)["error"].get<std::string>().c_str());
     return kOk;
   }
-  const bool same = (*recorded)["summary"] == s && (*recorded)["parts"] == now["parts"];
+  const bool same = Holds(s, (*recorded)["summary"]) && Holds(now["parts"], (*recorded)["parts"]);
   std::printf("  recorded: %d of %d picked; %s\n", (*recorded)["summary"]["succeeded"].get<int>(),
               (*recorded)["summary"]["parts"].get<int>(), same ? "identical" : "DIFFERENT");
   return same ? kOk : kFailure;
