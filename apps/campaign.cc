@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -49,8 +50,22 @@ nlohmann::json OverridesJson(const std::vector<sim::SceneOverride>& overrides) {
 // The record's identity: which configuration, its seed and cell.
 nlohmann::json RecordHead(const Campaign& c, int config) {
   const int cell = c.CellOf(config);
-  return {{"config", config}, {"seed", c.SeedOf(config)}, {"cell", cell},
-          {"overrides", OverridesJson(c.cells[cell].overrides)}};
+  nlohmann::json head = {{"config", config}, {"seed", c.SeedOf(config)}, {"cell", cell},
+                         {"overrides", OverridesJson(c.cells[cell].overrides)}};
+  if (c.cells[cell].twin_of >= 0) head["twin_of"] = c.cells[cell].twin_of;
+  return head;
+}
+
+nlohmann::json PairsJson(const std::vector<sim::SceneOverride>& overrides) {
+  nlohmann::json pairs = nlohmann::json::array();  // in the sweep's order
+  for (const auto& o : overrides) pairs.push_back({o.key, o.value});
+  return pairs;
+}
+
+std::vector<sim::SceneOverride> PairsFromJson(const nlohmann::json& pairs) {
+  std::vector<sim::SceneOverride> overrides;
+  for (const auto& kv : pairs) overrides.push_back({kv.at(0), kv.at(1)});
+  return overrides;
 }
 
 // Runs configuration `config` with the calling thread's current OpenGL context.
@@ -166,9 +181,21 @@ class Progress {
 
 }  // namespace
 
+int Campaign::TwinOf(int cell) const {
+  for (size_t i = 0; i < cells.size(); ++i) {
+    if (cells[i].twin_of == cell) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int Campaign::SeedConfigOf(int config) const {
+  const int twin_of = cells.at(CellOf(config)).twin_of;
+  return twin_of < 0 ? config : twin_of * configs_per_cell + config % configs_per_cell;
+}
+
 int Campaign::SeedOf(int config) const {
   return static_cast<int>(DeriveSeed(static_cast<uint64_t>(base_seed), static_cast<uint64_t>(RngStream::kCampaign),
-                                     static_cast<uint64_t>(config)) &
+                                     static_cast<uint64_t>(SeedConfigOf(config))) &
                           0x7fffffffu);
 }
 
@@ -184,18 +211,21 @@ sim::Scene Campaign::SceneOf(int config) const {
 nlohmann::json Campaign::ToJson() const {
   nlohmann::json j_cells = nlohmann::json::array();
   for (const CampaignCell& c : cells) {
-    nlohmann::json pairs = nlohmann::json::array();  // in the sweep's order
-    for (const auto& o : c.overrides) pairs.push_back({o.key, o.value});
-    j_cells.push_back({{"overrides", pairs}, {"scene", c.scene_yaml}, {"base_dir", c.base_dir}});
+    nlohmann::json j_cell = {{"overrides", PairsJson(c.overrides)}, {"scene", c.scene_yaml}, {"base_dir", c.base_dir}};
+    if (c.twin_of >= 0) j_cell["twin_of"] = c.twin_of;
+    j_cells.push_back(j_cell);
   }
-  return {{"kind", kind},
-          {"source", source},
-          {"scorer", scorer},
-          {"base_seed", base_seed},
-          {"configs_per_cell", configs_per_cell},
-          {"configs", size()},
-          {"swept_keys", swept_keys},
-          {"cells", j_cells}};
+  nlohmann::json j = {{"kind", kind},
+                      {"source", source},
+                      {"scorer", scorer},
+                      {"base_seed", base_seed},
+                      {"configs_per_cell", configs_per_cell},
+                      {"configs", size()},
+                      {"swept_keys", swept_keys},
+                      {"cells", j_cells}};
+  // written only with a comparison: a campaign without one reads as it did before there were any
+  if (!compare.empty()) j["compare"] = PairsJson(compare);
+  return j;
 }
 
 Campaign Campaign::FromJson(const nlohmann::json& j, const std::string& file) {
@@ -207,11 +237,16 @@ Campaign Campaign::FromJson(const nlohmann::json& j, const std::string& file) {
     c.base_seed = j.at("base_seed");
     c.configs_per_cell = j.at("configs_per_cell");
     c.swept_keys = j.at("swept_keys").get<std::vector<std::string>>();
+    if (j.contains("compare")) c.compare = PairsFromJson(j["compare"]);
     for (const auto& jc : j.at("cells")) {
       CampaignCell cell;
-      for (const auto& kv : jc.at("overrides")) cell.overrides.push_back({kv.at(0), kv.at(1)});
+      cell.overrides = PairsFromJson(jc.at("overrides"));
       cell.scene_yaml = jc.at("scene");
       cell.base_dir = jc.at("base_dir");
+      cell.twin_of = jc.value("twin_of", -1);
+      if (cell.twin_of >= static_cast<int>(j.at("cells").size())) {
+        throw InputError(file, 0, "twin_of", std::to_string(cell.twin_of) + " is not a cell");
+      }
       c.cells.push_back(cell);
     }
     return c;
@@ -345,6 +380,9 @@ int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOpti
     ++in_shard;
     if (!done.count(i)) pending.push_back(i);
   }
+  // a twin's configuration runs right after its cell's: a run cut short leaves pairs to compare
+  std::stable_sort(pending.begin(), pending.end(),
+                   [&c](int a, int b) { return c.SeedConfigOf(a) < c.SeedConfigOf(b); });
   Progress progress(in_shard, in_shard - static_cast<int>(pending.size()), options.progress);
   for (const auto& r : old) {
     if (options.shard.Contains(r["config"].get<int>())) progress.Seed(r);

@@ -1,7 +1,9 @@
 #pragma once
 /// Campaigns: many tray runs from one description. A stress run is one scene run over N seeds;
 /// a sweep is a grid of scene overrides with K seeds per cell. Configuration i has its own seed
-/// derived from the base seed and i, so it can be run again alone.
+/// derived from the base seed and i, so it can be run again alone. A sweep with a comparison
+/// (`compare:` overrides) also runs every cell as a twin, the comparison's overrides applied on
+/// top of the cell's, with the cell's seeds: the twin sees the same trays.
 ///
 /// A campaign directory holds `campaign.json` (the description, every cell's scene included),
 /// `scenes/cell_NNN.yaml` (to re-run a configuration with `traytwin run`), and the results: one
@@ -23,6 +25,9 @@ struct CampaignCell {
   std::vector<sim::SceneOverride> overrides;  ///< empty for a stress run
   std::string scene_yaml;                     ///< the whole scene of the cell (SaveScene)
   std::string base_dir;                       ///< where the scene's relative files are found
+  /// For a twin: the index of the cell it is the twin of (it runs with that cell's seeds);
+  /// -1 for the campaign's own cells.
+  int twin_of = -1;
 };
 
 struct Campaign {
@@ -32,12 +37,20 @@ struct Campaign {
   int base_seed = 0;
   int configs_per_cell = 1;
   std::vector<std::string> swept_keys;  ///< in the order of the grid's axes
+  /// The sweep's `compare:` overrides, in the file's order; empty without a comparison.
+  std::vector<sim::SceneOverride> compare;
+  /// The own cells first, then their twins (if any) in the same order.
   std::vector<CampaignCell> cells;
 
   int size() const { return configs_per_cell * static_cast<int>(cells.size()); }
   int CellOf(int config) const { return config / configs_per_cell; }
-  /// The seed of configuration `config`: derived from the base seed and the index, in
-  /// [0, 2^31) so that `traytwin run --seed` takes it.
+  /// The twin of cell `cell`, or -1 when it has none.
+  int TwinOf(int cell) const;
+  /// The configuration whose seed `config` runs with: itself, or for a twin's configuration
+  /// the one of its cell at the same place.
+  int SeedConfigOf(int config) const;
+  /// The seed of configuration `config`: derived from the base seed and SeedConfigOf(config),
+  /// in [0, 2^31) so that `traytwin run --seed` takes it.
   int SeedOf(int config) const;
   /// The scene of configuration `config`, its seed set.
   sim::Scene SceneOf(int config) const;

@@ -111,11 +111,12 @@ Campaign LoadSweep(const std::string& file, const std::string& scorer_flag) {
   }
   auto Line = [](const YAML::Node& n) { return n.Mark().line + 1; };
   if (!root.IsMap()) throw InputError(file, 0, "", "a sweep is a map with base, configs_per_cell and grid or cells");
-  const std::set<std::string> known{"base", "configs_per_cell", "scorer", "seed", "grid", "cells"};
+  const std::set<std::string> known{"base", "configs_per_cell", "scorer", "seed", "grid", "cells", "compare"};
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     if (!known.count(key)) {
-      throw InputError(file, Line(kv.first), key, "unknown key; allowed: base, configs_per_cell, scorer, seed, grid, cells");
+      throw InputError(file, Line(kv.first), key,
+                       "unknown key; allowed: base, configs_per_cell, scorer, seed, grid, cells, compare");
     }
   }
   if (!root["base"]) throw InputError(file, 0, "base", "missing: the scene the sweep starts from");
@@ -169,26 +170,59 @@ Campaign LoadSweep(const std::string& file, const std::string& scorer_flag) {
   } else {
     throw InputError(file, 0, "grid", "missing: give a grid (key: [values]) or a list of cells");
   }
-  // every cell is loaded and checked before anything runs
+  // the comparison: overrides applied on top of every cell's, each key's line kept for errors
+  std::map<std::string, int> compare_lines;
+  if (const YAML::Node compare = root["compare"]) {
+    if (!compare.IsMap() || compare.size() == 0) {
+      throw InputError(file, Line(compare), "compare",
+                       "a map of scene key to value, applied on top of every cell's (e.g. {camera.depth_model: ideal})");
+    }
+    for (const auto& kv : compare) {
+      const std::string key = kv.first.as<std::string>();
+      c.compare.push_back({key, FlowYaml(kv.second)});
+      compare_lines[key] = Line(kv.first);
+    }
+  }
+  // every cell and twin is loaded and checked before anything runs
   const std::vector<std::string> keys = sim::SceneKeys();
-  for (size_t i = 0; i < cells.size(); ++i) {
-    std::string what = "cell " + std::to_string(i) + " (";
-    for (size_t k = 0; k < cells[i].size(); ++k) what += (k ? ", " : "") + cells[i][k].key + " = " + cells[i][k].value;
+  auto AddCell = [&](const std::string& name, const std::vector<sim::SceneOverride>& overrides, int line, int twin_of) {
+    // a key the comparison set is found on its own line
+    auto LineOf = [&](const std::string& key) {
+      const auto it = compare_lines.find(key);
+      return it == compare_lines.end() ? line : it->second;
+    };
+    std::string what = name + " (";
+    for (size_t k = 0; k < overrides.size(); ++k) what += (k ? ", " : "") + overrides[k].key + " = " + overrides[k].value;
     what += ")";
-    for (const auto& o : cells[i]) {
+    for (const auto& o : overrides) {
       if (std::find(keys.begin(), keys.end(), o.key) == keys.end()) {
-        throw InputError(file, lines[i], o.key, "is not a scene key (traytwin scene --schema lists them)");
+        throw InputError(file, LineOf(o.key), o.key, "is not a scene key (traytwin scene --schema lists them)");
       }
     }
     sim::Scene scene;
     try {
-      scene = sim::LoadSceneWithOverrides(base, cells[i], base + " with " + what);
+      scene = sim::LoadSceneWithOverrides(base, overrides, base + " with " + what);
     } catch (const InputError& e) {
       // the line numbers of the merged scene mean nothing to the user: the key and message do
-      throw InputError(file, lines[i], "", what + ": " + (e.key().empty() ? "" : e.key() + ": ") + e.message());
+      throw InputError(file, LineOf(e.key()), "", what + ": " + (e.key().empty() ? "" : e.key() + ": ") + e.message());
     }
-    if (i == 0) c.base_seed = root["seed"] ? root["seed"].as<int>() : scene.seed;
-    c.cells.push_back({cells[i], sim::SaveScene(scene), scene.base_dir});
+    if (c.cells.empty()) c.base_seed = root["seed"] ? root["seed"].as<int>() : scene.seed;
+    c.cells.push_back({overrides, sim::SaveScene(scene), scene.base_dir, twin_of});
+  };
+  for (size_t i = 0; i < cells.size(); ++i) AddCell("cell " + std::to_string(i), cells[i], lines[i], -1);
+  if (!c.compare.empty()) {
+    for (size_t i = 0; i < cells.size(); ++i) {
+      std::vector<sim::SceneOverride> twin = cells[i];
+      for (const sim::SceneOverride& o : c.compare) {
+        const auto same = std::find_if(twin.begin(), twin.end(), [&o](const auto& t) { return t.key == o.key; });
+        if (same == twin.end()) {
+          twin.push_back(o);
+        } else {
+          same->value = o.value;
+        }
+      }
+      AddCell("cell " + std::to_string(i) + "'s twin", twin, lines[i], static_cast<int>(i));
+    }
   }
   return c;
 }
@@ -256,7 +290,9 @@ int Replay(const ReplayArgs& args) {
     throw InputError("", 0, "CONFIG", std::to_string(args.config) + " is out of range; allowed [0, " +
                                           std::to_string(c.size() - 1) + "]");
   }
-  std::printf("configuration %d: seed %d, cell %d\n  %s\n", args.config, c.SeedOf(args.config), c.CellOf(args.config),
+  const int twin_of = c.cells[c.CellOf(args.config)].twin_of;
+  std::printf("configuration %d: seed %d, cell %d%s\n  %s\n", args.config, c.SeedOf(args.config), c.CellOf(args.config),
+              twin_of < 0 ? "" : (" (the twin of cell " + std::to_string(twin_of) + ")").c_str(),
               ReplayCommand(c, args.dir, args.config).c_str());
   const nlohmann::json now = RunConfiguration(c, args.config, args.gl);
   std::optional<nlohmann::json> recorded;
