@@ -6,6 +6,7 @@ add_executable(traytwin
   perceive_command.cc
   render_command.cc
   report.cc
+  report_cells.cc
   run_command.cc
   run_results.cc
   scene_commands.cc

@@ -7,11 +7,13 @@
 #include <filesystem>
 #include <map>
 #include <numeric>
+#include <set>
 #include <sstream>
 #include <vector>
 
 #include "apps/campaign.h"
 #include "apps/commands.h"
+#include "apps/report_cells.h"
 #include "perception/json_io.h"
 #include "sim/pick.h"
 
@@ -21,19 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(std::lround(q * (v.size() - 1)))];
-}
-
-std::string Num(double v, int digits = 4) {
-  if (!std::isfinite(v)) return "";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
-
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string out = "\"";
@@ -41,12 +30,42 @@ std::string CsvField(const std::string& s) {
   return out + "\"";
 }
 
-struct CellStats {
-  int configs = 0, errors = 0;
-  long parts = 0, succeeded = 0;
-  std::map<std::string, long> failures;
-  std::vector<double> grasp_error, axis_error, cycle;
-};
+std::string OverridesText(const std::vector<sim::SceneOverride>& overrides) {
+  std::string text;
+  for (const auto& o : overrides) text += (text.empty() ? "" : ", ") + o.key + " = " + o.value;
+  return text;
+}
+
+// summary.csv's figures of one cell, name and value; a twin's under the same names, prefixed
+std::vector<std::pair<std::string, std::string>> CsvFigures(const CellStats& s, const std::vector<std::string>& reasons) {
+  double lo, hi;
+  s.Interval(&lo, &hi);
+  std::vector<std::pair<std::string, std::string>> f = {
+      {"configs", std::to_string(s.configs)},     {"errors", std::to_string(s.errors)},
+      {"parts", std::to_string(s.parts)},         {"succeeded", std::to_string(s.succeeded)},
+      {"success_rate", Num(s.rate(), 6)},         {"ci95_lo", Num(lo, 6)},
+      {"ci95_hi", Num(hi, 6)}};
+  for (const auto& r : reasons) f.push_back({r, std::to_string(s.failures.count(r) ? s.failures.at(r) : 0)});
+  const double cycle_mean =
+      s.cycle.empty() ? NAN : std::accumulate(s.cycle.begin(), s.cycle.end(), 0.0) / s.cycle.size();
+  f.insert(f.end(), {{"grasp_error_mm_p50", Num(Percentile(s.grasp_error, 0.5))},
+                     {"grasp_error_mm_p95", Num(Percentile(s.grasp_error, 0.95))},
+                     {"axis_error_deg_p50", Num(Percentile(s.axis_error, 0.5))},
+                     {"axis_error_deg_p95", Num(Percentile(s.axis_error, 0.95))},
+                     {"cycle_time_mean_s", Num(cycle_mean)}});
+  return f;
+}
+
+std::string NotPickedText(const CellStats& s) {
+  if (s.parts == s.succeeded) return s.parts ? "every part picked" : "no parts";
+  return std::to_string(s.parts - s.succeeded) + " of " + std::to_string(s.parts) + " parts not picked";
+}
+
+std::string RateText(const CellStats& s) {
+  double lo, hi;
+  s.Interval(&lo, &hi);
+  return s.parts ? Num(100 * s.rate(), 4) + " % (" + Num(100 * lo, 4) + "-" + Num(100 * hi, 4) + " %)" : "";
+}
 
 }  // namespace
 
@@ -71,70 +90,75 @@ int WriteReport(const std::string& dir, bool plots) {
     if (name.rfind("results", 0) != 0 || e.path().extension() != ".jsonl") continue;
     for (nlohmann::json& r : ReadResults(e.path().string(), false)) records.emplace(r["config"].get<int>(), r);
   }
+  const bool compare = !c.compare.empty();
+  const std::string twin_label = "with " + OverridesText(c.compare);
+  // the cells of the table: the campaign's own; their twins are shown beside them
+  std::vector<int> own;
+  for (size_t i = 0; i < c.cells.size(); ++i) {
+    if (c.cells[i].twin_of < 0) own.push_back(static_cast<int>(i));
+  }
   std::vector<CellStats> cells(c.cells.size());
   std::vector<std::string> reasons;
   for (int f = 1; f < sim::kNumPickFailures; ++f) reasons.push_back(sim::FailureName(static_cast<sim::PickFailure>(f)));
 
   std::ostringstream parts_csv;
-  parts_csv << "config,seed,cell";
+  parts_csv << "config,seed,cell" << (compare ? ",twin_of" : "");
   for (const auto& k : c.swept_keys) parts_csv << "," << k;
-  parts_csv << ",row,col,tilt_deg,success,reason,grasp_error_mm,axis_error_deg,cycle_time_s\n";
-  struct Worst {
-    double rate;
-    int config;
-    std::string what;
-  };
-  std::vector<Worst> worst;
+  parts_csv << ",row,col,tilt_deg,success,reason,grasp_error_mm,axis_error_deg,cycle_time_s,perception_status,points\n";
+  std::map<int, std::pair<double, std::string>> outcome;  // config -> rate (-1: error), what
   for (const auto& [config, r] : records) {
-    CellStats& s = cells.at(r["cell"].get<int>());
-    ++s.configs;
+    const int cell = r["cell"];
+    cells.at(cell).Add(r, c.SeedConfigOf(config), compare);
     if (r.contains("error")) {
-      ++s.errors;
-      worst.push_back({-1, config, "error: " + r["error"].get<std::string>()});
+      outcome[config] = {-1, "error: " + r["error"].get<std::string>()};
       continue;
     }
-    const auto& sum = r["summary"];
-    s.parts += sum["parts"].get<long>();
-    s.succeeded += sum["succeeded"].get<long>();
-    for (const auto& [reason, n] : sum["failures"].items()) s.failures[reason] += n.get<long>();
-    const double rate = sum["success_rate"];
     std::map<std::string, int> why;
     for (const auto& p : r["parts"]) {
-      if (!p["grasp_error_mm"].is_null()) s.grasp_error.push_back(p["grasp_error_mm"]);
-      if (!p["axis_error_deg"].is_null()) s.axis_error.push_back(p["axis_error_deg"]);
-      if (!p["cycle_time_s"].is_null()) s.cycle.push_back(p["cycle_time_s"]);
       if (!p["success"].get<bool>()) ++why[p["reason"].get<std::string>()];
-      parts_csv << config << "," << r["seed"] << "," << r["cell"];
+      parts_csv << config << "," << r["seed"] << "," << cell;
+      if (compare) parts_csv << "," << (c.cells[cell].twin_of < 0 ? "" : std::to_string(c.cells[cell].twin_of));
       for (const auto& k : c.swept_keys) parts_csv << "," << CsvField(r["overrides"].value(k, ""));
+      auto Opt = [&p](const char* key) { return p[key].is_null() ? "" : Num(p[key].get<double>(), 5); };
       parts_csv << "," << p["hole"][0] << "," << p["hole"][1] << "," << Num(p["tilt_deg"].get<double>(), 5) << ","
                 << (p["success"].get<bool>() ? 1 : 0) << "," << p["reason"].get<std::string>() << ","
-                << (p["grasp_error_mm"].is_null() ? "" : Num(p["grasp_error_mm"].get<double>(), 5)) << ","
-                << (p["axis_error_deg"].is_null() ? "" : Num(p["axis_error_deg"].get<double>(), 5)) << ","
-                << (p["cycle_time_s"].is_null() ? "" : Num(p["cycle_time_s"].get<double>(), 5)) << "\n";
+                << Opt("grasp_error_mm") << "," << Opt("axis_error_deg") << "," << Opt("cycle_time_s") << ","
+                << CsvField(p.value("perception_status", "")) << ","
+                << (p.contains("points") ? std::to_string(p["points"].get<int>()) : "") << "\n";
     }
-    std::string what = Num(100 * rate, 4) + " %";
+    std::string what = Num(100 * r["summary"]["success_rate"].get<double>(), 4) + " %";
     for (const auto& [reason, n] : why) what += ", " + reason + " " + std::to_string(n);
-    worst.push_back({rate, config, what});
+    outcome[config] = {r["summary"]["success_rate"], what};
+  }
+  std::set<std::string> fact_keys;
+  for (const CellStats& s : cells) {
+    for (const auto& [key, fact] : s.facts) fact_keys.insert(key);
   }
 
   std::ostringstream summary;
   summary << "cell";
   for (const auto& k : c.swept_keys) summary << "," << k;
-  summary << ",configs,errors,parts,succeeded,success_rate,ci95_lo,ci95_hi";
-  for (const auto& r : reasons) summary << "," << r;
-  summary << ",grasp_error_mm_p50,grasp_error_mm_p95,axis_error_deg_p50,axis_error_deg_p95,cycle_time_mean_s\n";
+  for (const auto& [name, value] : CsvFigures(CellStats(), reasons)) summary << "," << name;
+  if (compare) {
+    summary << ",compare_cell";
+    for (const auto& [name, value] : CsvFigures(CellStats(), reasons)) summary << ",compare_" << name;
+    summary << ",compare_difference_points,picked_by_twin_only,picked_by_cell_only";
+  }
+  for (const auto& k : fact_keys) summary << ",perception_" << k << (compare ? ",compare_perception_" + k : "");
+  summary << "\n";
   std::ostringstream table;
   table << "| cell |";
   for (const auto& k : c.swept_keys) table << " " << k << " |";
-  table << " configs | success | 95 % interval | failures | grasp error p50 / p95 mm | axis p50 / p95 deg |\n|---|";
-  for (size_t k = 0; k < c.swept_keys.size(); ++k) table << "---|";
+  table << " configs | success | 95 % interval |" << (compare ? " " + twin_label + " | twin - cell (points) |" : "")
+        << " failures | grasp error p50 / p95 mm | axis p50 / p95 deg |\n|---|";
+  for (size_t k = 0; k < c.swept_keys.size() + (compare ? 2 : 0); ++k) table << "---|";
   table << "---|---|---|---|---|---|\n";
-  for (size_t i = 0; i < cells.size(); ++i) {
+  std::ostringstream why;
+  for (const int i : own) {
     const CellStats& s = cells[i];
+    const int twin = c.TwinOf(i);
     double lo, hi;
-    WilsonInterval(s.succeeded, s.parts, &lo, &hi);
-    const double rate = s.parts ? static_cast<double>(s.succeeded) / s.parts : NAN;
-    const double cycle_mean = s.cycle.empty() ? NAN : std::accumulate(s.cycle.begin(), s.cycle.end(), 0.0) / s.cycle.size();
+    s.Interval(&lo, &hi);
     summary << i;
     table << "| " << i << " |";
     for (const std::string& key : c.swept_keys) {
@@ -145,22 +169,33 @@ int WriteReport(const std::string& dir, bool plots) {
       summary << "," << CsvField(value);
       table << " " << value << " |";
     }
-    summary << "," << s.configs << "," << s.errors << "," << s.parts << "," << s.succeeded << "," << Num(rate, 6)
-            << "," << Num(lo, 6) << "," << Num(hi, 6);
-    std::string failures;
-    for (const auto& r : reasons) {
-      const long n = s.failures.count(r) ? s.failures.at(r) : 0;
-      summary << "," << n;
-      if (n) failures += (failures.empty() ? "" : ", ") + r + " " + std::to_string(n);
+    for (const auto& [name, value] : CsvFigures(s, reasons)) summary << "," << value;
+    const std::string label = "cell " + std::to_string(i) +
+                              (c.cells[i].overrides.empty() ? "" : " (" + OverridesText(c.cells[i].overrides) + ")");
+    why << "**" << label << "**: " << NotPickedText(s) << "\n\n" << WhyMarkdown(s) << (s.parts > s.succeeded ? "\n" : "");
+    std::string twin_rate, difference;
+    if (twin >= 0) {
+      const CellStats& t = cells[twin];
+      const double diff = 100 * (t.rate() - s.rate());
+      twin_rate = RateText(t);
+      difference = std::isfinite(diff) ? (diff > 0 ? "+" : "") + Num(diff, 3) : "";
+      summary << "," << twin;
+      for (const auto& [name, value] : CsvFigures(t, reasons)) summary << "," << value;
+      summary << "," << Num(diff, 6) << "," << PickedOnlyBy(t, s) << "," << PickedOnlyBy(s, t);
+      why << "*" << twin_label << "* (cell " << twin << "): " << NotPickedText(t) << "; on the same trays it picked "
+          << PickedOnlyBy(t, s) << " part(s) the cell did not, and missed " << PickedOnlyBy(s, t)
+          << " the cell picked\n\n" << WhyMarkdown(t) << (t.parts > t.succeeded ? "\n" : "");
     }
-    summary << "," << Num(Percentile(s.grasp_error, 0.5)) << "," << Num(Percentile(s.grasp_error, 0.95)) << ","
-            << Num(Percentile(s.axis_error, 0.5)) << "," << Num(Percentile(s.axis_error, 0.95)) << ","
-            << Num(cycle_mean) << "\n";
+    for (const auto& k : fact_keys) {
+      summary << "," << CsvField(s.facts.count(k) ? FactText(s.facts.at(k)) : "");
+      if (twin >= 0) summary << "," << CsvField(cells[twin].facts.count(k) ? FactText(cells[twin].facts.at(k)) : "");
+    }
+    summary << "\n";
     table << " " << s.configs << (s.errors ? " (" + std::to_string(s.errors) + " errors)" : "") << " | "
-          << Num(100 * rate, 4) << " % | " << Num(100 * lo, 4) << "-" << Num(100 * hi, 4) << " % | "
-          << (failures.empty() ? "-" : failures) << " | " << Num(Percentile(s.grasp_error, 0.5), 3) << " / "
-          << Num(Percentile(s.grasp_error, 0.95), 3) << " | " << Num(Percentile(s.axis_error, 0.5), 3) << " / "
-          << Num(Percentile(s.axis_error, 0.95), 3) << " |\n";
+          << Num(100 * s.rate(), 4) << " % | " << Num(100 * lo, 4) << "-" << Num(100 * hi, 4) << " % |"
+          << (compare ? " " + twin_rate + " | " + difference + " |" : "") << " " << FailuresText(s) << " | "
+          << Num(Percentile(s.grasp_error, 0.5), 3) << " / " << Num(Percentile(s.grasp_error, 0.95), 3) << " | "
+          << Num(Percentile(s.axis_error, 0.5), 3) << " / " << Num(Percentile(s.axis_error, 0.95), 3) << " |\n";
   }
   perception::WriteFileAtomically((fs::path(dir) / "summary.csv").string(), summary.str());
   perception::WriteFileAtomically((fs::path(dir) / "parts.csv").string(), parts_csv.str());
@@ -174,26 +209,55 @@ int WriteReport(const std::string& dir, bool plots) {
     const std::string cmd = python + " '" + script + "' '" + dir + "'";
     const int rc = std::system(cmd.c_str());
     if (rc != 0) plot_note = "The plots were not drawn (`" + cmd + "` failed; it needs python3-matplotlib).\n\n";
-    for (const char* png : {"success_vs_tilt.png", "errors.png", "heatmap.png"}) {
+    for (const char* png : {"success_by_cell.png", "success_vs_tilt.png", "errors.png", "heatmap.png"}) {
       if (fs::exists(fs::path(dir) / png)) images.push_back(png);
     }
   }
-  std::sort(worst.begin(), worst.end(), [](const Worst& a, const Worst& b) {
-    return a.rate != b.rate ? a.rate < b.rate : a.config < b.config;
+  // the worst of the campaign's own configurations, each with its twin's outcome
+  std::vector<int> worst;
+  for (const auto& [config, o] : outcome) {
+    if (c.cells[c.CellOf(config)].twin_of < 0) worst.push_back(config);
+  }
+  std::sort(worst.begin(), worst.end(), [&outcome](int a, int b) {
+    return outcome[a].first != outcome[b].first ? outcome[a].first < outcome[b].first : a < b;
   });
   std::ostringstream md;
   md << "# traytwin " << c.kind << ": " << c.source << "\n\n"
-     << records.size() << " of " << c.size() << " configurations (" << c.cells.size() << " cell(s) x "
-     << c.configs_per_cell << "), " << c.scorer << " scorer, base seed " << c.base_seed << ".\n\n"
+     << records.size() << " of " << c.size() << " configurations (" << own.size() << " cell(s) x "
+     << c.configs_per_cell << (compare ? ", each cell also " + twin_label + " on the same trays" : "") << "), "
+     << c.scorer << " scorer, base seed " << c.base_seed << ".\n\n"
      << table.str() << "\nPer cell: `summary.csv`; per part: `parts.csv`.\n\n" << plot_note;
   for (const auto& png : images) md << "![" << png << "](" << png << ")\n\n";
+  md << "## Why parts were not picked\n\n" << why.str();
+  if (!fact_keys.empty()) {
+    md << "## Perception per cell\n\nWhat the records give in `summary.perception.cell`: per cell, the mean over its configurations of each number, the most common value of anything else.\n\n| cell |";
+    for (const auto& k : fact_keys) md << " " << k << " |";
+    md << "\n|---|";
+    for (size_t k = 0; k < fact_keys.size(); ++k) md << "---|";
+    md << "\n";
+    for (const int i : own) {
+      for (const int cell : {i, c.TwinOf(i)}) {
+        if (cell < 0) continue;
+        md << "| " << i << (cell == i ? "" : " " + twin_label) << " |";
+        for (const auto& k : fact_keys) md << " " << (cells[cell].facts.count(k) ? FactText(cells[cell].facts.at(k)) : "") << " |";
+        md << "\n";
+      }
+    }
+    md << "\n";
+  }
   md << "## Worst configurations\n\n";
   for (size_t i = 0; i < worst.size() && i < 10; ++i) {
-    if (worst[i].rate >= 1) break;
-    md << "- configuration " << worst[i].config << " (cell " << c.CellOf(worst[i].config) << "): " << worst[i].what
-       << "\n  `" << ReplayCommand(c, dir, worst[i].config) << "`\n";
+    const int config = worst[i];
+    if (outcome[config].first >= 1) break;
+    const int twin = c.TwinOf(c.CellOf(config));
+    const int twin_config = twin * c.configs_per_cell + config % c.configs_per_cell;
+    md << "- configuration " << config << " (cell " << c.CellOf(config) << "): " << outcome[config].second;
+    if (twin >= 0 && outcome.count(twin_config)) {
+      md << "; " << twin_label << " (configuration " << twin_config << "): " << outcome[twin_config].second;
+    }
+    md << "\n  `" << ReplayCommand(c, dir, config) << "`\n";
   }
-  if (worst.empty() || worst.front().rate >= 1) md << "Every part of every configuration was picked.\n";
+  if (worst.empty() || outcome[worst.front()].first >= 1) md << "Every part of every configuration was picked.\n";
   perception::WriteFileAtomically((fs::path(dir) / "report.md").string(), md.str());
   std::printf("%s", table.str().c_str());
   std::printf("wrote %s/: summary.csv parts.csv report.md%s\n", dir.c_str(),

@@ -1,9 +1,11 @@
 #pragma once
 /// The report of a campaign directory: `summary.csv` (one row per cell: success rate with its
-/// 95 % Wilson interval, failures by reason, perception error percentiles, mean cycle time),
-/// `parts.csv` (one row per part of every configuration, for plotting), `report.md`, and the
-/// plots that scripts/plot_report.py draws with matplotlib: success rate against tilt, error
-/// histograms, and a heat map over two swept keys.
+/// 95 % Wilson interval, failures by reason, perception error percentiles, mean cycle time; for
+/// a sweep with a comparison the same figures of the cell's twin beside them, `compare_*`),
+/// `parts.csv` (one row per part of every configuration, twins included, for plotting),
+/// `report.md` (the table, why each cell's parts were not picked, the worst configurations),
+/// and the plots that scripts/plot_report.py draws with matplotlib: success per cell, success
+/// rate against tilt, error histograms, and a heat map over two swept keys.
 
 #include <string>
 
