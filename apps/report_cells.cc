@@ -137,7 +137,7 @@ std::string WhyMarkdown(const CellStats& s) {
       const auto common = ByCount(st.reasons, [](const auto& kv) { return kv.second.first; });
       if (!common.empty() && !common.front()->second.second.empty()) {
         md += "; most common reason (" + std::to_string(common.front()->second.first) + " of " +
-              std::to_string(st.count) + "): \"" +
+              std::to_string(st.count) + "), for example \"" +
               common.front()->second.second + "\"";
       }
       md += "\n";

@@ -54,7 +54,7 @@ std::string FailuresText(const CellStats& s);
 
 /// Markdown lines saying why the cell's parts were not picked: the failures by reason with
 /// their meaning and, for `no_grasp`, by perception status (count, median depth points, the
-/// most common reason). Empty when every part was picked.
+/// most common reason, with one of its texts). Empty when every part was picked.
 std::string WhyMarkdown(const CellStats& s);
 
 /// A fact over the configurations: the mean of the numbers, or the most common other value.
