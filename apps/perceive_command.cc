@@ -28,7 +28,7 @@ std::string InFrame(const std::string& dir, const char* name) { return (fs::path
 
 int Perceive(const PerceiveArgs& args) {
   sim::Scene scene = sim::LoadScene(args.scene);
-  perception::PerceptionOptions options = scene.perception;
+  perception::PerceptionOptions options = sim::PerceptionOptionsOf(scene);
   ApplyDetector(args.detector, &options.detector);
   const perception::Frame frame = perception::ReadFrame(args.frame);
   const perception::TrayPrior tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));

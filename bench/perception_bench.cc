@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     const sim::Capture cap = sim::CaptureFrame(cell, renderer, &settle);
     perception::PartModel part;
     part.shape = {cell.layout().part.radius, cell.layout().part.length};
-    const perception::Pipeline pipeline(scene.perception, part, {scene.gripper.opening, scene.gripper.pad_height},
+    const perception::Pipeline pipeline(sim::PerceptionOptionsOf(scene), part, {scene.gripper.opening, scene.gripper.pad_height},
                                         static_cast<uint64_t>(scene.seed));
     if (detector_name == "classical") scene.perception.detector.kind = perception::DetectorKind::kClassical;
     if (detector_name == "oracle") scene.perception.detector.kind = perception::DetectorKind::kOracle;
@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
             p.X_WP = b.X_WP;
             p.axis_W = b.X_WP.linear().col(2);
             p.grasp = perception::PlanGrasp(b.X_WP, part.shape, {scene.gripper.opening, scene.gripper.pad_height}, up,
-                                            diagonal, scene.perception.grasp);
+                                            diagonal, scene.perception.grasp, 0.001);
           } else {
             p.status = perception::PartStatus::kIcpDiverged;
           }

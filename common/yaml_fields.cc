@@ -65,12 +65,34 @@ class Loader : public FieldVisitor {
   void Integer(const char* key, int* value, Range range, const char* doc) override {
     const YAML::Node n = Find(key);
     if (!n) return;
-    int v = 0;
-    if (!n.IsScalar() || !YAML::convert<int>::decode(n, v)) {
-      Fail(n, Join(prefix_, key), "expected a whole number, got " + Quote(n));
+    *value = ReadInteger(n, key, range);
+  }
+
+  void AutoNumber(const char* key, std::optional<double>* value, Unit unit, Range range,
+                  const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    if (IsAuto(n)) {
+      value->reset();
+      return;
     }
-    CheckRange(n, key, v, range, Unit::kNone);
-    *value = v;
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) {
+      Fail(n, Join(prefix_, key), "expected a number or auto, got " + Quote(n));
+    }
+    if (!std::isfinite(v)) Fail(n, Join(prefix_, key), "expected a finite number or auto, got " + Quote(n));
+    CheckRange(n, key, v, range, unit);
+    *value = v / PerSi(unit);
+  }
+
+  void AutoInteger(const char* key, std::optional<int>* value, Range range, const char* doc) override {
+    const YAML::Node n = Find(key);
+    if (!n) return;
+    if (IsAuto(n)) {
+      value->reset();
+      return;
+    }
+    *value = ReadInteger(n, key, range, " or auto");
   }
 
   void Flag(const char* key, bool* value, const char* doc) override {
@@ -169,6 +191,17 @@ class Loader : public FieldVisitor {
     throw InputError(source_->file(), n.Mark().line + 1, key, message);
   }
 
+  static bool IsAuto(const YAML::Node& n) { return n.IsScalar() && n.Scalar() == "auto"; }
+
+  int ReadInteger(const YAML::Node& n, const char* key, Range range, const char* alternative = "") const {
+    int v = 0;
+    if (!n.IsScalar() || !YAML::convert<int>::decode(n, v)) {
+      Fail(n, Join(prefix_, key), std::string("expected a whole number") + alternative + ", got " + Quote(n));
+    }
+    CheckRange(n, key, v, range, Unit::kNone);
+    return v;
+  }
+
   double ReadDouble(const YAML::Node& n, const char* key) const {
     double v = 0;
     if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) {
@@ -226,6 +259,15 @@ class Saver : public FieldVisitor {
     *out_ << YAML::Key << key << YAML::Value << *value
           << YAML::Comment(Comment(doc, Unit::kNone, range));
   }
+  void AutoNumber(const char* key, std::optional<double>* value, Unit unit, Range range,
+                  const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << (*value ? Raw(FormatInUnit(**value, unit)) : "auto")
+          << YAML::Comment(Comment(doc, unit, range));
+  }
+  void AutoInteger(const char* key, std::optional<int>* value, Range range, const char* doc) override {
+    *out_ << YAML::Key << key << YAML::Value << (*value ? std::to_string(**value) : "auto")
+          << YAML::Comment(Comment(doc, Unit::kNone, range));
+  }
   void Flag(const char* key, bool* value, const char* doc) override {
     *out_ << YAML::Key << key << YAML::Value << *value << YAML::Comment(doc);
   }
@@ -280,6 +322,13 @@ class Describer : public FieldVisitor {
   }
   void Integer(const char* key, int* value, Range range, const char* doc) override {
     Row(key, std::to_string(*value), Unit::kNone, RangeOrDash(range), doc);
+  }
+  void AutoNumber(const char* key, std::optional<double>* value, Unit unit, Range range,
+                  const char* doc) override {
+    Row(key, *value ? FormatInUnit(**value, unit) : "auto", unit, RangeOrDash(range) + ", auto", doc);
+  }
+  void AutoInteger(const char* key, std::optional<int>* value, Range range, const char* doc) override {
+    Row(key, *value ? std::to_string(**value) : "auto", Unit::kNone, RangeOrDash(range) + ", auto", doc);
   }
   void Flag(const char* key, bool* value, const char* doc) override {
     Row(key, *value ? "true" : "false", Unit::kNone, "true, false", doc);
@@ -381,6 +430,8 @@ class KeyCollector : public FieldVisitor {
   KeyCollector(std::string prefix, std::vector<std::string>* keys) : prefix_(std::move(prefix)), keys_(keys) {}
   void Number(const char* key, double*, Unit, Range, const char*) override { Add(key); }
   void Integer(const char* key, int*, Range, const char*) override { Add(key); }
+  void AutoNumber(const char* key, std::optional<double>*, Unit, Range, const char*) override { Add(key); }
+  void AutoInteger(const char* key, std::optional<int>*, Range, const char*) override { Add(key); }
   void Flag(const char* key, bool*, const char*) override { Add(key); }
   void Text(const char* key, std::string*, const char*) override { Add(key); }
   void Choice(const char* key, int*, const std::vector<const char*>&, const char*) override { Add(key); }

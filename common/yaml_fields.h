@@ -14,6 +14,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,12 @@ class FieldVisitor {
   virtual void Number(const char* key, double* value, Unit unit, Range range,
                       const char* doc) = 0;
   virtual void Integer(const char* key, int* value, Range range, const char* doc) = 0;
+  /// A number that may also be written `auto`: empty means the value is derived at run time
+  /// (the doc says from what); a number given overrides the derivation.
+  virtual void AutoNumber(const char* key, std::optional<double>* value, Unit unit, Range range,
+                          const char* doc) = 0;
+  virtual void AutoInteger(const char* key, std::optional<int>* value, Range range,
+                           const char* doc) = 0;
   virtual void Flag(const char* key, bool* value, const char* doc) = 0;
   virtual void Text(const char* key, std::string* value, const char* doc) = 0;
   /// A value from a fixed list of names; `*value` is the index into `names`.

@@ -1,5 +1,6 @@
 add_library(traytwin_perception
   camera.cc
+  cell_thresholds.cc
   coarse_pose.cc
   datasets.cc
   detection_metrics.cc
@@ -8,6 +9,7 @@ add_library(traytwin_perception
   detector.cc
   frame.cc
   grasp.cc
+  hole_volumes.cc
   ground_truth.cc
   icp.cc
   json_io.cc

@@ -55,7 +55,8 @@ void CentreOnPart(const std::vector<Eigen::Vector3d>& segment_W, const Eigen::Ve
 
 CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
                               const Eigen::Vector3d& up_W, const Eigen::Vector3d& camera_W,
-                              const PartShape& part, const CoarsePoseOptions& options, Rng& rng,
+                              const PartShape& part, const CoarsePoseOptions& options,
+                              double line_inlier, double plane_inlier, Rng& rng,
                               const Eigen::Vector3d* axis_W) {
   CoarsePose out;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero(), axis;
@@ -71,7 +72,7 @@ CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
     out.line.direction = axis;
     out.line.inliers = static_cast<int>(segment_W.size());
   } else {
-    out.line = FitLineRansac(segment_W, options.line_inlier, options.ransac_iterations, rng);
+    out.line = FitLineRansac(segment_W, line_inlier, options.ransac_iterations, rng);
     if (!out.line.ok || out.line.inliers < 3) {
       out.reason = "RANSAC found no axis line";
       return out;
@@ -80,7 +81,7 @@ CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
   }
   if (axis.dot(up_W) < 0) axis = -axis;
   out.line.direction = axis;
-  out.plane = FitPlaneParallelRansac(segment_W, axis, options.plane_inlier, options.ransac_iterations, rng);
+  out.plane = FitPlaneParallelRansac(segment_W, axis, plane_inlier, options.ransac_iterations, rng);
   if (!out.plane.ok || out.plane.inliers < 3) {
     out.reason = "RANSAC found no plane parallel to the axis";
     return out;

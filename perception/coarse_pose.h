@@ -33,11 +33,13 @@ struct CoarsePose {
 };
 
 /// `up_W`: the tray's normal (the axis is turned to point along it, out of the hole);
-/// `camera_W`: the camera's position (the plane normal is turned toward it). With `axis_W`
-/// given, it replaces the line fit as the axis direction (the plane is still fitted).
+/// `camera_W`: the camera's position (the plane normal is turned toward it); `line_inlier` and
+/// `plane_inlier`: the RANSAC distances (the options' or the cell's, cell_thresholds.h). With
+/// `axis_W` given, it replaces the line fit as the axis direction (the plane is still fitted).
 CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
                               const Eigen::Vector3d& up_W, const Eigen::Vector3d& camera_W,
-                              const PartShape& part, const CoarsePoseOptions& options, Rng& rng,
+                              const PartShape& part, const CoarsePoseOptions& options,
+                              double line_inlier, double plane_inlier, Rng& rng,
                               const Eigen::Vector3d* axis_W = nullptr);
 
 /// The `centre_origin` step: from the centroid of the segment (`*origin_io` on entry) to the

@@ -7,7 +7,7 @@ namespace traytwin::perception {
 
 Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const GripperShape& gripper,
                 const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
-                const GraspOptions& options) {
+                const GraspOptions& options, double clearance) {
   Grasp g;
   const Eigen::Vector3d a = X_WP.linear().col(2);
   g.p_W = X_WP * Eigen::Vector3d(0, 0, 0.5 * part.length - options.depth_below_top);
@@ -25,11 +25,11 @@ Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const Grip
   const double ac = std::fabs(a.dot(c));
   const double az = std::max(1e-6, std::fabs(a.dot(up_W)));
   g.width = 2 * part.radius * std::sqrt(std::max(0.0, 1 - ac * ac)) + gripper.pad_height / az * ac;
-  g.fits = g.width + 2 * options.clearance <= gripper.opening;
+  g.fits = g.width + 2 * clearance <= gripper.opening;
   if (!g.fits) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "the part is %.1f mm across at the grasp; the %.1f mm opening leaves under %.1f mm per jaw",
-                  g.width * 1e3, gripper.opening * 1e3, options.clearance * 1e3);
+                  g.width * 1e3, gripper.opening * 1e3, clearance * 1e3);
     g.reason = buf;
   }
   return g;

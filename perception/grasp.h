@@ -27,9 +27,10 @@ struct Grasp {
 };
 
 /// `up_W`: the tray's normal; `tray_diagonal_W`: a horizontal direction between neighbouring
-/// holes, used to close on an upright part where the neighbours are farthest.
+/// holes, used to close on an upright part where the neighbours are farthest; `clearance`: the
+/// room each jaw needs beyond the part (the options', or derived from the pose's uncertainty).
 Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const GripperShape& gripper,
                 const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
-                const GraspOptions& options);
+                const GraspOptions& options, double clearance);
 
 }  // namespace traytwin::perception

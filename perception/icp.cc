@@ -1,8 +1,10 @@
 #include "perception/icp.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 namespace traytwin::perception {
@@ -14,10 +16,13 @@ struct Pair {
   double w;           // weight of its point-to-plane residual (1 / variance, or 1)
 };
 
+// Cauchy's constant of 95 % efficiency on Gaussian residuals.
+constexpr double kCauchy = 2.385;
+
 struct Context {
   const ModelIndex& model;
   const std::vector<Eigen::Vector3d>& scene_W;
-  const IcpOptions& options;
+  const IcpRules& rules;
   const IcpAnchor* anchor;
   const IcpSensor* sensor;
 };
@@ -26,7 +31,7 @@ struct Context {
 void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>* pairs,
            double* sum2) {
   const Eigen::Isometry3d X_PW = X_WP.inverse();
-  const double max2 = ctx.options.max_correspondence * ctx.options.max_correspondence;
+  const double max2 = ctx.rules.max_correspondence * ctx.rules.max_correspondence;
   pairs->clear();
   *sum2 = 0;
   for (const auto& s : ctx.scene_W) {
@@ -35,8 +40,14 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
     const int m = ctx.model.tree.Nearest(q, &d2, max2);
     if (m < 0) continue;
     double w = 1.0;
-    if (ctx.sensor) w = 1.0 / ctx.sensor->NormalVariance(s, X_WP.linear() * ctx.model.model.normals[m]);
-    pairs->push_back({q, m, w});
+    Eigen::Vector3d q_expected = q;
+    if (ctx.sensor) {
+      const Eigen::Vector3d bend = ctx.model.model.bend.empty() ? Eigen::Vector3d::Zero()
+                                                                 : Eigen::Vector3d(X_WP.linear() * ctx.model.model.bend[m]);
+      w = 1.0 / ctx.sensor->NormalVariance(s, X_WP.linear() * ctx.model.model.normals[m], bend);
+      q_expected = X_PW * (s - ctx.sensor->ExpectedOffset(s, ctx.model.model, m, X_WP));
+    }
+    pairs->push_back({q_expected, m, w});
     *sum2 += d2;
   }
 }
@@ -67,11 +78,20 @@ Eigen::Isometry3d StepPointToPoint(const ModelIndex& model, const std::vector<Pa
 
 // Point to plane, linearised: minimise sum w ((q + w x q + t - m) . n)^2 over (w, t), plus the
 // anchor's horizontal residual, damped so that directions the data does not see (rotation
-// about a symmetric part's axis) stay still.
-Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& pairs,
-                                   const Eigen::Isometry3d& X_WP, double mse) {
-  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+// about a symmetric part's axis) stay still. With the sensor's noise, each residual in standard
+// deviations z also gets Cauchy's robust weight 1 / (1 + z^2 / c^2): a sample whose depth came
+// from behind the part's outline (stereo fattens edges) lies many standard deviations off the
+// side it is matched to and hardly counts, where a hard distance gate would either let it pull
+// or, made tight enough to keep it out, drop the noisy samples of a far part.
+// The normal equations of the point-to-plane step (model frame).
+void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs, const Eigen::Isometry3d& X_WP,
+                        double mse, Eigen::Matrix<double, 6, 6>* A_out, Eigen::Matrix<double, 6, 1>* b_out,
+                        double* chi2) {
+  Eigen::Matrix<double, 6, 6>& A = *A_out;
+  Eigen::Matrix<double, 6, 1>& b = *b_out;
+  A.setZero();
+  b.setZero();
+  *chi2 = 0;
   for (const Pair& p : pairs) {
     const Eigen::Vector3d& m = ctx.model.model.points[p.m];
     const Eigen::Vector3d& n = ctx.model.model.normals[p.m];
@@ -79,8 +99,10 @@ Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& 
     J.head<3>() = p.q.cross(n);
     J.tail<3>() = n;
     const double r = (p.q - m).dot(n);
-    A += p.w * J * J.transpose();
-    b -= p.w * J * r;
+    const double w = ctx.sensor ? p.w / (1 + p.w * r * r / (kCauchy * kCauchy)) : p.w;
+    A += w * J * J.transpose();
+    b -= w * J * r;
+    *chi2 += w * r * r;
   }
   if (const IcpAnchor* anchor = ctx.anchor) {
     // the step moves model-frame points q to q + w x q + t; the anchor's target, moved so,
@@ -103,6 +125,14 @@ Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& 
       b -= weights[k] * J * r;
     }
   }
+}
+
+Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& pairs,
+                                   const Eigen::Isometry3d& X_WP, double mse) {
+  Eigen::Matrix<double, 6, 6> A;
+  Eigen::Matrix<double, 6, 1> b;
+  double chi2 = 0;
+  PointToPlaneSystem(ctx, pairs, X_WP, mse, &A, &b, &chi2);
   const double damping = 1e-6 * (A.trace() / 6 + 1e-12);
   A.diagonal().array() += damping;
   const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
@@ -113,16 +143,154 @@ Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& 
   return step;
 }
 
+// The pose's covariance from the point-to-plane system at the end, as a motion about the part's
+// origin in the world. The step x moves the scene's points in the model frame, so the model
+// moves by -x: in the world, rotation -R x_w, translation -R x_t.
+PoseCovariance Covariance(const Context& ctx, const std::vector<Pair>& pairs, const Eigen::Isometry3d& X_WP,
+                          double mse) {
+  Eigen::Matrix<double, 6, 6> A;
+  Eigen::Matrix<double, 6, 1> b;
+  double chi2 = 0;
+  PointToPlaneSystem(ctx, pairs, X_WP, mse, &A, &b, &chi2);
+  Eigen::Matrix<double, 6, 6> cov;
+  if (ctx.sensor) {
+    // residuals that spread wider than the noise model says widen it: their robust spread
+    std::vector<double> z;
+    z.reserve(pairs.size());
+    for (const Pair& p : pairs) {
+      z.push_back(std::sqrt(p.w) * (p.q - ctx.model.model.points[p.m]).dot(ctx.model.model.normals[p.m]));
+    }
+    cov = InvertInformation(A) * std::max(1.0, std::pow(RobustSpread(z), 2));
+  } else {
+    // unweighted residuals: their own spread is the noise
+    cov = InvertInformation(A / std::max(mse, 1e-12));
+  }
+  Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Zero();
+  T.topLeftCorner<3, 3>() = -X_WP.linear();
+  T.bottomRightCorner<3, 3>() = -X_WP.linear();
+  return T * cov * T.transpose();
+}
+
 }  // namespace
 
+IcpRules RulesOf(const IcpOptions& options, const HoleThresholds& thresholds) {
+  IcpRules r;
+  r.variant = options.variant;
+  r.max_iterations = options.max_iterations;
+  r.transformation_epsilon = thresholds.transformation_epsilon;
+  r.mse_change = thresholds.mse_change;
+  r.max_correspondence = thresholds.max_correspondence;
+  return r;
+}
+
+const char* IcpStopName(IcpStop stop) {
+  switch (stop) {
+    case IcpStop::kIterations: return "iterations";
+    case IcpStop::kTransformation: return "transformation";
+    case IcpStop::kMse: return "mse";
+    case IcpStop::kNoCorrespondences: return "no correspondences";
+  }
+  return "?";
+}
+
 // small across the line of sight, the stereo depth error along it
-double IcpSensor::NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W) const {
+double IcpSensor::NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W,
+                                 const Eigen::Vector3d& bend_W) const {
   const Eigen::Vector3d ray = p_W - camera_W;
-  const double z = ray.norm();
-  const double depth = depth_sigma_1m * z * z;
-  const double lateral = lateral_sigma_px * z / fx;
-  const double c = n_W.dot(ray) / z;
-  return lateral * lateral + (depth * depth - lateral * lateral) * c * c;
+  const double range = ray.norm();
+  const double z = std::max(1e-6, ray.dot(optical_axis_W));
+  const double depth = noise.AxialSigma(z, fx) * range / z;
+  const double lateral = lateral_sigma_px * range / fx;
+  const double c = n_W.dot(ray) / range;
+  const double bent = CurvatureShift(p_W, n_W, bend_W).norm();
+  return lateral * lateral + (depth * depth - lateral * lateral) * c * c + bent * bent;
+}
+
+double IcpSensor::RaySigma(const Eigen::Vector3d& p_W) const {
+  const Eigen::Vector3d ray = p_W - camera_W;
+  const double z = std::max(1e-6, ray.dot(optical_axis_W));
+  return noise.AxialSigma(z, fx) * ray.norm() / z;
+}
+
+Eigen::Vector3d IcpSensor::SelectionShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& m_W) const {
+  if (!(clearance > 0)) return Eigen::Vector3d::Zero();
+  const Eigen::Vector3d toward = (camera_W - p_W).normalized();
+  const double sigma = RaySigma(p_W);
+  const double sigma_h = sigma * std::fabs(toward.dot(up_W));
+  if (!(sigma_h > 0)) return Eigen::Vector3d::Zero();
+  const double a = (clearance - (up_W.dot(m_W) - top_height)) / sigma_h;
+  if (a < -6) return Eigen::Vector3d::Zero();
+  // the inverse Mills ratio phi(a) / (1 - Phi(a)), its asymptote where the tail underflows
+  const double tail = 0.5 * std::erfc(a / std::sqrt(2.0));
+  const double lambda = a > 8 ? a + 1 / a : std::exp(-0.5 * a * a) / std::sqrt(2 * M_PI) / tail;
+  return sigma * lambda * toward;
+}
+
+Eigen::Vector3d IcpSensor::CurvatureShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& normal_W,
+                                          const Eigen::Vector3d& bend_W) const {
+  const double curvature = bend_W.norm();
+  if (!(curvature > 0)) return Eigen::Vector3d::Zero();
+  const Eigen::Vector3d ray = (p_W - camera_W).normalized();
+  const double c = ray.dot(bend_W / curvature);
+  const double sigma = RaySigma(p_W);
+  const double lateral = lateral_sigma_px * (p_W - camera_W).norm() / fx;
+  const double across2 = sigma * sigma * c * c + lateral * lateral * (1 - c * c);
+  // a sample `across` off the normal line of a circle of radius R lies sqrt(R^2 + across^2) - R
+  // outside it: across^2 / (2 R) while small, no more than `across` when large
+  const double radius = 1 / curvature;
+  return (std::sqrt(radius * radius + across2) - radius) * normal_W;
+}
+
+Eigen::Vector3d IcpSensor::ExpectedOffset(const Eigen::Vector3d& p_W, const ModelCloud& model, int m,
+                                          const Eigen::Isometry3d& X_WP) const {
+  Eigen::Vector3d shift = SelectionShift(p_W, X_WP * model.points[m]);
+  if (!model.bend.empty()) {
+    shift += CurvatureShift(p_W, X_WP.linear() * model.normals[m], X_WP.linear() * model.bend[m]);
+  }
+  return shift;
+}
+
+double RobustSpread(std::vector<double> z) {
+  if (z.empty()) return 0;
+  for (double& x : z) x = std::fabs(x);
+  const size_t mid = z.size() / 2;
+  std::nth_element(z.begin(), z.begin() + mid, z.end());
+  return 1.4826 * z[mid];
+}
+
+Eigen::Matrix<double, 6, 6> InvertInformation(const Eigen::Matrix<double, 6, 6>& information) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(0.5 * (information + information.transpose()));
+  const double largest = eig.eigenvalues().maxCoeff();
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+  if (!(largest > 0)) return cov;
+  for (int i = 0; i < 6; ++i) {
+    const double l = eig.eigenvalues()[i];
+    if (l > 1e-10 * largest) cov += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / l;
+  }
+  return cov;
+}
+
+double GraspUncertainty::SigmaAlong(const Eigen::Vector3d& direction) const {
+  return std::sqrt(std::max(0.0, direction.dot(point_covariance * direction)));
+}
+
+GraspUncertainty UncertaintyAt(const PoseCovariance& covariance, const Eigen::Isometry3d& X_WP,
+                               const Eigen::Vector3d& point_W) {
+  auto skew = [](const Eigen::Vector3d& v) {
+    Eigen::Matrix3d m;
+    m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+    return m;
+  };
+  // a motion (w, t) about the origin o moves p by w x (p - o) + t and the axis a by w x a
+  Eigen::Matrix<double, 3, 6> Jp;
+  Jp << -skew(point_W - X_WP.translation()), Eigen::Matrix3d::Identity();
+  Eigen::Matrix<double, 3, 6> Ja = Eigen::Matrix<double, 3, 6>::Zero();
+  Ja.leftCols<3>() = -skew(X_WP.linear().col(2));
+  GraspUncertainty u;
+  u.point_covariance = Jp * covariance * Jp.transpose();
+  const Eigen::Matrix3d axis = Ja * covariance * Ja.transpose();
+  u.axis_sigma = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(axis).eigenvalues().maxCoeff()));
+  return u;
 }
 
 Eigen::Vector3d IcpAnchor::Residuals(const Eigen::Isometry3d& X_WP) const {
@@ -133,10 +301,10 @@ Eigen::Vector3d IcpAnchor::Residuals(const Eigen::Isometry3d& X_WP) const {
 
 void ScoreAlignment(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,
                     const Eigen::Isometry3d& X_WP, double max_correspondence, double* rmse,
-                    double* inlier_fraction) {
-  IcpOptions options;
-  options.max_correspondence = max_correspondence;
-  const Context ctx{model, scene_W, options, nullptr, nullptr};
+                    double* inlier_fraction, const IcpSensor* sensor) {
+  IcpRules rules;
+  rules.max_correspondence = max_correspondence;
+  const Context ctx{model, scene_W, rules, nullptr, sensor};
   std::vector<Pair> pairs;
   double sum2 = 0;
   Match(ctx, X_WP, &pairs, &sum2);
@@ -145,42 +313,47 @@ void ScoreAlignment(const ModelIndex& model, const std::vector<Eigen::Vector3d>&
 }
 
 IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,
-                     const Eigen::Isometry3d& X_WP_start, const IcpOptions& options,
+                     const Eigen::Isometry3d& X_WP_start, const IcpRules& rules,
                      const IcpAnchor* anchor, const IcpSensor* sensor) {
-  const Context ctx{model, scene_W, options, anchor, sensor};
+  const Context ctx{model, scene_W, rules, anchor, sensor};
   IcpResult result;
   result.X_WP = X_WP_start;
   std::vector<Pair> pairs;
   pairs.reserve(scene_W.size());
   double previous_mse = INFINITY;
-  result.stop_rule = "iterations";
-  for (int it = 0; it < options.max_iterations; ++it) {
+  result.stop_rule = IcpStop::kIterations;
+  for (int it = 0; it < rules.max_iterations; ++it) {
     double sum2 = 0;
     Match(ctx, result.X_WP, &pairs, &sum2);
     if (pairs.size() < 3) {
-      result.stop_rule = "no correspondences";
+      result.stop_rule = IcpStop::kNoCorrespondences;
       break;
     }
     const double mse = sum2 / pairs.size();
-    if (std::fabs(previous_mse - mse) < options.mse_change) {
-      result.stop_rule = "mse";
+    if (std::fabs(previous_mse - mse) < rules.mse_change) {
+      result.stop_rule = IcpStop::kMse;
       break;
     }
     previous_mse = mse;
-    const Eigen::Isometry3d step = options.variant == IcpKind::kPointToPlane
+    const Eigen::Isometry3d step = rules.variant == IcpKind::kPointToPlane
                                        ? StepPointToPlane(ctx, pairs, result.X_WP, mse)
                                        : StepPointToPoint(model, pairs);
     // the step maps model-frame scene points onto the model: X_PW' = step * X_PW
     result.X_WP = result.X_WP * step.inverse();
     result.iterations = it + 1;
     const double change = Eigen::AngleAxisd(step.linear()).angle() + step.translation().norm();
-    if (change < options.transformation_epsilon) {
-      result.stop_rule = "transformation";
+    if (change < rules.transformation_epsilon) {
+      result.stop_rule = IcpStop::kTransformation;
       break;
     }
   }
-  ScoreAlignment(model, scene_W, result.X_WP, options.max_correspondence, &result.rmse,
-                 &result.inlier_fraction);
+  ScoreAlignment(model, scene_W, result.X_WP, rules.max_correspondence, &result.rmse,
+                 &result.inlier_fraction, sensor);
+  if (rules.variant == IcpKind::kPointToPlane && result.stop_rule != IcpStop::kNoCorrespondences) {
+    double sum2 = 0;
+    Match(ctx, result.X_WP, &pairs, &sum2);
+    if (pairs.size() >= 3) result.covariance = Covariance(ctx, pairs, result.X_WP, sum2 / pairs.size());
+  }
   return result;
 }
 

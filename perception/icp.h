@@ -12,9 +12,11 @@
 
 #include <Eigen/Geometry>
 
+#include "perception/cell_thresholds.h"
 #include "perception/kd_tree.h"
 #include "perception/model_cloud.h"
 #include "perception/options.h"
+#include "perception/sensor_noise.h"
 
 namespace traytwin::perception {
 
@@ -25,13 +27,34 @@ struct ModelIndex {
   KdTree3 tree;
 };
 
+/// The rules one alignment runs with: the options' variant and iterations, the hole's
+/// thresholds for the rest.
+struct IcpRules {
+  IcpKind variant = IcpKind::kPointToPlane;
+  int max_iterations = 20;
+  double transformation_epsilon = 1e-9;
+  double mse_change = 1e-7;
+  double max_correspondence = 0.002;
+};
+IcpRules RulesOf(const IcpOptions& options, const HoleThresholds& thresholds);
+
+/// Which of the paper's rules stopped ICP.
+enum class IcpStop { kIterations, kTransformation, kMse, kNoCorrespondences };
+const char* IcpStopName(IcpStop stop);
+
+/// 6x6 covariance of a pose's error as a small motion about the part's origin in the world:
+/// (rotation vector, translation), radians and metres.
+using PoseCovariance = Eigen::Matrix<double, 6, 6>;
+
 struct IcpResult {
   Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();  ///< model (part) frame in the world
   double rmse = 0;             ///< over the correspondences of the last iteration, metres
   double inlier_fraction = 0;  ///< scene points with a model point within max_correspondence
   int iterations = 0;
-  /// Which rule stopped it: "iterations", "transformation", "mse", or "no correspondences".
-  std::string stop_rule;
+  IcpStop stop_rule = IcpStop::kIterations;
+  /// From the point-to-plane normal equations at the end (noise-weighted residuals and the
+  /// hole prior), scaled up when the residuals exceed the noise; zero for point-to-point.
+  PoseCovariance covariance = PoseCovariance::Zero();
 };
 
 /// Prior knowledge of where a point of the part must be: `p_P` (part frame) near `target_W`,
@@ -57,21 +80,70 @@ struct IcpAnchor {
 /// count for what they are worth: their depth error hardly moves them along the normal.
 struct IcpSensor {
   Eigen::Vector3d camera_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d optical_axis_W = Eigen::Vector3d::UnitZ();  ///< planar depth is along it
   double fx = 1000;
-  double depth_sigma_1m = 1.55e-3;  ///< depth standard deviation at 1 m
+  DepthNoise noise;
   double lateral_sigma_px = 0.5;
+  /// The tray's top (its normal, and up . p of its points) and the clearance above it that
+  /// segmentation kept samples by (0: none).
+  Eigen::Vector3d up_W = Eigen::Vector3d::UnitZ();
+  double top_height = 0;
+  double clearance = 0;
 
-  /// Variance of the error of a depth point at p_W along the unit normal n_W.
-  double NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W) const;
+  /// Variance of the error of a depth point at p_W along the unit normal n_W; on a surface
+  /// curving along `bend_W` (direction times curvature), also the spread of where its nearest
+  /// surface point falls (the curvature shift's own size, see below).
+  double NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W,
+                        const Eigen::Vector3d& bend_W = Eigen::Vector3d::Zero()) const;
+  /// Standard deviation of a sample at p_W along its line of sight.
+  double RaySigma(const Eigen::Vector3d& p_W) const;
+  /// Where a sample of the surface point m_W is expected, less m_W, given that segmentation
+  /// kept it for standing `clearance` above the tray: near the clearance, only the samples
+  /// whose noise moved them up along the line of sight (toward the camera) were kept, so their
+  /// mean lies nearer the camera by sigma * lambda(a), lambda the inverse Mills ratio and
+  /// a = (clearance - height of m) / (height noise). Without this a far part's fit is drawn
+  /// toward the camera by its lowest samples (0.5 mm at 1.5 m).
+  Eigen::Vector3d SelectionShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& m_W) const;
+  /// How far outward of a curved surface (`normal_W`, curving along `bend_W` = direction times
+  /// curvature 1/R) a sample's nearest surface point lies on average: with s the noise across
+  /// the normal along the bend, sqrt(R^2 + s^2) - R, about s^2 / (2 R) (a ray's noise of 3.5 mm
+  /// at 1.5 m puts a 5 mm-radius part 0.3 mm nearer the camera without it).
+  Eigen::Vector3d CurvatureShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& normal_W,
+                                 const Eigen::Vector3d& bend_W) const;
+  /// The two together: where the sample of model point `m` (part pose X_WP) is expected, less
+  /// the point itself.
+  Eigen::Vector3d ExpectedOffset(const Eigen::Vector3d& p_W, const ModelCloud& model, int m,
+                                 const Eigen::Isometry3d& X_WP) const;
 };
 
 IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,
-                     const Eigen::Isometry3d& X_WP_start, const IcpOptions& options,
+                     const Eigen::Isometry3d& X_WP_start, const IcpRules& rules,
                      const IcpAnchor* anchor = nullptr, const IcpSensor* sensor = nullptr);
 
-/// RMS distance and inlier fraction of `scene_W` against the model at X_WP.
+/// RMS distance and inlier fraction of `scene_W` against the model at X_WP (matched as
+/// AlignModel matches).
 void ScoreAlignment(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,
                     const Eigen::Isometry3d& X_WP, double max_correspondence, double* rmse,
-                    double* inlier_fraction);
+                    double* inlier_fraction, const IcpSensor* sensor = nullptr);
+
+/// The covariance of a pose from an information matrix (the Gauss-Newton normal equations of
+/// residuals in standard deviations), inverted on the directions it observes: rotation about a
+/// round part's axis is not observed and contributes nothing.
+Eigen::Matrix<double, 6, 6> InvertInformation(const Eigen::Matrix<double, 6, 6>& information);
+
+/// The standard deviation of residuals in standard deviations that outliers do not sway:
+/// 1.4826 times the median absolute value (1 for Gaussian residuals of the modelled noise).
+double RobustSpread(std::vector<double> z);
+
+/// How uncertain a pose's grasp is: the grasp point's covariance (world, m^2) and the axis
+/// direction's standard deviation (radians, the larger of its two directions).
+struct GraspUncertainty {
+  Eigen::Matrix3d point_covariance = Eigen::Matrix3d::Zero();
+  double axis_sigma = 0;
+  /// Standard deviation of the grasp point along a unit direction.
+  double SigmaAlong(const Eigen::Vector3d& direction) const;
+};
+GraspUncertainty UncertaintyAt(const PoseCovariance& covariance, const Eigen::Isometry3d& X_WP,
+                               const Eigen::Vector3d& point_W);
 
 }  // namespace traytwin::perception

@@ -20,6 +20,7 @@ ModelCloud SampleCylinder(double radius, double length, int count, uint64_t seed
   ModelCloud m;
   m.points.reserve(count);
   m.normals.reserve(count);
+  m.bend.reserve(count);
   for (int i = 0; i < count; ++i) {
     const double u = rng.Uniform() * (side + 2 * cap);
     const double a = rng.Uniform(0, kTwoPi);
@@ -27,11 +28,13 @@ ModelCloud SampleCylinder(double radius, double length, int count, uint64_t seed
       const double z = rng.Uniform(-0.5 * length, 0.5 * length);
       m.points.emplace_back(radius * std::cos(a), radius * std::sin(a), z);
       m.normals.emplace_back(std::cos(a), std::sin(a), 0);
+      m.bend.emplace_back(-std::sin(a) / radius, std::cos(a) / radius, 0);
     } else {
       const double top = u < side + cap ? 1.0 : -1.0;
       const double r = radius * std::sqrt(rng.Uniform());  // uniform over the disc
       m.points.emplace_back(r * std::cos(a), r * std::sin(a), 0.5 * length * top);
       m.normals.emplace_back(0, 0, top);
+      m.bend.emplace_back(0, 0, 0);
     }
   }
   return m;

@@ -14,6 +14,11 @@ namespace traytwin::perception {
 struct ModelCloud {
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector3d> normals;  ///< unit, outward
+  /// Per point, the direction the surface curves in, times its curvature (1/m; zero where it
+  /// is flat); empty when unknown (a mesh: its faces are flat). A noisy sample's nearest model
+  /// point lies on average outward of where it came from by (noise along that direction)^2
+  /// times the curvature / 2, which ICP expects (icp.h).
+  std::vector<Eigen::Vector3d> bend;
 };
 
 /// `count` points on a closed cylinder (side and both caps), area-weighted, from `seed`.

@@ -49,18 +49,25 @@ void SegmentationOptions::Fields(FieldVisitor& v) {
            "virtual box height above the highest possible part top");
   v.Flag("use_virtual_boxes", &use_virtual_boxes, "crop with the virtual boxes");
   v.Flag("use_detected_boxes", &use_detected_boxes, "crop with the detected boxes");
-  v.Enum("crop", &crop, {"boxes", "mask"}, "box union and region growing, or detector masks");
-  v.Number("surface_clearance_mm", &surface_clearance, Unit::kMm, {0, 100},
-           "points this close above the tray top are the tray");
-  v.Number("grow_distance_mm", &grow_distance, Unit::kMm, {0.1, 100}, "region growing distance");
+  v.Enum("crop", &crop, {"boxes", "mask"}, "box union, or the detector's masks");
+  v.Enum("grouping", &grouping, {"volumes", "region_growing"},
+         "points to parts by the holes' reachable volumes, or the paper's region growing");
+  v.AutoNumber("surface_clearance_mm", &surface_clearance, Unit::kMm, {0, 100},
+               "points this close above the tray top are the tray (auto: 3 sigma of its height noise)");
+  v.AutoNumber("grow_distance_mm", &grow_distance, Unit::kMm, {0.1, 100},
+               "region growing distance (auto: from the noise and the pixel footprint)");
   v.Integer("grow_radius_px", &grow_radius_px, {1, 10}, "region growing neighbourhood");
-  v.Integer("min_found_points", &min_found_points, {1, 100000}, "fewest points that make a part");
-  v.Integer("min_points", &min_points, {3, 100000}, "fewest points of a part segment to fit");
+  v.AutoInteger("min_found_points", &min_found_points, {1, 100000},
+                "fewest points that make a part (auto: more than the tray's noise gives)");
+  v.AutoInteger("min_points", &min_points, {3, 100000},
+                "fewest points of a part segment to fit (auto: 8, five unknowns and three to test)");
 }
 
 void CoarsePoseOptions::Fields(FieldVisitor& v) {
-  v.Number("line_inlier_mm", &line_inlier, Unit::kMm, {0.1, 100}, "axis RANSAC inlier distance (paper: 4)");
-  v.Number("plane_inlier_mm", &plane_inlier, Unit::kMm, {0.1, 100}, "plane RANSAC inlier distance (paper: 2)");
+  v.AutoNumber("line_inlier_mm", &line_inlier, Unit::kMm, {0.1, 100},
+               "axis RANSAC inlier distance (paper: 4; auto: 0.8 radius and 2 sigma of depth)");
+  v.AutoNumber("plane_inlier_mm", &plane_inlier, Unit::kMm, {0.1, 100},
+               "plane RANSAC inlier distance (paper: 2; auto: 0.4 radius and 2 sigma of depth)");
   v.Integer("ransac_iterations", &ransac_iterations, {1, 100000}, "RANSAC samples per fit");
   v.Enum("init", &init, {"paper", "pca", "multi_start"}, "ICP starting frame");
   v.Integer("starts", &starts, {1, 360}, "starting frames about the axis for multi_start");
@@ -72,15 +79,15 @@ void CoarsePoseOptions::Fields(FieldVisitor& v) {
 void IcpOptions::Fields(FieldVisitor& v) {
   v.Enum("variant", &variant, {"point_to_point", "point_to_plane"}, "ICP error");
   v.Integer("max_iterations", &max_iterations, {1, 1000}, "stop rule 1 (paper: 20)");
-  v.Number("transformation_epsilon", &transformation_epsilon, Unit::kNone, {0, 1},
-           "stop rule 2: rad + m of one step (paper: 1e-6 in mm)");
-  v.Number("mse_change_mm2", &mse_change, Unit::kMm2, {0, 10000}, "stop rule 3 (paper: 0.1)");
-  v.Number("max_correspondence_mm", &max_correspondence, Unit::kMm, {0.01, 100},
-           "stop rule 4: correspondence distance (paper: 2)");
+  v.AutoNumber("transformation_epsilon", &transformation_epsilon, Unit::kNone, {0, 1},
+               "stop rule 2: rad + m of one step (paper: 1e-6 in mm; auto: 1/1000 pixel footprint)");
+  v.AutoNumber("mse_change_mm2", &mse_change, Unit::kMm2, {0, 10000},
+               "stop rule 3 (paper: 0.1; auto: 5 % of the depth noise's variance)");
+  v.AutoNumber("max_correspondence_mm", &max_correspondence, Unit::kMm, {0.01, 100},
+               "stop rule 4: correspondence distance (paper: 2; auto: 3 sigma of the noise)");
   v.Integer("model_points", &model_points, {10, 1000000}, "points of the model cloud");
   v.Flag("hole_prior", &hole_prior, "the part's bottom lies within its hole (point_to_plane)");
   v.Flag("sensor_weights", &sensor_weights, "weight residuals by the depth noise (point_to_plane)");
-  v.Number("depth_sigma_1m_mm", &depth_sigma_1m, Unit::kMm, {0.001, 100}, "depth noise at 1 m");
   v.Number("lateral_sigma_px", &lateral_sigma_px, Unit::kPixel, {0.01, 10}, "pixel position noise");
 }
 
@@ -93,18 +100,32 @@ void RefineOptions::Fields(FieldVisitor& v) {
 void GraspOptions::Fields(FieldVisitor& v) {
   v.Number("depth_below_top_mm", &depth_below_top, Unit::kMm, {0, 1000},
            "grasp point on the axis, below the top");
-  v.Number("clearance_mm", &clearance, Unit::kMm, {0, 100}, "room each jaw needs beyond the part");
+  v.AutoNumber("clearance_mm", &clearance, Unit::kMm, {0, 100},
+               "room each jaw needs beyond the part (auto: 3 sigma of the pose along the closing)");
 }
 
 void AcceptanceOptions::Fields(FieldVisitor& v) {
-  v.Number("max_rmse_mm", &max_rmse, Unit::kMm, {0.01, 100}, "largest RMS error of a trusted fit");
+  v.AutoNumber("max_rmse_mm", &max_rmse, Unit::kMm, {0.01, 100},
+               "largest RMS error of a trusted fit (auto: twice the noise's)");
   v.Number("min_inlier_fraction", &min_inlier_fraction, Unit::kNone, {0, 1},
            "smallest fraction of segment points matched");
-  v.Number("max_bottom_offset_mm", &max_bottom_offset, Unit::kMm, {0.01, 1000},
-           "largest distance of the fitted bottom outside the hole's floor");
+  v.AutoNumber("max_bottom_offset_mm", &max_bottom_offset, Unit::kMm, {0.01, 1000},
+               "largest distance of the fitted bottom outside the hole's floor (auto: 3 sigma)");
+}
+
+void SensorOptions::Fields(FieldVisitor& v) {
+  v.AutoNumber("baseline_mm", &baseline, Unit::kMm, {1, 500},
+               "stereo baseline (auto: the scene's camera.noise)");
+  v.AutoNumber("subpixel_px", &subpixel_px, Unit::kPixel, {0, 2},
+               "disparity noise (auto: the scene's camera; 0 under ideal depth)");
+  v.AutoNumber("lateral_px", &lateral_px, Unit::kPixel, {0, 5},
+               "lateral jitter of depth samples (auto: the scene's camera; 0 under ideal depth)");
 }
 
 void PerceptionOptions::Fields(FieldVisitor& v) {
+  v.Enum("thresholds", &thresholds, {"auto", "paper"},
+         "what the auto thresholds take: derived from the cell, or the paper's fixed numbers");
+  v.Section("sensor", [this](FieldVisitor& f) { sensor.Fields(f); }, "the depth sensor's noise");
   v.Section("detector", [this](FieldVisitor& f) { detector.Fields(f); }, "2D detection");
   v.Section("segmentation", [this](FieldVisitor& f) { segmentation.Fields(f); }, "3D crop");
   v.Section("coarse", [this](FieldVisitor& f) { coarse.Fields(f); }, "axis and plane fit");

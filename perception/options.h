@@ -1,9 +1,15 @@
 #pragma once
-/// Every threshold of the perception pipeline, with its default and meaning. The defaults are
-/// the values of the paper (Wang et al., "Accurate rapid grasping of small industrial parts from
-/// charging tray in clutter scenes") where it gives one. Loaded from the `perception:` section
-/// of a scene file (keys carry their unit) through the same field lists as the scene.
+/// Every threshold of the perception pipeline, with its default and meaning. Lengths that
+/// depend on the cell are `auto` by default (an empty optional): cell_thresholds.h derives them
+/// per hole from the depth sensor's noise at that hole's depth, the pixel footprint there, the
+/// part's and the hole's dimensions. A number given in the scene overrides the derivation; the
+/// `paper` preset gives every `auto` the fixed value of the paper (Wang et al., "Accurate rapid
+/// grasping of small industrial parts from charging tray in clutter scenes") where it gives
+/// one, and the value traytwin used for the paper's cell where it does not. Loaded from the
+/// `perception:` section of a scene file (keys carry their unit) through the same field lists
+/// as the scene.
 
+#include <optional>
 #include <string>
 
 #include "common/yaml_fields.h"
@@ -65,6 +71,16 @@ struct DetectorOptions {
 
 enum class CropKind { kBoxes, kMask };
 
+/// How a hole's crop is split between the parts in it and near it.
+enum class GroupingKind {
+  /// Each point goes to a hole whose reachable volume (where its part can be, leaning up to the
+  /// hole's limit) holds it within the point's own noise; points two volumes share go to the
+  /// part whose first fit explains them better.
+  kVolumes,
+  /// The paper's region growing on distance from the point nearest the hole's axis.
+  kRegionGrowing,
+};
+
 struct SegmentationOptions {
   /// Footprint of the virtual box around each hole (paper: 6 cm x 6 cm).
   double virtual_box_size = 0.06;
@@ -75,17 +91,22 @@ struct SegmentationOptions {
   /// `boxes`: union of virtual and detected boxes, then region growing; `mask`: the detector's
   /// mask where it gives one (boxes otherwise).
   CropKind crop = CropKind::kBoxes;
-  /// Points less than this above the tray's top surface are the tray (twice the depth noise
-  /// at 1 m keeps the noisy tray surface out).
-  double surface_clearance = 0.003;
-  /// Region growing joins neighbouring pixels whose points are closer than this.
-  double grow_distance = 0.003;
+  GroupingKind grouping = GroupingKind::kVolumes;
+  /// Points less than this above the tray's top surface are the tray (auto: three standard
+  /// deviations of the tray surface's height noise at the hole; paper preset 3 mm).
+  std::optional<double> surface_clearance;
+  /// Region growing joins neighbouring pixels whose points are closer than this (auto: a
+  /// neighbourhood's span and three standard deviations of the difference of two samples'
+  /// depth noise; paper preset 3 mm).
+  std::optional<double> grow_distance;
   /// Pixel radius of the neighbourhood region growing looks at (bridges missing depth).
   int grow_radius_px = 2;
-  /// Fewer points than `min_found_points` in a hole are noise, not a part; a part needs
-  /// `min_points` for a fit.
-  int min_found_points = 8;
-  int min_points = 25;
+  /// Fewer points than `min_found_points` in a hole are noise, not a part (auto: more than the
+  /// tray's noise puts into an empty hole's volume once in 10,000 holes; paper preset 8); a
+  /// part needs `min_points` for a fit (auto: the pose's five free parameters and three to
+  /// test the fit; paper preset 25).
+  std::optional<int> min_found_points;
+  std::optional<int> min_points;
   void Fields(yaml::FieldVisitor& v);
 };
 
@@ -93,9 +114,10 @@ enum class InitKind { kPaper, kPca, kMultiStart };
 
 struct CoarsePoseOptions {
   /// RANSAC inlier distances of the axis line (paper: 4 mm) and of the plane parallel to it
-  /// (paper: 2 mm).
-  double line_inlier = 0.004;
-  double plane_inlier = 0.002;
+  /// (paper: 2 mm). Auto: the paper's values as fractions of the part's radius (0.8 and 0.4 of
+  /// the paper's 5 mm), with two standard deviations of the depth noise added in quadrature.
+  std::optional<double> line_inlier;
+  std::optional<double> plane_inlier;
   int ransac_iterations = 200;
   /// `paper`: the paper's frame (Z' the plane normal, Y' = Z' x axis, X' = Y' x Z'); `pca`:
   /// axis from the segment's principal direction; `multi_start`: the paper's frame turned about
@@ -121,12 +143,15 @@ struct IcpOptions {
   IcpKind variant = IcpKind::kPointToPlane;
   /// The paper's four stop rules, read as PCL (which the paper's settings name) applies them
   /// to clouds in millimetres: 20 iterations; a step smaller than 1e-6 (rotation in radians
-  /// plus translation in millimetres, so 1 nanometre-scale: here 1e-9 m + rad); a change of
-  /// the mean squared correspondence distance under 0.1 mm^2; correspondences within 2 mm.
+  /// plus translation in millimetres, so 1 nanometre-scale: 1e-9 m + rad); a change of the mean
+  /// squared correspondence distance under 0.1 mm^2; correspondences within 2 mm. Auto: the
+  /// step under a thousandth of a pixel's footprint; the mean squared error changing by less
+  /// than 5 % of the depth noise's variance (the paper's 0.1 mm^2 against its D415's
+  /// 1.5 mm at 1 m); correspondences within three standard deviations of the noise.
   int max_iterations = 20;
-  double transformation_epsilon = 1e-9;
-  double mse_change = 1e-7;
-  double max_correspondence = 0.002;
+  std::optional<double> transformation_epsilon;
+  std::optional<double> mse_change;
+  std::optional<double> max_correspondence;
   /// Points sampled uniformly over the part's surface for the model cloud (the second paper
   /// used 38,046).
   int model_points = 4000;
@@ -135,9 +160,9 @@ struct IcpOptions {
   /// dozen noisy depth points leave the axis direction uncertain by several degrees; the prior
   /// bounds it by the hole.
   bool hole_prior = true;
-  /// Weight point-to-plane residuals by the depth sensor's noise along each normal (below).
+  /// Weight point-to-plane residuals by the depth sensor's noise along each normal (the
+  /// `sensor:` model at each point's depth).
   bool sensor_weights = true;
-  double depth_sigma_1m = 1.55e-3;  ///< D415 at 1280x720: 0.08 px subpixel, 55 mm baseline
   /// Across the line of sight a depth point is good to about a pixel: stereo matching blurs
   /// depth edges over its window, so points at a part's outline may carry the next pixel's depth.
   double lateral_sigma_px = 1.0;
@@ -157,23 +182,45 @@ struct RefineOptions {
 struct GraspOptions {
   /// The grasp point lies on the axis this far below the part's top.
   double depth_below_top = 0.006;
-  /// Room each jaw needs beyond the part at the grasp.
-  double clearance = 0.001;
+  /// Room each jaw needs beyond the part at the grasp (auto: three standard deviations of the
+  /// pose's uncertainty along the closing direction, and the pads' 0.15 mm landing tolerance;
+  /// paper preset 1 mm).
+  std::optional<double> clearance;
   void Fields(yaml::FieldVisitor& v);
 };
 
 struct AcceptanceOptions {
-  /// A fit is trusted when the RMS distance of its correspondences is below this ...
-  double max_rmse = 0.0025;
+  /// A fit is trusted when the RMS distance of its correspondences is below this (auto: twice
+  /// the RMS the depth noise gives at the hole; paper preset 2.5 mm) ...
+  std::optional<double> max_rmse;
   /// ... and at least this fraction of the segment's points found a model point.
   double min_inlier_fraction = 0.6;
   /// A fit whose part's bottom lies farther than this outside its hole's floor (beyond the
-  /// play, above or below the floor) has diverged.
-  double max_bottom_offset = 0.003;
+  /// play, above or below the floor) has diverged (auto: three standard deviations of where the
+  /// bottom can be, the hole prior's spread and a sample's lateral noise; paper preset 3 mm).
+  std::optional<double> max_bottom_offset;
   void Fields(yaml::FieldVisitor& v);
 };
 
+/// The depth sensor's noise (sensor_noise.h). Auto: the scene's camera (its `camera.noise`
+/// under the d415 model; quantisation alone under ideal depth), so a twin's perception knows its
+/// sensor as a real cell's would from the camera's data sheet or a measured plane.
+struct SensorOptions {
+  std::optional<double> baseline;
+  std::optional<double> subpixel_px;
+  std::optional<double> lateral_px;
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// Which values the thresholds left `auto` take.
+enum class ThresholdPreset {
+  kAuto,   ///< derived per hole from the cell (cell_thresholds.h)
+  kPaper,  ///< the paper's fixed numbers, as traytwin used them for the paper's cell
+};
+
 struct PerceptionOptions {
+  ThresholdPreset thresholds = ThresholdPreset::kAuto;
+  SensorOptions sensor;
   DetectorOptions detector;
   SegmentationOptions segmentation;
   CoarsePoseOptions coarse;

@@ -7,6 +7,7 @@
 #include "common/errors.h"
 #include "common/lean.h"
 #include "common/rng.h"
+#include "perception/hole_volumes.h"
 #include "perception/onnx_detector.h"
 #include "perception/segmentation.h"
 #include "perception/silhouette.h"
@@ -15,6 +16,9 @@ namespace traytwin::perception {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// How deep a pad may clip a part while landing and still shove it aside rather than land on it.
+constexpr double kPadLandingTolerance = 1.5e-4;
 
 double Ms(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
@@ -62,6 +66,16 @@ Pipeline::Pipeline(PerceptionOptions options, PartModel part, GripperShape gripp
                                 : SampleCylinder(part_.shape.radius, part_.shape.length,
                                                  options_.icp.model_points, cloud_seed);
   model_ = std::make_unique<ModelIndex>(std::move(cloud));
+  // uniform samples over the surface: each stands for area / count
+  double area = 2 * M_PI * part_.shape.radius * (part_.shape.length + part_.shape.radius);
+  if (part_.mesh) {
+    area = 0;
+    const TriangleMesh& m = *part_.mesh;
+    for (const auto& f : m.faces) {
+      area += 0.5 * (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).norm();
+    }
+  }
+  model_spacing_ = std::sqrt(area / std::max(1, options_.icp.model_points));
 }
 
 std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const PartShape& part,
@@ -81,70 +95,92 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
   const PartShape& part = part_.shape;
   Segmentation seg;
   seg.max_lean = MaxLean(0.5 * tray.hole_diameter, tray.hole_depth, part.radius);
+  seg.cell.camera = frame.camera;
+  seg.cell.tray = tray;
+  seg.cell.part = part;
+  seg.cell.max_lean = seg.max_lean;
+  seg.cell.noise = ResolveSensor(options_.sensor, DepthNoise{}, frame.camera.depth_scale);
+  seg.cell.model_spacing = model_spacing_;
+  seg.centre = ResolveTrayCentreThresholds(options_, seg.cell);
+  seg.thresholds.reserve(tray.holes.size());
+  for (size_t h = 0; h < tray.holes.size(); ++h) seg.thresholds.push_back(ResolveHoleThresholds(options_, seg.cell, h));
+
   cv::Rect roi = VirtualBoxesFootprint(frame, tray, part, so, seg.max_lean);
   for (const Detection& d : detections) roi = roi.area() ? (roi | d.box) : d.box;
   const TrayPointImage points(frame, tray.X_WT, roi);
   seg.detection_hole = AssociateDetections(detections, points, frame, tray,
-                                           std::max(0.0, part.length - tray.hole_depth), so);
+                                           std::max(0.0, part.length - tray.hole_depth),
+                                           seg.centre.surface_clearance);
+  if (so.grouping == GroupingKind::kVolumes) {
+    seg.holes = SegmentByVolumes(frame, tray, part, seg.max_lean, points, detections, seg.detection_hole, so,
+                                 seg.thresholds);
+    return seg;
+  }
   seg.holes.reserve(tray.holes.size());
   for (size_t h = 0; h < tray.holes.size(); ++h) {
     seg.holes.push_back(SegmentHole(static_cast<int>(h), frame, tray, part, seg.max_lean, points,
-                                    detections, seg.detection_hole, so));
+                                    detections, seg.detection_hole, so, seg.thresholds[h]));
   }
   return seg;
 }
 
 PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& frame,
                              const TrayPrior& tray, const std::vector<Detection>& detections,
-                             double max_lean, const ReachCheck& reach, StageTimes* times) const {
-  const SegmentationOptions& so = options_.segmentation;
+                             double max_lean, const HoleThresholds& th, const ReachCheck& reach,
+                             StageTimes* times) const {
   const PartShape& part = part_.shape;
   const Eigen::Vector3d up = tray.X_WT.linear().col(2);
   const Eigen::Vector3d diagonal = tray.X_WT.linear() * Eigen::Vector3d(1, 1, 0).normalized();
   const Eigen::Vector3d camera = frame.camera.X_WC.translation();
   // a part's top stays within this horizontal distance of its hole's centre
   const double reach_out = 0.5 * tray.hole_diameter +
-                           std::max(0.0, part.length - tray.hole_depth) * std::tan(max_lean) + 2e-3;
+                           std::max(0.0, part.length - tray.hole_depth) * std::tan(max_lean) + 2e-3 +
+                           kNoiseSigmas * th.sigma_horizontal;
   PartResult res;
   res.hole = tray.holes[h].hole;
+  res.thresholds = th;
   res.detected = !seg.detections.empty();
   res.points = static_cast<int>(seg.points_W.size());
-  if (seg.seed_offset < 0 || seg.seed_offset > reach_out || res.points < so.min_found_points) {
+  if (seg.seed_offset < 0 || seg.seed_offset > reach_out || res.points < th.min_found_points) {
     if (res.detected) {
       // the image shows a part where the depth has (almost) nothing: missing depth
       res.found = true;
       res.status = PartStatus::kTooFewPoints;
-      res.reason = Format("detected in the image, but only %.0f depth points stand above the tray there (a fit needs %.0f)",
-                          seg.seed_offset < 0 || seg.seed_offset > reach_out ? 0 : res.points, so.min_points);
+      res.reason = Format("detected in the image, but only %.0f depth points stand above the tray there",
+                          seg.seed_offset < 0 || seg.seed_offset > reach_out ? 0 : res.points) +
+                   Format(" (a fit needs %.0f", th.min_points) +
+                   Format("; a part shows about %.0f pixels here)", th.expected_points);
       return res;
     }
     res.status = PartStatus::kNotFound;
     res.reason = "nothing stands above the tray within " + Format("%.1f mm of the hole's centre", reach_out * 1e3);
     return res;
   }
-  // a neighbour leaning this way can reach into this hole's crop: points whose centre lies
-  // nearer another hole belong to that hole's part
-  if (!NearestHoleIs(h, seg.points_W, tray)) {
+  // a neighbour leaning this way can reach into a region-grown crop: points whose centre lies
+  // nearer another hole belong to that hole's part (the volumes have split them already)
+  if (options_.segmentation.grouping == GroupingKind::kRegionGrowing && !NearestHoleIs(h, seg.points_W, tray)) {
     res.status = PartStatus::kNotFound;
     res.reason = "the points near the hole belong to a neighbouring part";
     return res;
   }
   res.found = true;
-  if (res.points < so.min_points) {
+  if (res.points < th.min_points) {
     res.status = PartStatus::kTooFewPoints;
-    res.reason = Format("%.0f depth points on the part; a fit needs %.0f", res.points, so.min_points);
+    res.reason = Format("%.0f depth points on the part; a fit needs %.0f", res.points, th.min_points) +
+                 Format(" (a part shows about %.0f pixels here)", th.expected_points);
     return res;
   }
 
   auto t = Clock::now();
   Rng rng(DeriveSeed(seed_, static_cast<uint64_t>(RngStream::kPerception), h));
-  const CoarsePose coarse = EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse, rng);
+  const CoarsePose coarse = EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse, th.line_inlier,
+                                               th.plane_inlier, rng);
   // parts stand in holes: the tray's normal is always a start as well, which rescues the
   // fits where the few points of a small part make the line fit point astray
-  const CoarsePose upright =
-      options_.coarse.tray_normal_start
-          ? EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse, rng, &up)
-          : CoarsePose{};
+  const CoarsePose upright = options_.coarse.tray_normal_start
+                                 ? EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse,
+                                                      th.line_inlier, th.plane_inlier, rng, &up)
+                                 : CoarsePose{};
   times->coarse += Ms(t);
   if (!coarse.ok && !upright.ok) {
     res.status = PartStatus::kRansacFailed;
@@ -158,15 +194,20 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   anchor.up_W = up;
   anchor.target_W = tray.holes[h].p_W - tray.hole_depth * up;
   // half the play across; up and down, the lift of a leaning part's bottom centre
-  anchor.sigma = std::max(2e-4, 0.5 * (0.5 * tray.hole_diameter - part.radius));
+  anchor.sigma = th.prior_sigma;
   anchor.vertical_sigma = std::max(1e-3, part.radius * std::sin(max_lean));
   const IcpAnchor* prior = options_.icp.hole_prior ? &anchor : nullptr;
   IcpSensor sensor;
   sensor.camera_W = camera;
+  sensor.optical_axis_W = frame.camera.X_WC.linear().col(2);
   sensor.fx = frame.camera.intrinsics.fx;
-  sensor.depth_sigma_1m = options_.icp.depth_sigma_1m;
+  sensor.noise = ResolveSensor(options_.sensor, DepthNoise{}, frame.camera.depth_scale);
   sensor.lateral_sigma_px = options_.icp.lateral_sigma_px;
+  sensor.up_W = up;
+  sensor.top_height = up.dot(tray.X_WT.translation());
+  sensor.clearance = th.surface_clearance;
   const IcpSensor* noise = options_.icp.sensor_weights ? &sensor : nullptr;
+  const IcpRules rules = RulesOf(options_.icp, th);
 
   t = Clock::now();
   const int starts = options_.coarse.init == InitKind::kMultiStart ? options_.coarse.starts : 1;
@@ -178,7 +219,7 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
       Eigen::Isometry3d start_pose = c->X_WP;
       start_pose.linear() = c->X_WP.linear() *
                             Eigen::AngleAxisd(2 * M_PI * s / starts, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      const IcpResult icp = AlignModel(*model_, seg.points_W, start_pose, options_.icp, prior, noise);
+      const IcpResult icp = AlignModel(*model_, seg.points_W, start_pose, rules, prior, noise);
       if (!(best.rmse <= icp.rmse)) best = icp;
     }
   }
@@ -186,7 +227,8 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   res.rmse = best.rmse;
   res.inlier_fraction = best.inlier_fraction;
   res.icp_iterations = best.iterations;
-  res.icp_stop = best.stop_rule;
+  res.icp_stop = IcpStopName(best.stop_rule);
+  res.covariance = best.covariance;
   // the axis points out of the hole, whichever way ICP turned the symmetric model
   Eigen::Isometry3d X = best.X_WP;
   if (X.linear().col(2).dot(up) < 0) {
@@ -200,12 +242,13 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
       t = Clock::now();
       const SilhouetteInputs in{part,      frame.camera, tray.X_WT,     tray.holes[h].p_W,
                                 0.5 * tray.hole_diameter, observed, *model_, seg.points_W,
-                                sensor,    prior,        options_.icp.max_correspondence,
+                                sensor,    prior,        rules.max_correspondence,
                                 options_.refine.outline_sigma_px};
       const SilhouetteRefinement refined = RefineWithSilhouette(X, in, options_.refine.iterations);
       X = refined.X_WP;
-      ScoreAlignment(*model_, seg.points_W, X, options_.icp.max_correspondence, &best.rmse,
-                     &best.inlier_fraction);
+      if (refined.covariance.trace() > 0) res.covariance = refined.covariance;
+      ScoreAlignment(*model_, seg.points_W, X, rules.max_correspondence, &best.rmse, &best.inlier_fraction,
+                     noise);
       res.rmse = best.rmse;
       res.inlier_fraction = best.inlier_fraction;
       times->silhouette += Ms(t);
@@ -216,17 +259,17 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   const Eigen::Vector3d off = X * anchor.p_P - anchor.target_W;
   const double off_floor = std::fabs(off.dot(up)) - part.radius * std::sin(tilt);
   const double off_axis = (off - off.dot(up) * up).norm() - (0.5 * tray.hole_diameter - part.radius * std::cos(tilt));
-  if (best.stop_rule == "no correspondences" || !X.matrix().allFinite() ||
-      std::max(off_floor, off_axis) > options_.acceptance.max_bottom_offset) {
+  if (best.stop_rule == IcpStop::kNoCorrespondences || !X.matrix().allFinite() ||
+      std::max(off_floor, off_axis) > th.max_bottom_offset) {
     res.status = PartStatus::kIcpDiverged;
     res.reason = Format("the fitted part's bottom lies %.1f mm off its hole's floor", std::max(off_floor, off_axis) * 1e3) +
-                 Format(" (at most %.1f mm allowed)", options_.acceptance.max_bottom_offset * 1e3);
+                 Format(" (at most %.1f mm allowed)", th.max_bottom_offset * 1e3);
     return res;
   }
-  if (!std::isfinite(best.rmse) || best.rmse > options_.acceptance.max_rmse ||
+  if (!std::isfinite(best.rmse) || best.rmse > th.max_rmse ||
       best.inlier_fraction < options_.acceptance.min_inlier_fraction) {
     res.status = PartStatus::kFitTooPoor;
-    res.reason = Format("RMS error %.2f mm, ", best.rmse * 1e3) +
+    res.reason = Format("RMS error %.2f mm", best.rmse * 1e3) + Format(" (at most %.2f mm), ", th.max_rmse * 1e3) +
                  Format("%.0f %% of the points matched", 100 * best.inlier_fraction);
     return res;
   }
@@ -238,7 +281,15 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   }
 
   t = Clock::now();
-  const Grasp grasp = PlanGrasp(X, part, gripper_, up, diagonal, options_.grasp);
+  // the jaws need room for the pose's uncertainty along the closing direction
+  Grasp grasp = PlanGrasp(X, part, gripper_, up, diagonal, options_.grasp, 0.0);
+  res.uncertainty = UncertaintyAt(res.covariance, X, grasp.p_W);
+  res.grasp_clearance = options_.grasp.clearance
+                            ? *options_.grasp.clearance
+                            : (options_.thresholds == ThresholdPreset::kPaper
+                                   ? 1e-3
+                                   : kNoiseSigmas * res.uncertainty.SigmaAlong(grasp.closing_W) + kPadLandingTolerance);
+  grasp = PlanGrasp(X, part, gripper_, up, diagonal, options_.grasp, res.grasp_clearance);
   times->grasp += Ms(t);
   res.X_WP = X;
   res.axis_W = X.linear().col(2);
@@ -274,9 +325,12 @@ FrameResult Pipeline::Run(const Frame& frame, const TrayPrior& tray, const Detec
   out.detection_hole = seg.detection_hole;
   out.timing_ms["segmentation"] = Ms(t);
 
+  out.sensor = seg.cell.noise;
+  out.thresholds = seg.centre;
   StageTimes times;
   for (size_t h = 0; h < tray.holes.size(); ++h) {
-    out.parts.push_back(FitHole(h, seg.holes[h], frame, tray, out.detections, seg.max_lean, reach, &times));
+    out.parts.push_back(FitHole(h, seg.holes[h], frame, tray, out.detections, seg.max_lean, seg.thresholds[h],
+                                reach, &times));
   }
   out.timing_ms["coarse"] = times.coarse;
   out.timing_ms["icp"] = times.icp;

@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 
 #include "common/mesh.h"
+#include "perception/cell_thresholds.h"
 #include "perception/detector.h"
 #include "perception/frame.h"
 #include "perception/grasp.h"
@@ -50,17 +51,28 @@ struct PartResult {
   Eigen::Vector3d axis_W = Eigen::Vector3d::UnitZ();
   Grasp grasp;
   double tilt = 0;          ///< radians from the tray normal
+  /// How uncertain the pose is (from the fit's normal equations) and what that means at the
+  /// grasp point; the jaws' clearance used (the option's, or three standard deviations along
+  /// the closing direction and the pads' landing tolerance).
+  PoseCovariance covariance = PoseCovariance::Zero();
+  GraspUncertainty uncertainty;
+  double grasp_clearance = 0;
   // of the fit (also set when it was too poor)
   double rmse = 0;
   double inlier_fraction = 0;
   int icp_iterations = 0;
   std::string icp_stop;
+  /// The thresholds in force at this hole.
+  HoleThresholds thresholds;
 };
 
 struct FrameResult {
   std::vector<PartResult> parts;  ///< one per hole, row-major
   std::vector<Detection> detections;
   std::vector<int> detection_hole;  ///< hole index of each detection, -1 if none
+  /// The sensor's noise perception assumed, and the thresholds at the tray's centre.
+  DepthNoise sensor;
+  HoleThresholds thresholds;
   /// Milliseconds: detection, segmentation (points, boxes, crops, region growing), coarse,
   /// icp, silhouette (the outline refinement), grasp, and total (the whole frame, file loading
   /// excluded).
@@ -78,6 +90,8 @@ struct PartModel {
 class Pipeline {
  public:
   /// Samples the model cloud and builds its search tree once, for every frame.
+  /// The sensor's noise is the options' `sensor:` values, the D415's where they are auto (a
+  /// caller that knows the camera fills them in first), with each frame's depth unit.
   Pipeline(PerceptionOptions options, PartModel part, GripperShape gripper, uint64_t seed = 1);
 
   FrameResult Run(const Frame& frame, const TrayPrior& tray, const Detector& detector,
@@ -88,6 +102,9 @@ class Pipeline {
     std::vector<HoleSegment> holes;   ///< one per hole
     std::vector<int> detection_hole;  ///< hole index of each detection, -1 if none
     double max_lean = 0;              ///< the largest lean the tray's holes allow
+    CellModel cell;                   ///< what the thresholds were derived from
+    std::vector<HoleThresholds> thresholds;  ///< one per hole
+    HoleThresholds centre;            ///< at the tray's centre
   };
   Segmentation Segment(const Frame& frame, const TrayPrior& tray,
                        const std::vector<Detection>& detections) const;
@@ -102,13 +119,15 @@ class Pipeline {
   };
   PartResult FitHole(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
                      const std::vector<Detection>& detections, double max_lean,
-                     const ReachCheck& reach, StageTimes* times) const;
+                     const HoleThresholds& thresholds, const ReachCheck& reach,
+                     StageTimes* times) const;
 
   PerceptionOptions options_;
   PartModel part_;
   GripperShape gripper_;
   uint64_t seed_;
   std::unique_ptr<ModelIndex> model_;
+  double model_spacing_ = 0;  ///< mean distance between neighbouring model points
 };
 
 /// The detector the options name: classical, onnx, or the oracle on the frame's ground truth

@@ -49,6 +49,19 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
     p["inlier_fraction"] = fitted ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
     p["icp_iterations"] = r.icp_iterations;
     p["icp_stop"] = r.icp_stop;
+    // how far the pose may be off: one standard deviation of the grasp point along the jaws'
+    // closing direction, across it and vertically, and of the axis direction
+    if (posed) {
+      const Eigen::Vector3d up = tray.X_WT.linear().col(2);
+      const Eigen::Vector3d c = r.grasp.closing_W;
+      p["grasp_sigma_mm"] = {r.uncertainty.SigmaAlong(c) * 1e3, r.uncertainty.SigmaAlong(up.cross(c).normalized()) * 1e3,
+                             r.uncertainty.SigmaAlong(up) * 1e3};
+      p["axis_sigma_deg"] = r.uncertainty.axis_sigma * kDeg;
+      p["grasp_clearance_mm"] = r.grasp_clearance * 1e3;
+    } else {
+      p["grasp_sigma_mm"] = p["axis_sigma_deg"] = p["grasp_clearance_mm"] = nullptr;
+    }
+    p["thresholds"] = ThresholdsDifferingFrom(r.thresholds, result.thresholds);
     parts.push_back(p);
   }
   j["parts"] = parts;
@@ -62,6 +75,11 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
                                           : nlohmann::json()}});
   }
   j["detections"] = detections;
+  j["sensor"] = {{"baseline_mm", result.sensor.baseline * 1e3},
+                 {"subpixel_px", result.sensor.subpixel_px},
+                 {"lateral_px", result.sensor.lateral_px},
+                 {"depth_unit_mm", result.sensor.depth_unit * 1e3}};
+  j["thresholds"] = ThresholdsToJson(result.thresholds);
   j["timing_ms"] = result.timing_ms;
   j["units"] = "metres and radians unless the key says otherwise";
   WriteJsonFile(path, j);

@@ -4,7 +4,12 @@
 /// {"detector": "...", "model": {"radius", "length", "mesh"},
 ///  "parts": [{"hole": [r, c], "found", "detected", "status", "reason", "points",
 ///             "grasp_W", "closing_W", "axis_W", "X_WP", "tilt_deg", "yaw_rad",
-///             "grasp_width_mm", "rmse_mm", "inlier_fraction", "icp_iterations", "icp_stop"}],
+///             "grasp_width_mm", "rmse_mm", "inlier_fraction", "icp_iterations", "icp_stop",
+///             "grasp_sigma_mm": [along the closing direction, across it, vertical],
+///             "axis_sigma_deg", "grasp_clearance_mm", "thresholds": {keys that differ from the
+///             frame's}}],
+///  "sensor": {"baseline_mm", "subpixel_px", "lateral_px", "depth_unit_mm"},
+///  "thresholds": {the cell at the tray's centre and the thresholds there, cell_thresholds.h},
 ///  "detections": [{"box": [x0, y0, x1, y1], "score", "hole": [r, c] or null}],
 ///  "timing_ms": {"total", "detection", "segmentation", "coarse", "icp", "silhouette", "grasp"}}
 /// Pose keys are null unless status is "ok"; no value is ever NaN.

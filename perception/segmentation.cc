@@ -5,12 +5,12 @@
 #include <limits>
 
 namespace traytwin::perception {
-namespace {
 
-// Height above the tray top that no part can exceed.
 double TopLimit(const TrayPrior& tray, const PartShape& part, double max_lean) {
   return std::max(0.0, part.length - tray.hole_depth) + 2 * part.radius * std::sin(max_lean);
 }
+
+namespace {
 
 // Image rectangle of the tray-frame box [lo, hi].
 cv::Rect Footprint(const Frame& frame, const Eigen::Isometry3d& X_CT, const Eigen::Vector3d& lo,
@@ -95,8 +95,7 @@ cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const 
 
 std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
                                      const TrayPointImage& points, const Frame& frame,
-                                     const TrayPrior& tray, double lift,
-                                     const SegmentationOptions& options) {
+                                     const TrayPrior& tray, double lift, double clearance) {
   const Eigen::Isometry3d X_TW = tray.X_WT.inverse();
   std::vector<int> hole(detections.size(), -1);
   for (size_t i = 0; i < detections.size(); ++i) {
@@ -108,7 +107,7 @@ std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
         if (!points.Valid(u, v)) continue;
         if (!d.mask.empty() && !d.mask.at<uint8_t>(v - d.box.y, u - d.box.x)) continue;
         const Eigen::Vector3d p = points.At(u, v);
-        if (p.z() > options.surface_clearance) pts.push_back(p);
+        if (p.z() > clearance) pts.push_back(p);
       }
     }
     if (pts.empty()) {
@@ -147,10 +146,25 @@ std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
   return hole;
 }
 
+std::vector<int> DetectionsOf(int h, const std::vector<int>& detection_hole) {
+  std::vector<int> mine;
+  for (size_t i = 0; i < detection_hole.size(); ++i) {
+    if (detection_hole[i] == h) mine.push_back(static_cast<int>(i));
+  }
+  return mine;
+}
+
+bool CropsByMask(const std::vector<int>& mine, const std::vector<Detection>& detections,
+                 const SegmentationOptions& options) {
+  return options.crop == CropKind::kMask && !mine.empty() &&
+         std::all_of(mine.begin(), mine.end(), [&](int i) { return !detections[i].mask.empty(); });
+}
+
 HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartShape& part,
                         double max_lean, const TrayPointImage& points,
                         const std::vector<Detection>& detections,
-                        const std::vector<int>& detection_hole, const SegmentationOptions& options) {
+                        const std::vector<int>& detection_hole, const SegmentationOptions& options,
+                        const HoleThresholds& thresholds) {
   HoleSegment seg;
   seg.hole = tray.holes[h].hole;
   const Eigen::Vector3d centre = tray.X_WT.inverse() * tray.holes[h].p_W;
@@ -158,13 +172,9 @@ HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const 
   const double top = TopLimit(tray, part, max_lean) + options.virtual_box_margin;
 
   // the crop: pixels (and whether each is in) of the virtual box and the detected boxes
-  std::vector<int> mine;
-  for (size_t i = 0; i < detections.size(); ++i) {
-    if (detection_hole[i] == h) mine.push_back(static_cast<int>(i));
-  }
+  const std::vector<int> mine = DetectionsOf(h, detection_hole);
   seg.detections = mine;
-  const bool by_mask = options.crop == CropKind::kMask && !mine.empty() &&
-                       std::all_of(mine.begin(), mine.end(), [&](int i) { return !detections[i].mask.empty(); });
+  const bool by_mask = CropsByMask(mine, detections, options);
   cv::Rect area;
   if (by_mask || !options.use_virtual_boxes) {
     for (int i : mine) area = area.area() ? (area | detections[i].box) : detections[i].box;
@@ -181,7 +191,7 @@ HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const 
     for (int u = area.x; u < area.x + area.width; ++u) {
       if (!points.Valid(u, v)) continue;
       const Eigen::Vector3d p = points.At(u, v);
-      if (p.z() < options.surface_clearance || p.z() > top) continue;  // the tray, or too high
+      if (p.z() < thresholds.surface_clearance || p.z() > top) continue;  // the tray, or too high
       bool keep = false;
       if (by_mask) {
         for (int i : mine) {
@@ -216,7 +226,7 @@ HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const 
   if (seed_u < 0) return seg;
   seg.seed_offset = best;
   const int radius = options.grow_radius_px;
-  const double grow2 = options.grow_distance * options.grow_distance;
+  const double grow2 = thresholds.grow_distance * thresholds.grow_distance;
   std::vector<cv::Point> stack = {{seed_u, seed_v}};
   in.at<uint8_t>(seed_v - area.y, seed_u - area.x) = 2;  // 2: in the segment
   const Eigen::Isometry3d& X_WT = tray.X_WT;

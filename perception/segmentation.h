@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "perception/cell_thresholds.h"
 #include "perception/coarse_pose.h"
 #include "perception/detector.h"
 #include "perception/frame.h"
@@ -47,21 +48,32 @@ struct HoleSegment {
 };
 
 /// The hole each detection belongs to (index into tray.holes), or -1: the hole nearest the
-/// mean of its points above the tray, or, where it has no depth, the hole whose centre lifted by
-/// `lift / 2` (a part's height above the tray) projects nearest the box's centre.
+/// mean of its points more than `clearance` above the tray, or, where it has no depth, the hole
+/// whose centre lifted by `lift / 2` (a part's height above the tray) projects nearest the
+/// box's centre.
 std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
                                      const TrayPointImage& points, const Frame& frame,
-                                     const TrayPrior& tray, double lift,
-                                     const SegmentationOptions& options);
+                                     const TrayPrior& tray, double lift, double clearance);
 
 /// Image rectangle covering every hole's virtual box (the pixels worth back-projecting).
 cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const PartShape& part,
                                const SegmentationOptions& options, double max_lean);
 
-/// The segment of hole `h`.
+/// The segment of hole `h` by the paper's region growing (grouping: region_growing), with the
+/// hole's clearance and growing distance.
 HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartShape& part,
                         double max_lean, const TrayPointImage& points,
                         const std::vector<Detection>& detections,
-                        const std::vector<int>& detection_hole, const SegmentationOptions& options);
+                        const std::vector<int>& detection_hole, const SegmentationOptions& options,
+                        const HoleThresholds& thresholds);
+
+/// Which detections belong to hole `h`, and whether its crop is their masks (crop: mask with
+/// a mask on each).
+std::vector<int> DetectionsOf(int h, const std::vector<int>& detection_hole);
+bool CropsByMask(const std::vector<int>& mine, const std::vector<Detection>& detections,
+                 const SegmentationOptions& options);
+
+/// Height above the tray's top that no part of `part` in `tray`'s holes can exceed.
+double TopLimit(const TrayPrior& tray, const PartShape& part, double max_lean);
 
 }  // namespace traytwin::perception

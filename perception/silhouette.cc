@@ -10,6 +10,8 @@ namespace traytwin::perception {
 namespace {
 
 constexpr int kRimPoints = 24;
+// Cauchy's constant of 95 % efficiency on Gaussian residuals.
+constexpr double kCauchy = 2.385;
 
 // Pose perturbed by (rotation w about the top centre, translation t), world frame.
 Eigen::Isometry3d Perturb(const Eigen::Isometry3d& X, const Eigen::Matrix<double, 6, 1>& d,
@@ -24,7 +26,7 @@ Eigen::Isometry3d Perturb(const Eigen::Isometry3d& X, const Eigen::Matrix<double
 }
 
 struct DepthPair {
-  Eigen::Vector3d s_W;
+  Eigen::Vector3d s_W;  // where the sample's surface point is expected (its selection shift removed)
   int m;
   double sqrt_w;
 };
@@ -132,11 +134,13 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
       const double inside = cv::pointPolygonTest(hull, o, false) >= 0 ? best : -best;
       r->push_back(std::clamp(inv_sigma * (inside - 0.5), -3.0, 3.0));
     }
-    // depth points on the model, weighted by their noise along the normal
+    // depth points on the model, in their noise along the normal, through Cauchy's robust loss
+    // (as ICP weighs them: a sample from behind the outline hardly counts)
     const Eigen::Isometry3d X_PW = X.inverse();
     for (const DepthPair& d : pairs) {
       const Eigen::Vector3d q = X_PW * d.s_W;
-      r->push_back(d.sqrt_w * (q - in.model.model.points[d.m]).dot(in.model.model.normals[d.m]));
+      const double z = d.sqrt_w * (q - in.model.model.points[d.m]).dot(in.model.model.normals[d.m]);
+      r->push_back(std::copysign(kCauchy * std::sqrt(std::log1p(z * z / (kCauchy * kCauchy))), z));
     }
     // the bottom over the hole
     if (in.anchor) {
@@ -145,35 +149,41 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     }
   };
 
-  std::vector<double> r0, r1;
-  for (int it = 0; it < iterations; ++it) {
-    // depth correspondences at the current pose, fixed for this step
+  // depth correspondences at a pose, fixed for one step
+  auto match = [&](const Eigen::Isometry3d& X) {
     pairs.clear();
-    const Eigen::Isometry3d X_PW = out.X_WP.inverse();
+    const Eigen::Isometry3d X_PW = X.inverse();
     for (const auto& s : in.points_W) {
       double d2 = 0;
       const int m = in.model.tree.Nearest(X_PW * s, &d2, max2);
       if (m < 0) continue;
       // weighted by the sensor's noise along the normal, as ICP weighs it
-      const double variance = in.sensor.NormalVariance(s, out.X_WP.linear() * in.model.model.normals[m]);
-      pairs.push_back({s, m, 1.0 / std::sqrt(variance)});
+      const Eigen::Vector3d bend = in.model.model.bend.empty() ? Eigen::Vector3d::Zero()
+                                                                : Eigen::Vector3d(X.linear() * in.model.model.bend[m]);
+      const double variance = in.sensor.NormalVariance(s, X.linear() * in.model.model.normals[m], bend);
+      pairs.push_back({s - in.sensor.ExpectedOffset(s, in.model.model, m, X), m, 1.0 / std::sqrt(variance)});
     }
-    residuals(out.X_WP, &r0);
-    if (r0.empty()) break;
-    const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
-    Eigen::MatrixXd J(r0.size(), 6);
-    bool consistent = true;
+  };
+  std::vector<double> r0, r1;
+  // the residuals at X and their numeric Jacobian for a turn about `pivot` and a shift
+  auto jacobian = [&](const Eigen::Isometry3d& X, const Eigen::Vector3d& pivot, Eigen::MatrixXd* J) {
+    residuals(X, &r0);
+    if (r0.empty()) return false;
+    J->resize(r0.size(), 6);
     for (int k = 0; k < 6; ++k) {
       Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
       d[k] = k < 3 ? 1e-4 : 1e-5;  // radians, metres
-      residuals(Perturb(out.X_WP, d, pivot), &r1);
-      if (r1.size() != r0.size()) {
-        consistent = false;
-        break;
-      }
-      for (size_t i = 0; i < r0.size(); ++i) J(i, k) = (r1[i] - r0[i]) / d[k];
+      residuals(Perturb(X, d, pivot), &r1);
+      if (r1.size() != r0.size()) return false;
+      for (size_t i = 0; i < r0.size(); ++i) (*J)(i, k) = (r1[i] - r0[i]) / d[k];
     }
-    if (!consistent) break;
+    return true;
+  };
+  Eigen::MatrixXd J;
+  for (int it = 0; it < iterations; ++it) {
+    match(out.X_WP);
+    const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
+    if (!jacobian(out.X_WP, pivot, &J)) break;
     const Eigen::Map<const Eigen::VectorXd> r(r0.data(), r0.size());
     Eigen::Matrix<double, 6, 6> A = J.transpose() * J;
     // rotation about the part's own axis is not observable: damp it, and every step a little
@@ -189,6 +199,21 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     out.X_WP = next;
     out.iterations = it + 1;
     if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-6) break;
+  }
+  // the covariance at the end: residuals are in standard deviations, so J^T J is the
+  // information; widened by their robust spread where it exceeds 1. A turn about the pivot (the top)
+  // and a shift, moved to a motion about the part's origin.
+  match(out.X_WP);
+  const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
+  if (jacobian(out.X_WP, pivot, &J)) {
+    Eigen::Matrix<double, 6, 6> cov = InvertInformation(J.transpose() * J);
+    cov *= std::max(1.0, std::pow(RobustSpread(r0), 2));
+    const Eigen::Vector3d arm = out.X_WP.translation() - pivot;
+    Eigen::Matrix3d skew;
+    skew << 0, -arm.z(), arm.y(), arm.z(), 0, -arm.x(), -arm.y(), arm.x(), 0;
+    Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();
+    T.bottomLeftCorner<3, 3>() = -skew;
+    out.covariance = T * cov * T.transpose();
   }
   // report the outline agreement alone
   const std::vector<cv::Point2f> hull =

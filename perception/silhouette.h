@@ -41,6 +41,9 @@ struct SilhouetteRefinement {
   Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
   double outline_rms_px = 0;  ///< RMS distance between the outlines at the end
   int iterations = 0;
+  /// Of the pose at the end, from the Gauss-Newton system of the outline, depth and prior
+  /// residuals (each in standard deviations), scaled up when they exceed their noise.
+  PoseCovariance covariance = PoseCovariance::Zero();
 };
 
 struct SilhouetteInputs {

@@ -231,6 +231,16 @@ void CheckCells(const Scene& s, const yaml::SourceMap& src, const std::string& k
 
 }  // namespace
 
+perception::PerceptionOptions PerceptionOptionsOf(const Scene& scene) {
+  perception::PerceptionOptions o = scene.perception;
+  const DepthNoiseConfig& n = scene.camera.noise;
+  const bool ideal = scene.camera.depth_model == DepthModel::kIdeal;
+  if (!o.sensor.baseline) o.sensor.baseline = n.baseline;
+  if (!o.sensor.subpixel_px) o.sensor.subpixel_px = ideal ? 0.0 : n.subpixel_px;
+  if (!o.sensor.lateral_px) o.sensor.lateral_px = ideal ? 0.0 : n.lateral_px;
+  return o;
+}
+
 control::ScaraModel ScaraModelOf(const Scene& s) {
   control::ScaraModel m;
   m.base_position = s.robot.base_position;

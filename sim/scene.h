@@ -265,6 +265,10 @@ std::string DescribeSceneSchema();
 /// The arm's kinematic model as the scene describes it.
 control::ScaraModel ScaraModelOf(const Scene& scene);
 
+/// The scene's perception options with the sensor's `auto` values taken from its camera: the
+/// d415 model's noise, or no stereo noise under ideal depth.
+perception::PerceptionOptions PerceptionOptionsOf(const Scene& scene);
+
 /// The checks that need several fields together; `source` gives lines for the messages.
 void ValidateScene(const Scene& scene, const yaml::SourceMap& source);
 

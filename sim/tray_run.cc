@@ -75,7 +75,7 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
   part_model.mesh = geometry.mesh;
   const perception::GripperShape gripper{scene.gripper.opening, scene.gripper.pad_height};
   const uint64_t seed = static_cast<uint64_t>(scene.seed);
-  const perception::Pipeline pipeline(scene.perception, part_model, gripper, seed);
+  const perception::Pipeline pipeline(PerceptionOptionsOf(scene), part_model, gripper, seed);
   const auto detector = perception::MakeDetector(scene.perception.detector, part_model.shape,
                                                  rep.capture.tray, &rep.capture.truth, seed);
   const control::ScaraModel scara = ScaraModelOf(scene);

@@ -12,9 +12,13 @@ namespace {
 struct Inner {
   double length = 0.030;  // metres
   int count = 3;
+  std::optional<double> gap;   // empty: auto
+  std::optional<int> points = 7;
   void Fields(FieldVisitor& v) {
     v.Number("length_mm", &length, Unit::kMm, {1, 100}, "a length");
     v.Integer("count", &count, {0, 10}, "a count");
+    v.AutoNumber("gap_mm", &gap, Unit::kMm, {0.1, 10}, "a derived length");
+    v.AutoInteger("points", &points, {1, 100}, "a derived count");
   }
 };
 
@@ -75,7 +79,7 @@ TEST(YamlFields, ReadsEveryKind) {
 
 TEST(YamlFields, UnknownKeyNamesFileLineAndKnownKeys) {
   EXPECT_TRUE(std::regex_search(ErrorOf("angle_deg: 1\ninner:\n  lenght_mm: 3\n"),
-                                std::regex(R"(^test\.yaml:3: inner\.lenght_mm: unknown key \(known keys here: length_mm, count\))")))
+                                std::regex(R"(^test\.yaml:3: inner\.lenght_mm: unknown key \(known keys here: length_mm, count, gap_mm, points\))")))
       << ErrorOf("angle_deg: 1\ninner:\n  lenght_mm: 3\n");
 }
 
@@ -117,6 +121,33 @@ TEST(YamlFields, SaveThenLoadRoundTrips) {
   Outer c = b;
   EXPECT_EQ(Save([&c](FieldVisitor& v) { c.Fields(v); }), text);  // saving is stable
   EXPECT_NE(text.find("# a length [1, 100] mm"), std::string::npos) << text;
+}
+
+TEST(YamlFields, AutoFieldsTakeAutoOrANumberInRange) {
+  const Outer a = Load("inner:\n  gap_mm: 2.5\n  points: auto\n");
+  ASSERT_TRUE(a.inner.gap.has_value());
+  EXPECT_DOUBLE_EQ(*a.inner.gap, 0.0025);
+  EXPECT_FALSE(a.inner.points.has_value());
+  const Outer b = Load("inner:\n  gap_mm: auto\n");
+  EXPECT_FALSE(b.inner.gap.has_value());
+  EXPECT_EQ(b.inner.points, 7);  // absent: the default
+  EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  gap_mm: 50\n"),
+                                std::regex(R"(^test\.yaml:2: inner\.gap_mm: 50 is out of range; allowed \[0\.1, 10\] mm$)")));
+  EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  gap_mm: wide\n"),
+                                std::regex(R"(inner\.gap_mm: expected a number or auto, got 'wide')")));
+  EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  points: 2.5\n"),
+                                std::regex(R"(inner\.points: expected a whole number or auto)")));
+  // saved as written, and loaded back the same
+  Outer c = a;
+  const std::string text = Save([&c](FieldVisitor& v) { c.Fields(v); });
+  EXPECT_NE(text.find("gap_mm: 2.5"), std::string::npos) << text;
+  EXPECT_NE(text.find("points: auto"), std::string::npos) << text;
+  const Outer d = Load(text);
+  EXPECT_EQ(d.inner.gap, a.inner.gap);
+  EXPECT_EQ(d.inner.points, a.inner.points);
+  Outer e;
+  const std::string table = Describe([&e](FieldVisitor& v) { e.Fields(v); });
+  EXPECT_NE(table.find("| `inner.gap_mm` | auto | mm | 0.1 to 10, auto |"), std::string::npos) << table;
 }
 
 TEST(YamlFields, SourceMapGivesLinesOfKeys) {

@@ -121,13 +121,13 @@ TEST_P(IcpFromOff, ConvergesFromTenDegreesAndThreeMillimetresOff) {
   Eigen::Isometry3d start = X;
   start.linear() = Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d(1, 1, 0).normalized()) * X.linear();
   start.translation() += Eigen::Vector3d(3e-3, 0, 0);
-  IcpOptions options;
-  options.variant = GetParam();
-  options.max_correspondence = 0.006;  // the start is this far off; the paper's 2 mm assumes a coarse pose
+  IcpRules rules;
+  rules.variant = GetParam();
+  rules.max_correspondence = 0.006;  // the start is this far off; the paper's 2 mm assumes a coarse pose
   // about the basin of convergence, not the stop rules: run until the steps vanish
-  options.max_iterations = 200;
-  options.mse_change = 0;
-  const IcpResult r = AlignModel(model, scene, start, options);
+  rules.max_iterations = 200;
+  rules.mse_change = 0;
+  const IcpResult r = AlignModel(model, scene, start, rules);
   const Eigen::Vector3d axis = X.linear().col(2), got = r.X_WP.linear().col(2);
   EXPECT_LT(std::acos(std::clamp(got.dot(axis), -1.0, 1.0)), 1.0 * kDeg);
   const Eigen::Vector3d d = r.X_WP.translation() - X.translation();
@@ -144,13 +144,13 @@ TEST(Icp, StopsByThePapersRules) {
   const ModelIndex model(SampleCylinder(kRadius, kLength, 2000, 2));
   const Eigen::Isometry3d X = SomePose();
   const auto scene = NoisyHalfCylinder(X, Eigen::Vector3d(0, 1, 0), 200, 0.3e-3, rng);
-  IcpOptions options;  // 20 iterations, 1e-9, 0.1 mm^2, 2 mm
-  const IcpResult at_truth = AlignModel(model, scene, X, options);
-  EXPECT_NE(at_truth.stop_rule, "iterations");  // already there: it stops early
+  const IcpRules rules;  // the paper's: 20 iterations, 1e-9, 0.1 mm^2, 2 mm
+  const IcpResult at_truth = AlignModel(model, scene, X, rules);
+  EXPECT_NE(at_truth.stop_rule, IcpStop::kIterations);  // already there: it stops early
   EXPECT_LE(at_truth.iterations, 20);
   Eigen::Isometry3d far = X;
   far.translation() += Eigen::Vector3d(0.05, 0, 0);
-  EXPECT_EQ(AlignModel(model, scene, far, options).stop_rule, "no correspondences");
+  EXPECT_EQ(AlignModel(model, scene, far, rules).stop_rule, IcpStop::kNoCorrespondences);
 }
 
 TEST(Camera, BackProjectionRoundTripsAPoint) {

@@ -31,7 +31,7 @@ Eigen::Isometry3d Leaning(double tilt, double azimuth) {
 }
 
 TEST(Grasp, UprightPartIsClosedOnAcrossTheTrayDiagonal) {
-  const Grasp g = PlanGrasp(Leaning(0, 0), kPart, kGripper, kUp, kDiagonal, GraspOptions{});
+  const Grasp g = PlanGrasp(Leaning(0, 0), kPart, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
   EXPECT_NEAR(std::fabs(g.closing_W.dot(kDiagonal)), 1.0, 1e-12);
   EXPECT_NEAR(g.width, 0.010, 1e-12);
   EXPECT_TRUE(g.fits);
@@ -42,7 +42,7 @@ TEST(Grasp, UprightPartIsClosedOnAcrossTheTrayDiagonal) {
 
 TEST(Grasp, LeaningPartIsClosedOnAcrossItsLean) {
   const Eigen::Isometry3d X = Leaning(12 * kDeg, 0.7);
-  const Grasp g = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{});
+  const Grasp g = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
   EXPECT_NEAR(g.closing_W.dot(X.linear().col(2)), 0.0, 1e-12);  // across the axis
   EXPECT_NEAR(g.closing_W.z(), 0.0, 1e-12);                       // horizontal
   EXPECT_NEAR(g.width, 0.010, 1e-9);
@@ -53,7 +53,7 @@ TEST(Grasp, LeaningPartIsClosedOnAcrossItsLean) {
 }
 
 TEST(Grasp, APartWiderThanTheOpeningDoesNotFit) {
-  const Grasp g = PlanGrasp(Leaning(0, 0), {0.0078, 0.03}, kGripper, kUp, kDiagonal, GraspOptions{});
+  const Grasp g = PlanGrasp(Leaning(0, 0), {0.0078, 0.03}, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
   EXPECT_FALSE(g.fits);  // 15.6 mm + 1 mm per jaw > 17 mm
   EXPECT_TRUE(std::regex_search(g.reason, std::regex(R"(15\.6 mm across)"))) << g.reason;
 }
@@ -76,7 +76,7 @@ PartResult PosedAt(int row, int col, const Eigen::Isometry3d& X) {
   r.status = PartStatus::kOk;
   r.X_WP = X;
   r.axis_W = X.linear().col(2);
-  r.grasp = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{});
+  r.grasp = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
   return r;
 }
 

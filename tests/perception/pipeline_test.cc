@@ -105,7 +105,10 @@ INSTANTIATE_TEST_SUITE_P(Seeds, DefaultTray, ::testing::Values(1, 2, 3));
 
 TEST(Pipeline, EachStepBeyondThePaperPaysItsWay) {
   const Rendered r = Render("default.yaml", 1);
-  const PerceptionOptions full = r.scene.perception;
+  // the paper's fixed thresholds and region growing, each step added to them in turn
+  PerceptionOptions full = r.scene.perception;
+  full.thresholds = ThresholdPreset::kPaper;
+  full.segmentation.grouping = GroupingKind::kRegionGrowing;
   PerceptionOptions no_outline = full;
   no_outline.refine.silhouette = false;
   PerceptionOptions centred_only = no_outline;

@@ -23,7 +23,7 @@ inline control::PickTarget TrueGrasp(const Cell& cell, const PickSimulator& pick
   const perception::GripperShape gripper{scene.gripper.opening, scene.gripper.pad_height};
   const perception::PartShape shape{cell.layout().part.radius, cell.layout().part.length};
   const perception::Grasp g = perception::PlanGrasp(cell.PartPose(k), shape, gripper, Eigen::Vector3d::UnitZ(),
-                                                    Eigen::Vector3d(1, 1, 0).normalized(), scene.perception.grasp);
+                                                    Eigen::Vector3d(1, 1, 0).normalized(), scene.perception.grasp, 0.001);
   control::PickTarget t;
   t.grasp_W = g.p_W + offset_W;
   t.yaw = g.yaw + yaw_offset;
@@ -37,7 +37,7 @@ inline Eigen::Vector3d TrueClosing(const Cell& cell, int k) {
   const perception::Grasp g = perception::PlanGrasp(
       cell.PartPose(k), {cell.layout().part.radius, cell.layout().part.length},
       {scene.gripper.opening, scene.gripper.pad_height}, Eigen::Vector3d::UnitZ(),
-      Eigen::Vector3d(1, 1, 0).normalized(), scene.perception.grasp);
+      Eigen::Vector3d(1, 1, 0).normalized(), scene.perception.grasp, 0.001);
   return g.closing_W;
 }
 
