@@ -124,6 +124,18 @@ void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs, cons
       A += weights[k] * J * J.transpose();
       b -= weights[k] * J * r;
     }
+    // past the hole's largest lean: the lean of the axis (z) from up, which the step turns
+    // as it turns up by w: d(lean) = -(s / sin(lean)) w . (up x z), s the axis' sense
+    const double c = up.z();
+    const double sense = c < 0 ? -1.0 : 1.0;
+    const double lean = std::acos(std::min(1.0, sense * c));
+    if (lean > anchor->max_lean && lean > 1e-6) {
+      Eigen::Matrix<double, 6, 1> J = Eigen::Matrix<double, 6, 1>::Zero();
+      J.head<3>() = -(sense / std::sin(lean)) * up.cross(Eigen::Vector3d::UnitZ());
+      const double w = (ctx.sensor ? 1.0 : mse) / (anchor->lean_sigma * anchor->lean_sigma);
+      A += w * J * J.transpose();
+      b -= w * J * (lean - anchor->max_lean);
+    }
   }
 }
 
@@ -291,6 +303,11 @@ GraspUncertainty UncertaintyAt(const PoseCovariance& covariance, const Eigen::Is
   const Eigen::Matrix3d axis = Ja * covariance * Ja.transpose();
   u.axis_sigma = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(axis).eigenvalues().maxCoeff()));
   return u;
+}
+
+double IcpAnchor::LeanResidual(const Eigen::Isometry3d& X_WP) const {
+  const double lean = std::acos(std::min(1.0, std::fabs(X_WP.linear().col(2).dot(up_W))));
+  return std::max(0.0, lean - max_lean) / lean_sigma;
 }
 
 Eigen::Vector3d IcpAnchor::Residuals(const Eigen::Isometry3d& X_WP) const {

@@ -69,9 +69,15 @@ struct IcpAnchor {
   Eigen::Vector3d up_W = Eigen::Vector3d::UnitZ();
   double sigma = 0.001;
   double vertical_sigma = 0.0015;
+  /// The part's axis leans from `up_W` by at most `max_lean` (the hole's walls stop it); past
+  /// it, each `lean_sigma` counts as one standard deviation.
+  double max_lean = M_PI;
+  double lean_sigma = 0.02;
 
   /// The anchor's residuals at pose X_WP, in standard deviations: two horizontal, one vertical.
   Eigen::Vector3d Residuals(const Eigen::Isometry3d& X_WP) const;
+  /// How far past max_lean the axis of X_WP leans, in standard deviations (0 within it).
+  double LeanResidual(const Eigen::Isometry3d& X_WP) const;
 };
 
 /// The depth sensor's noise, for weighting point-to-plane residuals by their variance along

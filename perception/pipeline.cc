@@ -196,6 +196,9 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   // half the play across; up and down, the lift of a leaning part's bottom centre
   anchor.sigma = th.prior_sigma;
   anchor.vertical_sigma = std::max(1e-3, part.radius * std::sin(max_lean));
+  // the walls stop the lean: past it, a sample's lateral noise over the hole's depth
+  anchor.max_lean = max_lean;
+  anchor.lean_sigma = std::max(1e-3, th.sigma_lateral / std::max(tray.hole_depth, 1e-3));
   const IcpAnchor* prior = options_.icp.hole_prior ? &anchor : nullptr;
   IcpSensor sensor;
   sensor.camera_W = camera;

@@ -145,7 +145,7 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     // the bottom over the hole
     if (in.anchor) {
       const Eigen::Vector3d a = in.anchor->Residuals(X);
-      r->insert(r->end(), {a.x(), a.y(), a.z()});
+      r->insert(r->end(), {a.x(), a.y(), a.z(), in.anchor->LeanResidual(X)});
     }
   };
 

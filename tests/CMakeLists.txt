@@ -25,7 +25,8 @@ traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/rng_test.cc 
 traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajectory_test.cc
                            control/pick_plan_test.cc LABELS unit)
 traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
-              perception/grasp_evaluation_test.cc perception/datasets_test.cc LABELS unit)
+              perception/grasp_evaluation_test.cc perception/datasets_test.cc
+              perception/cell_thresholds_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc LABELS unit)
 traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)

@@ -2,6 +2,8 @@
 // the accuracy targets, the union rule, empty holes, and frames that lack depth.
 
 #include <cmath>
+#include <filesystem>
+#include <functional>
 #include <memory>
 
 #include <gtest/gtest.h>
@@ -9,6 +11,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "perception/evaluation.h"
+#include "perception/json_io.h"
 #include "perception/pipeline.h"
 #include "perception/poses_io.h"
 #include "sim/capture.h"
@@ -33,11 +36,13 @@ struct Rendered {
   PartModel part;
 };
 
-Rendered Render(const std::string& scene_file, int seed) {
+Rendered Render(const std::string& scene_file, int seed,
+                const std::function<void(sim::Scene*)>& change = {}) {
   Gl();
   Rendered r;
   r.scene = sim::LoadScene(sim::test_scenes::SceneFile(scene_file));
   r.scene.seed = seed;
+  if (change) change(&r.scene);
   sim::Cell cell(r.scene);
   const sim::SettleReport settle = cell.Settle();
   sim::Renderer renderer(cell.model());
@@ -52,7 +57,12 @@ struct Outcome {
   Evaluation eval;
 };
 
-Outcome Perceive(const Rendered& r, const PerceptionOptions& options) {
+// The sensor's noise, where the options leave it auto, is the scene camera's.
+Outcome Perceive(const Rendered& r, PerceptionOptions options) {
+  const SensorOptions camera = sim::PerceptionOptionsOf(r.scene).sensor;
+  if (!options.sensor.baseline) options.sensor.baseline = camera.baseline;
+  if (!options.sensor.subpixel_px) options.sensor.subpixel_px = camera.subpixel_px;
+  if (!options.sensor.lateral_px) options.sensor.lateral_px = camera.lateral_px;
   const Pipeline pipeline(options, r.part, {r.scene.gripper.opening, r.scene.gripper.pad_height},
                           static_cast<uint64_t>(r.scene.seed));
   const auto detector = MakeDetector(options.detector, r.part.shape, r.cap.tray, &r.cap.truth,
@@ -174,6 +184,80 @@ TEST(Pipeline, MissingDepthGivesAReasonPerPartAndNoPose) {
   EXPECT_GT(b.eval.posed, 40);
   EXPECT_LT(b.eval.posed, 64);
   EXPECT_LE(b.eval.grasp_error.p95, 3.0e-3);
+}
+
+// A camera 1.5 m away, the paper's working limit: the depth noise is 3.5 mm, twice the part's
+// exposed side is below the fixed thresholds' reach; the cell's own thresholds pose it.
+TEST(FarCamera, TheDefaultPartAtOnePointFiveMetresIsPosedWithinTheGraspTarget) {
+  const Rendered r = Render("default.yaml", 4, [](sim::Scene* s) { s->camera.distance = 1.5; });
+  const Outcome o = Perceive(r, r.scene.perception);
+  EXPECT_GE(o.eval.posed, 62) << "of 64";
+  EXPECT_EQ(o.eval.false_found, 0);
+  EXPECT_LE(o.eval.grasp_error.p95, 2.0e-3);
+  PerceptionOptions paper = r.scene.perception;
+  paper.thresholds = ThresholdPreset::kPaper;
+  paper.segmentation.grouping = GroupingKind::kRegionGrowing;
+  EXPECT_LT(Perceive(r, paper).eval.posed, 16);
+  // poses.json states the thresholds it derived and each pose's uncertainty
+  const std::string file = (std::filesystem::temp_directory_path() / "traytwin_far_poses.json").string();
+  WritePoses(file, o.result, r.cap.tray, "classical", r.part.shape, "");
+  const nlohmann::json j = ReadJsonFile(file);
+  std::filesystem::remove(file);
+  const nlohmann::json& t = j.at("thresholds");
+  EXPECT_NEAR(t.at("sigma_z_mm").get<double>(), 3.45, 0.1);  // 1.55 mm x 1.49^2
+  EXPECT_NEAR(t.at("surface_clearance_mm").get<double>(), 3 * o.result.thresholds.sigma_height * 1e3, 1e-9);
+  EXPECT_GT(t.at("max_correspondence_mm").get<double>(), 9.0);
+  EXPECT_EQ(j.at("sensor").at("subpixel_px").get<double>(), 0.08);
+  int with_sigma = 0;
+  for (const auto& p : j.at("parts")) {
+    if (p.at("status") != "ok") continue;
+    const double sigma = p.at("grasp_sigma_mm")[0].get<double>();
+    EXPECT_GT(sigma, 0.01);
+    EXPECT_LT(sigma, 3.0);
+    EXPECT_GE(p.at("grasp_clearance_mm").get<double>(), 3 * sigma);
+    ++with_sigma;
+  }
+  EXPECT_GE(with_sigma, 62);
+}
+
+TEST(FarCamera, AHalfFullTrayReportsNoEmptyHoleAsAPart) {
+  const Rendered r = Render("default.yaml", 5, [](sim::Scene* s) {
+    s->camera.distance = 1.5;
+    s->occupancy.fill_fraction = 0.5;
+    s->tilt.fraction = 1.0;
+  });
+  const Outcome o = Perceive(r, r.scene.perception);
+  EXPECT_EQ(o.eval.false_found, 0);
+  EXPECT_EQ(o.eval.found, o.eval.present);
+  EXPECT_EQ(o.eval.present, 32);
+}
+
+// 6 mm pins 1.6 m away show 8 to 18 depth samples each: the hole prior (the part's radius and
+// length known, its bottom in its hole) and the outline pose them, and each pose states how far
+// off it may be. The grasp lies within three standard deviations of its stated uncertainty
+// (the radius of its horizontal covariance) for nine in ten of them.
+TEST(FewPoints, PosesFromAFewSamplesStayWithinTheirStatedBound) {
+  const Rendered r = Render("default.yaml", 1, [](sim::Scene* s) {
+    s->part.diameter = 0.006;
+    s->part.length = 0.040;
+    s->tray.hole_diameter = 0.010;
+    s->camera.distance = 1.6;
+  });
+  const Outcome o = Perceive(r, r.scene.perception);
+  int few = 0, within = 0;
+  for (const PartResult& p : o.result.parts) {
+    if (p.status != PartStatus::kOk || p.points > 25) continue;
+    for (const PartError& e : o.eval.parts) {
+      if (e.hole != p.hole || !e.posed) continue;
+      const Eigen::Vector3d c = p.grasp.closing_W, across = Eigen::Vector3d::UnitZ().cross(c);
+      const double bound = 3 * std::hypot(p.uncertainty.SigmaAlong(c), p.uncertainty.SigmaAlong(across));
+      ++few;
+      within += e.grasp_error <= bound;
+    }
+  }
+  EXPECT_GE(few, 40);
+  EXPECT_GE(within, 0.9 * few) << within << " of " << few;
+  EXPECT_EQ(o.eval.false_found, 0);
 }
 
 }  // namespace
