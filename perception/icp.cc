@@ -12,7 +12,7 @@ namespace {
 
 struct Pair {
   Eigen::Vector3d q;  // scene point in the model frame
-  int m;              // model point
+  SurfacePoint m;     // its model point
   double w;           // weight of its point-to-plane residual (1 / variance, or 1)
 };
 
@@ -25,6 +25,7 @@ struct Context {
   const IcpRules& rules;
   const IcpAnchor* anchor;
   const IcpSensor* sensor;
+  std::vector<int>* hints = nullptr;  // each scene point's last model point, to search from
 };
 
 // Correspondences of the scene (in the model frame) within the distance limit.
@@ -34,18 +35,17 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
   const double max2 = ctx.rules.max_correspondence * ctx.rules.max_correspondence;
   pairs->clear();
   *sum2 = 0;
-  for (const auto& s : ctx.scene_W) {
+  for (size_t i = 0; i < ctx.scene_W.size(); ++i) {
+    const Eigen::Vector3d& s = ctx.scene_W[i];
     const Eigen::Vector3d q = X_PW * s;
     double d2 = 0;
-    const int m = ctx.model.tree.Nearest(q, &d2, max2);
-    if (m < 0) continue;
+    SurfacePoint m;
+    if (!ctx.model.Nearest(q, max2, ctx.hints ? &(*ctx.hints)[i] : nullptr, &m, &d2)) continue;
     double w = 1.0;
     Eigen::Vector3d q_expected = q;
     if (ctx.sensor) {
-      const Eigen::Vector3d bend = ctx.model.model.bend.empty() ? Eigen::Vector3d::Zero()
-                                                                 : Eigen::Vector3d(X_WP.linear() * ctx.model.model.bend[m]);
-      w = 1.0 / ctx.sensor->NormalVariance(s, X_WP.linear() * ctx.model.model.normals[m], bend);
-      q_expected = X_PW * (s - ctx.sensor->ExpectedOffset(s, ctx.model.model, m, X_WP));
+      w = 1.0 / ctx.sensor->NormalVariance(s, X_WP.linear() * m.normal, X_WP.linear() * m.bend);
+      q_expected = X_PW * (s - ctx.sensor->ExpectedOffset(s, m, X_WP));
     }
     pairs->push_back({q_expected, m, w});
     *sum2 += d2;
@@ -53,16 +53,16 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
 }
 
 // The step (in the model frame) that best moves q onto the model: point to point (Horn/SVD).
-Eigen::Isometry3d StepPointToPoint(const ModelIndex& model, const std::vector<Pair>& pairs) {
+Eigen::Isometry3d StepPointToPoint(const std::vector<Pair>& pairs) {
   Eigen::Vector3d cq = Eigen::Vector3d::Zero(), cm = Eigen::Vector3d::Zero();
   for (const Pair& p : pairs) {
     cq += p.q;
-    cm += model.model.points[p.m];
+    cm += p.m.point;
   }
   cq /= pairs.size();
   cm /= pairs.size();
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  for (const Pair& p : pairs) H += (p.q - cq) * (model.model.points[p.m] - cm).transpose();
+  for (const Pair& p : pairs) H += (p.q - cq) * (p.m.point - cm).transpose();
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d R = svd.matrixV() * svd.matrixU().transpose();
   if (R.determinant() < 0) {
@@ -93,8 +93,8 @@ void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs, cons
   b.setZero();
   *chi2 = 0;
   for (const Pair& p : pairs) {
-    const Eigen::Vector3d& m = ctx.model.model.points[p.m];
-    const Eigen::Vector3d& n = ctx.model.model.normals[p.m];
+    const Eigen::Vector3d& m = p.m.point;
+    const Eigen::Vector3d& n = p.m.normal;
     Eigen::Matrix<double, 6, 1> J;
     J.head<3>() = p.q.cross(n);
     J.tail<3>() = n;
@@ -170,7 +170,7 @@ PoseCovariance Covariance(const Context& ctx, const std::vector<Pair>& pairs, co
     std::vector<double> z;
     z.reserve(pairs.size());
     for (const Pair& p : pairs) {
-      z.push_back(std::sqrt(p.w) * (p.q - ctx.model.model.points[p.m]).dot(ctx.model.model.normals[p.m]));
+      z.push_back(std::sqrt(p.w) * (p.q - p.m.point).dot(p.m.normal));
     }
     cov = InvertInformation(A) * std::max(1.0, std::pow(RobustSpread(z), 2));
   } else {
@@ -253,13 +253,50 @@ Eigen::Vector3d IcpSensor::CurvatureShift(const Eigen::Vector3d& p_W, const Eige
   return (std::sqrt(radius * radius + across2) - radius) * normal_W;
 }
 
-Eigen::Vector3d IcpSensor::ExpectedOffset(const Eigen::Vector3d& p_W, const ModelCloud& model, int m,
+Eigen::Vector3d IcpSensor::ExpectedOffset(const Eigen::Vector3d& p_W, const SurfacePoint& m,
                                           const Eigen::Isometry3d& X_WP) const {
-  Eigen::Vector3d shift = SelectionShift(p_W, X_WP * model.points[m]);
-  if (!model.bend.empty()) {
-    shift += CurvatureShift(p_W, X_WP.linear() * model.normals[m], X_WP.linear() * model.bend[m]);
+  return SelectionShift(p_W, X_WP * m.point) + CurvatureShift(p_W, X_WP.linear() * m.normal, X_WP.linear() * m.bend);
+}
+
+bool ModelIndex::Nearest(const Eigen::Vector3d& q, double max_dist2, int* hint, SurfacePoint* out,
+                         double* dist2) const {
+  if (!cylinder) {
+    const int m = tree.NearestFrom(hint ? *hint : -1, q, dist2, max_dist2);
+    if (hint) *hint = m;
+    if (m < 0) return false;
+    out->point = model.points[m];
+    out->normal = model.normals[m];
+    out->bend = model.bend.empty() ? Eigen::Vector3d::Zero() : model.bend[m];
+    return true;
   }
-  return shift;
+  // the closed cylinder: the nearer of the side (at the point's height, held to the ends) and
+  // the cap on its side (the point's position held within the rim)
+  const double r = cylinder->radius, h = 0.5 * cylinder->length;
+  const double rho = q.head<2>().norm();
+  const Eigen::Vector2d dir = rho > 1e-12 ? Eigen::Vector2d(q.head<2>() / rho) : Eigen::Vector2d(1, 0);
+  const Eigen::Vector3d side(r * dir.x(), r * dir.y(), std::clamp(q.z(), -h, h));
+  const double end = q.z() >= 0 ? 1.0 : -1.0;
+  const double in = std::min(rho, r);
+  const Eigen::Vector3d cap(in * dir.x(), in * dir.y(), end * h);
+  const double d_side = (q - side).squaredNorm(), d_cap = (q - cap).squaredNorm();
+  if (rho > r && std::fabs(q.z()) > h) {
+    // beyond the rim on both counts: the rim is nearest, and the residual is the whole offset
+    out->point = side;
+    out->normal = (q - side).normalized();
+    out->bend = Eigen::Vector3d::Zero();
+    *dist2 = d_side;
+  } else if (d_side < d_cap) {
+    out->point = side;
+    out->normal = Eigen::Vector3d(dir.x(), dir.y(), 0);
+    out->bend = Eigen::Vector3d(-dir.y(), dir.x(), 0) / r;
+    *dist2 = d_side;
+  } else {
+    out->point = cap;
+    out->normal = Eigen::Vector3d(0, 0, end);
+    out->bend = Eigen::Vector3d::Zero();
+    *dist2 = d_cap;
+  }
+  return *dist2 <= max_dist2;
 }
 
 double RobustSpread(std::vector<double> z) {
@@ -332,7 +369,8 @@ void ScoreAlignment(const ModelIndex& model, const std::vector<Eigen::Vector3d>&
 IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,
                      const Eigen::Isometry3d& X_WP_start, const IcpRules& rules,
                      const IcpAnchor* anchor, const IcpSensor* sensor) {
-  const Context ctx{model, scene_W, rules, anchor, sensor};
+  std::vector<int> hints(scene_W.size(), -1);
+  const Context ctx{model, scene_W, rules, anchor, sensor, &hints};
   IcpResult result;
   result.X_WP = X_WP_start;
   std::vector<Pair> pairs;
@@ -354,7 +392,7 @@ IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>
     previous_mse = mse;
     const Eigen::Isometry3d step = rules.variant == IcpKind::kPointToPlane
                                        ? StepPointToPlane(ctx, pairs, result.X_WP, mse)
-                                       : StepPointToPoint(model, pairs);
+                                       : StepPointToPoint(pairs);
     // the step maps model-frame scene points onto the model: X_PW' = step * X_PW
     result.X_WP = result.X_WP * step.inverse();
     result.iterations = it + 1;

@@ -7,6 +7,7 @@
 /// serves every part of a frame. For a symmetric part the rotation about its axis is not
 /// observable; point-to-plane damps that direction instead of letting it drift.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,11 +21,28 @@
 
 namespace traytwin::perception {
 
-/// The model cloud and its search tree, built once.
+/// A point of the model's surface (part frame): where it is, its outward normal, and the
+/// direction it curves in times its curvature (zero where flat).
+struct SurfacePoint {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d bend = Eigen::Vector3d::Zero();
+};
+
+/// The model to match against, built once: its cloud and search tree, and for a round part
+/// given as a cylinder its exact surface (`cylinder`), which matching then uses instead of the
+/// cloud (no sampling gaps, and a closed form instead of a tree search).
 struct ModelIndex {
-  explicit ModelIndex(ModelCloud cloud) : model(std::move(cloud)), tree(model.points) {}
+  explicit ModelIndex(ModelCloud cloud, std::optional<PartShape> exact = std::nullopt)
+      : model(std::move(cloud)), tree(model.points), cylinder(exact) {}
   ModelCloud model;
   KdTree3 tree;
+  std::optional<PartShape> cylinder;
+
+  /// The surface point nearest `q_P` (part frame) no farther than sqrt(max_dist2): false when
+  /// none. `hint` (may be null) is the cloud point the query last found, and is updated.
+  bool Nearest(const Eigen::Vector3d& q_P, double max_dist2, int* hint, SurfacePoint* out,
+               double* dist2) const;
 };
 
 /// The rules one alignment runs with: the options' variant and iterations, the hole's
@@ -116,9 +134,9 @@ struct IcpSensor {
   /// at 1.5 m puts a 5 mm-radius part 0.3 mm nearer the camera without it).
   Eigen::Vector3d CurvatureShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& normal_W,
                                  const Eigen::Vector3d& bend_W) const;
-  /// The two together: where the sample of model point `m` (part pose X_WP) is expected, less
-  /// the point itself.
-  Eigen::Vector3d ExpectedOffset(const Eigen::Vector3d& p_W, const ModelCloud& model, int m,
+  /// The two together: where the sample of surface point `m` (part pose X_WP) is expected,
+  /// less the point itself.
+  Eigen::Vector3d ExpectedOffset(const Eigen::Vector3d& p_W, const SurfacePoint& m,
                                  const Eigen::Isometry3d& X_WP) const;
 };
 

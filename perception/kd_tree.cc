@@ -40,8 +40,19 @@ int KdTree3::Build(int begin, int end) {
 }
 
 int KdTree3::Nearest(const Eigen::Vector3d& q, double* dist2, double max_dist2) const {
+  return NearestFrom(-1, q, dist2, max_dist2);
+}
+
+int KdTree3::NearestFrom(int hint, const Eigen::Vector3d& q, double* dist2, double max_dist2) const {
   int best = -1;
   double best_d2 = max_dist2;
+  if (hint >= 0) {
+    const double d2 = (points_[hint] - q).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = hint;
+    }
+  }
   if (nodes_.empty()) {
     *dist2 = best_d2;
     return -1;

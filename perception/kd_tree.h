@@ -17,6 +17,10 @@ class KdTree3 {
   /// distance in `*dist2`.
   int Nearest(const Eigen::Vector3d& q, double* dist2,
               double max_dist2 = std::numeric_limits<double>::infinity()) const;
+  /// The same, starting from point `hint` (-1: none) as the best so far: a query that moved
+  /// a little since it last found `hint` visits only the few nodes nearer than it.
+  int NearestFrom(int hint, const Eigen::Vector3d& q, double* dist2,
+                  double max_dist2 = std::numeric_limits<double>::infinity()) const;
 
   size_t size() const { return points_.size(); }
 

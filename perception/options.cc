@@ -86,6 +86,7 @@ void IcpOptions::Fields(FieldVisitor& v) {
   v.AutoNumber("max_correspondence_mm", &max_correspondence, Unit::kMm, {0.01, 100},
                "stop rule 4: correspondence distance (paper: 2; auto: 3 sigma of the noise)");
   v.Integer("model_points", &model_points, {10, 1000000}, "points of the model cloud");
+  v.Flag("exact_surface", &exact_surface, "match a cylinder part against its exact surface, not its cloud");
   v.Flag("hole_prior", &hole_prior, "the part's bottom lies within its hole (point_to_plane)");
   v.Flag("sensor_weights", &sensor_weights, "weight residuals by the depth noise (point_to_plane)");
   v.Number("lateral_sigma_px", &lateral_sigma_px, Unit::kPixel, {0.01, 10}, "pixel position noise");

@@ -155,6 +155,10 @@ struct IcpOptions {
   /// Points sampled uniformly over the part's surface for the model cloud (the second paper
   /// used 38,046).
   int model_points = 4000;
+  /// A part given as a cylinder is matched against its exact surface rather than the cloud
+  /// sampled from it (no gaps between samples; a closed form instead of a tree search). Mesh
+  /// parts always use their cloud.
+  bool exact_surface = true;
   /// The part's bottom rests on its hole's floor, within the play between part and hole: add
   /// that as a prior to the point-to-plane error (standard deviation: half the play). A few
   /// dozen noisy depth points leave the axis direction uncertain by several degrees; the prior

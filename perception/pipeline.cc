@@ -65,7 +65,9 @@ Pipeline::Pipeline(PerceptionOptions options, PartModel part, GripperShape gripp
   ModelCloud cloud = part_.mesh ? SampleMesh(*part_.mesh, options_.icp.model_points, cloud_seed)
                                 : SampleCylinder(part_.shape.radius, part_.shape.length,
                                                  options_.icp.model_points, cloud_seed);
-  model_ = std::make_unique<ModelIndex>(std::move(cloud));
+  model_ = std::make_unique<ModelIndex>(std::move(cloud), part_.mesh || !options_.icp.exact_surface
+                                                              ? std::nullopt
+                                                              : std::optional<PartShape>(part_.shape));
   // uniform samples over the surface: each stands for area / count
   double area = 2 * M_PI * part_.shape.radius * (part_.shape.length + part_.shape.radius);
   if (part_.mesh) {

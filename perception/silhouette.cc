@@ -27,7 +27,7 @@ Eigen::Isometry3d Perturb(const Eigen::Isometry3d& X, const Eigen::Matrix<double
 
 struct DepthPair {
   Eigen::Vector3d s_W;  // where the sample's surface point is expected (its selection shift removed)
-  int m;
+  SurfacePoint m;
   double sqrt_w;
 };
 
@@ -78,28 +78,50 @@ void PredictOutline(const Eigen::Isometry3d& X_WP, const PartShape& part, const 
     const double t = 2 * M_PI * i / kRimPoints;
     const Eigen::Vector2d rim(part.radius * std::cos(t), part.radius * std::sin(t));
     add(X_TP * Eigen::Vector3d(rim.x(), rim.y(), half));
-    // down this side line from the top: the lowest point still seen
-    Eigen::Vector3d lowest = X_TP * Eigen::Vector3d(rim.x(), rim.y(), half);
-    for (double z = half - 1e-3; z > -half; z -= 1e-3) {
-      const Eigen::Vector3d p = X_TP * Eigen::Vector3d(rim.x(), rim.y(), z);
-      if (p.z() < 0) {
-        const double s = camera_T.z() / (camera_T.z() - p.z());  // the sight line at z = 0
-        const Eigen::Vector3d at = camera_T + s * (p - camera_T);
-        if (std::hypot(at.x() - hole_T.x(), at.y() - hole_T.y()) > hole_radius) break;
+    // down this side line from the top in millimetre steps, the lowest point still seen:
+    // above the tray all of it, below where its sight line passes through the hole's opening.
+    // Seen is monotonic down the line, so the last step seen is found by bisection.
+    auto seen = [&](int k) {
+      const Eigen::Vector3d p = X_TP * Eigen::Vector3d(rim.x(), rim.y(), half - k * 1e-3);
+      if (p.z() >= 0) return true;
+      const double s = camera_T.z() / (camera_T.z() - p.z());  // the sight line at z = 0
+      const Eigen::Vector3d at = camera_T + s * (p - camera_T);
+      return (at.head<2>() - hole_T.head<2>()).squaredNorm() <= hole_radius * hole_radius;
+    };
+    int lo = 0, hi = static_cast<int>(std::ceil(part.length / 1e-3)) - 1;  // lo seen
+    if (seen(hi)) {
+      lo = hi;
+    } else {
+      while (hi - lo > 1) {
+        const int mid = (lo + hi) / 2;
+        (seen(mid) ? lo : hi) = mid;
       }
-      lowest = p;
     }
-    add(lowest);
+    const double lowest = half - lo * 1e-3;
+    add(X_TP * Eigen::Vector3d(rim.x(), rim.y(), lowest));
   }
   hull->clear();
   if (pts.size() >= 3) cv::convexHull(pts, *hull);
 }
 
-double SegmentDistance(const cv::Point2f& p, const cv::Point2f& a, const cv::Point2f& b) {
-  const cv::Point2f ab = b - a;
-  const float len2 = ab.dot(ab);
-  const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-  return cv::norm(p - (a + t * ab));
+// Distance of p from a convex polygon's boundary, positive inside, in one pass over its edges:
+// p is inside when it lies on the same side of every edge.
+double SignedDistance(const cv::Point2f& p, const std::vector<cv::Point2f>& hull) {
+  float best2 = INFINITY;
+  int left = 0, right = 0;
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const cv::Point2f& a = hull[i];
+    const cv::Point2f ab = hull[(i + 1) % hull.size()] - a, ap = p - a;
+    const float len2 = ab.dot(ab);
+    const float t = len2 > 0 ? std::clamp(ap.dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+    const cv::Point2f off = ap - t * ab;
+    best2 = std::min(best2, off.dot(off));
+    const float cross = ab.x * ap.y - ab.y * ap.x;
+    left += cross > 0;
+    right += cross < 0;
+  }
+  const double d = std::sqrt(best2);
+  return left == 0 || right == 0 ? d : -d;
 }
 
 }  // namespace
@@ -129,17 +151,14 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     // half a pixel inside the true outline; pixels far off it (a neighbour's shadow, a cut by
     // the box) count no more than three standard deviations
     for (const cv::Point2f& o : in.observed.contour) {
-      double best = INFINITY;
-      for (size_t i = 0; i < hull.size(); ++i) best = std::min(best, SegmentDistance(o, hull[i], hull[(i + 1) % hull.size()]));
-      const double inside = cv::pointPolygonTest(hull, o, false) >= 0 ? best : -best;
-      r->push_back(std::clamp(inv_sigma * (inside - 0.5), -3.0, 3.0));
+      r->push_back(std::clamp(inv_sigma * (SignedDistance(o, hull) - 0.5), -3.0, 3.0));
     }
     // depth points on the model, in their noise along the normal, through Cauchy's robust loss
     // (as ICP weighs them: a sample from behind the outline hardly counts)
     const Eigen::Isometry3d X_PW = X.inverse();
     for (const DepthPair& d : pairs) {
       const Eigen::Vector3d q = X_PW * d.s_W;
-      const double z = d.sqrt_w * (q - in.model.model.points[d.m]).dot(in.model.model.normals[d.m]);
+      const double z = d.sqrt_w * (q - d.m.point).dot(d.m.normal);
       r->push_back(std::copysign(kCauchy * std::sqrt(std::log1p(z * z / (kCauchy * kCauchy))), z));
     }
     // the bottom over the hole
@@ -149,19 +168,20 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     }
   };
 
-  // depth correspondences at a pose, fixed for one step
+  // depth correspondences at a pose, fixed for one step; each search starts from the sample's
+  // last match
+  std::vector<int> hints(in.points_W.size(), -1);
   auto match = [&](const Eigen::Isometry3d& X) {
     pairs.clear();
     const Eigen::Isometry3d X_PW = X.inverse();
-    for (const auto& s : in.points_W) {
+    for (size_t i = 0; i < in.points_W.size(); ++i) {
+      const Eigen::Vector3d& s = in.points_W[i];
       double d2 = 0;
-      const int m = in.model.tree.Nearest(X_PW * s, &d2, max2);
-      if (m < 0) continue;
+      SurfacePoint m;
+      if (!in.model.Nearest(X_PW * s, max2, &hints[i], &m, &d2)) continue;
       // weighted by the sensor's noise along the normal, as ICP weighs it
-      const Eigen::Vector3d bend = in.model.model.bend.empty() ? Eigen::Vector3d::Zero()
-                                                                : Eigen::Vector3d(X.linear() * in.model.model.bend[m]);
-      const double variance = in.sensor.NormalVariance(s, X.linear() * in.model.model.normals[m], bend);
-      pairs.push_back({s - in.sensor.ExpectedOffset(s, in.model.model, m, X), m, 1.0 / std::sqrt(variance)});
+      const double variance = in.sensor.NormalVariance(s, X.linear() * m.normal, X.linear() * m.bend);
+      pairs.push_back({s - in.sensor.ExpectedOffset(s, m, X), m, 1.0 / std::sqrt(variance)});
     }
   };
   std::vector<double> r0, r1;
