@@ -50,9 +50,21 @@ nlohmann::json SummaryJson(const sim::RunReport& rep) {
                                                        std::max<size_t>(1, cycle.size()))},
       {"perception", {{"posed", grasp_err.size()},
                       {"grasp_error_mm", SpreadJson(grasp_err, 1e3)},
-                      {"axis_error_deg", SpreadJson(axis_err, kDeg)}}},
+                      {"axis_error_deg", SpreadJson(axis_err, kDeg)},
+                      {"cell", CellFacts(rep.perception)}}},
       {"settled", rep.settle.all_at_rest && rep.settle.all_in_hole},
   };
+}
+
+nlohmann::json CellFacts(const perception::FrameResult& result) {
+  // the cell as perception saw it at the tray's centre: what the sensor gives a part there
+  const nlohmann::json t = perception::ThresholdsToJson(result.thresholds);
+  nlohmann::json facts;
+  for (const char* key : {"depth_mm", "sigma_z_mm", "footprint_mm", "expected_points", "surface_clearance_mm",
+                          "max_correspondence_mm", "min_points"}) {
+    facts[key] = t.at(key);
+  }
+  return facts;
 }
 
 nlohmann::json TimingJson(const sim::RunReport& rep) {

@@ -25,6 +25,11 @@ nlohmann::json SpreadJson(std::vector<double> values, double scale);
 /// left out (they differ run to run): see TimingJson.
 nlohmann::json SummaryJson(const sim::RunReport& rep);
 
+/// The cell at the tray's centre as perception saw it (its depth, the sensor's noise and the
+/// pixel footprint there, the pixels a part shows, the thresholds derived from them):
+/// `summary.perception.cell`, which campaign reports print per cell.
+nlohmann::json CellFacts(const perception::FrameResult& result);
+
 /// Wall-clock and simulated times of the run's stages.
 nlohmann::json TimingJson(const sim::RunReport& rep);
 
