@@ -20,7 +20,12 @@ add_library(traytwin_perception
   segmentation.cc
   shape_fit.cc
   silhouette.cc
+  tray_edge_search.cc
+  tray_grid_search.cc
+  tray_localisation.cc
+  tray_pose_fit.cc
   tray_prior.cc
+  tray_top_plane.cc
 )
 target_include_directories(traytwin_perception PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin_perception
