@@ -64,6 +64,19 @@ double StereoDepthSigma(double z, double fx, const DepthNoiseConfig& noise) {
   return z * z * noise.subpixel_px / (fx * noise.baseline);
 }
 
+perception::DepthNoise PerceivedDepthNoise(const CameraConfig& camera) {
+  perception::DepthNoise noise;
+  noise.depth_unit = camera.depth_unit;
+  if (camera.depth_model == DepthModel::kIdeal) {
+    noise.subpixel_px = noise.lateral_px = 0;
+    return noise;
+  }
+  noise.baseline = camera.noise.baseline;
+  noise.subpixel_px = camera.noise.subpixel_px;
+  noise.lateral_px = camera.noise.lateral_px;
+  return noise;
+}
+
 cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConfig& camera,
                       double fx, uint64_t seed) {
   TT_DEMAND(depth.type() == CV_32FC1);

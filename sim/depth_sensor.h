@@ -20,6 +20,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "perception/sensor_noise.h"
 #include "sim/scene.h"
 
 namespace traytwin::sim {
@@ -31,5 +32,9 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
 
 /// Axial standard deviation of the d415 model at depth z (metres).
 double StereoDepthSigma(double z, double fx, const DepthNoiseConfig& noise);
+
+/// The noise perception should assume for `camera`'s depth: the d415 model's figures, or only
+/// the depth unit's quantisation for the ideal model.
+perception::DepthNoise PerceivedDepthNoise(const CameraConfig& camera);
 
 }  // namespace traytwin::sim
