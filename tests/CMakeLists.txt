@@ -27,6 +27,7 @@ traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajector
 traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
               perception/grasp_evaluation_test.cc perception/datasets_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
+traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc LABELS unit)
 traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)
 traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc LABELS unit)

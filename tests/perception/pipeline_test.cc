@@ -13,18 +13,13 @@
 #include "perception/poses_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
-#include "sim/gl_context.h"
+#include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
 
 namespace traytwin::perception {
 namespace {
 
 constexpr double kDeg = M_PI / 180;
-
-sim::GlContext& Gl() {
-  static std::unique_ptr<sim::GlContext> gl = sim::GlContext::Create();
-  return *gl;
-}
 
 // A rendered, settled tray and the perception set up for it.
 struct Rendered {
@@ -34,7 +29,7 @@ struct Rendered {
 };
 
 Rendered Render(const std::string& scene_file, int seed) {
-  Gl();
+  sim::test_gl::Shared();
   Rendered r;
   r.scene = sim::LoadScene(sim::test_scenes::SceneFile(scene_file));
   r.scene.seed = seed;
