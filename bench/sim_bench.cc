@@ -15,8 +15,10 @@
 
 #include "perception/detection_metrics.h"
 #include "perception/pipeline.h"
+#include "perception/tray_localisation.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
+#include "sim/depth_sensor.h"
 #include "sim/gl_context.h"
 #include "sim/renderer.h"
 #include "sim/tray_run.h"
@@ -135,6 +137,36 @@ void BM_Detect(benchmark::State& state) {
   state.SetLabel(std::string(detector->name()) + ", one core");
 }
 BENCHMARK(BM_Detect)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// The tray's pose from one 1280x720 frame of the default cell, on one core (target: at most
+// 15 ms), with the camera's pose off by 3 mm and 0.5 deg and the tray's by as much. Counters:
+// the found pose's error against the truth (the tray relative to the camera) and its stated
+// 1-sigma.
+void BM_TrayLocalisation(benchmark::State& state) {
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  Scene scene = DefaultScene();
+  scene.calibration.camera_position_error = scene.calibration.tray_position_error = 0.003;
+  scene.calibration.camera_rotation_error = scene.calibration.tray_rotation_error = 0.5 * M_PI / 180;
+  Cell cell(scene);
+  const SettleReport settle = cell.Settle();
+  Renderer renderer(cell.model());
+  const Capture cap = CaptureFrame(cell, renderer, &settle, true);
+  const perception::DepthNoise noise = PerceivedDepthNoise(scene.camera);
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  perception::TrayLocalisation found = perception::LocaliseTray(cap.frame, cap.tray, noise);
+  for (auto _ : state) found = perception::LocaliseTray(cap.frame, cap.tray, noise);
+  cv::setNumThreads(threads);
+  if (!found.ok) state.SkipWithError(found.reason.c_str());
+  const Eigen::Isometry3d E = (cap.truth.X_WC.inverse() * cap.truth.X_WT).inverse() *
+                              (cap.frame.camera.X_WC.inverse() * found.X_WT);
+  state.counters["error_mm"] = 1e3 * E.translation().norm();
+  state.counters["error_deg"] = Eigen::AngleAxisd(E.linear()).angle() * 180 / M_PI;
+  state.counters["sigma_mm"] = 1e3 * found.position_sigma;
+  state.counters["sigma_deg"] = found.rotation_sigma * 180 / M_PI;
+  state.SetLabel("one core");
+}
+BENCHMARK(BM_TrayLocalisation)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 // One physics pick (the contact phase: descend, close, lift, hold) of a part at its true grasp,
 // each from the settled tray, the parts taken in turn. One thread.
