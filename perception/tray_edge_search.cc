@@ -264,9 +264,14 @@ class EdgeSearch {
 std::vector<EdgeModel> EdgeModels(const TrayShape& shape, const Eigen::Isometry3d& X_CT,
                                   const CameraIntrinsics& k, const DepthNoise& noise,
                                   const TrayLocalisationOptions& options) {
-  const double spacing_px = options.edge_spacing_px;
   const double fx = k.fx;
   const Eigen::Vector3d camera_T = X_CT.inverse().translation();
+  // the rims' and outline's length in the image, for the samples' spacing
+  const double z_centre = std::max(1e-3, X_CT.translation().z());
+  const double length_px =
+      (shape.rows * shape.cols * 2 * M_PI * shape.radius + 4 * (shape.half.x() + shape.half.y())) *
+      fx / z_centre;
+  const double spacing_px = std::max(options.edge_spacing_px, length_px / options.max_edge_samples);
   std::vector<EdgeModel> models;
   const double web = shape.pitch - 2 * shape.radius;
   for (int r = 0; r < shape.rows; ++r) {

@@ -176,6 +176,8 @@ void TrayLocalisationOptions::Fields(yaml::FieldVisitor& v) {
   v.Integer("max_points", &max_points, {100, 10000000}, "most depth points used");
   v.Number("edge_spacing_px", &edge_spacing_px, Unit::kPixel, {0.5, 100},
            "spacing of edge samples along rims and outline");
+  v.Integer("max_edge_samples", &max_edge_samples, {10, 1000000},
+            "most rim and outline samples; beyond, spaced wider");
   v.Number("grey_sigmas", &grey_sigmas, Unit::kNone, {1, 50},
            "top-face pixels lie within this many robust sigmas of its grey level");
   v.Integer("iterations", &iterations, {1, 100}, "rounds of edge search and Gauss-Newton at most");
@@ -205,6 +207,7 @@ std::string ValidateOptions(const TrayLocalisationOptions& o) {
     return bad("ransac_confidence", o.ransac_confidence, "must be in (0, 1)");
   if (o.max_points < 100) return bad("max_points", o.max_points, "must be >= 100");
   if (!(o.edge_spacing_px > 0)) return bad("edge_spacing_px", o.edge_spacing_px, "must be > 0");
+  if (o.max_edge_samples < 10) return bad("max_edge_samples", o.max_edge_samples, "must be >= 10");
   if (!(o.grey_sigmas > 0)) return bad("grey_sigmas", o.grey_sigmas, "must be > 0");
   if (o.iterations < 1) return bad("iterations", o.iterations, "must be >= 1");
   if (!(o.step_tolerance_px >= 0))
@@ -293,9 +296,11 @@ TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const 
   X_CT_plane.translation() -= lift * plane.normal;
 
   // 2. the grid's place in the plane
-  const double footprint = DepthNoise::Footprint(X_CT_plane.translation().z(), k.fx);
-  const GridPlacement grid =
-      PlaceGrid(points, X_CT_plane, shape, max_offset, max_turn, footprint, o);
+  // the folded points' bins: a pixel's footprint, but no finer than a 24th of the pitch (a
+  // millimetre for the default tray): what stands in the holes moves the grid's place by more
+  const double bin =
+      std::max(DepthNoise::Footprint(X_CT_plane.translation().z(), k.fx), shape.pitch / 24);
+  const GridPlacement grid = PlaceGrid(points, X_CT_plane, shape, max_offset, max_turn, bin, o);
   if (!grid.ok) return refuse(grid.reason);
 
   // 3. the precise fit, over the points and pixels of the tray found

@@ -59,6 +59,10 @@ struct TrayLocalisationOptions {
   /// Edge samples are this far apart along each predicted rim and outline, pixels: 2, so that
   /// no two read the same pixels on either side of their edge and their errors are independent.
   double edge_spacing_px = 2.0;
+  /// ... and wider where the rims and the outline would give more samples than this (a near
+  /// camera): 2,000 place the tray to a few hundredths of a pixel, below what the pixel
+  /// staircase of the edges leaves; the default tray at 1 m gives about 1,700.
+  int max_edge_samples = 2000;
   /// A pixel shows the top face when its grey level is within this many robust standard
   /// deviations of the grey levels of the top face's pixels (never closer than one grey level).
   double grey_sigmas = 4.0;
