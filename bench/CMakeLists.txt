@@ -3,6 +3,12 @@ target_include_directories(traytwin_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(traytwin_bench PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(traytwin_bench PRIVATE traytwin_sim benchmark::benchmark)
 
+# the tray's pose over a range of cells, frames rendered in-process
+add_executable(traytwin_tray_bench tray_bench.cc)
+target_include_directories(traytwin_tray_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(traytwin_tray_bench PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(traytwin_tray_bench PRIVATE traytwin_sim)
+
 # perception against a PCL baseline; PCL is only needed here, and only in pcl_baseline.cc
 find_package(PCL 1.10 QUIET COMPONENTS common search kdtree sample_consensus segmentation registration)
 if(PCL_FOUND)
