@@ -5,9 +5,10 @@
 //
 //   traytwin_tray_bench [seeds] [cell]   (defaults: 5 seeds each, every cell)
 //
-// Prints a row per cell: frames found, the error of the tray relative to the camera (its origin,
-// millimetres; its rotation, degrees) as median and max, the stated 1-sigma (median), the worst
-// error over its stated sigma, and the median time a frame.
+// Prints a row per cell: frames found, how far off the given poses put the tray (max over the
+// frames), the error of the found tray relative to the camera (its origin, millimetres; its
+// rotation, degrees) as median and max, the stated 1-sigma (median), the worst error over its
+// stated sigma, and the median time a frame.
 
 #include <algorithm>
 #include <cmath>
@@ -98,11 +99,11 @@ int main(int argc, char** argv) {
   std::printf(
       "tray localisation, scenes/default.yaml with calibration errors, seeds 1-%d, one core\n",
       seeds);
-  std::printf("%-15s %5s | %6s %6s | %6s %6s | %6s %6s | %6s | %6s\n", "cell", "found", "mm med",
-              "max", "deg med", "max", "sig mm", "deg", "err/sig", "ms");
+  std::printf("%-15s %5s | %11s | %6s %6s | %6s %6s | %6s %6s | %6s | %6s\n", "cell", "found",
+              "given max", "mm med", "max", "deg med", "max", "sig mm", "deg", "err/sig", "ms");
   for (const BenchCell& c : Cells()) {
     if (!only.empty() && only != c.name) continue;
-    std::vector<double> mm, deg, sigma_mm, sigma_deg, ratio, ms;
+    std::vector<double> mm, deg, sigma_mm, sigma_deg, ratio, ms, given_mm, given_deg;
     int found = 0;
     for (int seed = 1; seed <= seeds; ++seed) {
       std::vector<sim::SceneOverride> overrides = c.overrides;
@@ -124,6 +125,10 @@ int main(int argc, char** argv) {
         continue;
       }
       ++found;
+      const Eigen::Isometry3d G = (cap.truth.X_WC.inverse() * cap.truth.X_WT).inverse() *
+                                  (cap.frame.camera.X_WC.inverse() * cap.tray.X_WT);
+      given_mm.push_back(1e3 * G.translation().norm());
+      given_deg.push_back(Eigen::AngleAxisd(G.linear()).angle() * 180 / M_PI);
       const Eigen::Isometry3d E = (cap.truth.X_WC.inverse() * cap.truth.X_WT).inverse() *
                                   (cap.frame.camera.X_WC.inverse() * r.X_WT);
       const double angle = Eigen::AngleAxisd(E.linear()).angle();
@@ -135,9 +140,11 @@ int main(int argc, char** argv) {
           std::max(E.translation().norm() / r.position_sigma, angle / r.rotation_sigma));
       ms.push_back(best_ms);
     }
-    std::printf("%-15s %2d/%-2d | %6.3f %6.3f | %6.4f %6.4f | %6.3f %6.4f | %6.1f | %6.1f\n",
-                c.name, found, seeds, Median(mm), Max(mm), Median(deg), Max(deg), Median(sigma_mm),
-                Median(sigma_deg), Max(ratio), Median(ms));
+    std::printf(
+        "%-15s %2d/%-2d | %4.1f mm %4.2f | %6.3f %6.3f | %6.4f %6.4f | %6.3f %6.4f | %6.1f | "
+        "%6.1f\n",
+        c.name, found, seeds, Max(given_mm), Max(given_deg), Median(mm), Max(mm), Median(deg),
+        Max(deg), Median(sigma_mm), Median(sigma_deg), Max(ratio), Median(ms));
     std::fflush(stdout);
   }
   return 0;

@@ -8,8 +8,8 @@
 ///  1. the top face's plane from the depth points near the given tray (RANSAC, then noise-
 ///     weighted least squares): the tray's tilt and its distance along its normal;
 ///  2. the in-plane position and yaw, coarsely: the points on the top face and those below it,
-///     folded modulo the pitch, place the hole grid to about a pixel whatever its offset; the
-///     outline fixes which multiple of the pitch;
+///     folded modulo the pitch, place the hole grid to a few millimetres whatever its offset;
+///     the outline fixes which multiple of the pitch;
 ///  3. the whole pose, precisely: robust Gauss-Newton over the depth points that see the top
 ///     face (their depth against the face's along each line of sight) and the edges found along
 ///     the predicted hole rims and outline: in the colour image where it shows them, in the depth
