@@ -1,11 +1,12 @@
 #include "perception/tray_localisation.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 #include <tuple>
+
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
 
 #include "common/errors.h"
 #include "perception/tray_localisation_internal.h"

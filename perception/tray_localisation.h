@@ -21,9 +21,10 @@
 ///
 /// Pure: no MuJoCo, no file access; the same frame gives the same result.
 
-#include <Eigen/Geometry>
 #include <cmath>
 #include <string>
+
+#include <Eigen/Geometry>
 
 #include "common/yaml_fields.h"
 #include "perception/frame.h"

@@ -1,9 +1,10 @@
 // The tray's top face as a plane from depth points: RANSAC, then least squares weighted by the
 // sensor's noise along the plane's normal.
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+
+#include <Eigen/Eigenvalues>
 
 #include "common/rng.h"
 #include "perception/tray_localisation_internal.h"

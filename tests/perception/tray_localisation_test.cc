@@ -3,13 +3,12 @@
 // sigma that covers the error, the outline fixes offsets beyond half a pitch, the result repeats,
 // and frames without the tray are refused with a reason.
 
-#include "perception/tray_localisation.h"
-
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <functional>
 
+#include <gtest/gtest.h>
+
+#include "perception/tray_localisation.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "sim/depth_sensor.h"
