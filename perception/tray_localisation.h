@@ -38,7 +38,7 @@ struct TrayLocalisationOptions {
   /// moved by up to `max_position_error` and turned by up to `max_rotation_error`. The search
   /// covers both at once: every point of the tray may be off by the sum of both moves, both
   /// turns times their lever (the camera's distance, the tray's half diagonal). Defaults: 5 mm
-  /// and 1 deg, beyond the 3 mm and 0.5 deg a hand-eye calibration of this cell is held to.
+  /// and 1 deg, beyond the 3 mm and 0.5 deg of calibration error the cell is specified for.
   double max_position_error = 0.005;
   double max_rotation_error = 1.0 * M_PI / 180;
   /// A depth point lies on the top face when it is within this many standard deviations of
@@ -73,10 +73,11 @@ struct TrayLocalisationOptions {
   /// tenth of a pixel (the same edges would be found again), with one more on every depth point.
   int iterations = 8;
   double step_tolerance_px = 0.01;
-  /// Refusals, each as a share of what the tray should show at its given pose: the part of the
-  /// top face inside the image; the depth points found on the top face (a D415 returns depth for
-  /// about 90 % of a light face; parts hide up to a third at 40 deg tilt); the rim and outline
-  /// samples that found their edge (parts hide about half of the rims at 25 deg tilt).
+  /// Refusals, each as a share of what the tray should show: the part of the top face inside the
+  /// image; the depth points on the face's plane (and later in the fit) of those the face would
+  /// give with nothing in front of it and no dropout, which the dropout, the bands kept off the
+  /// rims and what the parts hide bring down; the rim and outline samples that found their edge
+  /// (about 60 % do on the default cell).
   double min_visible_fraction = 0.5;
   double min_plane_fraction = 0.25;
   double min_edge_fraction = 0.1;
@@ -114,7 +115,8 @@ struct TrayLocalisation {
   /// lines of sight (metres).
   int plane_points = 0;
   double plane_rms = 0;
-  /// Edge samples in the final fit, and their RMS distance from the predicted edges (pixels).
+  /// Edge samples in the final fit (rims from either image, outline), and the colour image's
+  /// samples' RMS distance from the predicted edges (pixels).
   int rim_points = 0, outline_points = 0;
   double edge_rms_px = 0;
   /// Wall time of the call.
