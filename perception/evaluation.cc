@@ -122,6 +122,13 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
     e.mssd_recall.push_back(rate(mssd));
   }
   for (int k = 0; k < 10; ++k) e.bop_mssd_recall += e.mssd_recall[3 + k] / 10;
+  if (poses.X_CT && truth.has_poses) {
+    const Eigen::Isometry3d X_CT_true = truth.X_WC.inverse() * truth.X_WT;
+    const Eigen::Isometry3d off = X_CT_true.inverse() * *poses.X_CT;
+    e.tray_scored = true;
+    e.tray_position_error = off.translation().norm();
+    e.tray_rotation_error = Eigen::AngleAxisd(off.linear()).angle();
+  }
 
   // detection: greedy by score at IoU 0.5 against the visible true boxes
   const std::vector<cv::Rect> truth_boxes = VisibleBoxes(truth);
@@ -155,6 +162,9 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
   j["add_s"] = add_s;
   j["mssd"] = mssd;
   j["bop_mssd_recall"] = e.bop_mssd_recall;
+  j["tray_pose_error"] = e.tray_scored ? nlohmann::json({{"position_mm", e.tray_position_error * 1e3},
+                                                         {"rotation_deg", e.tray_rotation_error * kDeg}})
+                                       : nlohmann::json();
   nlohmann::json parts = nlohmann::json::array();
   for (const PartError& p : e.parts) {
     nlohmann::json pj = {{"hole", {p.hole[0], p.hole[1]}}, {"present", p.present}, {"status", p.status}};
@@ -185,7 +195,13 @@ std::string EvaluationSummary(const Evaluation& e) {
                 e.axis_error.p95 * kDeg, e.axis_error.max * kDeg, e.add_s_recall[0], e.add_s_recall[1],
                 e.add_s_recall[2], e.mssd_recall[0], e.mssd_recall[1], e.mssd_recall[2], e.diameter * 1e3,
                 e.bop_mssd_recall);
-  return buf;
+  std::string out = buf;
+  if (e.tray_scored) {
+    std::snprintf(buf, sizeof buf, "  tray found relative to the camera: %.3f mm, %.3f deg off\n",
+                  e.tray_position_error * 1e3, e.tray_rotation_error * kDeg);
+    out += buf;
+  }
+  return out;
 }
 
 }  // namespace traytwin::perception

@@ -52,6 +52,10 @@ struct Evaluation {
   std::vector<double> thresholds;    ///< metres: 1, 2, 3 mm, then the BOP fractions of the diameter
   std::vector<double> add_s_recall, mssd_recall;  ///< per threshold
   double bop_mssd_recall = 0;  ///< mean MSSD recall over 0.05..0.5 of the diameter (BOP's AR_MSSD)
+  /// How far off the tray's pose relative to the camera was found (when the poses hold one and
+  /// the truth holds the true poses): the tray origin's distance, metres, and the angle, radians.
+  bool tray_scored = false;
+  double tray_position_error = 0, tray_rotation_error = 0;
 };
 
 /// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's).

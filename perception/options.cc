@@ -123,10 +123,18 @@ void SensorOptions::Fields(FieldVisitor& v) {
                "lateral jitter of depth samples (auto: the scene's camera; 0 under ideal depth)");
 }
 
+void TrayOptions::Fields(FieldVisitor& v) {
+  v.Flag("localise", &localise, "find the tray in every frame and perceive relative to it");
+  v.Enum("reference", &reference, {"tray", "camera"},
+         "the calibration trusted for the world: the tray's (camera corrected) or the camera's");
+  v.Section("localisation", [this](FieldVisitor& f) { localisation.Fields(f); }, "finding the tray");
+}
+
 void PerceptionOptions::Fields(FieldVisitor& v) {
   v.Enum("thresholds", &thresholds, {"auto", "paper"},
          "what the auto thresholds take: derived from the cell, or the paper's fixed numbers");
   v.Section("sensor", [this](FieldVisitor& f) { sensor.Fields(f); }, "the depth sensor's noise");
+  v.Section("tray", [this](FieldVisitor& f) { tray.Fields(f); }, "the tray's pose from the frame");
   v.Section("detector", [this](FieldVisitor& f) { detector.Fields(f); }, "2D detection");
   v.Section("segmentation", [this](FieldVisitor& f) { segmentation.Fields(f); }, "3D crop");
   v.Section("coarse", [this](FieldVisitor& f) { coarse.Fields(f); }, "axis and plane fit");

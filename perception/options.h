@@ -13,6 +13,7 @@
 #include <string>
 
 #include "common/yaml_fields.h"
+#include "perception/tray_localisation.h"
 
 namespace traytwin::perception {
 
@@ -216,6 +217,27 @@ struct SensorOptions {
   void Fields(yaml::FieldVisitor& v);
 };
 
+/// Which calibration places what the frame shows in the world (the robot's frame). The frame
+/// gives the tray relative to the camera; the world pose of one of the two must be trusted.
+enum class TrayReference {
+  /// The tray's pose as given (tray.json: the hole array measured in the robot's frame before
+  /// the run, as the paper's cell does): the camera's pose is corrected from the frame, so a
+  /// hand-eye calibration error is absorbed.
+  kTray,
+  /// The camera's pose as given (camera.json, the hand-eye calibration): the tray's is
+  /// measured in every frame, so a tray placed off its taught pose is absorbed.
+  kCamera,
+};
+
+/// The tray found in every frame (tray_localisation.h) before anything else: the virtual
+/// boxes, the hole prior and the grasps follow where the frame shows it.
+struct TrayOptions {
+  bool localise = true;
+  TrayReference reference = TrayReference::kTray;
+  TrayLocalisationOptions localisation;
+  void Fields(yaml::FieldVisitor& v);
+};
+
 /// Which values the thresholds left `auto` take.
 enum class ThresholdPreset {
   kAuto,   ///< derived per hole from the cell (cell_thresholds.h)
@@ -225,6 +247,7 @@ enum class ThresholdPreset {
 struct PerceptionOptions {
   ThresholdPreset thresholds = ThresholdPreset::kAuto;
   SensorOptions sensor;
+  TrayOptions tray;
   DetectorOptions detector;
   SegmentationOptions segmentation;
   CoarsePoseOptions coarse;

@@ -43,6 +43,22 @@ bool NearestHoleIs(size_t h, const std::vector<Eigen::Vector3d>& points_W, const
   return best == h;
 }
 
+// How the localisation's uncertainty (a motion of the tray in its own frame) moves a part whose
+// origin is at `origin_W`, as a motion about that origin in the world.
+PoseCovariance TrayMotionAt(const TrayLocalisation& found, const Eigen::Isometry3d& X_WT,
+                            const Eigen::Vector3d& origin_W) {
+  const Eigen::Matrix3d R = X_WT.linear();
+  const Eigen::Vector3d o = X_WT.inverse() * origin_W;
+  Eigen::Matrix3d skew;
+  skew << 0, -o.z(), o.y(), o.z(), 0, -o.x(), -o.y(), o.x(), 0;
+  // the tray turned by w and moved by t (tray frame) moves o by w x o + t
+  Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
+  J.topLeftCorner<3, 3>() = R;
+  J.bottomLeftCorner<3, 3>() = -R * skew;
+  J.bottomRightCorner<3, 3>() = R;
+  return J * found.covariance * J.transpose();
+}
+
 }  // namespace
 
 const char* StatusName(PartStatus status) {
@@ -55,6 +71,7 @@ const char* StatusName(PartStatus status) {
     case PartStatus::kFitTooPoor: return "fit too poor";
     case PartStatus::kDoesNotFit: return "does not fit the gripper";
     case PartStatus::kOutOfReach: return "out of reach";
+    case PartStatus::kTrayNotFound: return "tray not found";
   }
   return "?";
 }
@@ -92,7 +109,8 @@ std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const Par
 }
 
 Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tray,
-                                         const std::vector<Detection>& detections) const {
+                                         const std::vector<Detection>& detections,
+                                         double tray_plane_sigma) const {
   const SegmentationOptions& so = options_.segmentation;
   const PartShape& part = part_.shape;
   Segmentation seg;
@@ -103,6 +121,7 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
   seg.cell.max_lean = seg.max_lean;
   seg.cell.noise = ResolveSensor(options_.sensor, DepthNoise{}, frame.camera.depth_scale);
   seg.cell.model_spacing = model_spacing_;
+  seg.cell.tray_plane_sigma = tray_plane_sigma;
   seg.centre = ResolveTrayCentreThresholds(options_, seg.cell);
   seg.thresholds.reserve(tray.holes.size());
   for (size_t h = 0; h < tray.holes.size(); ++h) seg.thresholds.push_back(ResolveHoleThresholds(options_, seg.cell, h));
@@ -129,7 +148,7 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
 PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& frame,
                              const TrayPrior& tray, const std::vector<Detection>& detections,
                              double max_lean, const HoleThresholds& th, const ReachCheck& reach,
-                             StageTimes* times) const {
+                             const TrayLocalisation* world_from_tray, StageTimes* times) const {
   const PartShape& part = part_.shape;
   const Eigen::Vector3d up = tray.X_WT.linear().col(2);
   const Eigen::Vector3d diagonal = tray.X_WT.linear() * Eigen::Vector3d(1, 1, 0).normalized();
@@ -286,6 +305,9 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   }
 
   t = Clock::now();
+  // with the tray as the world's reference, where the frame placed the tray is uncertain too:
+  // that moves the part with the tray
+  if (world_from_tray) res.covariance += TrayMotionAt(*world_from_tray, tray.X_WT, X.translation());
   // the jaws need room for the pose's uncertainty along the closing direction
   Grasp grasp = PlanGrasp(X, part, gripper_, up, diagonal, options_.grasp, 0.0);
   res.uncertainty = UncertaintyAt(res.covariance, X, grasp.p_W);
@@ -317,16 +339,51 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   return res;
 }
 
-FrameResult Pipeline::Run(const Frame& frame, const TrayPrior& tray, const Detector& detector,
+FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const Detector& detector,
                           const ReachCheck& reach) const {
   const auto start = Clock::now();
   FrameResult out;
+  out.reference = options_.tray.reference;
+  // the tray in the frame first: the camera's pose corrected (the tray as reference), or the
+  // tray moved (the camera as reference)
+  Frame frame = given;
+  TrayPrior tray = given_tray;
+  const TrayLocalisation* world_from_tray = nullptr;
   auto t = Clock::now();
+  if (options_.tray.localise) {
+    out.localised = true;
+    out.tray_found = LocaliseTray(given, given_tray, ResolveSensor(options_.sensor, DepthNoise{}, given.camera.depth_scale),
+                                  options_.tray.localisation);
+    out.timing_ms["tray"] = Ms(t);
+    if (!out.tray_found.ok) {
+      for (const TrayHole& h : given_tray.holes) {
+        PartResult r;
+        r.hole = h.hole;
+        r.status = PartStatus::kTrayNotFound;
+        r.reason = "the tray was not found in the frame: " + out.tray_found.reason;
+        out.parts.push_back(r);
+      }
+      out.X_WC = given.camera.X_WC;
+      out.X_WT = given_tray.X_WT;
+      out.timing_ms["total"] = Ms(start);
+      return out;
+    }
+    if (options_.tray.reference == TrayReference::kTray) {
+      frame.camera.X_WC = given_tray.X_WT * out.tray_found.X_WT.inverse() * given.camera.X_WC;
+      world_from_tray = &out.tray_found;
+    } else {
+      tray = RelocatedTray(given_tray, out.tray_found);
+    }
+  }
+  out.X_WC = frame.camera.X_WC;
+  out.X_WT = tray.X_WT;
+
+  t = Clock::now();
   out.detections = detector.Detect(frame, tray);
   out.timing_ms["detection"] = Ms(t);
 
   t = Clock::now();
-  const Segmentation seg = Segment(frame, tray, out.detections);
+  const Segmentation seg = Segment(frame, tray, out.detections, out.localised ? out.tray_found.position_sigma : 0.0);
   out.detection_hole = seg.detection_hole;
   out.timing_ms["segmentation"] = Ms(t);
 
@@ -335,7 +392,7 @@ FrameResult Pipeline::Run(const Frame& frame, const TrayPrior& tray, const Detec
   StageTimes times;
   for (size_t h = 0; h < tray.holes.size(); ++h) {
     out.parts.push_back(FitHole(h, seg.holes[h], frame, tray, out.detections, seg.max_lean, seg.thresholds[h],
-                                reach, &times));
+                                reach, world_from_tray, &times));
   }
   out.timing_ms["coarse"] = times.coarse;
   out.timing_ms["icp"] = times.icp;

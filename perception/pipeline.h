@@ -35,6 +35,7 @@ enum class PartStatus {
   kFitTooPoor,
   kDoesNotFit,    ///< the part's section does not fit the open gripper
   kOutOfReach,
+  kTrayNotFound,  ///< the frame does not show the tray well enough to find it (every hole)
 };
 
 const char* StatusName(PartStatus status);
@@ -73,6 +74,14 @@ struct FrameResult {
   /// The sensor's noise perception assumed, and the thresholds at the tray's centre.
   DepthNoise sensor;
   HoleThresholds thresholds;
+  /// The tray found in the frame (`localised`), the calibration trusted for the world, and
+  /// the camera and tray poses perception used: with the tray as reference the camera's pose
+  /// corrected, with the camera the tray moved to where the frame shows it.
+  bool localised = false;
+  TrayLocalisation tray_found;
+  TrayReference reference = TrayReference::kTray;
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
   /// Milliseconds: detection, segmentation (points, boxes, crops, region growing), coarse,
   /// icp, silhouette (the outline refinement), grasp, and total (the whole frame, file loading
   /// excluded).
@@ -106,8 +115,9 @@ class Pipeline {
     std::vector<HoleThresholds> thresholds;  ///< one per hole
     HoleThresholds centre;            ///< at the tray's centre
   };
+  /// `tray_plane_sigma`: how well the tray's top is known (its localisation's spread).
   Segmentation Segment(const Frame& frame, const TrayPrior& tray,
-                       const std::vector<Detection>& detections) const;
+                       const std::vector<Detection>& detections, double tray_plane_sigma = 0) const;
 
   const PerceptionOptions& options() const { return options_; }
   const PartModel& part() const { return part_; }
@@ -120,7 +130,7 @@ class Pipeline {
   PartResult FitHole(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
                      const std::vector<Detection>& detections, double max_lean,
                      const HoleThresholds& thresholds, const ReachCheck& reach,
-                     StageTimes* times) const;
+                     const TrayLocalisation* world_from_tray, StageTimes* times) const;
 
   PerceptionOptions options_;
   PartModel part_;

@@ -11,10 +11,35 @@ constexpr double kDeg = 180.0 / M_PI;
 PartStatus StatusFromName(const std::string& name, const std::string& file) {
   for (PartStatus s : {PartStatus::kOk, PartStatus::kNotFound, PartStatus::kTooFewPoints,
                        PartStatus::kRansacFailed, PartStatus::kIcpDiverged, PartStatus::kFitTooPoor,
-                       PartStatus::kDoesNotFit, PartStatus::kOutOfReach}) {
+                       PartStatus::kDoesNotFit, PartStatus::kOutOfReach, PartStatus::kTrayNotFound}) {
     if (name == StatusName(s)) return s;
   }
   throw InputError(file, 0, "parts[].status", "unknown status '" + name + "'");
+}
+
+// The tray as the frame showed it, and the poses perception used.
+nlohmann::json TrayJson(const FrameResult& result) {
+  nlohmann::json t;
+  t["localised"] = result.localised;
+  t["reference"] = result.reference == TrayReference::kTray ? "tray" : "camera";
+  t["X_WC"] = PoseToJson(result.X_WC);
+  t["X_WT"] = PoseToJson(result.X_WT);
+  if (!result.localised) return t;
+  const TrayLocalisation& f = result.tray_found;
+  t["found"] = f.ok;
+  t["reason"] = f.reason;
+  // what the frame shows is the tray relative to the camera
+  t["X_CT"] = f.ok ? PoseToJson(result.X_WC.inverse() * result.X_WT) : nlohmann::json();
+  t["correction_mm"] = f.correction_translation.norm() * 1e3;
+  t["correction_deg"] = f.correction_angle * kDeg;
+  t["position_sigma_mm"] = f.position_sigma * 1e3;
+  t["rotation_sigma_deg"] = f.rotation_sigma * kDeg;
+  t["plane_points"] = f.plane_points;
+  t["plane_rms_mm"] = f.plane_rms * 1e3;
+  t["rim_points"] = f.rim_points;
+  t["outline_points"] = f.outline_points;
+  t["edge_rms_px"] = f.edge_rms_px;
+  return t;
 }
 
 }  // namespace
@@ -80,6 +105,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
                  {"lateral_px", result.sensor.lateral_px},
                  {"depth_unit_mm", result.sensor.depth_unit * 1e3}};
   j["thresholds"] = ThresholdsToJson(result.thresholds);
+  j["tray"] = TrayJson(result);
   j["timing_ms"] = result.timing_ms;
   j["units"] = "metres and radians unless the key says otherwise";
   WriteJsonFile(path, j);
@@ -94,6 +120,7 @@ PosesFile PosesOf(const FrameResult& result, const std::string& detector, const 
   f.parts = result.parts;
   for (const Detection& d : result.detections) f.detections.push_back({d.box, d.score, {}});
   f.timing_ms = result.timing_ms;
+  if (result.localised && result.tray_found.ok) f.X_CT = result.X_WC.inverse() * result.X_WT;
   return f;
 }
 
@@ -132,6 +159,9 @@ PosesFile ReadPoses(const std::string& path) {
       f.detections.push_back(det);
     }
     if (j.contains("timing_ms")) f.timing_ms = j["timing_ms"].get<std::map<std::string, double>>();
+    if (j.contains("tray") && j["tray"].contains("X_CT") && !j["tray"]["X_CT"].is_null()) {
+      f.X_CT = GetPose(j["tray"], "X_CT", path);
+    }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, 0, "", std::string("malformed poses file: ") + e.what());
   }

@@ -10,10 +10,15 @@
 ///             frame's}}],
 ///  "sensor": {"baseline_mm", "subpixel_px", "lateral_px", "depth_unit_mm"},
 ///  "thresholds": {the cell at the tray's centre and the thresholds there, cell_thresholds.h},
+///  "tray": {"localised", "reference" (tray | camera), "X_WC", "X_WT" (the poses perception used),
+///           "found", "reason", "X_CT", "correction_mm", "correction_deg", "position_sigma_mm",
+///           "rotation_sigma_deg", "plane_points", "plane_rms_mm", "rim_points",
+///           "outline_points", "edge_rms_px"},
 ///  "detections": [{"box": [x0, y0, x1, y1], "score", "hole": [r, c] or null}],
 ///  "timing_ms": {"total", "detection", "segmentation", "coarse", "icp", "silhouette", "grasp"}}
 /// Pose keys are null unless status is "ok"; no value is ever NaN.
 
+#include <optional>
 #include <string>
 
 #include "perception/pipeline.h"
@@ -31,6 +36,8 @@ struct PosesFile {
   std::vector<PartResult> parts;
   std::vector<Detection> detections;  ///< boxes and scores only
   std::map<std::string, double> timing_ms;
+  /// The tray relative to the camera as the frame showed it, when it was found.
+  std::optional<Eigen::Isometry3d> X_CT;
 };
 
 /// Throws InputError naming the file and key for anything missing or malformed.

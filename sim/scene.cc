@@ -10,6 +10,7 @@
 
 #include "common/errors.h"
 #include "control/scara_model.h"
+#include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
 #include "sim/tilt_geometry.h"
@@ -233,11 +234,10 @@ void CheckCells(const Scene& s, const yaml::SourceMap& src, const std::string& k
 
 perception::PerceptionOptions PerceptionOptionsOf(const Scene& scene) {
   perception::PerceptionOptions o = scene.perception;
-  const DepthNoiseConfig& n = scene.camera.noise;
-  const bool ideal = scene.camera.depth_model == DepthModel::kIdeal;
+  const perception::DepthNoise n = PerceivedDepthNoise(scene.camera);
   if (!o.sensor.baseline) o.sensor.baseline = n.baseline;
-  if (!o.sensor.subpixel_px) o.sensor.subpixel_px = ideal ? 0.0 : n.subpixel_px;
-  if (!o.sensor.lateral_px) o.sensor.lateral_px = ideal ? 0.0 : n.lateral_px;
+  if (!o.sensor.subpixel_px) o.sensor.subpixel_px = n.subpixel_px;
+  if (!o.sensor.lateral_px) o.sensor.lateral_px = n.lateral_px;
   return o;
 }
 
@@ -354,6 +354,9 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   const PartDims& part = geometry.dims;
   const double d = 2 * part.radius;
 
+  if (const std::string why = perception::ValidateOptions(s.perception.tray.localisation); !why.empty()) {
+    Refuse(src, "perception.tray.localisation", why);
+  }
   if (t.hole_diameter < d + 2e-4) {
     Refuse(src, "tray.hole_diameter_mm",
            Mm(t.hole_diameter) + " leaves no clearance for a " + Mm(d) + " mm part; allowed [" +
