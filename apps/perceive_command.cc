@@ -59,14 +59,24 @@ int Perceive(const PerceiveArgs& args) {
   std::printf("  %zu holes:", result.parts.size());
   for (const auto& [status, n] : by_status) std::printf(" %d %s;", n, status.c_str());
   std::printf(" %zu detections\n", result.detections.size());
-  for (const auto& r : result.parts) {
-    if (r.status != perception::PartStatus::kOk && r.status != perception::PartStatus::kNotFound) {
-      std::printf("    [%d, %d] %s: %s\n", r.hole[0], r.hole[1], perception::StatusName(r.status), r.reason.c_str());
+  if (result.localised && !result.tray_found.ok) {
+    std::printf("    the tray was not found in the frame: %s\n", result.tray_found.reason.c_str());
+  } else {
+    for (const auto& r : result.parts) {
+      if (r.status != perception::PartStatus::kOk && r.status != perception::PartStatus::kNotFound) {
+        std::printf("    [%d, %d] %s: %s\n", r.hole[0], r.hole[1], perception::StatusName(r.status), r.reason.c_str());
+      }
     }
   }
+  if (result.localised && result.tray_found.ok) {
+    const perception::TrayLocalisation& f = result.tray_found;
+    std::printf("  tray found %.2f mm, %.3f deg from its calibration (1-sigma %.3f mm, %.4f deg); %s's pose kept\n",
+                f.correction_translation.norm() * 1e3, f.correction_angle * 180 / M_PI, f.position_sigma * 1e3,
+                f.rotation_sigma * 180 / M_PI, result.reference == perception::TrayReference::kTray ? "the tray" : "the camera");
+  }
   const auto& t = result.timing_ms;
-  std::printf("  %.1f ms (detection %.1f, segmentation %.1f, coarse %.1f, icp %.1f, outline %.1f, grasp %.1f)\n",
-              t.at("total"), t.at("detection"), t.at("segmentation"), t.at("coarse"), t.at("icp"),
+  std::printf("  %.1f ms (tray %.1f, detection %.1f, segmentation %.1f, coarse %.1f, icp %.1f, outline %.1f, grasp %.1f)\n",
+              t.at("total"), t.at("tray"), t.at("detection"), t.at("segmentation"), t.at("coarse"), t.at("icp"),
               t.at("silhouette"), t.at("grasp"));
   std::printf("  wrote %s\n", out.c_str());
   return kOk;

@@ -91,6 +91,16 @@ int RunCell(const RunArgs& args_in) {
   std::printf("  perception %.0f ms: %d of %d posed, grasp error median %.2f mm\n",
               rep.perception.timing_ms.at("total"), posed, n,
               grasp_err.empty() ? 0.0 : grasp_err[grasp_err.size() / 2] * 1e3);
+  if (rep.perception.localised) {
+    const perception::TrayLocalisation& f = rep.perception.tray_found;
+    if (f.ok) {
+      std::printf("  tray found %.2f mm, %.3f deg from its calibration; the %s's pose kept\n",
+                  f.correction_translation.norm() * 1e3, f.correction_angle * 180 / M_PI,
+                  rep.perception.reference == perception::TrayReference::kTray ? "tray" : "camera");
+    } else {
+      std::printf("  the tray was not found in the frame: %s\n", f.reason.c_str());
+    }
+  }
   std::vector<double> cycle;
   for (const sim::PartRun& p : rep.parts) {
     if (p.attempted) cycle.push_back(p.cycle_time);

@@ -51,18 +51,31 @@ nlohmann::json SummaryJson(const sim::RunReport& rep) {
       {"perception", {{"posed", grasp_err.size()},
                       {"grasp_error_mm", SpreadJson(grasp_err, 1e3)},
                       {"axis_error_deg", SpreadJson(axis_err, kDeg)},
-                      {"cell", CellFacts(rep.perception)}}},
+                      {"cell", CellFacts(rep)}}},
       {"settled", rep.settle.all_at_rest && rep.settle.all_in_hole},
   };
 }
 
-nlohmann::json CellFacts(const perception::FrameResult& result) {
+nlohmann::json CellFacts(const sim::RunReport& rep) {
   // the cell as perception saw it at the tray's centre: what the sensor gives a part there
+  const perception::FrameResult& result = rep.perception;
   const nlohmann::json t = perception::ThresholdsToJson(result.thresholds);
   nlohmann::json facts;
   for (const char* key : {"depth_mm", "sigma_z_mm", "footprint_mm", "expected_points", "surface_clearance_mm",
                           "max_correspondence_mm", "min_points"}) {
     facts[key] = t.at(key);
+  }
+  // how far the frame moved the calibration, and how far the world perception placed the tray
+  // in is from the true one: what every grasp carries
+  if (result.localised && result.tray_found.ok) {
+    facts["tray_correction_mm"] = result.tray_found.correction_translation.norm() * 1e3;
+    facts["tray_correction_deg"] = result.tray_found.correction_angle * kDeg;
+  }
+  const perception::GroundTruth& truth = rep.capture.truth;
+  if (truth.has_poses) {
+    const Eigen::Isometry3d off = truth.X_WT.inverse() * result.X_WT;
+    facts["world_error_mm"] = off.translation().norm() * 1e3;
+    facts["world_error_deg"] = Eigen::AngleAxisd(off.linear()).angle() * kDeg;
   }
   return facts;
 }

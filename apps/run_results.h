@@ -26,9 +26,11 @@ nlohmann::json SpreadJson(std::vector<double> values, double scale);
 nlohmann::json SummaryJson(const sim::RunReport& rep);
 
 /// The cell at the tray's centre as perception saw it (its depth, the sensor's noise and the
-/// pixel footprint there, the pixels a part shows, the thresholds derived from them):
-/// `summary.perception.cell`, which campaign reports print per cell.
-nlohmann::json CellFacts(const perception::FrameResult& result);
+/// pixel footprint there, the pixels a part shows, the thresholds derived from them), how far
+/// the frame moved the tray from its calibration, and how far the tray's world pose perception
+/// used lies from the truth (`world_error_mm`/`_deg`: what a calibration error passes into
+/// every grasp): `summary.perception.cell`, which campaign reports print per cell.
+nlohmann::json CellFacts(const sim::RunReport& rep);
 
 /// Wall-clock and simulated times of the run's stages.
 nlohmann::json TimingJson(const sim::RunReport& rep);

@@ -343,6 +343,9 @@ FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const
                           const ReachCheck& reach) const {
   const auto start = Clock::now();
   FrameResult out;
+  for (const char* stage : {"tray", "detection", "segmentation", "coarse", "icp", "silhouette", "grasp", "total"}) {
+    out.timing_ms[stage] = 0;
+  }
   out.reference = options_.tray.reference;
   // the tray in the frame first: the camera's pose corrected (the tray as reference), or the
   // tray moved (the camera as reference)

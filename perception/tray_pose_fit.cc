@@ -187,7 +187,9 @@ class Problem {
       sum_wr2 += face_weight_[i] * e2;
       sum_wm2 += face_weight_[i] * e2 * face_sigma_[i] * face_sigma_[i];
     }
-    const double variance = sum_w > 0 ? sum_wr2 / sum_w : 1;
+    // no finer than a tenth of the modelled noise: an ideal depth image's residuals can all be
+    // 0 (a plane rendered exactly and quantised alike), which would weigh the face infinitely
+    const double variance = sum_w > 0 ? std::max(sum_wr2 / sum_w, 0.01) : 1;
     face_rms_ = sum_w > 0 ? std::sqrt(sum_wm2 / sum_w) : 0;
     for (double& w : face_weight_) w /= variance;
   }
