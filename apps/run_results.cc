@@ -49,6 +49,7 @@ nlohmann::json SummaryJson(const sim::RunReport& rep) {
       {"cycle_time_mean_s", OrNull(!cycle.empty(), std::accumulate(cycle.begin(), cycle.end(), 0.0) /
                                                        std::max<size_t>(1, cycle.size()))},
       {"perception", {{"posed", grasp_err.size()},
+                      {"empty_holes_reported", rep.evaluation.false_found},
                       {"grasp_error_mm", SpreadJson(grasp_err, 1e3)},
                       {"axis_error_deg", SpreadJson(axis_err, kDeg)},
                       {"cell", CellFacts(rep)}}},

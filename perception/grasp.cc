@@ -1,5 +1,6 @@
 #include "perception/grasp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -27,9 +28,12 @@ Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const Grip
   g.width = 2 * part.radius * std::sqrt(std::max(0.0, 1 - ac * ac)) + gripper.pad_height / az * ac;
   g.fits = g.width + 2 * clearance <= gripper.opening;
   if (!g.fits) {
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "the part is %.1f mm across at the grasp; the %.1f mm opening leaves under %.1f mm per jaw",
-                  g.width * 1e3, gripper.opening * 1e3, clearance * 1e3);
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the part is %.1f mm across at the grasp; the %.1f mm opening leaves %.1f mm per jaw, "
+                  "less than the %.1f mm each needs",
+                  g.width * 1e3, gripper.opening * 1e3, std::max(0.0, 0.5 * (gripper.opening - g.width)) * 1e3,
+                  clearance * 1e3);
     g.reason = buf;
   }
   return g;

@@ -325,6 +325,10 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   if (!grasp.fits) {
     res.status = PartStatus::kDoesNotFit;
     res.reason = grasp.reason;
+    if (!options_.grasp.clearance && options_.thresholds != ThresholdPreset::kPaper) {
+      res.reason += Format(" (the pose is uncertain by %.2f mm along the closing direction", res.uncertainty.SigmaAlong(grasp.closing_W) * 1e3) +
+                    Format(": three of those and the pads' %.2f mm landing tolerance)", kPadLandingTolerance * 1e3);
+    }
     return res;
   }
   if (reach) {
