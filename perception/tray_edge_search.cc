@@ -296,7 +296,7 @@ std::vector<EdgeModel> EdgeModels(const TrayShape& shape, const Eigen::Isometry3
   // the error of its pixel staircase where they share a row (or column) of pixels: a side that
   // crosses m rows counts as m + 1 independent samples however many are taken.
   const double inward = shape.margin + 0.5 * web;
-  for (int axis = 0; axis < 2; ++axis) {
+  for (int axis = 0; axis < 2 && shape.outline_known; ++axis) {
     for (double sign : {-1.0, 1.0}) {
       Eigen::Vector3d normal = Eigen::Vector3d::Zero();
       normal[axis] = -sign;

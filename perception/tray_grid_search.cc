@@ -156,6 +156,11 @@ std::string FixPitchMultiple(const std::vector<Flat>& on, const std::vector<Flat
                              const TrayShape& shape, double yaw, const Eigen::Vector2d& phase,
                              double max_offset, double band, const TrayLocalisationOptions& options,
                              int* kx, int* ky) {
+  // no outline to tell: the calibration is trusted to half a pitch
+  if (!shape.outline_known) {
+    *kx = *ky = 0;
+    return "";
+  }
   const double c = std::cos(yaw), s = std::sin(yaw);
   const int reach = static_cast<int>(std::ceil(max_offset / shape.pitch + 0.5));
   const int side = 2 * reach + 1;

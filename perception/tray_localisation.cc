@@ -21,6 +21,7 @@ TrayShape::TrayShape(const TrayPrior& prior)
       radius(0.5 * prior.hole_diameter),
       margin(prior.margin),
       depth(prior.hole_depth),
+      outline_known(prior.thickness > 0),
       half(0.5 * prior.cols * prior.pitch + prior.margin,
            0.5 * prior.rows * prior.pitch + prior.margin) {}
 

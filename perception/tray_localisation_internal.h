@@ -19,6 +19,9 @@ struct TrayShape {
   explicit TrayShape(const TrayPrior& prior);
   int rows = 0, cols = 0;
   double pitch = 0, radius = 0, margin = 0, depth = 0;
+  // The prior gives the outline (a tray.json with `margin` and `thickness`); without it the
+  // grid is placed within half a pitch of its given pose and no outline edge is used.
+  bool outline_known = true;
   Eigen::Vector2d half = Eigen::Vector2d::Zero();  // top face's half extents
   Eigen::Vector2d HoleCentre(int row, int col) const;
   // Centre of the hole whose cell holds (x, y), or of the nearest cell.

@@ -112,6 +112,21 @@ TEST(TrayLocalisation, OutlineFixesAnOffsetBeyondHalfAPitch) {
   EXPECT_LE(e.angle, 0.05 * kDeg);
 }
 
+TEST(TrayLocalisation, WithoutTheOutlineTheGridIsPlacedWithinHalfAPitchOfItsCalibration) {
+  // a tray.json without margin and thickness (a real cell's, written by hand): no outline to
+  // tell one pitch from the next, so the calibration is trusted to half a pitch (the default
+  // cell's errors move the holes about 10 mm, under the 12 mm half pitch)
+  const Rendered& r = Miscalibrated();
+  TrayPrior bare = r.cap.tray;
+  bare.margin = bare.thickness = 0;
+  const TrayLocalisation found = LocaliseTray(r.cap.frame, bare, r.noise);
+  ASSERT_TRUE(found.ok) << found.reason;
+  EXPECT_EQ(found.outline_points, 0);
+  const PoseError e = ErrorOf(r, found.X_WT);
+  EXPECT_LE(e.translation, 0.3e-3);
+  EXPECT_LE(e.angle, 0.05 * kDeg);
+}
+
 TEST(TrayLocalisation, TheSameFrameGivesTheSameResult) {
   const Rendered& r = Miscalibrated();
   const TrayLocalisation a = LocaliseTray(r.cap.frame, r.cap.tray, r.noise);
