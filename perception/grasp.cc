@@ -30,8 +30,8 @@ Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const Grip
   if (!g.fits) {
     char buf[200];
     std::snprintf(buf, sizeof buf,
-                  "the part is %.1f mm across at the grasp; the %.1f mm opening leaves %.1f mm per jaw, "
-                  "less than the %.1f mm each needs",
+                  "the part is %.1f mm across at the grasp; the %.1f mm opening leaves %.2f mm per jaw, "
+                  "less than the %.2f mm each needs",
                   g.width * 1e3, gripper.opening * 1e3, std::max(0.0, 0.5 * (gripper.opening - g.width)) * 1e3,
                   clearance * 1e3);
     g.reason = buf;
