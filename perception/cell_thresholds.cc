@@ -19,6 +19,7 @@ struct PaperPreset {
   static constexpr double max_bottom_offset = 0.003;
   static constexpr int min_found_points = 8;
   static constexpr int min_points = 25;
+  static constexpr double jaw_clearance = 0.001;
 };
 
 // Upper tail of the standard normal distribution.
@@ -57,7 +58,7 @@ HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const 
   t.sigma_height = std::hypot(t.sigma_ray * t.view_cos, cell.tray_plane_sigma);
   t.sigma_horizontal = std::hypot(t.sigma_ray * view_sin, t.sigma_lateral);
   t.prior_sigma = std::max(2e-4, 0.5 * (hole_radius - part.radius));
-  const double prior_vertical = std::max(1e-3, part.radius * std::sin(cell.max_lean));
+  t.prior_vertical_sigma = std::max(1e-3, part.radius * std::sin(cell.max_lean));
   const double k = kNoiseSigmas;
   const double s = cell.model_spacing;
 
@@ -89,7 +90,7 @@ HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const 
   const double rms = std::sqrt(2.0 / 3 * t.sigma_ray * t.sigma_ray + 1.0 / 3 * t.sigma_lateral * t.sigma_lateral + s * s / 6);
   t.max_rmse = Pick(o.acceptance.max_rmse, paper, PaperPreset::max_rmse, std::max(1e-4, 2 * rms));
   t.max_bottom_offset = Pick(o.acceptance.max_bottom_offset, paper, PaperPreset::max_bottom_offset,
-                             k * std::hypot(std::max(t.prior_sigma, prior_vertical), t.sigma_lateral));
+                             k * std::hypot(std::max(t.prior_sigma, t.prior_vertical_sigma), t.sigma_lateral));
   t.min_points = Pick(o.segmentation.min_points, paper, PaperPreset::min_points, kPoseUnknowns + 3);
 
   // an empty hole: the tray's samples in the ring around its rim that its volume reaches
@@ -110,6 +111,15 @@ HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const 
 }
 
 }  // namespace
+
+double JawClearance(const PerceptionOptions& options, double sigma_closing) {
+  return Pick(options.grasp.clearance, options.thresholds == ThresholdPreset::kPaper, PaperPreset::jaw_clearance,
+              kNoiseSigmas * sigma_closing + kPadLandingTolerance);
+}
+
+bool JawClearanceIsDerived(const PerceptionOptions& options) {
+  return !options.grasp.clearance && options.thresholds != ThresholdPreset::kPaper;
+}
 
 int PoissonThreshold(double lambda, double rate, int floor) {
   if (!(lambda > 0)) return floor;

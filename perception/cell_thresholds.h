@@ -59,6 +59,7 @@ struct HoleThresholds {
   double footprint = 0;        ///< what one pixel spans there, m
   double expected_points = 0;  ///< pixels the part covers above the clearance (before dropout)
   double prior_sigma = 0;      ///< spread of the part's bottom about the hole's centre (half the play)
+  double prior_vertical_sigma = 0;  ///< ... and up and down: a leaning part's bottom centre lifts
   // the thresholds (each an option's value, or derived)
   double surface_clearance = 0;
   double grow_distance = 0;
@@ -74,6 +75,17 @@ struct HoleThresholds {
   /// Expected count of tray samples that pass the clearance inside an empty hole's volume.
   double false_points = 0;
 };
+
+/// How deep a pad may clip a part while landing and still shove it aside rather than land on it
+/// (the geometric scorer's rule, sim/geometric_scorer.h).
+inline constexpr double kPadLandingTolerance = 1.5e-4;
+
+/// The room each jaw needs beyond the part at the grasp: the option's, the paper preset's 1 mm,
+/// or three standard deviations of the pose along the closing direction (`sigma_closing`) and
+/// the pads' landing tolerance.
+double JawClearance(const PerceptionOptions& options, double sigma_closing);
+/// Whether JawClearance derives it from the pose (neither given nor the paper preset's).
+bool JawClearanceIsDerived(const PerceptionOptions& options);
 
 /// The thresholds of hole `h` (index into cell.tray.holes).
 HoleThresholds ResolveHoleThresholds(const PerceptionOptions& options, const CellModel& cell, size_t h);

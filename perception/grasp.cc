@@ -26,17 +26,21 @@ Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const Grip
   const double ac = std::fabs(a.dot(c));
   const double az = std::max(1e-6, std::fabs(a.dot(up_W)));
   g.width = 2 * part.radius * std::sqrt(std::max(0.0, 1 - ac * ac)) + gripper.pad_height / az * ac;
-  g.fits = g.width + 2 * clearance <= gripper.opening;
-  if (!g.fits) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf,
-                  "the part is %.1f mm across at the grasp; the %.1f mm opening leaves %.2f mm per jaw, "
-                  "less than the %.2f mm each needs",
-                  g.width * 1e3, gripper.opening * 1e3, std::max(0.0, 0.5 * (gripper.opening - g.width)) * 1e3,
-                  clearance * 1e3);
-    g.reason = buf;
-  }
+  CheckOpening(gripper, clearance, &g);
   return g;
+}
+
+void CheckOpening(const GripperShape& gripper, double clearance, Grasp* g) {
+  g->fits = g->width + 2 * clearance <= gripper.opening;
+  g->reason.clear();
+  if (g->fits) return;
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "the part is %.1f mm across at the grasp; the %.1f mm opening leaves %.2f mm per jaw, "
+                "less than the %.2f mm each needs",
+                g->width * 1e3, gripper.opening * 1e3, std::max(0.0, 0.5 * (gripper.opening - g->width)) * 1e3,
+                clearance * 1e3);
+  g->reason = buf;
 }
 
 }  // namespace traytwin::perception

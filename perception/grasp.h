@@ -33,4 +33,9 @@ Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const Grip
                 const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
                 const GraspOptions& options, double clearance);
 
+/// Whether `g`'s width leaves each jaw `clearance` in the open gripper (`fits`, and the
+/// `reason` when not): for a clearance that depends on the grasp found (its pose's uncertainty
+/// along the closing direction).
+void CheckOpening(const GripperShape& gripper, double clearance, Grasp* g);
+
 }  // namespace traytwin::perception

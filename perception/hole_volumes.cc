@@ -174,7 +174,7 @@ std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& t
         const int h = s.holes[c];
         if (!fits[h].ok) continue;
         const HoleThresholds& t = thresholds[h];
-        for (int k = -3; k <= 3; ++k) {
+        for (double k = -kNoiseSigmas; k <= kNoiseSigmas; k += 1) {
           const double along = k * t.sigma_ray;
           const double off = std::hypot(OutsideCylinder(p_W + along * ray_W, fits[h], part.radius) / t.sigma_lateral,
                                         along / t.sigma_ray);

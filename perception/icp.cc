@@ -7,6 +7,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include "perception/skew.h"
+
 namespace traytwin::perception {
 namespace {
 
@@ -15,9 +17,6 @@ struct Pair {
   SurfacePoint m;     // its model point
   double w;           // weight of its point-to-plane residual (1 / variance, or 1)
 };
-
-// Cauchy's constant of 95 % efficiency on Gaussian residuals.
-constexpr double kCauchy = 2.385;
 
 struct Context {
   const ModelIndex& model;
@@ -44,12 +43,19 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
     double w = 1.0;
     Eigen::Vector3d q_expected = q;
     if (ctx.sensor) {
-      w = 1.0 / ctx.sensor->NormalVariance(s, X_WP.linear() * m.normal, X_WP.linear() * m.bend);
-      q_expected = X_PW * (s - ctx.sensor->ExpectedOffset(s, m, X_WP));
+      const IcpSensor::Expectation e = ctx.sensor->Expect(s, m, X_WP);
+      w = 1.0 / e.normal_variance;
+      q_expected = X_PW * (s - e.offset_W);
     }
     pairs->push_back({q_expected, m, w});
     *sum2 += d2;
   }
+}
+
+// RMS distance of the correspondences and the share of the scene's points that found one.
+void Score(const std::vector<Pair>& pairs, double sum2, size_t scene_points, double* rmse, double* inlier_fraction) {
+  *rmse = pairs.empty() ? INFINITY : std::sqrt(sum2 / pairs.size());
+  *inlier_fraction = scene_points == 0 ? 0.0 : double(pairs.size()) / scene_points;
 }
 
 // The step (in the model frame) that best moves q onto the model: point to point (Horn/SVD).
@@ -205,19 +211,6 @@ const char* IcpStopName(IcpStop stop) {
   return "?";
 }
 
-// small across the line of sight, the stereo depth error along it
-double IcpSensor::NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W,
-                                 const Eigen::Vector3d& bend_W) const {
-  const Eigen::Vector3d ray = p_W - camera_W;
-  const double range = ray.norm();
-  const double z = std::max(1e-6, ray.dot(optical_axis_W));
-  const double depth = noise.AxialSigma(z, fx) * range / z;
-  const double lateral = lateral_sigma_px * range / fx;
-  const double c = n_W.dot(ray) / range;
-  const double bent = CurvatureShift(p_W, n_W, bend_W).norm();
-  return lateral * lateral + (depth * depth - lateral * lateral) * c * c + bent * bent;
-}
-
 double IcpSensor::RaySigma(const Eigen::Vector3d& p_W) const {
   const Eigen::Vector3d ray = p_W - camera_W;
   const double z = std::max(1e-6, ray.dot(optical_axis_W));
@@ -253,9 +246,19 @@ Eigen::Vector3d IcpSensor::CurvatureShift(const Eigen::Vector3d& p_W, const Eige
   return (std::sqrt(radius * radius + across2) - radius) * normal_W;
 }
 
-Eigen::Vector3d IcpSensor::ExpectedOffset(const Eigen::Vector3d& p_W, const SurfacePoint& m,
-                                          const Eigen::Isometry3d& X_WP) const {
-  return SelectionShift(p_W, X_WP * m.point) + CurvatureShift(p_W, X_WP.linear() * m.normal, X_WP.linear() * m.bend);
+IcpSensor::Expectation IcpSensor::Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m,
+                                         const Eigen::Isometry3d& X_WP) const {
+  const Eigen::Vector3d n_W = X_WP.linear() * m.normal;
+  const Eigen::Vector3d bent = CurvatureShift(p_W, n_W, X_WP.linear() * m.bend);
+  const Eigen::Vector3d ray = p_W - camera_W;
+  const double range = ray.norm();
+  const double depth = RaySigma(p_W);
+  const double lateral = lateral_sigma_px * range / fx;
+  const double c = n_W.dot(ray) / range;
+  Expectation e;
+  e.offset_W = SelectionShift(p_W, X_WP * m.point) + bent;
+  e.normal_variance = lateral * lateral + (depth * depth - lateral * lateral) * c * c + bent.squaredNorm();
+  return e;
 }
 
 bool ModelIndex::Nearest(const Eigen::Vector3d& q, double max_dist2, int* hint, SurfacePoint* out,
@@ -325,16 +328,11 @@ double GraspUncertainty::SigmaAlong(const Eigen::Vector3d& direction) const {
 
 GraspUncertainty UncertaintyAt(const PoseCovariance& covariance, const Eigen::Isometry3d& X_WP,
                                const Eigen::Vector3d& point_W) {
-  auto skew = [](const Eigen::Vector3d& v) {
-    Eigen::Matrix3d m;
-    m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-    return m;
-  };
   // a motion (w, t) about the origin o moves p by w x (p - o) + t and the axis a by w x a
   Eigen::Matrix<double, 3, 6> Jp;
-  Jp << -skew(point_W - X_WP.translation()), Eigen::Matrix3d::Identity();
+  Jp << -Skew(point_W - X_WP.translation()), Eigen::Matrix3d::Identity();
   Eigen::Matrix<double, 3, 6> Ja = Eigen::Matrix<double, 3, 6>::Zero();
-  Ja.leftCols<3>() = -skew(X_WP.linear().col(2));
+  Ja.leftCols<3>() = -Skew(X_WP.linear().col(2));
   GraspUncertainty u;
   u.point_covariance = Jp * covariance * Jp.transpose();
   const Eigen::Matrix3d axis = Ja * covariance * Ja.transpose();
@@ -362,8 +360,7 @@ void ScoreAlignment(const ModelIndex& model, const std::vector<Eigen::Vector3d>&
   std::vector<Pair> pairs;
   double sum2 = 0;
   Match(ctx, X_WP, &pairs, &sum2);
-  *rmse = pairs.empty() ? INFINITY : std::sqrt(sum2 / pairs.size());
-  *inlier_fraction = scene_W.empty() ? 0.0 : double(pairs.size()) / scene_W.size();
+  Score(pairs, sum2, scene_W.size(), rmse, inlier_fraction);
 }
 
 IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,
@@ -402,12 +399,13 @@ IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>
       break;
     }
   }
-  ScoreAlignment(model, scene_W, result.X_WP, rules.max_correspondence, &result.rmse,
-                 &result.inlier_fraction, sensor);
-  if (rules.variant == IcpKind::kPointToPlane && result.stop_rule != IcpStop::kNoCorrespondences) {
-    double sum2 = 0;
-    Match(ctx, result.X_WP, &pairs, &sum2);
-    if (pairs.size() >= 3) result.covariance = Covariance(ctx, pairs, result.X_WP, sum2 / pairs.size());
+  // the final pose's correspondences score it and, point to plane, give its covariance
+  double sum2 = 0;
+  Match(ctx, result.X_WP, &pairs, &sum2);
+  Score(pairs, sum2, scene_W.size(), &result.rmse, &result.inlier_fraction);
+  if (rules.variant == IcpKind::kPointToPlane && result.stop_rule != IcpStop::kNoCorrespondences &&
+      pairs.size() >= 3) {
+    result.covariance = Covariance(ctx, pairs, result.X_WP, sum2 / pairs.size());
   }
   return result;
 }

@@ -114,11 +114,6 @@ struct IcpSensor {
   double top_height = 0;
   double clearance = 0;
 
-  /// Variance of the error of a depth point at p_W along the unit normal n_W; on a surface
-  /// curving along `bend_W` (direction times curvature), also the spread of where its nearest
-  /// surface point falls (the curvature shift's own size, see below).
-  double NormalVariance(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W,
-                        const Eigen::Vector3d& bend_W = Eigen::Vector3d::Zero()) const;
   /// Standard deviation of a sample at p_W along its line of sight.
   double RaySigma(const Eigen::Vector3d& p_W) const;
   /// Where a sample of the surface point m_W is expected, less m_W, given that segmentation
@@ -134,11 +129,21 @@ struct IcpSensor {
   /// at 1.5 m puts a 5 mm-radius part 0.3 mm nearer the camera without it).
   Eigen::Vector3d CurvatureShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& normal_W,
                                  const Eigen::Vector3d& bend_W) const;
-  /// The two together: where the sample of surface point `m` (part pose X_WP) is expected,
-  /// less the point itself.
-  Eigen::Vector3d ExpectedOffset(const Eigen::Vector3d& p_W, const SurfacePoint& m,
-                                 const Eigen::Isometry3d& X_WP) const;
+
+  /// What the sensor makes of the sample at p_W matched to surface point `m` (part pose
+  /// X_WP): where it is expected, less m (the selection and curvature shifts together), and
+  /// the variance of its residual along m's normal: small across the line of sight, the
+  /// stereo depth error along it, and the spread of the curvature shift (its own size).
+  struct Expectation {
+    Eigen::Vector3d offset_W = Eigen::Vector3d::Zero();
+    double normal_variance = 0;
+  };
+  Expectation Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m, const Eigen::Isometry3d& X_WP) const;
 };
+
+/// Cauchy's constant of 95 % efficiency on Gaussian residuals, for the robust loss of depth
+/// residuals in standard deviations (ICP and the outline refinement alike).
+inline constexpr double kCauchy = 2.385;
 
 IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>& scene_W,
                      const Eigen::Isometry3d& X_WP_start, const IcpRules& rules,

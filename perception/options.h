@@ -13,7 +13,7 @@
 #include <string>
 
 #include "common/yaml_fields.h"
-#include "perception/tray_localisation.h"
+#include "perception/tray_localisation_options.h"
 
 namespace traytwin::perception {
 

@@ -11,14 +11,12 @@
 #include "perception/onnx_detector.h"
 #include "perception/segmentation.h"
 #include "perception/silhouette.h"
+#include "perception/skew.h"
 
 namespace traytwin::perception {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// How deep a pad may clip a part while landing and still shove it aside rather than land on it.
-constexpr double kPadLandingTolerance = 1.5e-4;
 
 double Ms(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
@@ -48,13 +46,10 @@ bool NearestHoleIs(size_t h, const std::vector<Eigen::Vector3d>& points_W, const
 PoseCovariance TrayMotionAt(const TrayLocalisation& found, const Eigen::Isometry3d& X_WT,
                             const Eigen::Vector3d& origin_W) {
   const Eigen::Matrix3d R = X_WT.linear();
-  const Eigen::Vector3d o = X_WT.inverse() * origin_W;
-  Eigen::Matrix3d skew;
-  skew << 0, -o.z(), o.y(), o.z(), 0, -o.x(), -o.y(), o.x(), 0;
   // the tray turned by w and moved by t (tray frame) moves o by w x o + t
   Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
   J.topLeftCorner<3, 3>() = R;
-  J.bottomLeftCorner<3, 3>() = -R * skew;
+  J.bottomLeftCorner<3, 3>() = -R * Skew(X_WT.inverse() * origin_W);
   J.bottomRightCorner<3, 3>() = R;
   return J * found.covariance * J.transpose();
 }
@@ -86,14 +81,8 @@ Pipeline::Pipeline(PerceptionOptions options, PartModel part, GripperShape gripp
                                                               ? std::nullopt
                                                               : std::optional<PartShape>(part_.shape));
   // uniform samples over the surface: each stands for area / count
-  double area = 2 * M_PI * part_.shape.radius * (part_.shape.length + part_.shape.radius);
-  if (part_.mesh) {
-    area = 0;
-    const TriangleMesh& m = *part_.mesh;
-    for (const auto& f : m.faces) {
-      area += 0.5 * (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).norm();
-    }
-  }
+  const double area = part_.mesh ? part_.mesh->Area()
+                                 : 2 * M_PI * part_.shape.radius * (part_.shape.length + part_.shape.radius);
   model_spacing_ = std::sqrt(area / std::max(1, options_.icp.model_points));
 }
 
@@ -114,11 +103,10 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
   const SegmentationOptions& so = options_.segmentation;
   const PartShape& part = part_.shape;
   Segmentation seg;
-  seg.max_lean = MaxLean(0.5 * tray.hole_diameter, tray.hole_depth, part.radius);
   seg.cell.camera = frame.camera;
   seg.cell.tray = tray;
   seg.cell.part = part;
-  seg.cell.max_lean = seg.max_lean;
+  seg.cell.max_lean = MaxLean(0.5 * tray.hole_diameter, tray.hole_depth, part.radius);
   seg.cell.noise = ResolveSensor(options_.sensor, DepthNoise{}, frame.camera.depth_scale);
   seg.cell.model_spacing = model_spacing_;
   seg.cell.tray_plane_sigma = tray_plane_sigma;
@@ -126,20 +114,21 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
   seg.thresholds.reserve(tray.holes.size());
   for (size_t h = 0; h < tray.holes.size(); ++h) seg.thresholds.push_back(ResolveHoleThresholds(options_, seg.cell, h));
 
-  cv::Rect roi = VirtualBoxesFootprint(frame, tray, part, so, seg.max_lean);
+  const double max_lean = seg.cell.max_lean;
+  cv::Rect roi = VirtualBoxesFootprint(frame, tray, part, so, max_lean);
   for (const Detection& d : detections) roi = roi.area() ? (roi | d.box) : d.box;
   const TrayPointImage points(frame, tray.X_WT, roi);
   seg.detection_hole = AssociateDetections(detections, points, frame, tray,
                                            std::max(0.0, part.length - tray.hole_depth),
                                            seg.centre.surface_clearance);
   if (so.grouping == GroupingKind::kVolumes) {
-    seg.holes = SegmentByVolumes(frame, tray, part, seg.max_lean, points, detections, seg.detection_hole, so,
+    seg.holes = SegmentByVolumes(frame, tray, part, max_lean, points, detections, seg.detection_hole, so,
                                  seg.thresholds);
     return seg;
   }
   seg.holes.reserve(tray.holes.size());
   for (size_t h = 0; h < tray.holes.size(); ++h) {
-    seg.holes.push_back(SegmentHole(static_cast<int>(h), frame, tray, part, seg.max_lean, points,
+    seg.holes.push_back(SegmentHole(static_cast<int>(h), frame, tray, part, max_lean, points,
                                     detections, seg.detection_hole, so, seg.thresholds[h]));
   }
   return seg;
@@ -147,9 +136,10 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
 
 PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& frame,
                              const TrayPrior& tray, const std::vector<Detection>& detections,
-                             double max_lean, const HoleThresholds& th, const ReachCheck& reach,
+                             const CellModel& cell, const HoleThresholds& th, const ReachCheck& reach,
                              const TrayLocalisation* world_from_tray, StageTimes* times) const {
   const PartShape& part = part_.shape;
+  const double max_lean = cell.max_lean;
   const Eigen::Vector3d up = tray.X_WT.linear().col(2);
   const Eigen::Vector3d diagonal = tray.X_WT.linear() * Eigen::Vector3d(1, 1, 0).normalized();
   const Eigen::Vector3d camera = frame.camera.X_WC.translation();
@@ -216,7 +206,7 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   anchor.target_W = tray.holes[h].p_W - tray.hole_depth * up;
   // half the play across; up and down, the lift of a leaning part's bottom centre
   anchor.sigma = th.prior_sigma;
-  anchor.vertical_sigma = std::max(1e-3, part.radius * std::sin(max_lean));
+  anchor.vertical_sigma = th.prior_vertical_sigma;
   // the walls stop the lean: past it, a sample's lateral noise over the hole's depth
   anchor.max_lean = max_lean;
   anchor.lean_sigma = std::max(1e-3, th.sigma_lateral / std::max(tray.hole_depth, 1e-3));
@@ -225,7 +215,7 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   sensor.camera_W = camera;
   sensor.optical_axis_W = frame.camera.X_WC.linear().col(2);
   sensor.fx = frame.camera.intrinsics.fx;
-  sensor.noise = ResolveSensor(options_.sensor, DepthNoise{}, frame.camera.depth_scale);
+  sensor.noise = cell.noise;
   sensor.lateral_sigma_px = options_.icp.lateral_sigma_px;
   sensor.up_W = up;
   sensor.top_height = up.dot(tray.X_WT.translation());
@@ -311,12 +301,9 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   // the jaws need room for the pose's uncertainty along the closing direction
   Grasp grasp = PlanGrasp(X, part, gripper_, up, diagonal, options_.grasp, 0.0);
   res.uncertainty = UncertaintyAt(res.covariance, X, grasp.p_W);
-  res.grasp_clearance = options_.grasp.clearance
-                            ? *options_.grasp.clearance
-                            : (options_.thresholds == ThresholdPreset::kPaper
-                                   ? 1e-3
-                                   : kNoiseSigmas * res.uncertainty.SigmaAlong(grasp.closing_W) + kPadLandingTolerance);
-  grasp = PlanGrasp(X, part, gripper_, up, diagonal, options_.grasp, res.grasp_clearance);
+  const double sigma_closing = res.uncertainty.SigmaAlong(grasp.closing_W);
+  res.grasp_clearance = JawClearance(options_, sigma_closing);
+  CheckOpening(gripper_, res.grasp_clearance, &grasp);
   times->grasp += Ms(t);
   res.X_WP = X;
   res.axis_W = X.linear().col(2);
@@ -325,8 +312,8 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   if (!grasp.fits) {
     res.status = PartStatus::kDoesNotFit;
     res.reason = grasp.reason;
-    if (!options_.grasp.clearance && options_.thresholds != ThresholdPreset::kPaper) {
-      res.reason += Format(" (the pose is uncertain by %.2f mm along the closing direction", res.uncertainty.SigmaAlong(grasp.closing_W) * 1e3) +
+    if (JawClearanceIsDerived(options_)) {
+      res.reason += Format(" (the pose is uncertain by %.2f mm along the closing direction", sigma_closing * 1e3) +
                     Format(": three of those and the pads' %.2f mm landing tolerance)", kPadLandingTolerance * 1e3);
     }
     return res;
@@ -398,7 +385,7 @@ FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const
   out.thresholds = seg.centre;
   StageTimes times;
   for (size_t h = 0; h < tray.holes.size(); ++h) {
-    out.parts.push_back(FitHole(h, seg.holes[h], frame, tray, out.detections, seg.max_lean, seg.thresholds[h],
+    out.parts.push_back(FitHole(h, seg.holes[h], frame, tray, out.detections, seg.cell, seg.thresholds[h],
                                 reach, world_from_tray, &times));
   }
   out.timing_ms["coarse"] = times.coarse;

@@ -22,6 +22,7 @@
 #include "perception/icp.h"
 #include "perception/options.h"
 #include "perception/segmentation.h"
+#include "perception/tray_localisation.h"
 #include "perception/tray_prior.h"
 
 namespace traytwin::perception {
@@ -110,8 +111,8 @@ class Pipeline {
   struct Segmentation {
     std::vector<HoleSegment> holes;   ///< one per hole
     std::vector<int> detection_hole;  ///< hole index of each detection, -1 if none
-    double max_lean = 0;              ///< the largest lean the tray's holes allow
-    CellModel cell;                   ///< what the thresholds were derived from
+    CellModel cell;                   ///< what the thresholds were derived from (max_lean: the
+                                      ///< largest lean the tray's holes allow)
     std::vector<HoleThresholds> thresholds;  ///< one per hole
     HoleThresholds centre;            ///< at the tray's centre
   };
@@ -128,7 +129,7 @@ class Pipeline {
     double coarse = 0, icp = 0, silhouette = 0, grasp = 0;  // milliseconds
   };
   PartResult FitHole(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
-                     const std::vector<Detection>& detections, double max_lean,
+                     const std::vector<Detection>& detections, const CellModel& cell,
                      const HoleThresholds& thresholds, const ReachCheck& reach,
                      const TrayLocalisation* world_from_tray, StageTimes* times) const;
 

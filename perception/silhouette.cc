@@ -6,12 +6,12 @@
 #include <Eigen/Cholesky>
 #include <opencv2/imgproc.hpp>
 
+#include "perception/skew.h"
+
 namespace traytwin::perception {
 namespace {
 
 constexpr int kRimPoints = 24;
-// Cauchy's constant of 95 % efficiency on Gaussian residuals.
-constexpr double kCauchy = 2.385;
 
 // Pose perturbed by (rotation w about the top centre, translation t), world frame.
 Eigen::Isometry3d Perturb(const Eigen::Isometry3d& X, const Eigen::Matrix<double, 6, 1>& d,
@@ -180,8 +180,8 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
       SurfacePoint m;
       if (!in.model.Nearest(X_PW * s, max2, &hints[i], &m, &d2)) continue;
       // weighted by the sensor's noise along the normal, as ICP weighs it
-      const double variance = in.sensor.NormalVariance(s, X.linear() * m.normal, X.linear() * m.bend);
-      pairs.push_back({s - in.sensor.ExpectedOffset(s, m, X), m, 1.0 / std::sqrt(variance)});
+      const IcpSensor::Expectation e = in.sensor.Expect(s, m, X);
+      pairs.push_back({s - e.offset_W, m, 1.0 / std::sqrt(e.normal_variance)});
     }
   };
   std::vector<double> r0, r1;
@@ -228,11 +228,8 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
   if (jacobian(out.X_WP, pivot, &J)) {
     Eigen::Matrix<double, 6, 6> cov = InvertInformation(J.transpose() * J);
     cov *= std::max(1.0, std::pow(RobustSpread(r0), 2));
-    const Eigen::Vector3d arm = out.X_WP.translation() - pivot;
-    Eigen::Matrix3d skew;
-    skew << 0, -arm.z(), arm.y(), arm.z(), 0, -arm.x(), -arm.y(), arm.x(), 0;
     Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();
-    T.bottomLeftCorner<3, 3>() = -skew;
+    T.bottomLeftCorner<3, 3>() = -Skew(out.X_WP.translation() - pivot);
     out.covariance = T * cov * T.transpose();
   }
   // report the outline agreement alone

@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "common/errors.h"
+#include "perception/skew.h"
 #include "perception/tray_localisation_internal.h"
 
 namespace traytwin::perception::tray_internal {
@@ -34,12 +35,6 @@ constexpr double kEdgeOffsetPx = 1.0;
 // this, the sub-pixel accuracy of an edge seen by 8-bit grey levels.
 constexpr int kMinGroup = 8;
 constexpr double kMinEdgeSigmaPx = 0.05;
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d s;
-  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return s;
-}
 
 // The residuals fall in groups of their own noise: colour edges, depth edges, face points.
 int GroupOf(Kind kind) { return kind == kFace ? 2 : kind == kRimDepth ? 1 : 0; }
