@@ -27,7 +27,8 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   if (!in) throw InputError(path, 0, "", "cannot open the file");
   try {
     return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // parse errors, and numbers too large for a double (out_of_range)
     throw InputError(path, 0, "", std::string("not valid JSON: ") + e.what());
   }
 }
