@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -179,6 +180,57 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
 };
 
+// Throws InputError naming `file`, `line` and the key unless `r` holds what resume, the report,
+// merge and replay read of a record, each of its type: `config` and `cell` (whole numbers from
+// 0), `seed`, `overrides` (texts), and `error` (a text) or `summary` and `parts`.
+void CheckRecord(const nlohmann::json& r, const std::string& file, int line) {
+  auto Fail = [&](const std::string& key, const char* what) { throw InputError(file, line, key, std::string("expected ") + what); };
+  auto Whole = [](const nlohmann::json& v) { return v.is_number_integer() && v.get<int64_t>() >= 0 && v.get<int64_t>() <= INT32_MAX; };
+  auto Count = [](const nlohmann::json& v) { return v.is_number_integer() && v.get<int64_t>() >= 0; };
+  for (const char* key : {"config", "cell"}) {
+    if (!r.contains(key) || !Whole(r[key])) Fail(key, "a whole number from 0");
+  }
+  if (!r.contains("seed") || !r["seed"].is_number_integer()) Fail("seed", "a whole number");
+  if (!r.contains("overrides") || !r["overrides"].is_object()) Fail("overrides", "an object");
+  for (const auto& [key, value] : r["overrides"].items()) {
+    if (!value.is_string()) Fail("overrides." + key, "a text");
+  }
+  if (r.contains("error")) {
+    if (!r["error"].is_string()) Fail("error", "a text");
+    return;
+  }
+  const nlohmann::json* sum = r.contains("summary") ? &r["summary"] : nullptr;
+  if (!sum || !sum->is_object()) Fail("summary", "an object");
+  for (const char* key : {"parts", "succeeded"}) {
+    if (!sum->contains(key) || !Count((*sum)[key])) Fail(std::string("summary.") + key, "a count");
+  }
+  if (!sum->contains("success_rate") || !(*sum)["success_rate"].is_number()) Fail("summary.success_rate", "a number");
+  if (!sum->contains("failures") || !(*sum)["failures"].is_object()) Fail("summary.failures", "an object");
+  for (const auto& [reason, n] : (*sum)["failures"].items()) {
+    if (!Count(n)) Fail("summary.failures." + reason, "a count");
+  }
+  if (!r.contains("parts") || !r["parts"].is_array()) Fail("parts", "a list");
+  for (size_t i = 0; i < r["parts"].size(); ++i) {
+    const nlohmann::json& p = r["parts"][i];
+    const std::string at = "parts[" + std::to_string(i) + "]";
+    if (!p.is_object()) Fail(at, "an object");
+    const nlohmann::json* hole = p.contains("hole") ? &p["hole"] : nullptr;
+    if (!hole || !hole->is_array() || hole->size() != 2 || !Whole((*hole)[0]) || !Whole((*hole)[1])) {
+      Fail(at + ".hole", "[row, col]");
+    }
+    if (!p.contains("success") || !p["success"].is_boolean()) Fail(at + ".success", "true or false");
+    if (!p.contains("reason") || !p["reason"].is_string()) Fail(at + ".reason", "a text");
+    if (!p.contains("tilt_deg") || !p["tilt_deg"].is_number()) Fail(at + ".tilt_deg", "a number");
+    for (const char* key : {"grasp_error_mm", "axis_error_deg", "cycle_time_s"}) {
+      if (!p.contains(key) || !(p[key].is_number() || p[key].is_null())) Fail(at + "." + key, "a number or null");
+    }
+    if (p.contains("points") && !Count(p["points"])) Fail(at + ".points", "a count");
+    for (const char* key : {"perception_status", "perception_reason", "detail"}) {
+      if (p.contains(key) && !p[key].is_string()) Fail(at + "." + key, "a text");
+    }
+  }
+}
+
 }  // namespace
 
 int Campaign::TwinOf(int cell) const {
@@ -293,18 +345,20 @@ std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, st
   const std::string text = ss.str();
   std::set<int> seen;
   size_t pos = 0, good_end = 0;
-  int torn = 0, doubled = 0;
+  int torn = 0, doubled = 0, line_no = 0;
   while (pos < text.size()) {
     const size_t nl = text.find('\n', pos);
     const std::string line = text.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
     const bool complete = nl != std::string::npos;
     pos = complete ? nl + 1 : text.size();
+    ++line_no;
     if (line.empty()) continue;
     nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
     if (!complete || j.is_discarded() || !j.is_object() || !j.contains("config")) {
       ++torn;
       continue;
     }
+    CheckRecord(j, path, line_no);
     good_end = pos;
     if (!seen.insert(j["config"].get<int>()).second) {
       ++doubled;

@@ -76,7 +76,8 @@ std::optional<Shard> ShardFromEnvironment();
 
 /// The valid records of a results file: each line a JSON object with `config`. A torn last
 /// line (a run killed mid-write) is dropped and, if `repair`, cut from the file; a config seen
-/// twice keeps its first record. Missing file: none.
+/// twice keeps its first record. Missing file: none. Throws InputError naming the file, line
+/// and key for an object with `config` that lacks what a record holds or has it of another type.
 std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, std::string* warning = nullptr);
 
 struct CampaignRunOptions {

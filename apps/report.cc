@@ -14,6 +14,7 @@
 #include "apps/campaign.h"
 #include "apps/commands.h"
 #include "apps/report_cells.h"
+#include "common/errors.h"
 #include "perception/json_io.h"
 #include "sim/pick.h"
 
@@ -88,7 +89,16 @@ int WriteReport(const std::string& dir, bool plots) {
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
     if (name.rfind("results", 0) != 0 || e.path().extension() != ".jsonl") continue;
-    for (nlohmann::json& r : ReadResults(e.path().string(), false)) records.emplace(r["config"].get<int>(), r);
+    for (nlohmann::json& r : ReadResults(e.path().string(), false)) {
+      const int config = r["config"];
+      if (config >= c.size() || r["cell"] != c.CellOf(config)) {
+        throw InputError(e.path().string(), 0, "config",
+                         "configuration " + std::to_string(config) + " of cell " + r["cell"].dump() +
+                             " is none of this campaign's: it has configurations 0 to " + std::to_string(c.size() - 1) +
+                             ", " + std::to_string(c.configs_per_cell) + " a cell");
+      }
+      records.emplace(config, r);
+    }
   }
   const bool compare = !c.compare.empty();
   const std::string twin_label = "with " + OverridesText(c.compare);
