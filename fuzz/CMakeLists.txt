@@ -1,0 +1,38 @@
+# Fuzz targets, one per input format. With TRAYTWIN_BUILD_FUZZ (clang) each is a libFuzzer
+# program (scripts/fuzz.sh runs them); in the normal build the same entry point is linked with
+# corpus_driver.cc and replays its seed corpus, corpus/<target>/, as a ctest test (label fuzz).
+add_library(traytwin_fuzz_input STATIC fuzz_input.cc)
+target_include_directories(traytwin_fuzz_input PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(traytwin_fuzz_input PUBLIC traytwin_common)
+
+# the apps' sources that read campaign results, for the results and report targets
+add_library(traytwin_fuzz_campaign STATIC
+  ${PROJECT_SOURCE_DIR}/apps/campaign.cc ${PROJECT_SOURCE_DIR}/apps/run_results.cc
+  ${PROJECT_SOURCE_DIR}/apps/report.cc ${PROJECT_SOURCE_DIR}/apps/report_cells.cc)
+target_include_directories(traytwin_fuzz_campaign PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(traytwin_fuzz_campaign PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(traytwin_fuzz_campaign PUBLIC traytwin_sim)
+
+function(traytwin_fuzz name)
+  cmake_parse_arguments(F "" "" "LIBS" ${ARGN})
+  add_executable(fuzz_${name} ${name}_fuzz.cc)
+  target_compile_definitions(fuzz_${name} PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(fuzz_${name} PRIVATE traytwin_fuzz_input ${F_LIBS})
+  if(TRAYTWIN_BUILD_FUZZ)
+    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  else()
+    target_sources(fuzz_${name} PRIVATE corpus_driver.cc)
+    add_test(NAME fuzz.${name} COMMAND fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+    set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz)
+  endif()
+endfunction()
+
+traytwin_fuzz(scene_yaml LIBS traytwin_sim)
+traytwin_fuzz(camera_json LIBS traytwin_perception)
+traytwin_fuzz(tray_json LIBS traytwin_perception)
+traytwin_fuzz(gt_json LIBS traytwin_perception)
+traytwin_fuzz(poses_json LIBS traytwin_perception)
+traytwin_fuzz(png LIBS traytwin_perception opencv_imgcodecs)
+traytwin_fuzz(mesh LIBS traytwin_common)
+traytwin_fuzz(results LIBS traytwin_fuzz_campaign)
+traytwin_fuzz(report LIBS traytwin_fuzz_campaign)

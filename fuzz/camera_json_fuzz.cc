@@ -1,0 +1,11 @@
+// camera.json as the frame reader reads it.
+
+#include <cstdint>
+
+#include "fuzz/fuzz_input.h"
+#include "perception/frame.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  traytwin::fuzz::ReadAsFile(data, size, "camera.json", traytwin::perception::ReadCameraJson);
+  return 0;
+}

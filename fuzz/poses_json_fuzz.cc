@@ -1,0 +1,11 @@
+// poses.json, perception's output as eval reads it back.
+
+#include <cstdint>
+
+#include "fuzz/fuzz_input.h"
+#include "perception/poses_io.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  traytwin::fuzz::ReadAsFile(data, size, "poses.json", traytwin::perception::ReadPoses);
+  return 0;
+}

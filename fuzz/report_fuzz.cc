@@ -1,0 +1,25 @@
+// The report of a campaign (traytwin report, without plots) over any results file. The campaign
+// is fuzz/report_campaign.json: the sweep the seeds come from (2 cells of 2 configurations, each
+// with a twin), its cells' scenes written short; its results.jsonl is the input.
+
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+
+#include "apps/report.h"
+#include "fuzz/fuzz_input.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  namespace fs = std::filesystem;
+  static const bool ready = [] {
+    fs::copy_file(TRAYTWIN_SOURCE_DIR "/fuzz/report_campaign.json",
+                  traytwin::fuzz::ScratchDir() + "/campaign.json");
+    // the report says what it wrote on stdout, once an input
+    return std::freopen("/dev/null", "w", stdout) != nullptr;
+  }();
+  TT_DEMAND(ready);
+  traytwin::fuzz::ReadAsFile(data, size, "results.jsonl", [](const std::string& path) {
+    traytwin::apps::WriteReport(fs::path(path).parent_path().string(), false);
+  });
+  return 0;
+}

@@ -1,0 +1,11 @@
+// tray.json, the tray prior of a frame.
+
+#include <cstdint>
+
+#include "fuzz/fuzz_input.h"
+#include "perception/tray_prior.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  traytwin::fuzz::ReadAsFile(data, size, "tray.json", traytwin::perception::ReadTrayPrior);
+  return 0;
+}
