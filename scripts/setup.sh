@@ -5,6 +5,7 @@
 #   scripts/setup.sh traytwin   packages, then build only the traytwin tool
 #   scripts/setup.sh --training also python3-torch and python3-pil, for the optional step of
 #                               training the detector (scripts/train_detector.py)
+#   scripts/setup.sh --packages-only  packages only, no build
 #
 # Idempotent: packages already installed are left alone and nothing is printed for them.
 # Run as root, or as a user who may sudo.
@@ -19,10 +20,16 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libpcl-dev                                                      # the PCL baseline benchmark
   python3-matplotlib                                              # campaign report plots
+  clang libclang-rt-14-dev                                        # fuzzing (scripts/fuzz.sh)
 )
 
 if [[ "${1:-}" == "--training" ]]; then
   PACKAGES+=(python3-torch python3-pil)
+  shift
+fi
+packages_only=0
+if [[ "${1:-}" == "--packages-only" ]]; then
+  packages_only=1
   shift
 fi
 
@@ -43,6 +50,8 @@ if ((${#missing[@]})); then
   $SUDO apt-get update -qq
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
+
+((packages_only)) && exit 0
 
 BUILD_DIR=${TRAYTWIN_BUILD_DIR:-build}
 if [[ ! -f "$BUILD_DIR/CMakeCache.txt" ]]; then
