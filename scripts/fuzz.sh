@@ -56,6 +56,9 @@ cmake --build "$build" -j2
 mkdir -p "$build/logs" "$build/tmp"
 export TMPDIR="$PWD/$build/tmp"
 export UBSAN_OPTIONS=print_stacktrace=1
+# stacks with function names and lines (llvm-symbolizer, from Debian's llvm-14)
+symbolizer=/usr/lib/llvm-14/bin/llvm-symbolizer
+[[ -x "$symbolizer" ]] && export ASAN_SYMBOLIZER_PATH="$symbolizer"
 
 run() {
   local t=$1

@@ -20,7 +20,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libpcl-dev                                                      # the PCL baseline benchmark
   python3-matplotlib                                              # campaign report plots
-  clang libclang-rt-14-dev                                        # fuzzing (scripts/fuzz.sh)
+  clang libclang-rt-14-dev llvm-14                                # fuzzing (scripts/fuzz.sh)
 )
 
 if [[ "${1:-}" == "--training" ]]; then
