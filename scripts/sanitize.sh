@@ -34,14 +34,37 @@ export UBSAN_OPTIONS="$common"
 # scratch files of their own: another suite running at the same time uses the same names
 export TMPDIR="$root/$build/tmp"
 
+# LeakSanitizer's own tracer now and then crashes as a process exits ("Tracer caught signal 11",
+# google/sanitizers#1353): no finding, but it fails the test. Such reports are set apart, and
+# when they are all there is, the failed tests run once more.
+set_tracer_crashes_apart() {
+  mkdir -p "$reports/tracer"
+  local f
+  for f in "$reports"/report*; do
+    [[ -e "$f" ]] || continue
+    if grep -q "LeakSanitizer has encountered a fatal error" "$f" &&
+       ! grep -qE "ERROR: (AddressSanitizer|LeakSanitizer)|runtime error" "$f"; then
+      mv "$f" "$reports/tracer/"
+    fi
+  done
+  ls "$reports/tracer" | wc -l
+}
+
 status=0
 ctest --test-dir "$build" --output-on-failure -j2 "$@" || status=$?
+crashes=$(set_tracer_crashes_apart)
+if ((status != 0 && crashes > 0)) && ! compgen -G "$reports/report*" >/dev/null; then
+  echo "sanitize: LeakSanitizer's tracer crashed at exit in $crashes process(es); the failed tests once more"
+  status=0
+  ctest --test-dir "$build" --output-on-failure --rerun-failed || status=$?
+  set_tracer_crashes_apart >/dev/null
+fi
 if compgen -G "$reports/report*" >/dev/null; then
   for f in "$reports"/report*; do
     echo "=== sanitizer report $f"
     cat "$f"
   done
-  echo "sanitize: $(ls "$reports" | wc -l) sanitizer report(s) above" >&2
+  echo "sanitize: $(ls "$reports"/report* | wc -l) sanitizer report(s) above" >&2
   exit 1
 fi
 exit "$status"
