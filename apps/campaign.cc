@@ -22,6 +22,7 @@
 
 #include "apps/run_results.h"
 #include "common/errors.h"
+#include "common/output_file.h"
 #include "common/rng.h"
 #include "perception/json_io.h"
 #include "sim/cell.h"
@@ -122,7 +123,7 @@ std::string SignalText(int status) {
       record["error"] = e.what();
     }
     const std::string file = (fs::path(work) / (std::to_string(config) + ".json")).string();
-    perception::WriteFileAtomically(file, record.dump());
+    WriteOutputFile(file, record.dump());
     const std::string answer = std::to_string(config) + "\n";
     if (write(out, answer.data(), answer.size()) < 0) break;
   }
@@ -335,12 +336,12 @@ void PrepareCampaignDir(const Campaign& c, const std::string& dir) {
     }
   } else {
     fs::create_directories(dir);
-    perception::WriteFileAtomically(manifest.string(), j.dump(1) + "\n");
+    WriteOutputFile(manifest.string(), j.dump(1) + "\n");
   }
   fs::create_directories(fs::path(dir) / "scenes");
   for (size_t i = 0; i < c.cells.size(); ++i) {
     const std::string file = CellFile(dir, static_cast<int>(i));
-    if (!fs::exists(file)) perception::WriteFileAtomically(file, c.cells[i].scene_yaml);
+    if (!fs::exists(file)) WriteOutputFile(file, c.cells[i].scene_yaml);
   }
 }
 

@@ -16,6 +16,7 @@
 #include "apps/commands.h"
 #include "apps/report.h"
 #include "common/errors.h"
+#include "common/output_file.h"
 #include "perception/json_io.h"
 
 namespace traytwin::apps {
@@ -278,7 +279,7 @@ int Merge(const MergeArgs& args) {
   PrepareCampaignDir(c, args.out);
   std::string text;
   for (const auto& [config, r] : records) text += r.first.dump() + "\n";
-  perception::WriteFileAtomically((fs::path(args.out) / "results.jsonl").string(), text);
+  WriteOutputFile((fs::path(args.out) / "results.jsonl").string(), text);
   std::printf("traytwin merge: %zu configurations from %zu directories into %s/results.jsonl\n", records.size(),
               args.dirs.size(), args.out.c_str());
   return WriteReport(args.out, true);

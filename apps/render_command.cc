@@ -12,6 +12,7 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
+#include "common/output_file.h"
 #include "perception/json_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
@@ -56,7 +57,7 @@ int Render(const RenderArgs& args) {
   perception::WriteFrame(args.out, cap.frame);
   perception::WriteGroundTruth((fs::path(args.out) / "gt.json").string(), cap.truth);
   perception::WriteTrayPrior((fs::path(args.out) / "tray.json").string(), cap.tray);
-  perception::WriteFileAtomically((fs::path(args.out) / "scene.yaml").string(), sim::SaveScene(scene));
+  WriteOutputFile((fs::path(args.out) / "scene.yaml").string(), sim::SaveScene(scene));
 
   nlohmann::json info;
   info["renderer"] = {{"backend", sim::GlBackendName(gl->backend())},

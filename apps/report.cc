@@ -14,6 +14,7 @@
 #include "apps/campaign.h"
 #include "apps/commands.h"
 #include "apps/report_cells.h"
+#include "common/output_file.h"
 #include "perception/json_io.h"
 #include "sim/pick.h"
 
@@ -197,8 +198,8 @@ int WriteReport(const std::string& dir, bool plots) {
           << Num(Percentile(s.grasp_error, 0.5), 3) << " / " << Num(Percentile(s.grasp_error, 0.95), 3) << " | "
           << Num(Percentile(s.axis_error, 0.5), 3) << " / " << Num(Percentile(s.axis_error, 0.95), 3) << " |\n";
   }
-  perception::WriteFileAtomically((fs::path(dir) / "summary.csv").string(), summary.str());
-  perception::WriteFileAtomically((fs::path(dir) / "parts.csv").string(), parts_csv.str());
+  WriteOutputFile((fs::path(dir) / "summary.csv").string(), summary.str());
+  WriteOutputFile((fs::path(dir) / "parts.csv").string(), parts_csv.str());
 
   std::string plot_note;
   std::vector<std::string> images;
@@ -258,7 +259,7 @@ int WriteReport(const std::string& dir, bool plots) {
     md << "\n  `" << ReplayCommand(c, dir, config) << "`\n";
   }
   if (worst.empty() || outcome[worst.front()].first >= 1) md << "Every part of every configuration was picked.\n";
-  perception::WriteFileAtomically((fs::path(dir) / "report.md").string(), md.str());
+  WriteOutputFile((fs::path(dir) / "report.md").string(), md.str());
   std::printf("%s", table.str().c_str());
   std::printf("wrote %s/: summary.csv parts.csv report.md%s\n", dir.c_str(),
               images.empty() ? "" : (" and " + std::to_string(images.size()) + " plots").c_str());

@@ -13,6 +13,7 @@
 #include "apps/commands.h"
 #include "apps/run_results.h"
 #include "common/errors.h"
+#include "common/output_file.h"
 #include "perception/json_io.h"
 #include "perception/poses_io.h"
 #include "sim/cell.h"
@@ -54,7 +55,7 @@ int RunCell(const RunArgs& args_in) {
   perception::WriteFrame(args.out, rep.capture.frame);
   perception::WriteGroundTruth((out / "gt.json").string(), rep.capture.truth);
   perception::WriteTrayPrior((out / "tray.json").string(), rep.capture.tray);
-  perception::WriteFileAtomically((out / "scene.yaml").string(), sim::SaveScene(scene));
+  WriteOutputFile((out / "scene.yaml").string(), sim::SaveScene(scene));
   const sim::PartGeometry& geometry = cell.part_geometry();
   perception::WritePoses((out / "poses.json").string(), rep.perception, rep.capture.tray,
                          rep.detector,

@@ -4,7 +4,7 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
-#include "perception/json_io.h"
+#include "common/output_file.h"
 #include "sim/cell.h"
 #include "sim/scene.h"
 
@@ -29,7 +29,7 @@ int ExportMjcf(const ExportMjcfArgs& args) {
   ApplySeed(args.seed, &scene);
   // compiling the model proves the file loads in MuJoCo before it is written
   const sim::Cell cell(scene);
-  perception::WriteFileAtomically(args.out, cell.mjcf());
+  WriteOutputFile(args.out, cell.mjcf());
   std::printf("wrote %s (%d bodies, %d geoms); view it with MuJoCo's simulate, keyframe 'park'\n",
               args.out.c_str(), cell.model()->nbody, cell.model()->ngeom);
   return kOk;

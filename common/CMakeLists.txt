@@ -3,6 +3,7 @@ add_library(traytwin_common
   errors.cc
   lean.cc
   mesh.cc
+  output_file.cc
   rng.cc
   yaml_fields.cc
 )

@@ -1,6 +1,7 @@
 #include "common/errors.h"
 
 #include <cstdio>
+#include <cstring>
 
 namespace traytwin {
 
@@ -28,6 +29,14 @@ InputError::InputError(std::string file, int line, std::string key, std::string 
       key_(std::move(key)),
       message_(std::move(message)),
       line_(line) {}
+
+IoError::IoError(std::string path, const std::string& operation, int error_number)
+    : std::runtime_error(path + ": " + operation + ": " + std::strerror(error_number)),
+      path_(std::move(path)),
+      error_number_(error_number) {}
+
+IoError::IoError(std::string path, const std::string& message)
+    : std::runtime_error(path + ": " + message), path_(std::move(path)) {}
 
 void DemandFailed(const char* condition, const char* file, int line) {
   throw std::logic_error(std::string("internal error: TT_DEMAND(") + condition + ") failed at " +

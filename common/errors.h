@@ -1,10 +1,13 @@
 #pragma once
 /// Errors shared by every traytwin library.
 ///
-/// Two kinds of failure are told apart:
+/// Three kinds of failure are told apart:
 /// - `InputError`: the user gave something the program cannot use (a scene file, a frame on
 ///   disk, a command-line value). Its message names the file, the line, the key and the
 ///   allowed values, so the user can fix the input without reading code.
+/// - `IoError`: the machine failed an operation on a file (a full disk, a read-only file
+///   system, a missing permission): nothing is wrong with the input, and the same command may
+///   work once the fault is cleared.
 /// - `TT_DEMAND(cond)`: an always-on invariant of the code itself; it throws
 ///   `std::logic_error` naming the source location, and means a bug in traytwin.
 
@@ -29,6 +32,24 @@ class InputError : public std::runtime_error {
  private:
   std::string file_, key_, message_;
   int line_;
+};
+
+/// A failed operation on a file. `what()` reads "path: operation: reason", the reason being the
+/// system's (strerror) when the failure came with an errno.
+class IoError : public std::runtime_error {
+ public:
+  /// `operation` says what failed ("cannot write", "fsync failed"); `error_number` is errno.
+  IoError(std::string path, const std::string& operation, int error_number);
+  /// A message already complete.
+  IoError(std::string path, const std::string& message);
+
+  const std::string& path() const { return path_; }
+  /// errno of the failure, or 0.
+  int error_number() const { return error_number_; }
+
+ private:
+  std::string path_;
+  int error_number_ = 0;
 };
 
 /// printf of one or two numbers into a message ("%.1f mm off, %.0f points").

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "common/errors.h"
+#include "common/output_file.h"
 
 namespace traytwin {
 namespace {
@@ -190,12 +191,11 @@ TriangleMesh LoadMesh(const std::string& path, double scale) {
 }
 
 void SaveObj(const TriangleMesh& mesh, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path, 0, "", "cannot write the file");
+  std::ostringstream out;
   out.precision(9);
   for (const auto& v : mesh.vertices) out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
   for (const auto& f : mesh.faces) out << "f " << f[0] + 1 << " " << f[1] + 1 << " " << f[2] + 1 << "\n";
-  if (!out) throw InputError(path, 0, "", "writing the file failed");
+  WriteOutputFile(path, out.str());
 }
 
 }  // namespace traytwin

@@ -28,7 +28,8 @@ struct TriangleMesh {
 /// the file is missing, malformed, or holds no triangle.
 TriangleMesh LoadMesh(const std::string& path, double scale = 1.0);
 
-/// Writes an ASCII OBJ file. Throws InputError when the file cannot be written.
+/// Writes an ASCII OBJ file as WriteOutputFile does (common/output_file.h); throws IoError when
+/// it cannot be written.
 void SaveObj(const TriangleMesh& mesh, const std::string& path);
 
 }  // namespace traytwin

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/errors.h"
+#include "common/output_file.h"
 #include "perception/frame.h"
 #include "perception/json_io.h"
 
@@ -154,12 +155,12 @@ class VocWriter : public DatasetWriter {
         << "</ymax>\n\t\t</bndbox>\n\t</object>\n";
     }
     x << "</annotation>\n";
-    WriteFileAtomically((dir_ / "Annotations" / (stem + ".xml")).string(), x.str());
+    WriteOutputFile((dir_ / "Annotations" / (stem + ".xml")).string(), x.str());
     list_ << stem << "\n";
     ++count_;
   }
   void Finish() override {
-    WriteFileAtomically((dir_ / "ImageSets/Main/default.txt").string(), list_.str());
+    WriteOutputFile((dir_ / "ImageSets/Main/default.txt").string(), list_.str());
   }
 
  private:
@@ -235,7 +236,7 @@ class CocoWriter : public DatasetWriter {
     j["images"] = images_;
     j["annotations"] = annotations_;
     j["categories"] = json::array({{{"id", 1}, {"name", kClassName}, {"supercategory", kClassName}}});
-    WriteFileAtomically((dir_ / "annotations.json").string(), j.dump());
+    WriteOutputFile((dir_ / "annotations.json").string(), j.dump());
   }
 
  private:
@@ -295,7 +296,7 @@ void WritePly(const TriangleMesh& mesh, const fs::path& path) {
     o << buf;
   }
   for (const auto& f : mesh.faces) o << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
-  WriteFileAtomically(path.string(), o.str());
+  WriteOutputFile(path.string(), o.str());
 }
 
 json ModelInfo(const DatasetModel& model) {

@@ -5,9 +5,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <unistd.h>
 
 #include "common/errors.h"
+#include "common/output_file.h"
 #include "perception/json_io.h"
 
 namespace traytwin::perception {
@@ -62,17 +62,15 @@ cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* 
 }
 
 void WriteImageFile(const std::string& path, const cv::Mat& img) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + fs::path(path).extension().string();
+  std::vector<uchar> encoded;
   bool ok = false;
   try {
-    ok = cv::imwrite(tmp, img);
-  } catch (const cv::Exception&) {
-    ok = false;
+    ok = cv::imencode(fs::path(path).extension().string(), img, encoded);
+  } catch (const cv::Exception& e) {
+    throw IoError(path, std::string("cannot encode the image: ") + e.what());
   }
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw InputError(path, 0, "", "cannot write the image");
-  }
+  if (!ok) throw IoError(path, "cannot encode the image");
+  WriteOutputFile(path, std::string(encoded.begin(), encoded.end()));
 }
 
 namespace {
@@ -110,7 +108,7 @@ Frame ReadFrame(const std::string& dir) {
 void WriteFrame(const std::string& dir, const Frame& f) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw InputError(dir, 0, "", "cannot create the directory: " + ec.message());
+  if (ec) throw IoError(dir, "cannot create the directory", ec.value());
   TT_DEMAND(f.rgb.type() == CV_8UC3 && f.depth.type() == CV_16UC1);
   cv::Mat bgr;
   cv::cvtColor(f.rgb, bgr, cv::COLOR_RGB2BGR);

@@ -32,15 +32,15 @@ struct Frame {
 Frame ReadFrame(const std::string& dir);
 
 /// Writes rgb.png, depth.png, camera.json and, when the frame has one, mask.png into `dir`
-/// (created if needed). Each file is written to a temporary name and renamed into place, so a
-/// reader never sees a half-written file. Throws InputError when the directory is not writable.
+/// (created if needed). Each file is written as WriteOutputFile does (common/output_file.h): a
+/// reader never sees a half-written file. Throws IoError when writing fails.
 void WriteFrame(const std::string& dir, const Frame& frame);
 
 /// Reads one image file (OpenCV's imread `flags`). Throws InputError naming the file when it is
 /// missing, unreadable, or not of `type` (`what` says what it must be: "an 8-bit colour image").
 cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what);
-/// Writes an image (format by extension) to a temporary name renamed into place. Throws
-/// InputError naming the file on failure.
+/// Writes an image (format by the path's extension) as WriteOutputFile does. Throws IoError
+/// naming the file when it cannot be encoded or written.
 void WriteImageFile(const std::string& path, const cv::Mat& image);
 
 CameraInfo ReadCameraJson(const std::string& path);

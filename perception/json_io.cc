@@ -1,13 +1,10 @@
 #include "perception/json_io.h"
 
 #include <cmath>
-#include <cstdio>
 #include <fstream>
-#include <sstream>
-
-#include <unistd.h>
 
 #include "common/errors.h"
+#include "common/output_file.h"
 
 namespace traytwin::perception {
 
@@ -32,27 +29,7 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   }
 }
 
-void WriteFileAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path, 0, "", "cannot write the file");
-    out << text;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw InputError(path, 0, "", "writing the file failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw InputError(path, 0, "", "cannot move the file into place");
-  }
-}
-
-void WriteJsonFile(const std::string& path, const nlohmann::json& j) {
-  WriteFileAtomically(path, j.dump(2) + "\n");
-}
+void WriteJsonFile(const std::string& path, const nlohmann::json& j) { WriteOutputFile(path, j.dump(2) + "\n"); }
 
 namespace {
 

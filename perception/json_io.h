@@ -1,6 +1,6 @@
 #pragma once
 /// JSON helpers shared by the file formats: poses as 4x4 row-major arrays, vectors as arrays,
-/// atomic file writes, and reads that name the file and key on error.
+/// file writes (common/output_file.h), and reads that name the file and key on error.
 
 #include <string>
 
@@ -14,10 +14,10 @@ nlohmann::json VectorToJson(const Eigen::Vector3d& v);
 
 /// Parses `path`; throws InputError naming the file on a missing file or a syntax error.
 nlohmann::json ReadJsonFile(const std::string& path);
-/// Writes with 2-space indentation through a temporary file renamed into place.
+/// Writes with 2-space indentation as WriteOutputFile does (common/output_file.h): a regular
+/// file replaced whole and synced, a symbolic link's target, a character device written
+/// through; throws InputError for a path no output goes to, IoError when writing fails.
 void WriteJsonFile(const std::string& path, const nlohmann::json& j);
-/// Writes `text` through a temporary file renamed into place; throws InputError on failure.
-void WriteFileAtomically(const std::string& path, const std::string& text);
 
 /// `j[key]` as the given type; throws InputError naming `file` and `key` when absent or wrong.
 double GetNumber(const nlohmann::json& j, const std::string& key, const std::string& file);

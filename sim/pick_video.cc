@@ -3,11 +3,15 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "common/errors.h"
+#include "common/output_file.h"
+#include "perception/frame.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/renderer.h"
 
@@ -43,7 +47,9 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
   fs::create_directories(fs::path(stem).parent_path());
   cv::VideoWriter writer;
   const std::string mp4 = stem + ".mp4";
-  writer.open(mp4, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, cv::Size(width, height));
+  // the encoder writes a file of its own beside the video, moved into place when whole
+  const std::string encoding = (fs::path(stem).parent_path() / ("." + fs::path(stem).filename().string() + ".encoding.mp4")).string();
+  writer.open(encoding, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, cv::Size(width, height));
   video.mp4 = writer.isOpened();
   video.path = video.mp4 ? mp4 : stem;
   if (!video.mp4) fs::create_directories(stem);
@@ -64,9 +70,25 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
     } else {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04zu.png", f);
-      cv::imwrite((fs::path(stem) / name).string(), bgr);
+      perception::WriteImageFile((fs::path(stem) / name).string(), bgr);
     }
     ++video.frames;
+  }
+  if (video.mp4) {
+    writer.release();
+    // VideoWriter reports no failure of its own: a video that is not there, or empty, is one
+    std::error_code ec;
+    const auto size = fs::file_size(encoding, ec);
+    if (ec || size == 0) {
+      fs::remove(encoding, ec);
+      throw IoError(mp4, "the video encoder wrote nothing (a full disk, or no permission to write there?)");
+    }
+    std::ifstream in(encoding, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const bool read = in.good() || in.eof();
+    fs::remove(encoding, ec);
+    if (!read || bytes.size() != size) throw IoError(mp4, "cannot read back the encoded video from " + encoding);
+    WriteOutputFile(mp4, bytes);
   }
   return video;
 }
