@@ -7,15 +7,26 @@
 #include <vector>
 
 #include "perception/options.h"
+#include "sim/gl_context.h"
 #include "sim/scene.h"
 
 namespace traytwin::apps {
 
-/// Exit statuses shared by every subcommand.
+/// Exit statuses shared by every subcommand (README.md, "Exit status"): a failure is one of the
+/// machine or of a run (no OpenGL, a full disk, a worker that died); bad input is anything the
+/// user gave that cannot be used, the command line included.
 enum ExitStatus { kOk = 0, kFailure = 1, kBadInput = 2, kNotSettled = 3 };
 
 /// Overrides the scene's seed from --seed; throws InputError for a negative one.
 void ApplySeed(const std::optional<int>& seed, sim::Scene* scene);
+
+/// The OpenGL backend that --gl names (auto, egl or osmesa); for auto, TRAYTWIN_GL's when it is
+/// set. Throws InputError naming --gl or TRAYTWIN_GL otherwise.
+sim::GlBackend GlBackendFlag(const std::string& value);
+
+/// Throws InputError naming `flag` when `path` is no place to write an output to (a FIFO, a
+/// directory, ...: CheckOutputPath), so that it is refused before the work.
+void CheckOutputFlag(const std::string& flag, const std::string& path);
 
 /// Overrides the scene's detector from --detector (classical, oracle or onnx); throws
 /// InputError naming the flag otherwise.

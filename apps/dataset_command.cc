@@ -119,7 +119,7 @@ int Dataset(const DatasetArgs& args) {
   CheckCount(args.images, "--images", 1, 1000000);
   CheckCount(args.augment, "--augment", 0, 1000);
   CheckCount(args.first_seed, "--first-seed", 0, 2147483647 - args.images);
-  const sim::GlBackend backend = sim::ParseGlBackend(args.gl);
+  const sim::GlBackend backend = GlBackendFlag(args.gl);
 
   perception::DatasetModel model;
   {
@@ -184,7 +184,8 @@ int DetectEval(const DetectEvalArgs& args) {
   } else {
     throw InputError("", 0, "--detector", "'" + args.detector + "' is not one of: classical, oracle, onnx, all");
   }
-  const sim::GlBackend backend = sim::ParseGlBackend(args.gl);
+  const sim::GlBackend backend = GlBackendFlag(args.gl);
+  if (!args.out.empty()) CheckOutputFlag("--out", args.out);
   const sim::PartGeometry geometry = sim::ResolvePartGeometry(base.part, base.base_dir);
   const perception::PartShape part{geometry.dims.radius, geometry.dims.length};
 

@@ -1,6 +1,8 @@
 // traytwin: the command-line entry point. Parses arguments and dispatches to a subcommand;
-// turns errors into one message on stderr and an exit status (commands.h).
+// turns errors into one message on stderr and an exit status (commands.h): 2 for bad input
+// (InputError, or any command-line error), 1 for a failure (IoError, any other exception).
 
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
@@ -141,7 +143,20 @@ int main(int argc, char** argv) {
   scene_cmd->add_option("--scene", scene.scene, "Scene YAML file (omit for the defaults)");
   scene_cmd->add_flag("--schema", scene.schema, "Print the table of every key instead");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // a word where the command goes: CLI11 would only say that one is required
+    if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
+      std::fprintf(stderr, "traytwin: error: '%s' is not a command; traytwin --help lists them\n", argv[1]);
+      return ExitStatus::kBadInput;
+    }
+    // --help prints and succeeds; every other command-line error is bad input
+    return app.exit(e) == 0 ? ExitStatus::kOk : ExitStatus::kBadInput;
+  }
+  // a file-size limit (ulimit -f) fails the write that passes it, reported as any I/O error,
+  // rather than killing the process
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     if (*run_cmd) return traytwin::apps::RunCell(run);
     if (*stress_cmd) return traytwin::apps::Stress(stress);
@@ -160,6 +175,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "traytwin: error: %s\n", e.what());
     return ExitStatus::kBadInput;
   } catch (const std::exception& e) {
+    // IoError (a full disk, a permission) and every other failure
     std::fprintf(stderr, "traytwin: error: %s\n", e.what());
     return ExitStatus::kFailure;
   }

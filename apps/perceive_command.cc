@@ -27,6 +27,8 @@ std::string InFrame(const std::string& dir, const char* name) { return (fs::path
 }  // namespace
 
 int Perceive(const PerceiveArgs& args) {
+  const std::string out = args.out.empty() ? InFrame(args.frame, "poses.json") : args.out;
+  CheckOutputFlag("--out", out);
   sim::Scene scene = sim::LoadScene(args.scene);
   perception::PerceptionOptions options = sim::PerceptionOptionsOf(scene);
   ApplyDetector(args.detector, &options.detector);
@@ -50,7 +52,6 @@ int Perceive(const PerceiveArgs& args) {
     return control::GraspReachProblem(scara, grasp_W, yaw, scene.gripper.pad_height);
   };
   const perception::FrameResult result = pipeline.Run(frame, tray, *detector, reach);
-  const std::string out = args.out.empty() ? InFrame(args.frame, "poses.json") : args.out;
   perception::WritePoses(out, result, tray, detector->name(), part.shape, geometry.mesh_path);
 
   std::map<std::string, int> by_status;
@@ -83,6 +84,9 @@ int Perceive(const PerceiveArgs& args) {
 }
 
 int Evaluate(const EvalArgs& args) {
+  const std::string out =
+      args.out.empty() ? (fs::path(args.poses).parent_path() / "eval.json").string() : args.out;
+  CheckOutputFlag("--out", out);
   const perception::PosesFile poses = perception::ReadPoses(args.poses);
   const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"));
   perception::ModelCloud model;
@@ -102,8 +106,6 @@ int Evaluate(const EvalArgs& args) {
   j["poses"] = args.poses;
   j["detector"] = poses.detector;
   j["timing_ms"] = poses.timing_ms;
-  const std::string out =
-      args.out.empty() ? (fs::path(args.poses).parent_path() / "eval.json").string() : args.out;
   perception::WriteJsonFile(out, j);
   std::printf("traytwin eval: %s against %s (%s detector)\n%s  wrote %s\n", args.poses.c_str(),
               InFrame(args.frame, "gt.json").c_str(), poses.detector.c_str(),

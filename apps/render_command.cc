@@ -46,7 +46,7 @@ int Render(const RenderArgs& args) {
     else if (*args.depth_model == "d415") scene.camera.depth_model = sim::DepthModel::kD415;
     else throw InputError("", 0, "--depth-model", "'" + *args.depth_model + "' is not one of: ideal, d415");
   }
-  const sim::GlBackend backend = sim::ParseGlBackend(args.gl);
+  const sim::GlBackend backend = GlBackendFlag(args.gl);
 
   sim::Cell cell(scene);
   const sim::SettleReport settle = cell.Settle();

@@ -43,7 +43,7 @@ int RunCell(const RunArgs& args_in) {
   else if (args.scorer == "geometric") options.scorer = sim::Scorer::kGeometric;
   else throw InputError("", 0, "--scorer", "'" + args.scorer + "' is not one of: physics, geometric");
   options.record_failures = !args.no_video;
-  const sim::GlBackend backend = sim::ParseGlBackend(args.gl);
+  const sim::GlBackend backend = GlBackendFlag(args.gl);
 
   sim::Cell cell(scene);
   auto gl = sim::GlContext::Create(backend);

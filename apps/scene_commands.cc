@@ -1,6 +1,7 @@
 // traytwin export-mjcf and traytwin scene.
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "apps/commands.h"
 #include "common/errors.h"
@@ -16,6 +17,25 @@ void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
   scene->seed = *seed;
 }
 
+sim::GlBackend GlBackendFlag(const std::string& value) {
+  if (value != "auto" && value != "egl" && value != "osmesa") {
+    throw InputError("", 0, "--gl", "'" + value.substr(0, 40) + "' is not one of: auto, egl, osmesa");
+  }
+  if (value == "auto") {
+    const char* env = std::getenv("TRAYTWIN_GL");
+    return sim::ParseGlBackend(env ? env : "");
+  }
+  return sim::ParseGlBackend(value);
+}
+
+void CheckOutputFlag(const std::string& flag, const std::string& path) {
+  try {
+    CheckOutputPath(path);
+  } catch (const InputError& e) {
+    throw InputError("", 0, flag, e.file().empty() ? e.message() : path + " " + e.message());
+  }
+}
+
 void ApplyDetector(const std::optional<std::string>& name, perception::DetectorOptions* options) {
   if (!name) return;
   if (*name == "classical") options->kind = perception::DetectorKind::kClassical;
@@ -25,6 +45,7 @@ void ApplyDetector(const std::optional<std::string>& name, perception::DetectorO
 }
 
 int ExportMjcf(const ExportMjcfArgs& args) {
+  CheckOutputFlag("--out", args.out);
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
   // compiling the model proves the file loads in MuJoCo before it is written
