@@ -1,6 +1,7 @@
 add_executable(traytwin
   campaign.cc
   campaign_commands.cc
+  campaign_records.cc
   dataset_command.cc
   main.cc
   perceive_command.cc

@@ -8,7 +8,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <chrono>
+#include <climits>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -96,38 +99,89 @@ nlohmann::json RunWith(const Campaign& c, int config) {
   return record;
 }
 
-std::string SignalText(int status) {
+// "worker died: signal 9 (Killed)": how the process `who` ended
+std::string SignalText(int status, const std::string& who = "worker") {
   if (WIFSIGNALED(status)) {
-    return "worker died: signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+    return who + " died: signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
   }
-  if (WIFEXITED(status)) return "worker exited with status " + std::to_string(WEXITSTATUS(status));
-  return "worker vanished";
+  if (WIFEXITED(status)) return who + " exited with status " + std::to_string(WEXITSTATUS(status));
+  return who + " vanished";
+}
+
+nlohmann::json ErrorRecord(const Campaign& c, int config, RecordClass error_class, const std::string& message) {
+  nlohmann::json record = RecordHead(c, config);
+  record["error"] = message;
+  record["error_kind"] = ErrorKindName(error_class);
+  return record;
+}
+
+// A record as one line; text that is not UTF-8 (an exception's message) is replaced, not fatal.
+std::string Dump(const nlohmann::json& record) {
+  return record.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// `text` on one line and short enough for one atomic write to a pipe
+std::string OneLine(std::string text) {
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  return text.size() > 1000 ? text.substr(0, 1000) + "..." : text;
+}
+
+// Writes all of `text` to `fd`; false when the other end is gone.
+bool WriteFully(int fd, const std::string& text) {
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    done += static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// Configuration `config` in a worker, as a record: its result, or its error with its class.
+nlohmann::json RunInWorker(const Campaign& c, int config, sim::GlBackend gl, std::unique_ptr<sim::GlContext>* context) {
+  try {
+    if (!*context) *context = sim::GlContext::Create(gl);
+  } catch (const std::exception& e) {
+    return ErrorRecord(c, config, RecordClass::kEnvironmentError, e.what());
+  }
+  try {
+    return RunWith(c, config);
+  } catch (const std::bad_alloc&) {
+    return ErrorRecord(c, config, RecordClass::kEnvironmentError, "out of memory (std::bad_alloc)");
+  } catch (const IoError& e) {
+    return ErrorRecord(c, config, RecordClass::kEnvironmentError, e.what());
+  } catch (const std::exception& e) {
+    return ErrorRecord(c, config, RecordClass::kConfigurationError, e.what());
+  }
 }
 
 // A worker process: reads configuration indices from `in`, runs each, leaves the record in
-// `work`/<i>.json and answers the index on `out`.
-[[noreturn]] void WorkerMain(const Campaign& c, const std::string& work, const std::string& gl, int in, int out) {
-  std::unique_ptr<sim::GlContext> context;
-  FILE* from_parent = fdopen(in, "r");
-  char line[64];
-  while (from_parent && std::fgets(line, sizeof line, from_parent)) {
-    const int config = std::atoi(line);
-    // fault injection for the tests: this configuration kills its worker as a crash would
-    if (const char* crash = std::getenv("TRAYTWIN_CRASH_CONFIG"); crash && std::atoi(crash) == config) std::abort();
-    nlohmann::json record;
-    try {
-      if (!context) context = sim::GlContext::Create(sim::ParseGlBackend(gl));
-      record = RunWith(c, config);
-    } catch (const std::exception& e) {
-      record = RecordHead(c, config);
-      record["error"] = e.what();
+// `work`/<i>.json and answers "<i>\n" on `out`, or "<i> <why>\n" when it could not write the
+// record (the parent records that as an environment error).
+[[noreturn]] void WorkerMain(const Campaign& c, const std::string& work, sim::GlBackend gl, int in, int out) {
+  try {
+    std::unique_ptr<sim::GlContext> context;
+    FILE* from_parent = fdopen(in, "r");
+    char line[64];
+    while (from_parent && std::fgets(line, sizeof line, from_parent)) {
+      const int config = std::atoi(line);
+      // fault injection for the tests: this configuration kills its worker as a crash would
+      if (const char* crash = std::getenv("TRAYTWIN_CRASH_CONFIG"); crash && std::atoi(crash) == config) std::abort();
+      const nlohmann::json record = RunInWorker(c, config, gl, &context);
+      std::string answer = std::to_string(config);
+      try {
+        WriteOutputFile((fs::path(work) / (std::to_string(config) + ".json")).string(), Dump(record));
+      } catch (const std::exception& e) {
+        answer += " " + OneLine(e.what());
+      }
+      if (!WriteFully(out, answer + "\n")) break;
     }
-    const std::string file = (fs::path(work) / (std::to_string(config) + ".json")).string();
-    WriteOutputFile(file, record.dump());
-    const std::string answer = std::to_string(config) + "\n";
-    if (write(out, answer.data(), answer.size()) < 0) break;
+    std::fflush(nullptr);
+  } catch (...) {
+    // nothing may leave a worker but its exit: the parent records the configuration in flight
+    _exit(70);
   }
-  std::fflush(nullptr);
   _exit(0);
 }
 
@@ -272,56 +326,99 @@ Shard ParseShard(const std::string& text) {
   return s;
 }
 
+namespace {
+
+// A Slurm variable as a whole number; InputError naming it otherwise.
+long EnvironmentNumber(const char* name, const char* value) {
+  const std::string text(value);
+  char* end = nullptr;
+  errno = 0;
+  const long x = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno == ERANGE || std::isspace(static_cast<unsigned char>(text[0]))) {
+    throw InputError("", 0, name, "'" + text.substr(0, 40) + "' is not a whole number");
+  }
+  return x;
+}
+
+}  // namespace
+
 std::optional<Shard> ShardFromEnvironment() {
   const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
+  if (!id) return std::nullopt;
   const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
-  if (!id || !count) return std::nullopt;
+  if (!count) {
+    throw InputError("", 0, "SLURM_ARRAY_TASK_COUNT",
+                     "missing while SLURM_ARRAY_TASK_ID is set; give --shard K/M to say which part to run");
+  }
+  const long task = EnvironmentNumber("SLURM_ARRAY_TASK_ID", id);
   const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
-  const std::string text = std::to_string(std::atoi(id) - (min ? std::atoi(min) : 0)) + "/" + count;
-  try {
-    return ParseShard(text);
-  } catch (const InputError&) {
-    throw InputError("", 0, "SLURM_ARRAY_TASK_ID", "gives shard " + text + ", not K/M with 0 <= K < M");
+  const char* step = std::getenv("SLURM_ARRAY_TASK_STEP");
+  const long first = min ? EnvironmentNumber("SLURM_ARRAY_TASK_MIN", min) : 0;
+  const long stride = step ? EnvironmentNumber("SLURM_ARRAY_TASK_STEP", step) : 1;
+  const long tasks = EnvironmentNumber("SLURM_ARRAY_TASK_COUNT", count);
+  if (stride < 1) throw InputError("", 0, "SLURM_ARRAY_TASK_STEP", std::to_string(stride) + " is not a positive step");
+  const long offset = task - first;
+  if (tasks < 1 || tasks > INT_MAX || offset < 0 || offset % stride != 0 || offset / stride >= tasks) {
+    throw InputError("", 0, "SLURM_ARRAY_TASK_ID",
+                     std::string(id) + " is not a task of the array (SLURM_ARRAY_TASK_MIN " + std::to_string(first) +
+                         ", SLURM_ARRAY_TASK_STEP " + std::to_string(stride) + ", SLURM_ARRAY_TASK_COUNT " +
+                         std::to_string(tasks) + ")");
+  }
+  Shard s;
+  s.index = static_cast<int>(offset / stride);
+  s.count = static_cast<int>(tasks);
+  return s;
+}
+
+void CheckRecordOf(const Campaign& c, const nlohmann::json& record) {
+  const int config = record["config"].get<int>();
+  if (config >= c.size()) {
+    throw InputError("", 0, "config", std::to_string(config) + " is out of range; the campaign has configurations [0, " +
+                                          std::to_string(c.size() - 1) + "]");
+  }
+  if (record["cell"].get<int>() != c.CellOf(config)) {
+    throw InputError("", 0, "cell", record["cell"].dump() + " is not configuration " + std::to_string(config) +
+                                        "'s cell " + std::to_string(c.CellOf(config)));
   }
 }
 
-std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, std::string* warning) {
-  std::vector<nlohmann::json> records;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return records;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  std::set<int> seen;
-  size_t pos = 0, good_end = 0;
-  int torn = 0, doubled = 0;
-  while (pos < text.size()) {
-    const size_t nl = text.find('\n', pos);
-    const std::string line = text.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
-    const bool complete = nl != std::string::npos;
-    pos = complete ? nl + 1 : text.size();
-    if (line.empty()) continue;
-    nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-    if (!complete || j.is_discarded() || !j.is_object() || !j.contains("config")) {
-      ++torn;
-      continue;
+CampaignRecords RecordsOf(const Campaign& c) {
+  return CampaignRecords([&c](const nlohmann::json& r) { CheckRecordOf(c, r); });
+}
+
+void ProbeGl(sim::GlBackend backend) {
+  int fds[2];
+  if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    close(fds[0]);
+    std::string why;
+    try {
+      sim::GlContext::Create(backend);
+    } catch (const std::exception& e) {
+      why = OneLine(e.what());
     }
-    good_end = pos;
-    if (!seen.insert(j["config"].get<int>()).second) {
-      ++doubled;
-      continue;
-    }
-    records.push_back(std::move(j));
+    WriteFully(fds[1], why);
+    _exit(why.empty() ? 0 : 1);
   }
-  if ((torn || doubled) && warning) {
-    *warning = path + ": " + std::to_string(torn) + " torn or unreadable line(s) dropped, " +
-               std::to_string(doubled) + " repeated configuration(s) ignored";
+  close(fds[1]);
+  std::string why;
+  char buf[512];
+  for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) != 0;) {
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) break;
+    why.append(buf, static_cast<size_t>(n));
   }
-  if (torn && repair && good_end < text.size()) {
-    // only a torn tail is cut (what a kill leaves); the good lines are kept as they are
-    fs::resize_file(path, good_end);
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  return records;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+  if (why.empty()) why = SignalText(status, "the process that tried it");
+  throw std::runtime_error(std::string("OpenGL (") + sim::GlBackendName(backend) + "): " + why +
+                           "; no configuration was run");
 }
 
 void PrepareCampaignDir(const Campaign& c, const std::string& dir) {
@@ -350,8 +447,8 @@ Campaign ReadCampaign(const std::string& dir) {
   return Campaign::FromJson(perception::ReadJsonFile(file), file);
 }
 
-nlohmann::json RunConfiguration(const Campaign& c, int config, const std::string& gl) {
-  const auto context = sim::GlContext::Create(sim::ParseGlBackend(gl));
+nlohmann::json RunConfiguration(const Campaign& c, int config, sim::GlBackend gl) {
+  const auto context = sim::GlContext::Create(gl);
   return RunWith(c, config);
 }
 
@@ -360,50 +457,74 @@ std::string ReplayCommand(const Campaign& c, const std::string& dir, int config)
          " --scorer " + c.scorer + " --out " + (fs::path(dir) / "replay" / ("config_" + std::to_string(config))).string();
 }
 
-int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOptions& options) {
+CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOptions& options) {
   const std::string results = (fs::path(dir) / options.shard.ResultsFile()).string();
   // one run per results file: a second one at the same time would record configurations twice
   const std::string lock_file = results + ".lock";
   const int lock = open(lock_file.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-  if (lock < 0 || flock(lock, LOCK_EX | LOCK_NB) != 0) {
+  if (lock < 0) throw IoError(lock_file, "cannot open the lock file", errno);
+  if (flock(lock, LOCK_EX | LOCK_NB) != 0) {
+    close(lock);
     throw InputError(results, 0, "", "another traytwin is running these configurations now (" + lock_file +
                                          " is locked); wait for it or give another --out or --shard");
   }
-  std::string warning;
-  const std::vector<nlohmann::json> old = ReadResults(results, true, &warning);
+  // the lock is released on every way out: closing its descriptor does it
+  struct Unlock {
+    int fd;
+    ~Unlock() { close(fd); }
+  } unlock{lock};
+
+  CampaignRecords old = RecordsOf(c);
+  const std::string warning = old.Read(results, true);
   if (!warning.empty()) std::fprintf(stderr, "traytwin: warning: %s\n", warning.c_str());
-  std::set<int> done;
-  for (const auto& r : old) done.insert(r["config"].get<int>());
   std::deque<int> pending;
+  std::vector<int> retry;
   int in_shard = 0;
   for (int i = 0; i < c.size(); ++i) {
     if (!options.shard.Contains(i)) continue;
     ++in_shard;
-    if (!done.count(i)) pending.push_back(i);
+    const auto r = old.records().find(i);
+    if (r != old.records().end() && !IsRetryable(r->second)) continue;
+    pending.push_back(i);
+    if (r != old.records().end()) retry.push_back(i);
   }
   // a twin's configuration runs right after its cell's: a run cut short leaves pairs to compare
   std::stable_sort(pending.begin(), pending.end(),
                    [&c](int a, int b) { return c.SeedConfigOf(a) < c.SeedConfigOf(b); });
+  CampaignRunSummary summary;
+  summary.retried = static_cast<int>(retry.size());
+  if (!retry.empty()) {
+    std::string list;
+    for (size_t i = 0; i < retry.size() && i < 20; ++i) list += (i ? ", " : "") + std::to_string(retry[i]);
+    std::fprintf(stderr, "traytwin %s: retrying %zu configuration(s) recorded as worker deaths or environment errors: %s%s\n",
+                 c.kind.c_str(), retry.size(), list.c_str(), retry.size() > 20 ? ", ..." : "");
+  }
   Progress progress(in_shard, in_shard - static_cast<int>(pending.size()), options.progress);
-  for (const auto& r : old) {
-    if (options.shard.Contains(r["config"].get<int>())) progress.Seed(r);
+  for (const auto& [config, r] : old.records()) {
+    if (options.shard.Contains(config) && !IsRetryable(r)) progress.Seed(r);
   }
   if (pending.empty()) {
-    close(lock);
     progress.Show(true);
-    return 0;
+    return summary;
   }
-  const fs::path work = fs::path(dir) / ".work";
+  // the workers' records in flight; what a stopped run left there is stale
+  const fs::path work = fs::path(dir) / ".work" / fs::path(options.shard.ResultsFile()).stem();
+  std::error_code ec;
+  fs::remove_all(work, ec);
   fs::create_directories(work);
-  FILE* log = std::fopen(results.c_str(), "ab");
-  if (!log) throw std::runtime_error("cannot append to " + results + ": " + std::strerror(errno));
+  AppendFile log(results);
   std::signal(SIGPIPE, SIG_IGN);
 
   const pid_t parent = getpid();
   std::vector<Worker> workers;
   auto Spawn = [&]() {
     int down[2], up[2];
-    if (pipe(down) != 0 || pipe(up) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    if (pipe(down) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    if (pipe(up) != 0) {
+      close(down[0]);
+      close(down[1]);
+      throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    }
     std::fflush(nullptr);
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
@@ -417,7 +538,7 @@ int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOpti
         if (other.to >= 0) close(other.to);
         if (other.from >= 0) close(other.from);
       }
-      close(fileno(log));
+      close(log.fd());
       close(lock);
       WorkerMain(c, work.string(), options.gl, down[0], up[1]);
     }
@@ -429,84 +550,115 @@ int RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOpti
     w.from = up[0];
     return w;
   };
+  int on_disk = in_shard - static_cast<int>(pending.size());
   auto Append = [&](const nlohmann::json& record) {
-    const std::string line = record.dump() + "\n";
-    std::fwrite(line.data(), 1, line.size(), log);
-    std::fflush(log);
-    fdatasync(fileno(log));
+    try {
+      log.Append(Dump(record) + "\n");
+    } catch (const IoError& e) {
+      throw IoError(results, "cannot append the record of configuration " + record["config"].dump() + ": " +
+                                 std::strerror(e.error_number()) + "; the run stopped with " + std::to_string(on_disk) +
+                                 " of " + std::to_string(in_shard) +
+                                 " configurations on disk: run the same command again to resume once that is fixed");
+    }
+    ++on_disk;
     progress.Count(record);
+    if (IsRetryable(record)) summary.unfinished.push_back(record["config"].get<int>());
+  };
+  // every worker killed and reaped: what a stopped run leaves
+  auto StopWorkers = [&] {
+    for (Worker& w : workers) {
+      if (w.pid < 0) continue;
+      kill(w.pid, SIGKILL);
+      while (waitpid(w.pid, nullptr, 0) < 0 && errno == EINTR) {
+      }
+      if (w.to >= 0) close(w.to);
+      if (w.from >= 0) close(w.from);
+      w = Worker();
+    }
   };
 
-  const int jobs = std::max(1, std::min<int>(options.jobs, static_cast<int>(pending.size())));
-  for (int j = 0; j < jobs; ++j) workers.push_back(Spawn());
-  int ran = 0;
-  auto Busy = [&] {
-    for (const Worker& w : workers) {
-      if (w.config >= 0) return true;
-    }
-    return false;
-  };
-  while (!pending.empty() || Busy()) {
-    for (Worker& w : workers) {
-      if (w.config >= 0 || pending.empty() || w.pid < 0) continue;
-      w.config = pending.front();
-      pending.pop_front();
-      const std::string msg = std::to_string(w.config) + "\n";
-      if (write(w.to, msg.data(), msg.size()) < 0) {
-        // the worker is gone: its death is noticed below
+  try {
+    const int jobs = std::max(1, std::min<int>(options.jobs, static_cast<int>(pending.size())));
+    for (int j = 0; j < jobs; ++j) workers.push_back(Spawn());
+    auto Busy = [&] {
+      for (const Worker& w : workers) {
+        if (w.config >= 0) return true;
       }
-    }
-    std::vector<pollfd> fds;
-    for (const Worker& w : workers) fds.push_back({w.config >= 0 ? w.from : -1, POLLIN, 0});
-    poll(fds.data(), fds.size(), 1000);
-    for (size_t k = 0; k < workers.size(); ++k) {
-      Worker& w = workers[k];
-      if (w.config < 0 || !(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-      char buf[256];
-      const ssize_t n = read(w.from, buf, sizeof buf);
-      if (n > 0) {
-        w.buffer.append(buf, static_cast<size_t>(n));
-        const size_t nl = w.buffer.find('\n');
-        if (nl == std::string::npos) continue;
-        const int config = std::atoi(w.buffer.substr(0, nl).c_str());
-        w.buffer.erase(0, nl + 1);
-        const fs::path file = work / (std::to_string(config) + ".json");
-        nlohmann::json record = nlohmann::json::parse(std::ifstream(file), nullptr, false);
-        if (record.is_discarded()) {
-          record = RecordHead(c, config);
-          record["error"] = "the worker's record could not be read";
+      return false;
+    };
+    while (!pending.empty() || Busy()) {
+      for (Worker& w : workers) {
+        if (w.config >= 0 || pending.empty() || w.pid < 0) continue;
+        w.config = pending.front();
+        pending.pop_front();
+        // a worker that is gone has its death noticed below
+        WriteFully(w.to, std::to_string(w.config) + "\n");
+      }
+      std::vector<pollfd> fds;
+      for (const Worker& w : workers) fds.push_back({w.config >= 0 ? w.from : -1, POLLIN, 0});
+      poll(fds.data(), fds.size(), 1000);
+      for (size_t k = 0; k < workers.size(); ++k) {
+        Worker& w = workers[k];
+        if (w.config < 0 || !(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        char buf[1024];
+        const ssize_t n = read(w.from, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n > 0) {
+          w.buffer.append(buf, static_cast<size_t>(n));
+          const size_t nl = w.buffer.find('\n');
+          if (nl == std::string::npos) continue;
+          const std::string answer = w.buffer.substr(0, nl);
+          w.buffer.erase(0, nl + 1);
+          const size_t space = answer.find(' ');
+          const int config = std::atoi(answer.substr(0, space).c_str());
+          const fs::path file = work / (std::to_string(config) + ".json");
+          nlohmann::json record;
+          if (space != std::string::npos) {
+            record = ErrorRecord(c, config, RecordClass::kEnvironmentError,
+                                 "the worker could not write its record: " + answer.substr(space + 1));
+          } else {
+            record = nlohmann::json::parse(std::ifstream(file), nullptr, false);
+            if (record.is_discarded() || !record.is_object() || record.value("config", -1) != config) {
+              record = ErrorRecord(c, config, RecordClass::kEnvironmentError,
+                                   "the worker's record " + file.string() + " could not be read");
+            }
+          }
+          Append(record);
+          std::error_code ec;
+          fs::remove(file, ec);
+          w.config = -1;
+          ++summary.ran;
+          continue;
         }
-        Append(record);
-        fs::remove(file);
-        w.config = -1;
-        ++ran;
-        continue;
+        // the pipe closed: the worker died with a configuration in flight
+        int status = 0;
+        while (waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
+        }
+        close(w.to);
+        close(w.from);
+        const int config = w.config;
+        w = Worker();  // the descriptors' numbers may come back with the next pipe
+        Append(ErrorRecord(c, config, RecordClass::kWorkerDeath, SignalText(status)));
+        ++summary.ran;
+        if (!pending.empty()) w = Spawn();
       }
-      // the pipe closed: the worker died with a configuration in flight
-      int status = 0;
-      waitpid(w.pid, &status, 0);
-      close(w.to);
-      close(w.from);
-      w.to = w.from = -1;  // the numbers may come back with the next pipe
-      nlohmann::json record = RecordHead(c, w.config);
-      record["error"] = SignalText(status);
-      Append(record);
-      ++ran;
-      w = pending.empty() ? Worker() : Spawn();
+      progress.Show(false);
     }
-    progress.Show(false);
+  } catch (...) {
+    StopWorkers();
+    throw;
   }
   for (Worker& w : workers) {
     if (w.pid < 0) continue;
     close(w.to);
-    int status = 0;
-    waitpid(w.pid, &status, 0);
+    while (waitpid(w.pid, nullptr, 0) < 0 && errno == EINTR) {
+    }
     close(w.from);
   }
-  std::fclose(log);
-  close(lock);
   progress.Show(true);
-  return ran;
+  // what is retryable now: the records of this run, and none of the earlier ones is left
+  std::sort(summary.unfinished.begin(), summary.unfinished.end());
+  return summary;
 }
 
 }  // namespace traytwin::apps

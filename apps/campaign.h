@@ -7,16 +7,17 @@
 ///
 /// A campaign directory holds `campaign.json` (the description, every cell's scene included),
 /// `scenes/cell_NNN.yaml` (to re-run a configuration with `traytwin run`), and the results: one
-/// JSON line per configuration, appended and flushed as each finishes, in `results.jsonl` or,
-/// for shard K of M, `results.K-of-M.jsonl`.
+/// JSON line per configuration, appended and synced to disk as each finishes, in `results.jsonl`
+/// or, for shard K of M, `results.K-of-M.jsonl` (campaign_records.h reads them).
 
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "apps/campaign_records.h"
+#include "sim/gl_context.h"
 #include "sim/scene.h"
 
 namespace traytwin::apps {
@@ -70,29 +71,46 @@ struct Shard {
 
 /// Parses "K/M" (0 <= K < M); throws InputError naming --shard.
 Shard ParseShard(const std::string& text);
-/// K and M from a Slurm job array (SLURM_ARRAY_TASK_ID less SLURM_ARRAY_TASK_MIN, and
-/// SLURM_ARRAY_TASK_COUNT), when set.
+/// K and M from a Slurm job array, when SLURM_ARRAY_TASK_ID is set: K is SLURM_ARRAY_TASK_ID
+/// less SLURM_ARRAY_TASK_MIN (divided by SLURM_ARRAY_TASK_STEP when set), M is
+/// SLURM_ARRAY_TASK_COUNT. Throws InputError naming the variable that is not a whole number,
+/// missing or out of range.
 std::optional<Shard> ShardFromEnvironment();
 
-/// The valid records of a results file: each line a JSON object with `config`. A torn last
-/// line (a run killed mid-write) is dropped and, if `repair`, cut from the file; a config seen
-/// twice keeps its first record. Missing file: none.
-std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, std::string* warning = nullptr);
+/// Throws InputError when `record` (a valid one: ValidateRecord) is not of `campaign`: its
+/// configuration out of range, or its cell not that configuration's.
+void CheckRecordOf(const Campaign& campaign, const nlohmann::json& record);
+
+/// A record set that checks each record against `campaign` (CheckRecordOf).
+CampaignRecords RecordsOf(const Campaign& campaign);
+
+/// Makes an OpenGL context of `backend` in a short-lived child process, so that this process,
+/// which forks the workers, loads no GL library. Throws std::runtime_error with the reason
+/// when none can be made.
+void ProbeGl(sim::GlBackend backend);
 
 struct CampaignRunOptions {
   int jobs = 1;
   Shard shard;
-  std::string gl = "auto";
+  sim::GlBackend gl = sim::GlBackend::kAuto;
   /// Progress on stderr: a rewritten line on a terminal, plain lines every few seconds otherwise.
   bool progress = true;
 };
 
-/// Runs the configurations of `campaign` in `shard` that `dir`'s results file does not hold
-/// yet, `jobs` worker processes at a time, appending each record as it finishes. A worker that
-/// dies (a crash, not an exception: those are recorded by the worker) has its configuration
-/// recorded with the signal, and a new worker takes over. Returns the number of configurations
-/// run now.
-int RunCampaign(const Campaign& campaign, const std::string& dir, const CampaignRunOptions& options);
+struct CampaignRunSummary {
+  int ran = 0;      ///< configurations run now
+  int retried = 0;  ///< of them, those recorded before as worker deaths or environment errors
+  /// The shard's configurations whose record is a worker death or an environment error now.
+  std::vector<int> unfinished;
+};
+
+/// Runs the configurations of `campaign` in `shard` that `dir`'s results file holds no final
+/// record of (none, or a retryable one: CampaignRecords), `jobs` worker processes at a time,
+/// appending each record, on disk, as it finishes. A worker that dies (a crash, not an
+/// exception: those are recorded by the worker) has its configuration recorded as a worker
+/// death, and a new worker takes over. A record that cannot be appended stops the run: the
+/// workers are killed and IoError says what failed, where, and how many records are on disk.
+CampaignRunSummary RunCampaign(const Campaign& campaign, const std::string& dir, const CampaignRunOptions& options);
 
 /// Writes `dir`/campaign.json and the cells' scenes, or checks that `dir` already holds the
 /// same campaign (throws InputError otherwise: resuming must not mix two campaigns).
@@ -102,7 +120,7 @@ void PrepareCampaignDir(const Campaign& campaign, const std::string& dir);
 Campaign ReadCampaign(const std::string& dir);
 
 /// One configuration run in this process: the record that goes into the results file.
-nlohmann::json RunConfiguration(const Campaign& campaign, int config, const std::string& gl);
+nlohmann::json RunConfiguration(const Campaign& campaign, int config, sim::GlBackend gl);
 
 /// The `traytwin run` command that reproduces configuration `config`.
 std::string ReplayCommand(const Campaign& campaign, const std::string& dir, int config);

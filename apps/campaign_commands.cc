@@ -37,22 +37,43 @@ Shard ShardOf(const std::string& flag) {
   return {};
 }
 
+// "3, 7, 12" (the first 20)
+std::string ConfigList(const std::vector<int>& configs) {
+  std::string list;
+  for (size_t i = 0; i < configs.size() && i < 20; ++i) list += (i ? ", " : "") + std::to_string(configs[i]);
+  return list + (configs.size() > 20 ? ", ..." : "");
+}
+
 int RunAndReport(const Campaign& c, const CampaignArgs& args) {
+  // every choice is checked, and OpenGL tried, before anything is written or run
   CampaignRunOptions options;
   options.jobs = args.jobs;
-  options.shard = ShardOf(args.shard);
-  options.gl = args.gl;
   if (args.jobs < 1 || args.jobs > 256) throw InputError("", 0, "--jobs", std::to_string(args.jobs) + " is out of range; allowed [1, 256]");
+  options.shard = ShardOf(args.shard);
+  options.gl = GlBackendFlag(args.gl);
+  ProbeGl(options.gl);
   PrepareCampaignDir(c, args.out);
   std::fprintf(stderr, "traytwin %s: %d configurations%s into %s\n", c.kind.c_str(), c.size(),
                options.shard.whole() ? "" : (", shard " + std::to_string(options.shard.index) + "/" +
                                              std::to_string(options.shard.count)).c_str(),
                args.out.c_str());
-  RunCampaign(c, args.out, options);
-  if (options.shard.whole()) return WriteReport(args.out, true);
-  std::printf("shard %d/%d done: %s/%s; join the shards with traytwin merge\n", options.shard.index,
-              options.shard.count, args.out.c_str(), options.shard.ResultsFile().c_str());
-  return kOk;
+  const CampaignRunSummary run = RunCampaign(c, args.out, options);
+  int status = kOk;
+  if (options.shard.whole()) {
+    status = WriteReport(args.out, true);
+  } else {
+    std::printf("shard %d/%d done: %s/%s; join the shards with traytwin merge\n", options.shard.index,
+                options.shard.count, args.out.c_str(), options.shard.ResultsFile().c_str());
+  }
+  if (!run.unfinished.empty()) {
+    std::fprintf(stderr,
+                 "traytwin: error: %zu configuration(s) did not finish (their worker died, or the machine failed "
+                 "them: see `error` in %s/%s): %s; run the same command again to retry them\n",
+                 run.unfinished.size(), args.out.c_str(), options.shard.ResultsFile().c_str(),
+                 ConfigList(run.unfinished).c_str());
+    return kFailure;
+  }
+  return status;
 }
 
 // whether `now` holds everything `recorded` does: a record made before a key was added to the
@@ -235,53 +256,50 @@ int Sweep(const SweepArgs& args) {
 
 int Merge(const MergeArgs& args) {
   if (args.dirs.empty()) throw InputError("", 0, "DIR", "give the directories of the shards");
+  for (const std::string& dir : args.dirs) {
+    std::error_code ec;
+    if (fs::equivalent(args.out, dir, ec)) {
+      throw InputError("", 0, "--out", args.out + " is one of the directories merged (" + dir +
+                                           "): the merged results would mix with the shard's; give a new directory");
+    }
+  }
   const Campaign c = ReadCampaign(args.dirs.front());
-  std::map<int, std::pair<nlohmann::json, std::string>> records;
-  std::vector<std::string> doubled;
+  CampaignRecords records = RecordsOf(c);
   for (const std::string& dir : args.dirs) {
     if (ReadCampaign(dir).ToJson() != c.ToJson()) {
       throw InputError((fs::path(dir) / "campaign.json").string(), 0, "",
                        "is another campaign than " + args.dirs.front() + "'s");
     }
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(dir)) {
-      const std::string name = e.path().filename().string();
-      if (name.rfind("results", 0) == 0 && e.path().extension() == ".jsonl") files.push_back(e.path());
-    }
-    std::sort(files.begin(), files.end());
-    for (const fs::path& f : files) {
-      if (fs::equivalent(fs::path(args.out), fs::path(dir)) && f.filename() == "results.jsonl") continue;
-      std::string warning;
-      for (nlohmann::json& r : ReadResults(f.string(), false, &warning)) {
-        const int config = r["config"];
-        const auto [it, fresh] = records.emplace(config, std::make_pair(r, f.string()));
-        if (!fresh) doubled.push_back(std::to_string(config) + " (" + it->second.second + " and " + f.string() + ")");
-      }
-      if (!warning.empty()) std::fprintf(stderr, "traytwin: warning: %s\n", warning.c_str());
-    }
+    for (const std::string& w : records.ReadDirectory(dir)) std::fprintf(stderr, "traytwin: warning: %s\n", w.c_str());
   }
   std::vector<int> missing;
   for (int i = 0; i < c.size(); ++i) {
-    if (!records.count(i)) missing.push_back(i);
+    if (!records.records().count(i)) missing.push_back(i);
   }
+  const std::vector<std::string>& doubled = records.doubled();
   if (!doubled.empty()) {
     std::string list;
     for (size_t i = 0; i < doubled.size() && i < 10; ++i) list += (i ? "; " : "") + doubled[i];
     throw InputError("", 0, "DIR", std::to_string(doubled.size()) + " configuration(s) appear twice: " + list);
   }
   if (!missing.empty()) {
-    std::string list;
-    for (size_t i = 0; i < missing.size() && i < 20; ++i) list += (i ? ", " : "") + std::to_string(missing[i]);
     throw InputError("", 0, "DIR", std::to_string(missing.size()) + " of " + std::to_string(c.size()) +
-                                       " configurations are missing: " + list + (missing.size() > 20 ? ", ..." : "") +
+                                       " configurations are missing: " + ConfigList(missing) +
                                        "; run the shards that hold them again (they resume)");
+  }
+  const std::vector<int> unfinished = records.Retryable();
+  if (!unfinished.empty()) {
+    std::fprintf(stderr,
+                 "traytwin: warning: %zu configuration(s) are recorded as worker deaths or environment errors: %s; "
+                 "re-running their shard (or stress/sweep --out on the merged directory) retries them\n",
+                 unfinished.size(), ConfigList(unfinished).c_str());
   }
   PrepareCampaignDir(c, args.out);
   std::string text;
-  for (const auto& [config, r] : records) text += r.first.dump() + "\n";
+  for (const auto& [config, r] : records.records()) text += r.dump() + "\n";
   WriteOutputFile((fs::path(args.out) / "results.jsonl").string(), text);
-  std::printf("traytwin merge: %zu configurations from %zu directories into %s/results.jsonl\n", records.size(),
-              args.dirs.size(), args.out.c_str());
+  std::printf("traytwin merge: %zu configurations from %zu directories into %s/results.jsonl\n",
+              records.records().size(), args.dirs.size(), args.out.c_str());
   return WriteReport(args.out, true);
 }
 
@@ -291,19 +309,16 @@ int Replay(const ReplayArgs& args) {
     throw InputError("", 0, "CONFIG", std::to_string(args.config) + " is out of range; allowed [0, " +
                                           std::to_string(c.size() - 1) + "]");
   }
+  const sim::GlBackend gl = GlBackendFlag(args.gl);
+  CampaignRecords records = RecordsOf(c);
+  for (const std::string& w : records.ReadDirectory(args.dir)) std::fprintf(stderr, "traytwin: warning: %s\n", w.c_str());
   const int twin_of = c.cells[c.CellOf(args.config)].twin_of;
   std::printf("configuration %d: seed %d, cell %d%s\n  %s\n", args.config, c.SeedOf(args.config), c.CellOf(args.config),
               twin_of < 0 ? "" : (" (the twin of cell " + std::to_string(twin_of) + ")").c_str(),
               ReplayCommand(c, args.dir, args.config).c_str());
-  const nlohmann::json now = RunConfiguration(c, args.config, args.gl);
+  const nlohmann::json now = RunConfiguration(c, args.config, gl);
   std::optional<nlohmann::json> recorded;
-  for (const auto& e : fs::directory_iterator(args.dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind("results", 0) != 0 || e.path().extension() != ".jsonl") continue;
-    for (nlohmann::json& r : ReadResults(e.path().string(), false)) {
-      if (r["config"] == args.config) recorded = r;
-    }
-  }
+  if (records.records().count(args.config)) recorded = records.records().at(args.config);
   const auto& s = now.at("summary");
   std::printf("  now: %d of %d picked\n", s["succeeded"].get<int>(), s["parts"].get<int>());
   if (!recorded) {

@@ -85,12 +85,9 @@ void WilsonInterval(long s, long n, double* lo, double* hi) {
 
 int WriteReport(const std::string& dir, bool plots) {
   const Campaign c = ReadCampaign(dir);
-  std::map<int, nlohmann::json> records;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind("results", 0) != 0 || e.path().extension() != ".jsonl") continue;
-    for (nlohmann::json& r : ReadResults(e.path().string(), false)) records.emplace(r["config"].get<int>(), r);
-  }
+  CampaignRecords read = RecordsOf(c);
+  for (const std::string& w : read.ReadDirectory(dir)) std::fprintf(stderr, "traytwin: warning: %s\n", w.c_str());
+  const std::map<int, nlohmann::json>& records = read.records();
   const bool compare = !c.compare.empty();
   const std::string twin_label = "with " + OverridesText(c.compare);
   // the cells of the table: the campaign's own; their twins are shown beside them
