@@ -270,6 +270,7 @@ TEST_F(Commands, ACharacterDeviceOutputIsWrittenThroughNotReplaced) {
   }
   EXPECT_TRUE(fs::is_symlink(scratch / "link_to_null"));
   EXPECT_EQ(std::distance(fs::directory_iterator(scratch), fs::directory_iterator()), 5);  // + stdout, stderr
+  fs::remove_all(scratch);  // no device nodes left lying about
 }
 
 }  // namespace
