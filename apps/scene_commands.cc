@@ -1,10 +1,11 @@
 // traytwin export-mjcf and traytwin scene.
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "apps/commands.h"
 #include "common/errors.h"
-#include "perception/json_io.h"
+#include "common/output_file.h"
 #include "sim/cell.h"
 #include "sim/scene.h"
 
@@ -16,6 +17,25 @@ void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
   scene->seed = *seed;
 }
 
+sim::GlBackend GlBackendFlag(const std::string& value) {
+  if (value != "auto" && value != "egl" && value != "osmesa") {
+    throw InputError("", 0, "--gl", "'" + value.substr(0, 40) + "' is not one of: auto, egl, osmesa");
+  }
+  if (value == "auto") {
+    const char* env = std::getenv("TRAYTWIN_GL");
+    return sim::ParseGlBackend(env ? env : "");
+  }
+  return sim::ParseGlBackend(value);
+}
+
+void CheckOutputFlag(const std::string& flag, const std::string& path) {
+  try {
+    CheckOutputPath(path);
+  } catch (const InputError& e) {
+    throw InputError("", 0, flag, e.file().empty() ? e.message() : path + " " + e.message());
+  }
+}
+
 void ApplyDetector(const std::optional<std::string>& name, perception::DetectorOptions* options) {
   if (!name) return;
   if (*name == "classical") options->kind = perception::DetectorKind::kClassical;
@@ -25,11 +45,12 @@ void ApplyDetector(const std::optional<std::string>& name, perception::DetectorO
 }
 
 int ExportMjcf(const ExportMjcfArgs& args) {
+  CheckOutputFlag("--out", args.out);
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
   // compiling the model proves the file loads in MuJoCo before it is written
   const sim::Cell cell(scene);
-  perception::WriteFileAtomically(args.out, cell.mjcf());
+  WriteOutputFile(args.out, cell.mjcf());
   std::printf("wrote %s (%d bodies, %d geoms); view it with MuJoCo's simulate, keyframe 'park'\n",
               args.out.c_str(), cell.model()->nbody, cell.model()->ngeom);
   return kOk;
