@@ -16,7 +16,8 @@
 # (as a cancelled Slurm job), SIGKILL of one worker (as the OOM killer). After the last one the
 # campaign runs to its end, then once more: that resume must retry every configuration a killed
 # worker left and find nothing else to do. The checks, per campaign:
-#   crashes  final records that are errors, and runs that ended other than by our signals
+#   crashes  final records that are errors, runs that ended other than by our signals, and
+#            worker deaths on record that our kills do not explain (even when the retry passed)
 #   lost     configurations without a record;  doubled  configurations with two final records
 #   rss      per worker that ran 20 configurations or more, its resident memory at the end of
 #            its life less at the middle of it (each the mean of 5 configurations)
@@ -33,7 +34,7 @@ while (($#)); do
     --jobs) JOBS=$2; shift 2 ;;
     --out) OUT=$2; shift 2 ;;
     --seed) SEED=$2; shift 2 ;;
-    -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
+    -h|--help) sed -n "2,/^set -euo/{/^#/s/^# \{0,1\}//p}" "$0"; exit 0 ;;
     *) echo "soak: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -70,7 +71,7 @@ soak_campaign() {
   while :; do
     runs=$((runs + 1))
     setsid "${cmd[@]}" >>"$log" 2>&1 &
-    local pid=$! status=0 killed=
+    local pid=$! status=0 killed= worker_killed=0
     while kill -0 "$pid" 2>/dev/null; do
       if ((next < ${#points[@]})) && (($(records "$dir/results.jsonl") >= points[next])); then
         next=$((next + 1))
@@ -82,6 +83,7 @@ soak_campaign() {
              if [[ -n "$worker" ]]; then
                kill -KILL "$worker" 2>/dev/null || true
                kills_worker=$((kills_worker + 1))
+               worker_killed=1
              fi ;;
         esac
         [[ "$killed" == run ]] && break
@@ -93,9 +95,13 @@ soak_campaign() {
       pkill -KILL -s "$pid" 2>/dev/null || true  # what is left of the session
       continue
     fi
-    ((status == 0)) || { unexpected=$((unexpected + 1)); echo "soak: $name: run $runs exited $status" >&2; }
+    # a run that lost a worker ends with status 1 (its configuration is retried on resume)
+    if ((status != 0 && !(status == 1 && worker_killed))); then
+      unexpected=$((unexpected + 1))
+      echo "soak: $name: run $runs exited $status" >&2
+      break
+    fi
     ((next < ${#points[@]})) || break
-    ((status == 0)) || break
   done
   # the resume after the end: it must retry what killed workers left, then find nothing to do
   local status=0
@@ -133,6 +139,7 @@ def kind(r):
 
 def check(directory, configs):
     final, doubled, torn, pids = {}, 0, 0, {}
+    deaths = {"killed": 0, "other": 0}  # worker deaths on record, retried or not
     with open(directory + "/results.jsonl", "rb") as f:
         for line in f:
             try:
@@ -141,6 +148,8 @@ def check(directory, configs):
             except (ValueError, KeyError, TypeError):
                 torn += 1
                 continue
+            if kind(r) == "worker":
+                deaths["killed" if "signal 9 " in r["error"] else "other"] += 1
             if c in final and kind(final[c]) not in RETRYABLE:
                 doubled += 1
                 continue
@@ -159,7 +168,7 @@ def check(directory, configs):
         middle = sum(rss[half - 2:half + 3]) / 5
         growth = max(growth, end - middle)
     long_lived = sum(1 for rss in pids.values() if len(rss) >= 20)
-    return lost, doubled, errors, torn, growth, long_lived
+    return lost, doubled, errors, torn, growth, long_lived, deaths
 
 ok = True
 rows = [l.rstrip("\n").split("\t") for l in open(sys.argv[1]) if l.strip()]
@@ -168,8 +177,9 @@ print("|---|---:|---:|---|---:|---:|---:|---:|---:|")
 totals = [0, 0, 0, 0]
 for name, scorer, directory, configs, runs, k_run, k_term, k_worker, unexpected, wall in rows:
     configs = int(configs)
-    lost, doubled, errors, torn, growth, long_lived = check(directory, configs)
-    crashes = len(errors) + int(unexpected)
+    lost, doubled, errors, torn, growth, long_lived, deaths = check(directory, configs)
+    # a worker death that none of our SIGKILLs explains is a crash, even if its retry succeeded
+    crashes = len(errors) + int(unexpected) + deaths["other"] + max(0, deaths["killed"] - int(k_worker))
     bad = crashes or lost or doubled or growth >= 5.0
     ok = ok and not bad
     totals = [totals[0] + configs, totals[1] + crashes, totals[2] + lost, totals[3] + doubled]
