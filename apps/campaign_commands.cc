@@ -16,6 +16,7 @@
 #include "apps/commands.h"
 #include "apps/report.h"
 #include "common/errors.h"
+#include "common/yaml_document.h"
 #include "perception/json_io.h"
 
 namespace traytwin::apps {
@@ -101,14 +102,7 @@ int Stress(const StressArgs& args) {
 }
 
 Campaign LoadSweep(const std::string& file, const std::string& scorer_flag) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw InputError(file, 0, "", "cannot open the file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(file, e.mark.line + 1, "", e.msg);
-  }
+  const YAML::Node root = yaml::ReadDocument(file);
   auto Line = [](const YAML::Node& n) { return n.Mark().line + 1; };
   if (!root.IsMap()) throw InputError(file, 0, "", "a sweep is a map with base, configs_per_cell and grid or cells");
   const std::set<std::string> known{"base", "configs_per_cell", "scorer", "seed", "grid", "cells", "compare"};

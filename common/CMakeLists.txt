@@ -1,9 +1,11 @@
 add_library(traytwin_common
   assets.cc
   errors.cc
+  input_checks.cc
   lean.cc
   mesh.cc
   rng.cc
+  yaml_document.cc
   yaml_fields.cc
 )
 target_include_directories(traytwin_common PUBLIC ${PROJECT_SOURCE_DIR})

@@ -3,13 +3,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include <yaml-cpp/yaml.h>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
+#include "common/yaml_document.h"
 
 namespace traytwin::yaml {
 namespace {
@@ -27,7 +27,7 @@ std::string RangeText(Range r, Unit unit) {
 }
 
 std::string Quote(const YAML::Node& node) {
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsScalar()) return "'" + Excerpt(node.Scalar()) + "'";
   if (node.IsSequence()) return "a list";
   if (node.IsMap()) return "a map";
   return "nothing";
@@ -50,7 +50,7 @@ class Loader : public FieldVisitor {
       if (used_.count(key)) continue;
       std::string known;
       for (const std::string& k : declared_) known += (known.empty() ? "" : ", ") + k;
-      Fail(item.first, Join(prefix_, key.c_str()), "unknown key (known keys here: " + known + ")");
+      Fail(item.first, Join(prefix_, Excerpt(key).c_str()), "unknown key (known keys here: " + known + ")");
     }
   }
 
@@ -158,6 +158,8 @@ class Loader : public FieldVisitor {
     if (!n.IsSequence()) Fail(n, Join(prefix_, key), "expected a list of [row, col] pairs");
     std::vector<Cell> cells;
     for (const YAML::Node& item : n) {
+      // each item's line, for messages about holes that conflict
+      source_->Record(Join(prefix_, key) + "[" + std::to_string(cells.size()) + "]", item.Mark().line + 1);
       Cell cell{};
       if (!item.IsSequence() || item.size() != 2 ||
           !YAML::convert<int>::decode(item[0], cell[0]) ||
@@ -459,12 +461,12 @@ std::vector<std::string> Keys(const FieldList& fields) {
 
 std::string Override(const std::string& text, const std::string& name, const std::string& key,
                      const std::string& value) {
-  YAML::Node root, parsed;
+  YAML::Node root = ParseDocument(text, name);
+  YAML::Node parsed;
   try {
-    root = YAML::Load(text);
-    parsed = YAML::Load(value);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, 0, key, "'" + value + "' is not a YAML value: " + e.msg);
+    parsed = ParseDocument(value, name);
+  } catch (const InputError& e) {
+    throw InputError(name, 0, key, "'" + Excerpt(value) + "' is not a YAML value: " + e.message());
   }
   if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   std::vector<std::string> path;
@@ -479,7 +481,7 @@ std::string Override(const std::string& text, const std::string& name, const std
   for (size_t i = 0; i + 1 < path.size(); ++i) {
     YAML::Node next = chain.back()[path[i]];
     if (next && !next.IsNull() && !next.IsMap()) {
-      throw InputError(name, 0, key, "'" + path[i] + "' is not a section");
+      throw InputError(name, 0, key, "'" + Excerpt(path[i]) + "' is not a section");
     }
     if (!next || next.IsNull()) {
       chain.back()[path[i]] = YAML::Node(YAML::NodeType::Map);
@@ -507,21 +509,11 @@ std::string FormatNumber(double value) {
 }
 
 SourceMap LoadFile(const std::string& file, const FieldList& fields) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file, 0, "", "cannot open the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return LoadText(text.str(), file, fields);
+  return LoadNode(ReadDocument(file), file, fields);
 }
 
 SourceMap LoadText(const std::string& text, const std::string& name, const FieldList& fields) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
-  }
-  return LoadNode(root, name, fields);
+  return LoadNode(ParseDocument(text, name), name, fields);
 }
 
 std::string Save(const FieldList& fields) {

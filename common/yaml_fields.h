@@ -91,8 +91,10 @@ class SourceMap {
   std::map<std::string, int> lines_;
 };
 
-/// Reads `file` and applies it to `fields`. Throws InputError (missing or unreadable file,
-/// YAML syntax error, unknown key, wrong type, value out of range).
+/// Reads `file` (through ReadDocument, yaml_document.h) and applies it to `fields`. Throws
+/// InputError (missing, unreadable or non-regular file, YAML syntax error, a key given twice,
+/// a second document, unknown key, wrong type, value out of range). Each item of a cell list is
+/// recorded as `key[i]`.
 SourceMap LoadFile(const std::string& file, const FieldList& fields);
 /// Same for YAML text; `name` is used as the file name in messages.
 SourceMap LoadText(const std::string& text, const std::string& name, const FieldList& fields);
@@ -108,7 +110,8 @@ std::vector<std::string> Keys(const FieldList& fields);
 
 /// `text` (a YAML map) with the dotted `key` set to `value` (YAML text: "15", "[1, 2, 3]"),
 /// the sections on the way created where missing. Comments are not kept. Throws InputError
-/// naming `name` when `value` is not YAML or a section on the way is not a map.
+/// naming `name` when `text` or `value` is not one YAML document without repeated keys, or a
+/// section on the way is not a map.
 std::string Override(const std::string& text, const std::string& name, const std::string& key,
                      const std::string& value);
 

@@ -6,7 +6,7 @@ function(traytwin_test name)
   target_compile_definitions(${name} PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TRAYTWIN_BINARY="$<TARGET_FILE:traytwin>")
   target_link_libraries(${name} PRIVATE traytwin_sim traytwin_perception traytwin_control
-                                        GTest::gtest GTest::gtest_main opencv_imgproc opencv_imgcodecs)
+                                        GTest::gtest GTest::gmock GTest::gtest_main opencv_imgproc opencv_imgcodecs)
   if(T_ENV_VARIANTS)
     # the same tests once per environment, e.g. once per OpenGL backend
     foreach(variant ${T_ENV_VARIANTS})

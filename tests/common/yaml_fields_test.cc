@@ -1,10 +1,17 @@
 #include "common/yaml_fields.h"
 
+#include <filesystem>
+#include <fstream>
 #include <regex>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
+#include "common/yaml_document.h"
+#include "tests/common/input_errors.h"
 
 namespace traytwin::yaml {
 namespace {
@@ -153,10 +160,91 @@ TEST(YamlFields, AutoFieldsTakeAutoOrANumberInRange) {
 TEST(YamlFields, SourceMapGivesLinesOfKeys) {
   Outer o;
   const SourceMap source =
-      LoadText("on: true\n\ninner:\n  count: 1\n", "t.yaml", [&o](FieldVisitor& v) { o.Fields(v); });
+      LoadText("on: true\n\ninner:\n  count: 1\ncells:\n  - [0, 1]\n  - [2, 3]\n", "t.yaml",
+               [&o](FieldVisitor& v) { o.Fields(v); });
   EXPECT_EQ(source.LineOf("inner.count"), 4);
   EXPECT_EQ(source.LineOf("inner"), 3);
   EXPECT_EQ(source.LineOf("angle_deg"), 0);
+  // each item of a cell list, for messages about holes that conflict
+  EXPECT_EQ(source.LineOf("cells[0]"), 6);
+  EXPECT_EQ(source.LineOf("cells[1]"), 7);
+}
+
+TEST(YamlFields, DuplicateKeyNamesBothLinesAndTheDottedKey) {
+  using ::testing::HasSubstr;
+  EXPECT_THAT(ErrorOf("on: true\nname: a\non: false\n"),
+              HasSubstr("test.yaml:3: on: duplicate key; first given on line 1"));
+  EXPECT_THAT(ErrorOf("inner:\n  count: 1\n  length_mm: 5\n  count: 7\n"),
+              HasSubstr("test.yaml:4: inner.count: duplicate key; first given on line 2"));
+  // a second section is refused before its bad values could be missed
+  EXPECT_THAT(ErrorOf("inner:\n  count: 1\nangle_deg: 3\ninner:\n  bogus: 99\n"),
+              HasSubstr("test.yaml:4: inner: duplicate key; first given on line 1"));
+  // inside lists too, with the item's index in the key
+  const auto doc = [](const std::string& text) {
+    return test_files::ErrorOf([&] { ParseDocument(text, "sweep.yaml"); });
+  };
+  EXPECT_THAT(doc("cells:\n  - {a: 1}\n  - a: 1\n    b: 2\n    a: 3\n"),
+              HasSubstr("sweep.yaml:5: cells[1].a: duplicate key; first given on line 3"));
+  EXPECT_THAT(doc("? [1, 2]\n: 3\n"), HasSubstr("sweep.yaml:1: a key must be plain text"));
+  EXPECT_EQ(doc("a: {b: 1, c: [1, {b: 2}]}\nb: 1\n"), "no error");  // the same key in other maps
+}
+
+TEST(YamlFields, SecondDocumentIsRefusedAtItsLine) {
+  using ::testing::HasSubstr;
+  EXPECT_THAT(ErrorOf("on: true\n---\non: false\n"), HasSubstr("test.yaml:2: a second YAML document"));
+  EXPECT_THAT(ErrorOf("---\non: true\n...\nname: b\n"), HasSubstr("test.yaml:4: a second YAML document"));
+  EXPECT_EQ(Load("---\non: false\n...\n").on, false);  // one document, marked, is fine
+}
+
+TEST(YamlFields, OnlyRegularFilesAreRead) {
+  using ::testing::HasSubstr;
+  Outer o;
+  const auto load = [&o](const std::string& path) {
+    return [&o, path] { LoadFile(path, [&o](FieldVisitor& v) { o.Fields(v); }); };
+  };
+  const std::string dir = (std::filesystem::temp_directory_path() / "traytwin_yaml_dir.yaml").string();
+  std::filesystem::create_directories(dir);
+  EXPECT_THROW(load(dir)(), InputError);
+  try {
+    load(dir)();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("traytwin_yaml_dir.yaml: not a regular file (a directory)"));
+  }
+  const std::string fifo = test_files::MakeFifo("scene.yaml");
+  ASSERT_FALSE(fifo.empty());
+  EXPECT_THAT(test_files::ErrorWithoutBlocking(fifo, load(fifo)), HasSubstr("not a regular file (a FIFO)"));
+  EXPECT_THAT(test_files::ErrorWithoutBlocking("/dev/null", load("/dev/null")), HasSubstr("not a regular file (a device)"));
+}
+
+TEST(YamlFields, MessagesQuoteOnlyAnExcerptOfABadValue) {
+  const std::string value(5000, 'x');
+  const std::string message = ErrorOf("angle_deg: " + value + "\n");
+  EXPECT_THAT(message, ::testing::HasSubstr("got '" + std::string(40, 'x') + "...'"));
+  EXPECT_LT(message.size(), 120u) << message;
+  const std::string key = ErrorOf(value + ": 1\n");
+  EXPECT_LT(key.size(), 200u) << key;
+  try {
+    Override("on: true\n", "t.yaml", "name", "[" + value);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("'[" + std::string(39, 'x') + "...' is not a YAML value"));
+    EXPECT_LT(std::string(e.what()).size(), 200u);
+  }
+  EXPECT_EQ(Excerpt("a\nb"), "a\\nb");
+  EXPECT_EQ(Excerpt(std::string(50, 'y'), 10), "yyyyyyyyyy...");
+  // never cut inside a character: 'é' is two bytes
+  EXPECT_EQ(Excerpt("abcd\xc3\xa9" "fg", 5), "abcd...");
+}
+
+TEST(YamlFields, OverrideRefusesDuplicateKeysInTheFileOrTheValue) {
+  using ::testing::HasSubstr;
+  try {
+    Override("on: true\non: false\n", "t.yaml", "name", "x");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("t.yaml:2: on: duplicate key; first given on line 1"));
+  }
+  EXPECT_THROW(Override("on: true\n", "t.yaml", "inner", "{count: 1, count: 2}"), InputError);
 }
 
 TEST(YamlFields, FormatNumberIsShortestExact) {
