@@ -4,11 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <set>
-#include <sstream>
+#include <map>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "control/scara_model.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
@@ -213,19 +212,42 @@ std::string Deg(double radians) {
   throw InputError(source.file(), line, key, message);
 }
 
-void CheckCells(const Scene& s, const yaml::SourceMap& src, const std::string& key,
-                const std::vector<yaml::Cell>& cells) {
-  std::set<yaml::Cell> seen;
-  for (const auto& c : cells) {
-    if (c[0] < 0 || c[0] >= s.tray.rows || c[1] < 0 || c[1] >= s.tray.cols) {
-      Refuse(src, key,
-             "hole [" + std::to_string(c[0]) + ", " + std::to_string(c[1]) +
-                 "] is outside the tray; rows 0-" + std::to_string(s.tray.rows - 1) +
-                 ", cols 0-" + std::to_string(s.tray.cols - 1));
-    }
-    if (!seen.insert(c).second) {
-      Refuse(src, key,
-             "hole [" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + "] is listed twice");
+std::string HoleText(const yaml::Cell& c) {
+  return "hole [" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + "]";
+}
+
+// The line of item `i` of the cell list `key`, or of the list when unknown (an override).
+int ItemLine(const yaml::SourceMap& src, const std::string& key, size_t i) {
+  const int line = src.LineOf(key + "[" + std::to_string(i) + "]");
+  return line ? line : src.LineOf(key);
+}
+
+std::string LineText(int line) { return line ? "line " + std::to_string(line) : "no line"; }
+
+// Every cell of the lists inside the tray, and no hole named twice, in one list or across
+// them (a hole both filled and empty).
+void CheckCellLists(const Scene& s, const yaml::SourceMap& src,
+                    const std::vector<std::pair<std::string, const std::vector<yaml::Cell>*>>& lists) {
+  std::map<yaml::Cell, std::pair<std::string, int>> seen;  // the list and the line that named it
+  for (const auto& [key, cells] : lists) {
+    for (size_t i = 0; i < cells->size(); ++i) {
+      const yaml::Cell& c = (*cells)[i];
+      const int line = ItemLine(src, key, i);
+      if (c[0] < 0 || c[0] >= s.tray.rows || c[1] < 0 || c[1] >= s.tray.cols) {
+        throw InputError(src.file(), line, key,
+                         HoleText(c) + " is outside the tray; rows 0-" + std::to_string(s.tray.rows - 1) +
+                             ", cols 0-" + std::to_string(s.tray.cols - 1));
+      }
+      const auto [it, first] = seen.emplace(c, std::make_pair(key, line));
+      if (first) continue;
+      const auto& [other_key, other_line] = it->second;
+      if (other_key == key) {
+        throw InputError(src.file(), line, key,
+                         HoleText(c) + " is listed twice (first on " + LineText(other_line) + ")");
+      }
+      throw InputError(src.file(), line, key,
+                       HoleText(c) + " is in both " + other_key + " (" + LineText(other_line) +
+                           ") and " + key + " (" + LineText(line) + "); a hole is either filled or empty");
     }
   }
 }
@@ -397,8 +419,7 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   if (!s.occupancy.filled.empty() && s.occupancy.fill_fraction != 1.0) {
     Refuse(src, "occupancy.fill_fraction", "give either fill_fraction or a list of filled holes");
   }
-  CheckCells(s, src, "occupancy.filled", s.occupancy.filled);
-  CheckCells(s, src, "occupancy.empty", s.occupancy.empty);
+  CheckCellLists(s, src, {{"occupancy.filled", &s.occupancy.filled}, {"occupancy.empty", &s.occupancy.empty}});
 
   if (s.tilt.min > s.tilt.max) {
     Refuse(src, "tilt.min_deg", Deg(s.tilt.min) + " is above max_deg " + Deg(s.tilt.max));
@@ -469,11 +490,7 @@ std::vector<std::string> SceneKeys() {
 
 Scene LoadSceneWithOverrides(const std::string& file, const std::vector<SceneOverride>& overrides,
                              const std::string& name) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file, 0, "", "cannot open the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string yaml = text.str();
+  std::string yaml = ReadRegularFile(file);
   const std::vector<std::string> keys = SceneKeys();
   for (const SceneOverride& o : overrides) {
     if (std::find(keys.begin(), keys.end(), o.key) == keys.end()) {

@@ -1,12 +1,15 @@
 #include "sim/scene.h"
 
+#include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "common/errors.h"
+#include "tests/common/input_errors.h"
 #include "tests/sim/test_scenes.h"
 
 namespace traytwin::sim {
@@ -131,6 +134,51 @@ TEST(Scene, TheDropOffAndTheCarryingHeightMustBeWithinReach) {
   // the quill lifts the finger tips to 143 mm; the part tops stand at 15 mm and it hangs 18 mm
   EXPECT_ERROR("pick:\n  travel_clearance_mm: 150\n",
                R"(pick\.travel_clearance_mm: 150 would carry the part higher than the quill lifts .*; allowed \[1, 110\])");
+}
+
+TEST(Scene, AHoleBothFilledAndEmptyNamesBothLines) {
+  using ::testing::HasSubstr;
+  EXPECT_THAT(ErrorOf("occupancy:\n  filled:\n    - [1, 2]\n    - [3, 3]\n  empty:\n    - [0, 0]\n    - [3, 3]\n"),
+              HasSubstr("bad.yaml:7: occupancy.empty: hole [3, 3] is in both occupancy.filled (line 4) and "
+                        "occupancy.empty (line 7); a hole is either filled or empty"));
+  EXPECT_THAT(ErrorOf("occupancy:\n  empty:\n    - [1, 1]\n    - [2, 2]\n    - [1, 1]\n"),
+              HasSubstr("bad.yaml:5: occupancy.empty: hole [1, 1] is listed twice (first on line 3)"));
+  EXPECT_EQ(ErrorOf("occupancy:\n  filled: [[1, 2]]\n  empty: [[2, 1]]\n"), "no error");
+}
+
+TEST(Scene, RepeatedKeysAndSecondDocumentsAreRefused) {
+  using ::testing::HasSubstr;
+  EXPECT_THAT(ErrorOf("seed: 1\nseed: 7\n"), HasSubstr("bad.yaml:2: seed: duplicate key; first given on line 1"));
+  // a second tray section with bad values is not skipped
+  EXPECT_THAT(ErrorOf("tray:\n  rows: 4\nseed: 3\ntray:\n  rows: 900\n  colour: red\n"),
+              HasSubstr("bad.yaml:4: tray: duplicate key; first given on line 1"));
+  EXPECT_THAT(ErrorOf("tray:\n  rows: 4\n  pitch_mm: 24\n  rows: 5\n"),
+              HasSubstr("bad.yaml:4: tray.rows: duplicate key; first given on line 2"));
+  EXPECT_THAT(ErrorOf("seed: 1\n---\nseed: 2\n"), HasSubstr("bad.yaml:2: a second YAML document"));
+}
+
+TEST(Scene, ASceneThatIsNoRegularFileIsRefused) {
+  using ::testing::HasSubstr;
+  const std::string dir = (std::filesystem::temp_directory_path() / "traytwin_scene_dir").string();
+  std::filesystem::create_directories(dir);
+  EXPECT_THAT(test_files::ErrorWithoutBlocking(dir, [&] { LoadScene(dir); }),
+              HasSubstr("traytwin_scene_dir: not a regular file (a directory)"));
+  EXPECT_THAT(test_files::ErrorWithoutBlocking(dir, [&] { LoadSceneWithOverrides(dir, {}, "cell 1"); }),
+              HasSubstr("traytwin_scene_dir: not a regular file (a directory)"));
+  const std::string fifo = test_files::MakeFifo("scene.yaml");
+  ASSERT_FALSE(fifo.empty());
+  EXPECT_THAT(test_files::ErrorWithoutBlocking(fifo, [&] { LoadScene(fifo); }), HasSubstr("not a regular file (a FIFO)"));
+}
+
+TEST(Scene, OverridesOfAFileWithARepeatedKeyAreRefused) {
+  const std::string file = (std::filesystem::temp_directory_path() / "traytwin_scene_repeated.yaml").string();
+  std::ofstream(file) << "seed: 1\ntray:\n  rows: 4\n  rows: 6\n";
+  try {
+    LoadSceneWithOverrides(file, {{"seed", "3"}}, "sweep.yaml, cell 0");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("cell 0:4: tray.rows: duplicate key; first given on line 3"));
+  }
 }
 
 TEST(Scene, SeedAndDefaultsOfAnEmptyFile) {
