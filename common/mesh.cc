@@ -2,14 +2,17 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Geometry>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
 
 namespace traytwin {
 namespace {
@@ -23,35 +26,53 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "", "cannot open the mesh file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+// Every vertex index must fit an int.
+void CheckVertexCount(const TriangleMesh& mesh, const std::string& path, int line_no) {
+  if (mesh.vertices.size() >= static_cast<size_t>(std::numeric_limits<int>::max())) {
+    throw InputError(path, line_no, "", "more vertices than a mesh may hold");
+  }
 }
 
 TriangleMesh ParseBinaryStl(const std::string& data, const std::string& path) {
   uint32_t count = 0;
   std::memcpy(&count, data.data() + 80, 4);
-  if (data.size() < 84 + 50ull * count) {
-    throw InputError(path, 0, "", "binary STL is truncated: header announces " +
-                                      std::to_string(count) + " triangles");
+  // the count is checked against the size before anything is allocated for it
+  const uint64_t expected = 84 + 50ull * count;
+  if (data.size() < expected) {
+    throw InputError(path, 0, "", "binary STL is truncated: its header announces " +
+                                      std::to_string(count) + " triangles (" + std::to_string(expected) +
+                                      " bytes), the file holds " + std::to_string(data.size()) + " bytes");
+  }
+  if (data.size() > expected) {
+    throw InputError(path, 0, "", "binary STL holds " + std::to_string(data.size() - expected) +
+                                      " bytes after the " + std::to_string(count) +
+                                      " triangles its header announces");
   }
   TriangleMesh mesh;
-  mesh.vertices.reserve(3 * count);
+  mesh.vertices.reserve(3ull * count);
+  mesh.faces.reserve(count);
   for (uint32_t t = 0; t < count; ++t) {
     const char* rec = data.data() + 84 + 50ull * t + 12;  // skip the facet normal
     std::array<int, 3> face{};
     for (int k = 0; k < 3; ++k) {
       float xyz[3];
       std::memcpy(xyz, rec + 12 * k, 12);
+      const Eigen::Vector3d v(xyz[0], xyz[1], xyz[2]);
+      if (!v.allFinite()) {
+        throw InputError(path, 0, "", "triangle " + std::to_string(t) + " has a non-finite vertex (NaN or inf)");
+      }
       face[k] = static_cast<int>(mesh.vertices.size());
-      mesh.vertices.emplace_back(xyz[0], xyz[1], xyz[2]);
+      mesh.vertices.push_back(v);
     }
     mesh.faces.push_back(face);
+    CheckVertexCount(mesh, path, 0);
   }
   return mesh;
+}
+
+// Three coordinates, all finite, from the rest of a line.
+bool ReadPoint(std::istringstream& ls, Eigen::Vector3d* v) {
+  return static_cast<bool>(ls >> v->x() >> v->y() >> v->z()) && v->allFinite();
 }
 
 TriangleMesh ParseAsciiStl(const std::string& data, const std::string& path) {
@@ -60,6 +81,7 @@ TriangleMesh ParseAsciiStl(const std::string& data, const std::string& path) {
   std::string line;
   int line_no = 0;
   std::vector<int> pending;
+  bool ended = false;
   while (std::getline(in, line)) {
     ++line_no;
     std::istringstream ls(line);
@@ -67,18 +89,23 @@ TriangleMesh ParseAsciiStl(const std::string& data, const std::string& path) {
     ls >> word;
     if (word == "vertex") {
       Eigen::Vector3d v;
-      if (!(ls >> v.x() >> v.y() >> v.z())) {
-        throw InputError(path, line_no, "", "expected 'vertex x y z'");
-      }
+      if (!ReadPoint(ls, &v)) throw InputError(path, line_no, "", "expected 'vertex x y z' with finite numbers");
+      if (pending.size() == 3) throw InputError(path, line_no, "", "a facet must have exactly 3 vertices");
       pending.push_back(static_cast<int>(mesh.vertices.size()));
       mesh.vertices.push_back(v);
+      CheckVertexCount(mesh, path, line_no);
     } else if (word == "endloop") {
       if (pending.size() != 3) {
         throw InputError(path, line_no, "", "a facet must have exactly 3 vertices");
       }
       mesh.faces.push_back({pending[0], pending[1], pending[2]});
       pending.clear();
+    } else if (word == "endsolid") {
+      ended = true;
     }
+  }
+  if (!pending.empty() || !ended) {
+    throw InputError(path, line_no, "", "ASCII STL is truncated: it ends before 'endsolid'");
   }
   return mesh;
 }
@@ -92,7 +119,7 @@ int ObjIndex(const std::string& token, int vertex_count, const std::string& path
     index = std::stoi(first, &used);
     if (used != first.size()) throw std::invalid_argument(first);
   } catch (const std::exception&) {
-    throw InputError(path, line_no, "", "bad face index '" + token + "'");
+    throw InputError(path, line_no, "", "bad face index '" + Excerpt(token) + "'");
   }
   const int zero_based = index > 0 ? index - 1 : vertex_count + index;
   if (index == 0 || zero_based < 0 || zero_based >= vertex_count) {
@@ -115,8 +142,9 @@ TriangleMesh ParseObj(const std::string& data, const std::string& path) {
     ls >> word;
     if (word == "v") {
       Eigen::Vector3d v;
-      if (!(ls >> v.x() >> v.y() >> v.z())) throw InputError(path, line_no, "", "expected 'v x y z'");
+      if (!ReadPoint(ls, &v)) throw InputError(path, line_no, "", "expected 'v x y z' with finite numbers");
       mesh.vertices.push_back(v);
+      CheckVertexCount(mesh, path, line_no);
     } else if (word == "f") {
       std::vector<int> polygon;
       std::string token;
@@ -163,30 +191,44 @@ double TriangleMesh::Area() const {
   return twice / 2.0;
 }
 
-TriangleMesh LoadMesh(const std::string& path, double scale) {
-  const std::string lower = Lower(path);
+TriangleMesh ParseMesh(const std::string& data, const std::string& name, double scale) {
+  const std::string lower = Lower(name);
   TriangleMesh mesh;
   if (EndsWith(lower, ".stl")) {
-    const std::string data = ReadAll(path);
-    // ASCII files start with "solid" but so do some binary ones: trust the size first.
+    // ASCII files start with "solid" but so do some binary ones: trust the size first, and
+    // text holds no NUL byte
     bool binary = data.size() >= 84;
     if (binary) {
       uint32_t count = 0;
       std::memcpy(&count, data.data() + 80, 4);
-      binary = data.size() == 84 + 50ull * count || data.compare(0, 5, "solid") != 0;
+      binary = data.size() == 84 + 50ull * count || data.compare(0, 5, "solid") != 0 ||
+               std::memchr(data.data(), '\0', data.size()) != nullptr;
     }
-    mesh = binary ? ParseBinaryStl(data, path) : ParseAsciiStl(data, path);
+    if (!binary && data.compare(0, 5, "solid") != 0) {
+      throw InputError(name, 0, "", "not an STL file: " + std::to_string(data.size()) +
+                                        " bytes, too short for a binary STL and not starting with 'solid'");
+    }
+    mesh = binary ? ParseBinaryStl(data, name) : ParseAsciiStl(data, name);
   } else if (EndsWith(lower, ".obj")) {
-    mesh = ParseObj(ReadAll(path), path);
+    mesh = ParseObj(data, name);
   } else {
-    throw InputError(path, 0, "", "unknown mesh format (use .stl or .obj)");
+    throw InputError(name, 0, "", "unknown mesh format (use .stl or .obj)");
   }
-  if (mesh.faces.empty()) throw InputError(path, 0, "", "the mesh holds no triangle");
+  if (mesh.faces.empty()) throw InputError(name, 0, "", "the mesh holds no triangle");
+  if (!std::isfinite(scale) || scale <= 0) throw InputError(name, 0, "", "the mesh scale must be a positive number");
   for (auto& v : mesh.vertices) {
-    if (!v.allFinite()) throw InputError(path, 0, "", "the mesh has a non-finite coordinate");
     v *= scale;
+    if (!v.allFinite()) throw InputError(name, 0, "", "a coordinate times the scale is not a finite number");
   }
   return mesh;
+}
+
+TriangleMesh LoadMesh(const std::string& path, double scale) {
+  const std::string lower = Lower(path);
+  if (!EndsWith(lower, ".stl") && !EndsWith(lower, ".obj")) {
+    throw InputError(path, 0, "", "unknown mesh format (use .stl or .obj)");
+  }
+  return ParseMesh(ReadRegularFile(path), path, scale);
 }
 
 void SaveObj(const TriangleMesh& mesh, const std::string& path) {

@@ -25,8 +25,16 @@ struct TriangleMesh {
 
 /// Reads an .stl or .obj file (by extension, case-insensitive) and multiplies the
 /// coordinates by `scale`. Throws InputError naming the file (and line for text formats) when
-/// the file is missing, malformed, or holds no triangle.
+/// the file is missing, not a regular file (a FIFO is refused, never waited on), malformed or
+/// truncated (a binary STL whose size is not the one its triangle count gives, an ASCII STL
+/// without `endsolid`), holds a NaN or infinite coordinate, a face index that names no vertex,
+/// or no triangle.
 TriangleMesh LoadMesh(const std::string& path, double scale = 1.0);
+
+/// The same for the bytes of a mesh file; `name` gives the format (by its extension) and
+/// stands for the file in messages. Safe on arbitrary bytes: nothing is allocated for a count
+/// before the data holding it is known to be there.
+TriangleMesh ParseMesh(const std::string& data, const std::string& name, double scale = 1.0);
 
 /// Writes an ASCII OBJ file. Throws InputError when the file cannot be written.
 void SaveObj(const TriangleMesh& mesh, const std::string& path);

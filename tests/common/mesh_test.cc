@@ -7,9 +7,11 @@
 #include <fstream>
 #include <regex>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "common/errors.h"
+#include "tests/common/input_errors.h"
 
 namespace traytwin {
 namespace {
@@ -100,6 +102,78 @@ TEST(Mesh, BadFilesNameFileAndLine) {
   const std::string empty = TempPath("empty.obj");
   std::ofstream(empty) << "# nothing\n";
   EXPECT_THROW(LoadMesh(empty), InputError);
+}
+
+// The message of the InputError that loading `path` throws.
+std::string LoadError(const std::string& path) {
+  return test_files::ErrorWithoutBlocking(path, [path] { LoadMesh(path); });
+}
+
+std::string ParseError(const std::string& bytes, const std::string& name) {
+  return test_files::ErrorOf([&] { ParseMesh(bytes, name); });
+}
+
+TEST(Mesh, NonRegularFilesAreRefusedWithoutWaiting) {
+  using ::testing::HasSubstr;
+  const std::string fifo = test_files::MakeFifo("part.stl");
+  ASSERT_FALSE(fifo.empty());
+  EXPECT_THAT(LoadError(fifo), HasSubstr("traytwin_fifo_part.stl: not a regular file (a FIFO)"));
+  const std::string dir = TempPath("dir.obj");
+  fs::create_directories(dir);
+  EXPECT_THAT(LoadError(dir), HasSubstr("dir.obj: not a regular file (a directory)"));
+}
+
+TEST(Mesh, BinaryStlCountIsCheckedAgainstTheSize) {
+  using ::testing::HasSubstr;
+  std::string stl(84, '\0');
+  const uint32_t huge = 0xFFFFFFFF;  // 4 billion triangles in an 84-byte file
+  std::memcpy(&stl[80], &huge, 4);
+  EXPECT_THAT(ParseError(stl, "huge.stl"),
+              HasSubstr("huge.stl: binary STL is truncated: its header announces 4294967295 triangles"));
+  // a whole cube, then one byte cut off or added
+  const std::string path = TempPath("cube_cut.stl");
+  WriteBinaryStl(Cube(), path);
+  std::ifstream in(path, std::ios::binary);
+  const std::string whole((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(whole.size(), 84u + 12 * 50);
+  EXPECT_THAT(ParseError(whole.substr(0, whole.size() - 1), "cut.stl"), HasSubstr("cut.stl: binary STL is truncated"));
+  EXPECT_THAT(ParseError(whole + "x", "long.stl"), HasSubstr("long.stl: binary STL holds 1 bytes after the 12 triangles"));
+  EXPECT_THAT(ParseError("solid", "short.stl"), HasSubstr("ASCII STL is truncated"));
+  EXPECT_THAT(ParseError("xyz", "tiny.stl"), HasSubstr("tiny.stl: not an STL file"));
+}
+
+TEST(Mesh, NonFiniteVerticesAreRefused) {
+  using ::testing::HasSubstr;
+  const std::string path = TempPath("nan.stl");
+  TriangleMesh m = Cube();
+  m.vertices[3].x() = NAN;
+  WriteBinaryStl(m, path);
+  EXPECT_THAT(LoadError(path), HasSubstr("nan.stl: triangle 1 has a non-finite vertex (NaN or inf)"));
+  EXPECT_THAT(ParseError("v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "n.obj"),
+              HasSubstr("n.obj:2: expected 'v x y z' with finite numbers"));
+  EXPECT_THAT(ParseError("v 0 0 0\nv 1e999 0 0\nv 0 1 0\nf 1 2 3\n", "inf.obj"), HasSubstr("inf.obj:2: expected 'v x y z'"));
+  // finite in the file, infinite once scaled
+  try {
+    ParseMesh("v 0 0 0\nv 1e308 0 0\nv 0 1 0\nf 1 2 3\n", "big.obj", 1e3);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("big.obj: a coordinate times the scale is not a finite number"));
+  }
+}
+
+TEST(Mesh, TruncatedOrInconsistentTextIsRefused) {
+  using ::testing::HasSubstr;
+  const std::string facet = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n";
+  EXPECT_EQ(ParseError("solid t\n" + facet + "endsolid t\n", "ok.stl"), "no error");
+  EXPECT_THAT(ParseError("solid t\n" + facet, "cut.stl"), HasSubstr("cut.stl:8: ASCII STL is truncated"));
+  EXPECT_THAT(ParseError("solid t\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\n", "four.stl"),
+              HasSubstr("four.stl:6: a facet must have exactly 3 vertices"));
+  EXPECT_THAT(ParseError("v 0 0 0\nf 1 1 -5\n", "neg.obj"), HasSubstr("neg.obj:2: face index -5 refers to no vertex"));
+  EXPECT_THAT(ParseError("v 0 0 0\nf 1 1 99999999999999999999\n", "big.obj"), HasSubstr("big.obj:2: bad face index"));
+  const std::string token(1000, '7');
+  const std::string message = ParseError("v 0 0 0\nf 1 1 x" + token + "\n", "long.obj");
+  EXPECT_THAT(message, HasSubstr("bad face index 'x777"));
+  EXPECT_LT(message.size(), 120u) << message;
 }
 
 }  // namespace
