@@ -13,6 +13,7 @@ add_library(traytwin_perception
   ground_truth.cc
   icp.cc
   json_io.cc
+  json_reader.cc
   kd_tree.cc
   model_cloud.cc
   onnx_detector.cc

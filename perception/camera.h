@@ -7,6 +7,12 @@
 
 namespace traytwin::perception {
 
+/// Physical bounds of a camera file's intrinsics: image sides in pixels, focal lengths in
+/// pixels (1 px is a 90 deg field of view on a 2-pixel image; 1e6 px a 0.06 deg one on 1000).
+inline constexpr int kMaxImageSide = 16384;
+inline constexpr double kMinFocalPx = 1;
+inline constexpr double kMaxFocalPx = 1e6;
+
 struct CameraIntrinsics {
   int width = 0;
   int height = 0;

@@ -8,7 +8,9 @@
 #include <unistd.h>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "perception/json_io.h"
+#include "perception/json_reader.h"
 
 namespace traytwin::perception {
 
@@ -21,20 +23,20 @@ double Frame::DepthAt(int u, int v) const {
 }
 
 CameraInfo ReadCameraJson(const std::string& path) {
-  const nlohmann::json j = ReadJsonFile(path);
+  const nlohmann::json j = ReadJsonDocument(path);
+  const JsonReader r(j, path);
   CameraInfo cam;
   CameraIntrinsics& k = cam.intrinsics;
-  k.width = GetInt(j, "width", path);
-  k.height = GetInt(j, "height", path);
-  k.fx = GetNumber(j, "fx", path);
-  k.fy = GetNumber(j, "fy", path);
-  k.cx = GetNumber(j, "cx", path);
-  k.cy = GetNumber(j, "cy", path);
-  cam.depth_scale = GetNumber(j, "depth_scale", path);
-  cam.X_WC = GetPose(j, "X_WC", path);
-  if (k.width <= 0 || k.height <= 0) throw InputError(path, 0, "width", "image size must be positive");
-  if (k.fx <= 0 || k.fy <= 0) throw InputError(path, 0, "fx", "focal lengths must be positive");
-  if (cam.depth_scale <= 0) throw InputError(path, 0, "depth_scale", "must be positive (metres per unit)");
+  k.width = r.Int("width", 1, kMaxImageSide);
+  k.height = r.Int("height", 1, kMaxImageSide);
+  const Bounds focal{kMinFocalPx, kMaxFocalPx, "px"};
+  k.fx = r.Number("fx", focal);
+  k.fy = r.Number("fy", focal);
+  // the principal point within half an image of the image
+  k.cx = r.Number("cx", {-0.5 * k.width, 1.5 * k.width, "px"});
+  k.cy = r.Number("cy", {-0.5 * k.height, 1.5 * k.height, "px"});
+  cam.depth_scale = r.Number("depth_scale", {1e-6, 1, "m per depth unit"});
+  cam.X_WC = r.Pose("X_WC");
   return cam;
 }
 
@@ -55,6 +57,7 @@ void WriteCameraJson(const std::string& path, const CameraInfo& cam) {
 
 cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what) {
   if (!fs::exists(path)) throw InputError(path, 0, "", "missing");
+  RequireRegularFile(path);  // imread would wait on a FIFO
   cv::Mat img = cv::imread(path, flags);
   if (img.empty()) throw InputError(path, 0, "", "cannot be read as an image");
   if (img.type() != type) throw InputError(path, 0, "", std::string("must be ") + what);

@@ -43,6 +43,10 @@ cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* 
 /// InputError naming the file on failure.
 void WriteImageFile(const std::string& path, const cv::Mat& image);
 
+/// Reads camera.json. Throws InputError naming the file, the key and the allowed range for
+/// anything missing or impossible: width and height in [1, kMaxImageSide] px, fx and fy in
+/// [kMinFocalPx, kMaxFocalPx] px, cx and cy within half an image of the image, depth_scale in
+/// [1e-6, 1] m, a rigid X_WC.
 CameraInfo ReadCameraJson(const std::string& path);
 void WriteCameraJson(const std::string& path, const CameraInfo& camera);
 

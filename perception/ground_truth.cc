@@ -1,40 +1,57 @@
 #include "perception/ground_truth.h"
 
+#include <cmath>
+#include <limits>
+#include <map>
+
 #include "common/errors.h"
+#include "perception/camera.h"
 #include "perception/json_io.h"
+#include "perception/json_reader.h"
 
 namespace traytwin::perception {
 
-GroundTruth ReadGroundTruth(const std::string& path) {
-  const nlohmann::json j = ReadJsonFile(path);
+GroundTruth ReadGroundTruth(const std::string& path, const TrayPrior* tray) {
+  const nlohmann::json j = ReadJsonDocument(path);
+  const JsonReader r(j, path);
   GroundTruth gt;
-  gt.seed = GetInt(j, "seed", path);
-  if (j.contains("X_WC") && j.contains("X_WT")) {
-    gt.X_WC = GetPose(j, "X_WC", path);
-    gt.X_WT = GetPose(j, "X_WT", path);
+  gt.seed = r.Int("seed", 0, std::numeric_limits<int>::max());
+  if (r.Has("X_WC") && r.Has("X_WT")) {
+    gt.X_WC = r.Pose("X_WC");
+    gt.X_WT = r.Pose("X_WT");
     gt.has_poses = true;
   }
-  if (!j.contains("parts") || !j["parts"].is_array()) throw InputError(path, 0, "parts", "missing");
-  for (const auto& p : j["parts"]) {
+  HoleList holes(tray ? tray->rows : kMaxTraySide, tray ? tray->cols : kMaxTraySide);
+  std::map<int, std::string> mask_ids;
+  for (const JsonReader& p : r.Items("parts")) {
     PartTruth t;
-    if (!p.contains("hole") || !p["hole"].is_array() || p["hole"].size() != 2) {
-      throw InputError(path, 0, "parts[].hole", "expected [row, col]");
+    t.hole = holes.Read(p, "hole");
+    t.mask_id = p.Int("mask_id", 1, 65535);
+    if (const auto [it, first] = mask_ids.emplace(t.mask_id, p.Key("mask_id")); !first) {
+      p.Fail("mask_id", std::to_string(t.mask_id) + " is given twice (first at " + it->second + ")");
     }
-    t.hole = {p["hole"][0].get<int>(), p["hole"][1].get<int>()};
-    t.mask_id = GetInt(p, "mask_id", path);
-    t.X_WP = GetPose(p, "X_WP", path);
-    t.axis_W = GetVector(p, "axis_W", path);
-    t.top_W = GetVector(p, "top_W", path);
-    t.bottom_W = GetVector(p, "bottom_W", path);
-    t.tilt_deg = GetNumber(p, "tilt_deg", path);
-    t.requested_tilt_deg = GetNumber(p, "requested_tilt_deg", path);
-    if (!p.contains("bbox") || !p["bbox"].is_array() || p["bbox"].size() != 4) {
-      throw InputError(path, 0, "parts[].bbox", "expected [x0, y0, x1, y1]");
+    t.X_WP = p.Pose("X_WP");
+    t.axis_W = p.Vector("axis_W");
+    if (std::fabs(t.axis_W.norm() - 1) > 1e-6) p.Fail("axis_W", "must be a unit vector");
+    t.top_W = p.Vector("top_W");
+    t.bottom_W = p.Vector("bottom_W");
+    if (t.top_W == t.bottom_W) p.Fail("bottom_W", "is top_W: the axis end points must differ");
+    t.tilt_deg = p.Number("tilt_deg", {0, 180, "deg"});
+    t.requested_tilt_deg = p.Number("requested_tilt_deg", {0, 180, "deg"});
+    const nlohmann::json& box = p.At("bbox");
+    bool box_ok = box.is_array() && box.size() == 4;
+    for (int i = 0; box_ok && i < 4; ++i) {
+      box_ok = box[i].is_number_integer() && box[i].get<int64_t>() >= -1 && box[i].get<int64_t>() < kMaxImageSide;
+      if (box_ok) t.bbox[i] = box[i].get<int>();
     }
-    for (int i = 0; i < 4; ++i) t.bbox[i] = p["bbox"][i].get<int>();
-    t.visible_fraction = GetNumber(p, "visible_fraction", path);
-    t.settled = p.value("settled", true);
-    t.in_hole = p.value("in_hole", true);
+    const bool unseen = t.bbox == std::array<int, 4>{-1, -1, -1, -1};
+    if (!box_ok || (!unseen && (t.bbox[0] < 0 || t.bbox[1] < 0 || t.bbox[0] > t.bbox[2] || t.bbox[1] > t.bbox[3]))) {
+      p.Fail("bbox", "expected [x0, y0, x1, y1], whole pixels with 0 <= x0 <= x1 and 0 <= y0 <= y1 below " +
+                         std::to_string(kMaxImageSide) + ", or all -1 (not visible)");
+    }
+    t.visible_fraction = p.Number("visible_fraction", {0, 1});
+    t.settled = p.Has("settled") ? p.Flag("settled") : true;
+    t.in_hole = p.Has("in_hole") ? p.Flag("in_hole") : true;
     gt.parts.push_back(t);
   }
   return gt;

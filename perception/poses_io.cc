@@ -1,20 +1,28 @@
 #include "perception/poses_io.h"
 
+#include <cmath>
+#include <limits>
+
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "perception/json_io.h"
+#include "perception/json_reader.h"
 
 namespace traytwin::perception {
 namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
 
-PartStatus StatusFromName(const std::string& name, const std::string& file) {
-  for (PartStatus s : {PartStatus::kOk, PartStatus::kNotFound, PartStatus::kTooFewPoints,
-                       PartStatus::kRansacFailed, PartStatus::kIcpDiverged, PartStatus::kFitTooPoor,
-                       PartStatus::kDoesNotFit, PartStatus::kOutOfReach, PartStatus::kTrayNotFound}) {
+PartStatus StatusFromName(const std::string& name, const JsonReader& part) {
+  constexpr PartStatus kAll[] = {PartStatus::kOk, PartStatus::kNotFound, PartStatus::kTooFewPoints,
+                                 PartStatus::kRansacFailed, PartStatus::kIcpDiverged, PartStatus::kFitTooPoor,
+                                 PartStatus::kDoesNotFit, PartStatus::kOutOfReach, PartStatus::kTrayNotFound};
+  std::string known;
+  for (PartStatus s : kAll) {
     if (name == StatusName(s)) return s;
+    known += (known.empty() ? "" : ", ") + std::string(StatusName(s));
   }
-  throw InputError(file, 0, "parts[].status", "unknown status '" + name + "'");
+  part.Fail("status", "unknown status '" + Excerpt(name) + "'; known: " + known);
 }
 
 // The tray as the frame showed it, and the poses perception used.
@@ -124,47 +132,63 @@ PosesFile PosesOf(const FrameResult& result, const std::string& detector, const 
   return f;
 }
 
-PosesFile ReadPoses(const std::string& path) {
-  const nlohmann::json j = ReadJsonFile(path);
+PosesFile ReadPoses(const std::string& path, const TrayPrior* tray) {
+  const nlohmann::json j = ReadJsonDocument(path);
+  const JsonReader r(j, path);
   PosesFile f;
-  try {
-    f.detector = j.at("detector").get<std::string>();
-    f.part.radius = GetNumber(j.at("model"), "radius", path);
-    f.part.length = GetNumber(j.at("model"), "length", path);
-    f.mesh_path = j.at("model").value("mesh", "");
-    for (const auto& p : j.at("parts")) {
-      PartResult r;
-      r.hole = {p.at("hole")[0].get<int>(), p.at("hole")[1].get<int>()};
-      r.found = p.at("found").get<bool>();
-      r.detected = p.value("detected", false);
-      r.status = StatusFromName(p.at("status").get<std::string>(), path);
-      r.reason = p.value("reason", "");
-      r.points = p.value("points", 0);
-      if (!p.at("X_WP").is_null()) {
-        r.X_WP = GetPose(p, "X_WP", path);
-        r.axis_W = GetVector(p, "axis_W", path);
-      }
-      if (!p.at("grasp_W").is_null()) {
-        r.grasp.p_W = GetVector(p, "grasp_W", path);
-        r.grasp.yaw = GetNumber(p, "yaw_rad", path);
-      }
-      if (p.contains("rmse_mm") && !p["rmse_mm"].is_null()) r.rmse = p["rmse_mm"].get<double>() * 1e-3;
-      f.parts.push_back(r);
+  f.detector = r.Text("detector");
+  const JsonReader model = r.Child("model");
+  f.part.radius = model.Number("radius", {0, 1, "m", true});
+  f.part.length = model.Number("length", {0, 2, "m", true});
+  f.mesh_path = model.Has("mesh") ? model.Text("mesh") : "";
+  HoleList holes(tray ? tray->rows : kMaxTraySide, tray ? tray->cols : kMaxTraySide);
+  for (const JsonReader& p : r.Items("parts")) {
+    PartResult pr;
+    pr.hole = holes.Read(p, "hole");
+    pr.found = p.Flag("found");
+    pr.detected = p.Has("detected") && p.Flag("detected");
+    pr.status = StatusFromName(p.Text("status"), p);
+    pr.reason = p.Has("reason") ? p.Text("reason") : "";
+    pr.points = p.Has("points") ? p.Int("points", 0, std::numeric_limits<int>::max()) : 0;
+    if (pr.status == PartStatus::kOk && !(p.Has("X_WP") && p.Has("axis_W") && p.Has("grasp_W") && p.Has("yaw_rad"))) {
+      p.Fail("status", "ok needs X_WP, axis_W, grasp_W and yaw_rad");
     }
-    for (const auto& d : j.at("detections")) {
-      Detection det;
-      const auto& b = d.at("box");
-      det.box = cv::Rect(cv::Point(b[0].get<int>(), b[1].get<int>()), cv::Point(b[2].get<int>() + 1, b[3].get<int>() + 1));
-      det.score = d.value("score", 0.0);
-      f.detections.push_back(det);
+    if (p.Has("X_WP")) {
+      pr.X_WP = p.Pose("X_WP");
+      pr.axis_W = p.Vector("axis_W");
+      if (std::fabs(pr.axis_W.norm() - 1) > 1e-6) p.Fail("axis_W", "must be a unit vector");
     }
-    if (j.contains("timing_ms")) f.timing_ms = j["timing_ms"].get<std::map<std::string, double>>();
-    if (j.contains("tray") && j["tray"].contains("X_CT") && !j["tray"]["X_CT"].is_null()) {
-      f.X_CT = GetPose(j["tray"], "X_CT", path);
+    if (p.Has("grasp_W")) {
+      pr.grasp.p_W = p.Vector("grasp_W");
+      pr.grasp.yaw = p.Number("yaw_rad", {-2 * M_PI, 2 * M_PI, "rad"});
     }
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(path, 0, "", std::string("malformed poses file: ") + e.what());
+    if (p.Has("rmse_mm")) pr.rmse = p.Number("rmse_mm", {0, 1000, "mm"}) * 1e-3;
+    f.parts.push_back(pr);
   }
+  for (const JsonReader& d : r.Items("detections")) {
+    const nlohmann::json& b = d.At("box");
+    bool ok = b.is_array() && b.size() == 4;
+    int c[4] = {};
+    for (int i = 0; ok && i < 4; ++i) {
+      ok = b[i].is_number_integer() && b[i].get<int64_t>() >= -kMaxImageSide && b[i].get<int64_t>() <= 2 * kMaxImageSide;
+      if (ok) c[i] = b[i].get<int>();
+    }
+    if (!ok || c[0] > c[2] || c[1] > c[3]) {
+      d.Fail("box", "expected [x0, y0, x1, y1], whole pixels with x0 <= x1, y0 <= y1, each in [" +
+                        std::to_string(-kMaxImageSide) + ", " + std::to_string(2 * kMaxImageSide) + "]");
+    }
+    Detection det;
+    det.box = cv::Rect(cv::Point(c[0], c[1]), cv::Point(c[2] + 1, c[3] + 1));
+    det.score = d.Has("score") ? d.Number("score", {0, 1}) : 0.0;
+    f.detections.push_back(det);
+  }
+  if (r.Has("timing_ms")) {
+    const JsonReader timing = r.Child("timing_ms");
+    for (const auto& [stage, value] : r.At("timing_ms").items()) {
+      f.timing_ms[stage] = timing.Number(stage.c_str(), {0, INFINITY, "ms"});
+    }
+  }
+  if (r.Has("tray") && r.Child("tray").Has("X_CT")) f.X_CT = r.Child("tray").Pose("X_CT");
   return f;
 }
 

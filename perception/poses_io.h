@@ -40,8 +40,11 @@ struct PosesFile {
   std::optional<Eigen::Isometry3d> X_CT;
 };
 
-/// Throws InputError naming the file and key for anything missing or malformed.
-PosesFile ReadPoses(const std::string& path);
+/// Throws InputError naming the file and the dotted key (`parts[3].hole`) for anything missing,
+/// malformed or impossible: a hole outside `tray` (when given; any row and column below
+/// kMaxTraySide otherwise) or listed twice, an unknown status, status ok without its pose, a
+/// pose that is not rigid, an axis that is not a unit vector, a number that is not finite.
+PosesFile ReadPoses(const std::string& path, const TrayPrior* tray = nullptr);
 
 /// The same content as writing `result` and reading it back, without the file.
 PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartShape& part,

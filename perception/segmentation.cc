@@ -27,8 +27,14 @@ cv::Rect Footprint(const Frame& frame, const Eigen::Isometry3d& X_CT, const Eige
     u1 = std::max(u1, px.x());
     v1 = std::max(v1, px.y());
   }
-  const cv::Rect image(0, 0, k.width, k.height);
-  return cv::Rect(cv::Point(std::floor(u0), std::floor(v0)), cv::Point(std::ceil(u1) + 1, std::ceil(v1) + 1)) & image;
+  // clamped to the image in double before any conversion to int, so no projection overflows
+  const double x0 = std::clamp(std::floor(u0), 0.0, double(k.width));
+  const double y0 = std::clamp(std::floor(v0), 0.0, double(k.height));
+  const double x1 = std::clamp(std::ceil(u1) + 1, 0.0, double(k.width));
+  const double y1 = std::clamp(std::ceil(v1) + 1, 0.0, double(k.height));
+  if (!(x1 > x0 && y1 > y0)) return {};  // outside the image, or not a number
+  return cv::Rect(static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(x1 - x0),
+                  static_cast<int>(y1 - y0));
 }
 
 struct VirtualBox {

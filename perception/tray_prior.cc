@@ -1,32 +1,40 @@
 #include "perception/tray_prior.h"
 
 #include "common/errors.h"
+#include "common/yaml_fields.h"
 #include "perception/json_io.h"
+#include "perception/json_reader.h"
 
 namespace traytwin::perception {
 
 TrayPrior ReadTrayPrior(const std::string& path) {
-  const nlohmann::json j = ReadJsonFile(path);
+  const nlohmann::json j = ReadJsonDocument(path);
+  const JsonReader r(j, path);
   TrayPrior t;
-  t.rows = GetInt(j, "rows", path);
-  t.cols = GetInt(j, "cols", path);
-  t.pitch = GetNumber(j, "pitch", path);
-  t.hole_diameter = GetNumber(j, "hole_diameter", path);
-  t.hole_depth = GetNumber(j, "hole_depth", path);
-  t.X_WT = GetPose(j, "X_WT", path);
-  if (j.contains("margin")) t.margin = GetNumber(j, "margin", path);
-  if (j.contains("thickness")) t.thickness = GetNumber(j, "thickness", path);
-  if (!j.contains("holes") || !j["holes"].is_array()) throw InputError(path, 0, "holes", "missing");
-  for (const auto& h : j["holes"]) {
+  t.rows = r.Int("rows", 1, kMaxTraySide);
+  t.cols = r.Int("cols", 1, kMaxTraySide);
+  t.pitch = r.Number("pitch", {0, 1, "m", true});
+  t.hole_diameter = r.Number("hole_diameter", {0, t.pitch, "m (below the pitch)", true, true});
+  t.hole_depth = r.Number("hole_depth", {0, 1, "m", true});
+  t.X_WT = r.Pose("X_WT");
+  // 0 or absent: unknown
+  if (r.Has("margin")) t.margin = r.Number("margin", {0, 1, "m"});
+  if (r.Has("thickness")) t.thickness = r.Number("thickness", {0, 1, "m"});
+  if (t.thickness > 0 && t.hole_depth >= t.thickness) {
+    r.Fail("hole_depth", "a blind hole " + yaml::FormatNumber(t.hole_depth) + " m deep does not fit a " +
+                             yaml::FormatNumber(t.thickness) + " m thick tray; allowed below the thickness");
+  }
+  HoleList seen(t.rows, t.cols);
+  for (const JsonReader& h : r.Items("holes")) {
     TrayHole hole;
-    hole.hole = {GetInt(h, "row", path), GetInt(h, "col", path)};
-    hole.p_W = GetVector(h, "p_W", path);
+    hole.hole = {h.Int("row", 0, t.rows - 1), h.Int("col", 0, t.cols - 1)};
+    seen.Add(h, "", hole.hole);
+    hole.p_W = h.Vector("p_W");
     t.holes.push_back(hole);
   }
   if (static_cast<int>(t.holes.size()) != t.rows * t.cols) {
-    throw InputError(path, 0, "holes",
-                     "lists " + std::to_string(t.holes.size()) + " holes for a " +
-                         std::to_string(t.rows) + "x" + std::to_string(t.cols) + " tray");
+    r.Fail("holes", "lists " + std::to_string(t.holes.size()) + " holes for a " + std::to_string(t.rows) + "x" +
+                        std::to_string(t.cols) + " tray; every hole once");
   }
   return t;
 }

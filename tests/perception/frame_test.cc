@@ -4,13 +4,17 @@
 #include <fstream>
 #include <regex>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/errors.h"
 #include "perception/depth_to_cloud.h"
 #include "perception/ground_truth.h"
+#include "perception/json_io.h"
+#include "perception/segmentation.h"
 #include "perception/tray_prior.h"
+#include "tests/common/input_errors.h"
 
 namespace traytwin::perception {
 namespace {
@@ -101,9 +105,8 @@ TEST(Frame, MissingOrMismatchedFilesAreNamed) {
   }
 }
 
-TEST(Frame, TrayPriorAndGroundTruthRoundTrip) {
-  const std::string dir = TempDir("json");
-  fs::create_directories(dir);
+// A 1 x 2 tray.
+TrayPrior SmallTray() {
   TrayPrior t;
   t.rows = 1;
   t.cols = 2;
@@ -111,6 +114,13 @@ TEST(Frame, TrayPriorAndGroundTruthRoundTrip) {
   t.hole_diameter = 0.014;
   t.hole_depth = 0.015;
   t.holes = {{{0, 0}, {-0.012, 0, 0}}, {{0, 1}, {0.012, 0, 0}}};
+  return t;
+}
+
+TEST(Frame, TrayPriorAndGroundTruthRoundTrip) {
+  const std::string dir = TempDir("json");
+  fs::create_directories(dir);
+  const TrayPrior t = SmallTray();
   WriteTrayPrior(dir + "/tray.json", t);
   const TrayPrior t2 = ReadTrayPrior(dir + "/tray.json");
   ASSERT_EQ(t2.holes.size(), 2u);
@@ -123,6 +133,8 @@ TEST(Frame, TrayPriorAndGroundTruthRoundTrip) {
   p.hole = {3, 4};
   p.mask_id = 5;
   p.tilt_deg = 7.5;
+  p.top_W = Eigen::Vector3d(0, 0, 0.015);
+  p.bottom_W = Eigen::Vector3d(0, 0, -0.015);
   p.bbox = {1, 2, 3, 4};
   p.visible_fraction = 0.8;
   p.settled = false;
@@ -135,6 +147,146 @@ TEST(Frame, TrayPriorAndGroundTruthRoundTrip) {
   EXPECT_EQ(gt2.parts[0].bbox, p.bbox);
   EXPECT_DOUBLE_EQ(gt2.parts[0].tilt_deg, 7.5);
   EXPECT_FALSE(gt2.parts[0].settled);
+}
+
+using ::testing::HasSubstr;
+
+// The message of the InputError that `read` throws for a file at `path` holding `text`.
+std::string ErrorOfFile(const std::string& path, const std::string& text, const std::function<void()>& read) {
+  fs::remove(path);
+  std::ofstream(path) << text;
+  return test_files::ErrorOf(read);
+}
+
+// tray.json of SmallTray().
+nlohmann::json TrayJson() {
+  TrayPrior t = SmallTray();
+  t.thickness = 0.02;
+  const std::string path = TempDir("tray_template.json");
+  WriteTrayPrior(path, t);
+  return ReadJsonFile(path);
+}
+
+TEST(Frame, TrayJsonValuesAreChecked) {
+  const std::string path = TempDir("tray.json");
+  const auto error = [&](const nlohmann::json& j) { return ErrorOfFile(path, j.dump(), [&] { ReadTrayPrior(path); }); };
+  EXPECT_EQ(error(TrayJson()), "no error");
+  nlohmann::json j = TrayJson();
+  j["holes"][1]["row"] = 99;
+  EXPECT_THAT(error(j), HasSubstr("tray.json: holes[1].row: 99 is out of range; allowed [0, 0]"));
+  j = TrayJson();
+  j["pitch"] = 0;
+  EXPECT_THAT(error(j), HasSubstr("tray.json: pitch: 0 is out of range; allowed (0, 1] m"));
+  j = TrayJson();
+  j["hole_diameter"] = -0.01;
+  EXPECT_THAT(error(j), HasSubstr("tray.json: hole_diameter: -0.01 is out of range; allowed (0, 0.024) m"));
+  j["hole_diameter"] = 0.03;  // wider than the pitch
+  EXPECT_THAT(error(j), HasSubstr("hole_diameter: 0.03 is out of range; allowed (0, 0.024) m"));
+  j = TrayJson();
+  j["hole_depth"] = 0.025;
+  EXPECT_THAT(error(j), HasSubstr("tray.json: hole_depth: a blind hole 0.025 m deep does not fit a 0.02 m thick tray"));
+  j = TrayJson();
+  j["rows"] = 0;
+  EXPECT_THAT(error(j), HasSubstr("tray.json: rows: 0 is out of range; allowed [1, 256]"));
+  j["rows"] = 100000000000;
+  EXPECT_THAT(error(j), HasSubstr("rows: 100000000000 is out of range"));
+  j = TrayJson();
+  j["holes"][1]["col"] = 0;
+  EXPECT_THAT(error(j), HasSubstr("tray.json: holes[1]: hole [0, 0] is listed twice (first at holes[0])"));
+  j = TrayJson();
+  j["holes"][1]["p_W"] = {1, "x", 2};
+  EXPECT_THAT(error(j), HasSubstr("tray.json: holes[1].p_W: expected an array of 3 numbers"));
+  EXPECT_THAT(ErrorOfFile(path, R"({"rows": 1, "rows": 2})", [&] { ReadTrayPrior(path); }),
+              HasSubstr("tray.json: rows: duplicate key"));
+  EXPECT_THAT(ErrorOfFile(path, R"({"rows": 1e400})", [&] { ReadTrayPrior(path); }), HasSubstr("tray.json: not valid JSON"));
+}
+
+TEST(Frame, CameraIntrinsicsHavePhysicalRanges) {
+  const std::string dir = TempDir("camera");
+  WriteFrame(dir, SmallFrame());
+  const std::string path = dir + "/camera.json";
+  const nlohmann::json good = ReadJsonFile(path);
+  const auto error = [&](const char* key, const nlohmann::json& value) {
+    nlohmann::json j = good;
+    j[key] = value;
+    return ErrorOfFile(path, j.dump(), [&] { ReadFrame(dir); });
+  };
+  EXPECT_THAT(error("fx", 1e308), HasSubstr("camera.json: fx: 1e+308 is out of range; allowed [1, 1000000] px"));
+  EXPECT_THAT(error("fy", 0.5), HasSubstr("camera.json: fy: 0.5 is out of range; allowed [1, 1000000] px"));
+  EXPECT_THAT(error("cx", 500), HasSubstr("camera.json: cx: 500 is out of range; allowed [-32, 96] px"));
+  EXPECT_THAT(error("width", 100000), HasSubstr("camera.json: width: 100000 is out of range; allowed [1, 16384]"));
+  EXPECT_THAT(error("depth_scale", 0), HasSubstr("camera.json: depth_scale: 0 is out of range; allowed [1e-06, 1] m"));
+  EXPECT_THAT(error("fx", std::string(500, '9')), HasSubstr("fx: expected a number, got \"999"));
+  EXPECT_LT(error("fx", std::string(500, '9')).size(), 200u);
+}
+
+TEST(Frame, FilesThatAreNoRegularFilesAreRefusedWithoutWaiting) {
+  const std::string dir = TempDir("fifo");
+  WriteFrame(dir, SmallFrame());
+  fs::remove(dir + "/camera.json");
+  ASSERT_EQ(::mkfifo((dir + "/camera.json").c_str(), 0600), 0);
+  EXPECT_THAT(test_files::ErrorWithoutBlocking(dir + "/camera.json", [&] { ReadFrame(dir); }),
+              HasSubstr("camera.json: not a regular file (a FIFO)"));
+  WriteCameraJson(dir + "/camera.json.new", SmallFrame().camera);
+  fs::rename(dir + "/camera.json.new", dir + "/camera.json");
+  fs::remove(dir + "/rgb.png");
+  ASSERT_EQ(::mkfifo((dir + "/rgb.png").c_str(), 0600), 0);
+  EXPECT_THAT(test_files::ErrorWithoutBlocking(dir + "/rgb.png", [&] { ReadFrame(dir); }),
+              HasSubstr("rgb.png: not a regular file (a FIFO)"));
+}
+
+TEST(Frame, GroundTruthHolesAreInsideTheTrayAndListedOnce) {
+  const std::string path = TempDir("gt.json");
+  GroundTruth gt;
+  PartTruth p;
+  p.top_W = Eigen::Vector3d(0, 0, 0.015);
+  p.bottom_W = Eigen::Vector3d(0, 0, -0.015);
+  p.hole = {0, 1};
+  p.mask_id = 1;
+  gt.parts = {p};
+  p.hole = {0, 0};
+  p.mask_id = 2;
+  gt.parts.push_back(p);
+  WriteGroundTruth(path, gt);
+  const nlohmann::json good = ReadJsonFile(path);
+  const TrayPrior tray = SmallTray();
+  const auto error = [&](const nlohmann::json& j) {
+    return ErrorOfFile(path, j.dump(), [&] { ReadGroundTruth(path, &tray); });
+  };
+  EXPECT_EQ(error(good), "no error");
+  nlohmann::json j = good;
+  j["parts"][1]["hole"] = {0, 1};
+  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[1].hole: hole [0, 1] is listed twice (first at parts[0].hole)"));
+  j = good;
+  j["parts"][1]["hole"] = {3, 1};
+  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[1].hole: hole [3, 1] is outside the 1 x 2 tray; rows 0-0, cols 0-1"));
+  j = good;
+  j["parts"][1]["mask_id"] = 1;
+  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[1].mask_id: 1 is given twice (first at parts[0].mask_id)"));
+  j = good;
+  j["parts"][0]["visible_fraction"] = 1.5;
+  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[0].visible_fraction: 1.5 is out of range; allowed [0, 1]"));
+  j = good;
+  j["parts"][0]["axis_W"] = {0, 0, 2};
+  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[0].axis_W: must be a unit vector"));
+  j = good;
+  j["parts"][0]["bbox"] = {5, 2, 3, 4};
+  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[0].bbox: expected [x0, y0, x1, y1]"));
+}
+
+TEST(Frame, VirtualBoxFootprintOfAHugeFocalLengthIsClampedToTheImage) {
+  // the image overflows int many times over; the footprint must still be the image itself
+  for (const double f : {kMaxFocalPx, 1e308}) {
+    Frame frame = SmallFrame();
+    frame.camera.intrinsics.fx = frame.camera.intrinsics.fy = f;
+    frame.camera.X_WC = Eigen::Isometry3d::Identity();
+    TrayPrior tray;
+    tray.hole_depth = 0.015;
+    tray.X_WT.translation() = Eigen::Vector3d(0, 0, 0.5);
+    tray.holes = {{{0, 0}, {0.001, 0.001, 0.5}}};
+    const cv::Rect box = VirtualBoxesFootprint(frame, tray, PartShape{}, SegmentationOptions{}, 0);
+    EXPECT_EQ(box, cv::Rect(0, 0, 64, 48)) << f;
+  }
 }
 
 }  // namespace
