@@ -83,8 +83,12 @@ int Perceive(const PerceiveArgs& args) {
 }
 
 int Evaluate(const EvalArgs& args) {
-  const perception::PosesFile poses = perception::ReadPoses(args.poses);
-  const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"));
+  // the frame's tray, when it has one, bounds the holes of the poses and the truth
+  std::optional<perception::TrayPrior> tray;
+  if (fs::exists(InFrame(args.frame, "tray.json"))) tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
+  const perception::TrayPrior* bounds = tray ? &*tray : nullptr;
+  const perception::PosesFile poses = perception::ReadPoses(args.poses, bounds);
+  const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
   perception::ModelCloud model;
   if (poses.mesh_path.empty()) {
     model = perception::SampleCylinder(poses.part.radius, poses.part.length, 2000, 1);

@@ -4,8 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
+
+#include "common/errors.h"
 
 #include "perception/detection_metrics.h"
+#include "perception/json_reader.h"
 #include "perception/kd_tree.h"
 
 namespace traytwin::perception {
@@ -15,6 +19,7 @@ constexpr double kDeg = 180.0 / M_PI;
 
 Summary3 Summarise(std::vector<double> v) {
   Summary3 s;
+  s.count = static_cast<int>(v.size());
   if (v.empty()) return s;
   std::sort(v.begin(), v.end());
   auto at = [&](double q) {
@@ -26,6 +31,33 @@ Summary3 Summarise(std::vector<double> v) {
   s.p95 = at(0.95);
   s.max = v.back();
   return s;
+}
+
+Rate RateOf(int count, int of) { return of > 0 ? Rate(double(count) / of) : std::nullopt; }
+
+nlohmann::json JsonOf(const Rate& r) { return r ? nlohmann::json(*r) : nlohmann::json(); }
+
+// A summary in a unit (`scale` per SI unit); null values for an empty set.
+nlohmann::json JsonOf(const Summary3& s, double scale) {
+  auto value = [&](double v) { return s.count ? nlohmann::json(v * scale) : nlohmann::json(); };
+  return {{"count", s.count}, {"median", value(s.median)}, {"p95", value(s.p95)}, {"max", value(s.max)}};
+}
+
+// printf text of a value, "n/a" when there is none.
+std::string Text(const char* fmt, const Rate& r) {
+  if (!r) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, *r);
+  return buf;
+}
+
+// "median 0.42 mm, p95 0.90 mm, max 1.20 mm" or "n/a (none posed)".
+std::string Text(const Summary3& s, double scale, const char* unit) {
+  if (!s.count) return "n/a (no part posed)";
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "median %.2f %s, p95 %.2f %s, max %.2f %s", s.median * scale, unit, s.p95 * scale,
+                unit, s.max * scale, unit);
+  return buf;
 }
 
 double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -78,10 +110,14 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
   for (int k = 1; k <= 10; ++k) e.thresholds.push_back(0.05 * k * e.diameter);
 
   std::map<std::array<int, 2>, const PartTruth*> by_hole;
-  for (const PartTruth& t : truth.parts) by_hole[t.hole] = &t;
+  for (const PartTruth& t : truth.parts) {
+    if (!by_hole.emplace(t.hole, &t).second) throw InputError("", 0, "parts", HoleName(t.hole) + " holds two true parts");
+  }
+  std::set<std::array<int, 2>> listed;
   std::vector<double> grasp, axis, add_s, mssd;
   int posed_any = 0;
   for (const PartResult& r : poses.parts) {
+    if (!listed.insert(r.hole).second) throw InputError("", 0, "parts", HoleName(r.hole) + " is listed twice in the poses");
     PartError pe;
     pe.hole = r.hole;
     pe.status = StatusName(r.status);
@@ -110,18 +146,31 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
     }
     e.parts.push_back(pe);
   }
-  e.recall = e.present ? double(e.posed) / e.present : 0;
-  e.precision = posed_any ? double(e.posed) / posed_any : 0;
+  // a true part the poses do not list is missed
+  for (const PartTruth& t : truth.parts) {
+    if (listed.count(t.hole)) continue;
+    PartError pe;
+    pe.hole = t.hole;
+    pe.present = true;
+    pe.status = "not_listed";
+    ++e.present;
+    e.parts.push_back(pe);
+  }
+  e.recall = RateOf(e.posed, e.present);
+  e.precision = RateOf(e.posed, posed_any);
   e.grasp_error = Summarise(grasp);
   e.axis_error = Summarise(axis);
   for (double th : e.thresholds) {
-    auto rate = [&](const std::vector<double>& v) {
-      return e.present ? double(std::count_if(v.begin(), v.end(), [&](double x) { return x < th; })) / e.present : 0;
+    auto below = [&](const std::vector<double>& v) {
+      return static_cast<int>(std::count_if(v.begin(), v.end(), [&](double x) { return x < th; }));
     };
-    e.add_s_recall.push_back(rate(add_s));
-    e.mssd_recall.push_back(rate(mssd));
+    e.add_s_recall.push_back(RateOf(below(add_s), e.present));
+    e.mssd_recall.push_back(RateOf(below(mssd), e.present));
   }
-  for (int k = 0; k < 10; ++k) e.bop_mssd_recall += e.mssd_recall[3 + k] / 10;
+  if (e.present) {
+    e.bop_mssd_recall = 0.0;
+    for (int k = 0; k < 10; ++k) *e.bop_mssd_recall += *e.mssd_recall[3 + k] / 10;
+  }
   if (poses.X_CT && truth.has_poses) {
     const Eigen::Isometry3d X_CT_true = truth.X_WC.inverse() * truth.X_WT;
     const Eigen::Isometry3d off = X_CT_true.inverse() * *poses.X_CT;
@@ -134,34 +183,32 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
   const std::vector<cv::Rect> truth_boxes = VisibleBoxes(truth);
   for (int m : MatchDetections(poses.detections, truth_boxes)) e.detection_tp += m >= 0;
   e.detections = static_cast<int>(poses.detections.size());
-  e.detection_recall = truth_boxes.empty() ? 0 : double(e.detection_tp) / truth_boxes.size();
-  e.detection_precision = e.detections ? double(e.detection_tp) / e.detections : 0;
+  e.detection_recall = RateOf(e.detection_tp, static_cast<int>(truth_boxes.size()));
+  e.detection_precision = RateOf(e.detection_tp, e.detections);
   return e;
 }
 
 nlohmann::json EvaluationToJson(const Evaluation& e) {
-  auto mm = [](const Summary3& s) { return nlohmann::json{{"median", s.median * 1e3}, {"p95", s.p95 * 1e3}, {"max", s.max * 1e3}}; };
-  auto deg = [](const Summary3& s) { return nlohmann::json{{"median", s.median * kDeg}, {"p95", s.p95 * kDeg}, {"max", s.max * kDeg}}; };
   nlohmann::json j;
   j["parts_present"] = e.present;
   j["parts_posed"] = e.posed;
   j["parts_found"] = e.found;
   j["empty_holes_reported_as_parts"] = e.false_found;
-  j["recall"] = e.recall;
-  j["precision"] = e.precision;
+  j["recall"] = JsonOf(e.recall);
+  j["precision"] = JsonOf(e.precision);
   j["detection"] = {{"boxes", e.detections}, {"true_positives", e.detection_tp},
-                    {"recall", e.detection_recall}, {"precision", e.detection_precision}, {"iou", 0.5}};
-  j["grasp_error_mm"] = mm(e.grasp_error);
-  j["axis_error_deg"] = deg(e.axis_error);
+                    {"recall", JsonOf(e.detection_recall)}, {"precision", JsonOf(e.detection_precision)}, {"iou", 0.5}};
+  j["grasp_error_mm"] = JsonOf(e.grasp_error, 1e3);
+  j["axis_error_deg"] = JsonOf(e.axis_error, kDeg);
   j["diameter_mm"] = e.diameter * 1e3;
   nlohmann::json add_s = nlohmann::json::array(), mssd = nlohmann::json::array();
   for (size_t i = 0; i < e.thresholds.size(); ++i) {
-    add_s.push_back({{"threshold_mm", e.thresholds[i] * 1e3}, {"recall", e.add_s_recall[i]}});
-    mssd.push_back({{"threshold_mm", e.thresholds[i] * 1e3}, {"recall", e.mssd_recall[i]}});
+    add_s.push_back({{"threshold_mm", e.thresholds[i] * 1e3}, {"recall", JsonOf(e.add_s_recall[i])}});
+    mssd.push_back({{"threshold_mm", e.thresholds[i] * 1e3}, {"recall", JsonOf(e.mssd_recall[i])}});
   }
   j["add_s"] = add_s;
   j["mssd"] = mssd;
-  j["bop_mssd_recall"] = e.bop_mssd_recall;
+  j["bop_mssd_recall"] = JsonOf(e.bop_mssd_recall);
   j["tray_pose_error"] = e.tray_scored ? nlohmann::json({{"position_mm", e.tray_position_error * 1e3},
                                                          {"rotation_deg", e.tray_rotation_error * kDeg}})
                                        : nlohmann::json();
@@ -181,21 +228,23 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
 }
 
 std::string EvaluationSummary(const Evaluation& e) {
-  char buf[1200];
+  auto rate = [](const Rate& r) { return Text("%.3f", r); };
+  std::string out;
+  char buf[400];
+  std::snprintf(buf, sizeof buf, "  parts: %d present, %d found, %d posed (recall %s, precision %s); %d empty holes reported as parts\n",
+                e.present, e.found, e.posed, rate(e.recall).c_str(), rate(e.precision).c_str(), e.false_found);
+  out += buf;
+  std::snprintf(buf, sizeof buf, "  detector: %d boxes, %d true (recall %s, precision %s at IoU 0.5)\n", e.detections,
+                e.detection_tp, rate(e.detection_recall).c_str(), rate(e.detection_precision).c_str());
+  out += buf;
+  out += "  grasp point to true axis: " + Text(e.grasp_error, 1e3, "mm") + "\n";
+  out += "  axis angle: " + Text(e.axis_error, kDeg, "deg") + "\n";
   std::snprintf(buf, sizeof buf,
-                "  parts: %d present, %d found, %d posed (recall %.3f, precision %.3f); %d empty holes reported as parts\n"
-                "  detector: %d boxes, %d true (recall %.3f, precision %.3f at IoU 0.5)\n"
-                "  grasp point to true axis: median %.2f mm, p95 %.2f mm, max %.2f mm\n"
-                "  axis angle: median %.2f deg, p95 %.2f deg, max %.2f deg\n"
-                "  ADD-S recall at 1/2/3 mm: %.3f %.3f %.3f; MSSD recall at 1/2/3 mm: %.3f %.3f %.3f; "
-                "BOP AR_MSSD (0.05-0.5 x %.1f mm): %.3f\n",
-                e.present, e.found, e.posed, e.recall, e.precision, e.false_found, e.detections,
-                e.detection_tp, e.detection_recall, e.detection_precision, e.grasp_error.median * 1e3,
-                e.grasp_error.p95 * 1e3, e.grasp_error.max * 1e3, e.axis_error.median * kDeg,
-                e.axis_error.p95 * kDeg, e.axis_error.max * kDeg, e.add_s_recall[0], e.add_s_recall[1],
-                e.add_s_recall[2], e.mssd_recall[0], e.mssd_recall[1], e.mssd_recall[2], e.diameter * 1e3,
-                e.bop_mssd_recall);
-  std::string out = buf;
+                "  ADD-S recall at 1/2/3 mm: %s %s %s; MSSD recall at 1/2/3 mm: %s %s %s; BOP AR_MSSD (0.05-0.5 x %.1f mm): %s\n",
+                rate(e.add_s_recall[0]).c_str(), rate(e.add_s_recall[1]).c_str(), rate(e.add_s_recall[2]).c_str(),
+                rate(e.mssd_recall[0]).c_str(), rate(e.mssd_recall[1]).c_str(), rate(e.mssd_recall[2]).c_str(),
+                e.diameter * 1e3, rate(e.bop_mssd_recall).c_str());
+  out += buf;
   if (e.tray_scored) {
     std::snprintf(buf, sizeof buf, "  tray found relative to the camera: %.3f mm, %.3f deg off\n",
                   e.tray_position_error * 1e3, e.tray_rotation_error * kDeg);

@@ -11,6 +11,7 @@
 /// 3 mm. Detection: the detector's boxes against the visible ground-truth boxes at IoU 0.5.
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,32 +34,43 @@ struct PartError {
   double mssd = 0;         ///< metres
 };
 
+/// Median, 95th percentile and largest of a set of values; all 0 and `count` 0 for an empty
+/// set, which the JSON writes as null and the summary as "n/a".
 struct Summary3 {
+  int count = 0;
   double median = 0, p95 = 0, max = 0;
 };
 
+/// A ratio over a set that may be empty (recall with no part present): empty then, written as
+/// null and printed as "n/a", never as 0.
+using Rate = std::optional<double>;
+
 struct Evaluation {
+  /// One per hole of the poses, then one per true part the poses do not list (status
+  /// "not_listed": present, not found).
   std::vector<PartError> parts;
-  int present = 0;        ///< parts in the tray
+  int present = 0;        ///< parts in the tray: every part of the ground truth
   int posed = 0;          ///< present parts given a pose
   int found = 0;          ///< present parts perception found (any status)
   int false_found = 0;    ///< empty holes reported as holding a part
-  double recall = 0;      ///< posed / present
-  double precision = 0;   ///< posed present parts / all holes given a pose
+  Rate recall;            ///< posed / present
+  Rate precision;         ///< posed present parts / all holes given a pose
   int detections = 0, detection_tp = 0;
-  double detection_recall = 0, detection_precision = 0;
+  Rate detection_recall, detection_precision;
   Summary3 grasp_error, axis_error;  ///< metres, radians
   double diameter = 0;               ///< of the part model, metres
   std::vector<double> thresholds;    ///< metres: 1, 2, 3 mm, then the BOP fractions of the diameter
-  std::vector<double> add_s_recall, mssd_recall;  ///< per threshold
-  double bop_mssd_recall = 0;  ///< mean MSSD recall over 0.05..0.5 of the diameter (BOP's AR_MSSD)
+  std::vector<Rate> add_s_recall, mssd_recall;  ///< per threshold, over the present parts
+  Rate bop_mssd_recall;  ///< mean MSSD recall over 0.05..0.5 of the diameter (BOP's AR_MSSD)
   /// How far off the tray's pose relative to the camera was found (when the poses hold one and
   /// the truth holds the true poses): the tray origin's distance, metres, and the angle, radians.
   bool tray_scored = false;
   double tray_position_error = 0, tray_rotation_error = 0;
 };
 
-/// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's).
+/// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's). Every part of
+/// `truth` counts as present; one the poses do not list is missed. Throws InputError when the
+/// poses or the truth list a hole twice.
 Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model);
 
 nlohmann::json EvaluationToJson(const Evaluation& e);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <regex>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "common/errors.h"
@@ -12,6 +13,7 @@
 #include "perception/grasp.h"
 #include "perception/model_cloud.h"
 #include "perception/poses_io.h"
+#include "tests/common/input_errors.h"
 
 namespace traytwin::perception {
 namespace {
@@ -107,10 +109,10 @@ TEST(Evaluation, MeasuresGraspAndAxisErrorsAndCountsEmptyHoles) {
   EXPECT_EQ(e.present, 2);
   EXPECT_EQ(e.posed, 2);
   EXPECT_EQ(e.false_found, 1);
-  EXPECT_DOUBLE_EQ(e.recall, 1.0);
-  EXPECT_NEAR(e.precision, 2.0 / 3, 1e-12);
+  EXPECT_EQ(e.recall, 1.0);
+  EXPECT_NEAR(e.precision.value_or(-1), 2.0 / 3, 1e-12);
   EXPECT_EQ(e.detection_tp, 1);  // the second box matches nothing
-  EXPECT_NEAR(e.detection_recall, 0.5, 1e-12);
+  EXPECT_NEAR(e.detection_recall.value_or(-1), 0.5, 1e-12);
   EXPECT_NEAR(e.diameter, std::hypot(0.010, 0.030), 0.0005);
 }
 
@@ -141,6 +143,102 @@ TEST(PosesFile, WriteThenReadKeepsEveryPartAndNeverWritesNaN) {
   EXPECT_DOUBLE_EQ(back.timing_ms.at("total"), 12.5);
   std::ofstream(path) << "{\"detector\": 3}";
   EXPECT_THROW(ReadPoses(path), InputError);
+}
+
+using ::testing::HasSubstr;
+
+// poses.json of `result` at a temporary path.
+std::string WrittenPoses(const FrameResult& result, const std::string& name) {
+  TrayPrior tray;
+  for (const PartResult& r : result.parts) tray.holes.push_back({r.hole, Eigen::Vector3d::Zero()});
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  WritePoses(path, result, tray, "classical", kPart, "");
+  return path;
+}
+
+std::string ReadError(const std::string& path, const TrayPrior* tray = nullptr) {
+  return test_files::ErrorOf([&] { ReadPoses(path, tray); });
+}
+
+TEST(PosesFile, AHoleListedTwiceIsRefusedNamingTheHoleAndTheFile) {
+  FrameResult result;
+  result.parts = {PosedAt(0, 0, Leaning(3 * kDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0)), PosedAt(0, 0, Leaning(0, 0))};
+  const std::string path = WrittenPoses(result, "traytwin_poses_twice.json");
+  EXPECT_THAT(ReadError(path),
+              HasSubstr("traytwin_poses_twice.json: parts[2].hole: hole [0, 0] is listed twice (first at parts[0].hole)"));
+  // and in memory
+  PosesFile poses;
+  poses.parts = result.parts;
+  EXPECT_THROW(Evaluate(poses, GroundTruth{}, SampleCylinder(0.005, 0.030, 300, 1)), InputError);
+}
+
+TEST(PosesFile, HolesStatusesAndPosesAreChecked) {
+  FrameResult result;
+  result.parts = {PosedAt(0, 0, Leaning(3 * kDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0))};
+  const std::string path = WrittenPoses(result, "traytwin_poses_checked.json");
+  TrayPrior tray;
+  tray.rows = 2;
+  tray.cols = 2;
+  EXPECT_THAT(ReadError(path, &tray),
+              HasSubstr("traytwin_poses_checked.json: parts[1].hole: hole [1, 2] is outside the 2 x 2 tray; rows 0-1, cols 0-1"));
+  nlohmann::json j;
+  std::ifstream(path) >> j;
+  const auto error_of = [&](const nlohmann::json& changed) {
+    std::ofstream(path) << changed.dump();
+    return ReadError(path);
+  };
+  nlohmann::json k = j;
+  k["parts"][1]["status"] = std::string(300, 'z');
+  const std::string status = error_of(k);
+  EXPECT_THAT(status, HasSubstr("parts[1].status: unknown status '" + std::string(40, 'z') + "...'; known: ok, not found, too few points"));
+  EXPECT_LT(status.size(), 300u);
+  k = j;
+  k["parts"][0]["X_WP"] = nullptr;
+  EXPECT_THAT(error_of(k), HasSubstr("parts[0].status: ok needs X_WP, axis_W, grasp_W and yaw_rad"));
+  k = j;
+  k["parts"][0]["X_WP"][0][0] = 2.0;
+  EXPECT_THAT(error_of(k), HasSubstr("parts[0].X_WP: is not a rigid transform"));
+  k = j;
+  k["parts"][0]["rmse_mm"] = -1;
+  EXPECT_THAT(error_of(k), HasSubstr("parts[0].rmse_mm: -1 is out of range; allowed [0, 1000] mm"));
+  EXPECT_EQ(error_of(j), "no error");
+}
+
+TEST(Evaluation, AnEmptyPartsListMissesEveryTruePart) {
+  GroundTruth gt;
+  gt.parts = {TruthAt(0, 0, Leaning(0, 0)), TruthAt(0, 1, Leaning(0, 0)), TruthAt(2, 3, Leaning(0, 0))};
+  const Evaluation e = Evaluate(PosesFile{}, gt, SampleCylinder(0.005, 0.030, 300, 1));
+  EXPECT_EQ(e.present, 3);
+  EXPECT_EQ(e.found, 0);
+  EXPECT_EQ(e.posed, 0);
+  EXPECT_EQ(e.recall, 0.0);
+  ASSERT_EQ(e.parts.size(), 3u);
+  EXPECT_TRUE(e.parts[2].present);
+  EXPECT_EQ(e.parts[2].status, "not_listed");
+  // nothing posed: no median, no precision; null in JSON, n/a in the summary, never 0
+  EXPECT_FALSE(e.precision);
+  EXPECT_EQ(e.grasp_error.count, 0);
+  const nlohmann::json j = EvaluationToJson(e);
+  EXPECT_TRUE(j["grasp_error_mm"]["median"].is_null());
+  EXPECT_TRUE(j["axis_error_deg"]["p95"].is_null());
+  EXPECT_TRUE(j["precision"].is_null());
+  EXPECT_EQ(j["recall"], 0.0);
+  EXPECT_EQ(j["parts_present"], 3);
+  const std::string summary = EvaluationSummary(e);
+  EXPECT_THAT(summary, HasSubstr("3 present, 0 found, 0 posed (recall 0.000, precision n/a)"));
+  EXPECT_THAT(summary, HasSubstr("grasp point to true axis: n/a"));
+  EXPECT_EQ(summary.find("0.00 mm"), std::string::npos) << summary;
+}
+
+TEST(Evaluation, NoTruePartGivesNoRecallRatherThanZero) {
+  const Evaluation e = Evaluate(PosesFile{}, GroundTruth{}, SampleCylinder(0.005, 0.030, 300, 1));
+  EXPECT_FALSE(e.recall);
+  EXPECT_FALSE(e.bop_mssd_recall);
+  EXPECT_FALSE(e.detection_recall);
+  const nlohmann::json j = EvaluationToJson(e);
+  EXPECT_TRUE(j["recall"].is_null());
+  EXPECT_TRUE(j["add_s"][0]["recall"].is_null());
+  EXPECT_THAT(EvaluationSummary(e), HasSubstr("ADD-S recall at 1/2/3 mm: n/a n/a n/a"));
 }
 
 }  // namespace
