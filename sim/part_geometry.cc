@@ -5,18 +5,29 @@
 #include <filesystem>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
 
 namespace traytwin::sim {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// Whether `p` exists; a name the system cannot look up (too long, say) does not.
+bool Exists(const fs::path& p) {
+  std::error_code ec;
+  return fs::exists(p, ec);
+}
+
+}  // namespace
+
 std::string FindMeshFile(const std::string& name, const std::string& base_dir) {
   if (name.empty()) return "";
   const fs::path p(name);
-  if (p.is_absolute()) return fs::exists(p) ? name : "";
+  if (p.is_absolute()) return Exists(p) ? name : "";
   for (const fs::path& dir : {fs::path(base_dir), fs::path(AssetsDir())}) {
     const fs::path candidate = dir / p;
-    if (fs::exists(candidate)) return candidate.string();
+    if (Exists(candidate)) return candidate.string();
   }
   return "";
 }
@@ -34,7 +45,7 @@ PartGeometry ResolvePartGeometry(const PartConfig& part, const std::string& base
   g.mesh_path = FindMeshFile(part.mesh, base_dir);
   if (g.mesh_path.empty()) {
     throw InputError(scene_file, mesh_line, "part.mesh",
-                     "mesh file '" + part.mesh + "' not found (looked in '" +
+                     "mesh file '" + Excerpt(part.mesh, 120) + "' not found (looked in '" +
                          (base_dir.empty() ? "." : base_dir) + "' and '" + AssetsDir() + "')");
   }
   TriangleMesh mesh;

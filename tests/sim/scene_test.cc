@@ -181,6 +181,16 @@ TEST(Scene, OverridesOfAFileWithARepeatedKeyAreRefused) {
   }
 }
 
+TEST(Scene, MessagesQuoteOnlyAnExcerptOfALongValue) {
+  const std::string junk(3000, 'q');
+  const std::string rows = ErrorOf("tray:\n  rows: " + junk + "\n");
+  EXPECT_THAT(rows, ::testing::HasSubstr("bad.yaml:2: tray.rows: expected a whole number, got '" + std::string(40, 'q') + "...'"));
+  EXPECT_LT(rows.size(), 150u) << rows;
+  const std::string mesh = ErrorOf("part:\n  shape: mesh\n  mesh: " + junk + ".stl\n");
+  EXPECT_THAT(mesh, ::testing::HasSubstr("bad.yaml:3: part.mesh: mesh file 'qqq"));
+  EXPECT_LT(mesh.size(), 400u) << mesh;
+}
+
 TEST(Scene, SeedAndDefaultsOfAnEmptyFile) {
   const Scene s = LoadSceneText("", "empty.yaml");
   EXPECT_EQ(SaveScene(s), SaveScene(Scene{}));
