@@ -85,7 +85,8 @@ int Perceive(const PerceiveArgs& args) {
 int Evaluate(const EvalArgs& args) {
   // the frame's tray, when it has one, bounds the holes of the poses and the truth
   std::optional<perception::TrayPrior> tray;
-  if (fs::exists(InFrame(args.frame, "tray.json"))) tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
+  std::error_code ec;
+  if (fs::exists(InFrame(args.frame, "tray.json"), ec)) tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
   const perception::TrayPrior* bounds = tray ? &*tray : nullptr;
   const perception::PosesFile poses = perception::ReadPoses(args.poses, bounds);
   const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);

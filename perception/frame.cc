@@ -56,7 +56,8 @@ void WriteCameraJson(const std::string& path, const CameraInfo& cam) {
 }
 
 cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what) {
-  if (!fs::exists(path)) throw InputError(path, 0, "", "missing");
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path, 0, "", "missing");
   RequireRegularFile(path);  // imread would wait on a FIFO
   cv::Mat img = cv::imread(path, flags);
   if (img.empty()) throw InputError(path, 0, "", "cannot be read as an image");
@@ -104,7 +105,8 @@ Frame ReadFrame(const std::string& dir) {
   f.depth = ReadImage((fs::path(dir) / "depth.png").string(), cv::IMREAD_UNCHANGED, CV_16UC1, k,
                       "a 16-bit single-channel image");
   const std::string mask = (fs::path(dir) / "mask.png").string();
-  if (fs::exists(mask)) {
+  std::error_code ec;
+  if (fs::exists(mask, ec)) {
     f.mask = ReadImage(mask, cv::IMREAD_UNCHANGED, CV_16UC1, k, "a 16-bit single-channel image");
   }
   return f;

@@ -162,7 +162,7 @@ PosesFile ReadPoses(const std::string& path, const TrayPrior* tray) {
       pr.grasp.p_W = p.Vector("grasp_W");
       pr.grasp.yaw = p.Number("yaw_rad", {-2 * M_PI, 2 * M_PI, "rad"});
     }
-    if (p.Has("rmse_mm")) pr.rmse = p.Number("rmse_mm", {0, 1000, "mm"}) * 1e-3;
+    if (p.Has("rmse_mm")) pr.rmse = p.Number("rmse_mm", {0, INFINITY, "mm"}) * 1e-3;
     f.parts.push_back(pr);
   }
   for (const JsonReader& d : r.Items("detections")) {

@@ -200,7 +200,7 @@ TEST(PosesFile, HolesStatusesAndPosesAreChecked) {
   EXPECT_THAT(error_of(k), HasSubstr("parts[0].X_WP: is not a rigid transform"));
   k = j;
   k["parts"][0]["rmse_mm"] = -1;
-  EXPECT_THAT(error_of(k), HasSubstr("parts[0].rmse_mm: -1 is out of range; allowed [0, 1000] mm"));
+  EXPECT_THAT(error_of(k), HasSubstr("parts[0].rmse_mm: -1 is out of range; allowed [0, inf] mm"));
   EXPECT_EQ(error_of(j), "no error");
 }
 
