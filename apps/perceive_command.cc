@@ -87,8 +87,13 @@ int Evaluate(const EvalArgs& args) {
   const std::string out =
       args.out.empty() ? (fs::path(args.poses).parent_path() / "eval.json").string() : args.out;
   CheckOutputFlag("--out", out);
-  const perception::PosesFile poses = perception::ReadPoses(args.poses);
-  const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"));
+  // the frame's tray, when it has one, bounds the holes of the poses and the truth
+  std::optional<perception::TrayPrior> tray;
+  std::error_code ec;
+  if (fs::exists(InFrame(args.frame, "tray.json"), ec)) tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
+  const perception::TrayPrior* bounds = tray ? &*tray : nullptr;
+  const perception::PosesFile poses = perception::ReadPoses(args.poses, bounds);
+  const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
   perception::ModelCloud model;
   if (poses.mesh_path.empty()) {
     model = perception::SampleCylinder(poses.part.radius, poses.part.length, 2000, 1);

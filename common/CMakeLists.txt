@@ -1,10 +1,12 @@
 add_library(traytwin_common
   assets.cc
   errors.cc
+  input_checks.cc
   lean.cc
   mesh.cc
   output_file.cc
   rng.cc
+  yaml_document.cc
   yaml_fields.cc
 )
 target_include_directories(traytwin_common PUBLIC ${PROJECT_SOURCE_DIR})
