@@ -210,7 +210,11 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   // holds 2-6 contacts, so this leaves room for transients without paying for njmax^2
   const int nconmax = 6 * n_parts + 60;
   const int njmax = 3 * nconmax;
-  const int nstack = 40000 * n_parts + 500000;
+  // the Newton solver factorises a dense nv x nv Hessian: the stack it takes was measured at
+  // 5.0 nv^2 numbers for 64, 256 and 400 parts (nv: 6 a part and 6 for the arm); a stack
+  // linear in the parts overflowed past about 220 of them
+  const long nv = 6L * n_parts + 6;
+  const long nstack = 6 * nv * nv + 20L * njmax + 500000;
   std::ostringstream out;
   out << "<mujoco model=\"traytwin\">\n"
       << "  <compiler angle=\"radian\"/>\n"
@@ -315,12 +319,11 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   out << "    <motor name=\"" << mjcf_names::kGripActuator << "\" joint=\"finger_left\" gear=\"2\" ctrllimited=\"true\" ctrlrange=\""
       << Num(-scene.gripper.force) << " " << Num(scene.gripper.force) << "\"/>\n"
       << "  </actuator>\n";
-  // the settled-start state: parts where the layout put them, the arm parked and holding
-  out << "  <keyframe>\n    <key name=\"" << mjcf_names::kParkKey << "\" qpos=\"";
-  for (const PartPlacement& p : layout.parts) {
-    out << Vec(p.X_WP.translation()) << " " << Quat(p.X_WP.linear()) << " ";
-  }
-  out << Num(r.park_j1) << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " 0 0\" ctrl=\""
+  // the start state: the parts' bodies are written where the layout put them and every arm
+  // joint's ref is its parked angle, so qpos0 is that state and the key only adds the controls
+  // (a key's qpos lists 7 numbers a part, and MuJoCo 2.2.2's XML reader refuses an attribute
+  // of over 1000 numbers: a tray of 143 parts would not load)
+  out << "  <keyframe>\n    <key name=\"" << mjcf_names::kParkKey << "\" ctrl=\""
       << Num(r.park_j1) << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " "
       << Num(-scene.gripper.force) << "\"/>\n"
       << "  </keyframe>\n"

@@ -31,6 +31,25 @@ TEST(Mjcf, ExportedFileLoadsWithMujocosOwnLoader) {
   EXPECT_TRUE(TakeMujocoWarnings().empty());
 }
 
+// a keyframe listing every part's pose passed MuJoCo 2.2.2's limit of 1000 numbers an
+// attribute at 143 parts
+TEST(Mjcf, ATrayOf144PartsStartsWithEveryPartWhereTheLayoutPutsIt) {
+  Cell cell(LoadSceneText("tray: {rows: 12, cols: 12, pitch_mm: 20}\n", "t.yaml"));
+  ASSERT_EQ(cell.num_parts(), 144);
+  cell.Reset();
+  for (int k = 0; k < cell.num_parts(); ++k) {
+    const Eigen::Isometry3d& X = cell.layout().parts[k].X_WP;
+    EXPECT_LT((cell.PartPose(k).translation() - X.translation()).norm(), 1e-9) << k;
+    // the file's 9 significant digits
+    EXPECT_LT(Eigen::AngleAxisd(cell.PartPose(k).linear().transpose() * X.linear()).angle(), 1e-8) << k;
+  }
+  const Eigen::Isometry3d X_W0 = cell.PartPose(0);
+  cell.Settle();
+  cell.Reset();
+  EXPECT_LT((cell.PartPose(0).translation() - X_W0.translation()).norm(), 1e-12);
+  EXPECT_TRUE(TakeMujocoWarnings().empty());
+}
+
 TEST(Mjcf, ArmReachesEveryHoleWhereTheKinematicsSays) {
   Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
   const control::ScaraModel scara = ScaraModelOf(cell.scene());
