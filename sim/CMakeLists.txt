@@ -1,6 +1,7 @@
 add_library(traytwin_sim
   capture.cc
   cell.cc
+  cell_limits.cc
   contact_filter.cc
   depth_sensor.cc
   geometric_scorer.cc

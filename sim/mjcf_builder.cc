@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "sim/cell_limits.h"
 #include "sim/tray_mesh.h"
 
 namespace traytwin::sim {
@@ -246,7 +247,8 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "    <default class=\"robot\"><geom contype=\"0\" conaffinity=\"0\" group=\"" << kGroupRobot
       << "\" material=\"robot\"/></default>\n"
       << "    <default class=\"pad\"><geom group=\"" << kGroupRobot << "\" material=\"pad\" friction=\""
-      << Num(scene.gripper.friction) << " 0.005 0.0001\" condim=\"4\" solimp=\"0.95 0.99 0.0005\" solmix=\"100\"/></default>\n"
+      << Num(scene.gripper.friction) << " 0.005 0.0001\" condim=\"4\" solimp=\"" << Num(kPadImpedance[0]) << " " << Num(kPadImpedance[1]) << " "
+      << Num(kPadImpedance[2]) << "\" solmix=\"" << Num(kPadSolmix) << "\"/></default>\n"
       << "  </default>\n";
 
   out << "  <asset>\n"

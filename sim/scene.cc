@@ -10,6 +10,7 @@
 
 #include "common/errors.h"
 #include "control/scara_model.h"
+#include "sim/cell_limits.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
@@ -22,7 +23,7 @@ using yaml::Range;
 using yaml::Unit;
 
 void TrayConfig::Fields(FieldVisitor& v) {
-  v.Integer("rows", &rows, {1, 32}, "rows of holes");
+  v.Integer("rows", &rows, {1, 32}, "rows of holes (rows x cols at most 256, see docs)");
   v.Integer("cols", &cols, {1, 32}, "columns of holes");
   v.Number("pitch_mm", &pitch, Unit::kMm, {5, 200}, "centre-to-centre distance of holes");
   v.Number("hole_diameter_mm", &hole_diameter, Unit::kMm, {2, 150}, "diameter of each hole");
@@ -43,7 +44,8 @@ void PartConfig::Fields(FieldVisitor& v) {
   v.Number("length_mm", &length, Unit::kMm, {2, 300}, "cylinder length along its axis");
   v.Text("mesh", &mesh, "STL or OBJ file, z = central axis (scene folder, then assets/)");
   v.Number("mesh_scale", &mesh_scale, Unit::kNone, {1e-6, 1e3}, "metres per mesh file unit");
-  v.Number("mass_g", &mass, Unit::kGram, {0.01, 10000}, "mass of one part");
+  v.Number("mass_g", &mass, Unit::kGram, {0.01, 10000},
+           "mass of one part (the gripper's force bounds it both ways, see docs)");
   v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "sliding friction coefficient");
   v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "part colour, RGB 0-1 (dark: low albedo)");
   v.Number("specular", &specular, Unit::kNone, {0, 1}, "specular reflectance 0-1");
@@ -139,7 +141,8 @@ void GripperConfig::Fields(FieldVisitor& v) {
   v.Number("pad_thickness_mm", &pad_thickness, Unit::kMm, {0.5, 50}, "pad size across the jaw");
   v.Number("pad_width_mm", &pad_width, Unit::kMm, {1, 100}, "pad size along the jaw face");
   v.Number("pad_height_mm", &pad_height, Unit::kMm, {1, 100}, "pad size along z");
-  v.Number("force_n", &force, Unit::kNone, {0.1, 1000}, "largest closing force per finger, N");
+  v.Number("force_n", &force, Unit::kNone, {0.1, 1000},
+           "largest closing force per finger, N (the part's mass bounds it both ways, see docs)");
   v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "pad friction coefficient");
   v.Number("closing_speed_mm_s", &closing_speed, Unit::kMmPerS, {1, 2000},
            "speed of each pad while closing or opening");
@@ -147,12 +150,14 @@ void GripperConfig::Fields(FieldVisitor& v) {
 
 void PhysicsConfig::Fields(FieldVisitor& v) {
   v.Number("timestep_ms", &timestep, Unit::kMs, {0.1, 10}, "physics step");
-  v.Number("contact_timeconst_ms", &contact_timeconst, Unit::kMs, {0.2, 100},
-           "contact stiffness as a time constant; at least twice the step");
-  v.Number("settle_speed_mm_s", &settle_speed, Unit::kMmPerS, {0.001, 1000},
-           "a part slower than this is at rest ...");
-  v.Number("settle_angular_speed_deg_s", &settle_angular_speed, Unit::kDegPerS, {0.001, 1000},
-           "... and turning slower than this");
+  v.Number("contact_timeconst_ms", &contact_timeconst, Unit::kMs, {0.2, 20},
+           "contact stiffness as a time constant; at least twice the step (softer contacts let the "
+           "parts sink and creep, see docs)");
+  v.Number("settle_speed_mm_s", &settle_speed, Unit::kMmPerS, {0.05, 1000},
+           "a part slower than this is at rest (resting parts creep up to 0.02 mm/s on soft "
+           "contacts) ...");
+  v.Number("settle_angular_speed_deg_s", &settle_angular_speed, Unit::kDegPerS, {0.1, 1000},
+           "... and turning slower than this (they turn up to 0.03 deg/s)");
   v.Number("settle_hold_s", &settle_hold, Unit::kSecond, {0, 10},
            "how long every part must stay at rest");
   v.Number("settle_max_s", &settle_max, Unit::kSecond, {0.01, 60},
@@ -196,6 +201,9 @@ void CalibrationConfig::Fields(FieldVisitor& v) {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// lengths that agree to this are equal: a value written in millimetres is not exact in metres
+// (9 mm is not 7 mm + 2 mm in binary)
+constexpr double kLengthTolerance = 1e-9;
 
 std::string Mm(double metres) { return yaml::FormatNumber(std::round(metres * 1e4) / 10); }
 std::string Deg(double radians) {
@@ -357,17 +365,17 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   if (const std::string why = perception::ValidateOptions(s.perception.tray.localisation); !why.empty()) {
     Refuse(src, "perception.tray.localisation", why);
   }
-  if (t.hole_diameter < d + 2e-4) {
+  if (t.hole_diameter < d + 2e-4 - kLengthTolerance) {
     Refuse(src, "tray.hole_diameter_mm",
            Mm(t.hole_diameter) + " leaves no clearance for a " + Mm(d) + " mm part; allowed [" +
                Mm(d + 2e-4) + ", " + Mm(t.pitch - 2e-3) + "]");
   }
-  if (t.pitch < t.hole_diameter + 2e-3) {
+  if (t.pitch < t.hole_diameter + 2e-3 - kLengthTolerance) {
     Refuse(src, "tray.pitch_mm",
            Mm(t.pitch) + " leaves walls under 2 mm between " + Mm(t.hole_diameter) +
                " mm holes; allowed [" + Mm(t.hole_diameter + 2e-3) + ", 200]");
   }
-  if (t.hole_depth > t.thickness - 2e-3) {
+  if (t.hole_depth > t.thickness - 2e-3 + kLengthTolerance) {
     Refuse(src, "tray.hole_depth_mm",
            Mm(t.hole_depth) + " leaves a floor under 2 mm in a " + Mm(t.thickness) +
                " mm tray; allowed [" + Mm(part.radius) + ", " + Mm(t.thickness - 2e-3) + "]");
@@ -377,11 +385,11 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
            Mm(t.hole_depth) + " is shallower than the part's radius; allowed [" +
                Mm(part.radius) + ", " + Mm(t.thickness - 2e-3) + "]");
   }
-  if (part.length < t.hole_depth + 3e-3) {
+  if (part.length < t.hole_depth + kMinGripLength - kLengthTolerance) {
     Refuse(src, s.part.shape == PartShape::kMesh ? "part.mesh" : "part.length_mm",
            "a part " + Mm(part.length) + " mm long stands less than 3 mm out of a " +
                Mm(t.hole_depth) + " mm deep hole, too little to grip; allowed length >= " +
-               Mm(t.hole_depth + 3e-3) + " mm");
+               Mm(t.hole_depth + kMinGripLength) + " mm");
   }
   if (d >= s.gripper.opening - 1e-3) {
     Refuse(src, "gripper.opening_mm",
@@ -389,7 +397,7 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
                " mm part with 0.5 mm to spare on each side; allowed >= " + Mm(d + 1e-3));
   }
   const double clearance = t.hole_diameter / 2 - part.radius - kRimGap;
-  if (s.occupancy.position_jitter > clearance) {
+  if (s.occupancy.position_jitter > clearance + kLengthTolerance) {
     Refuse(src, "occupancy.position_jitter_mm",
            Mm(s.occupancy.position_jitter) + " would push parts into the hole wall; allowed [0, " +
                Mm(std::max(0.0, clearance)) + "]");
@@ -434,6 +442,7 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
            Mm(s.robot.tool_length) + " leaves under 10 mm of quill above the gripper (25 mm housing + " +
                Mm(s.gripper.pad_height) + " mm pads); allowed >= " + Mm(gripper_stack + 0.01));
   }
+  if (const std::optional<LimitViolation> v = CheckCellLimits(s, part)) Refuse(src, v->key, v->message);
   CheckCamera(s, src);
   CheckRobot(s, part, src);
   CheckPick(s, part, src);

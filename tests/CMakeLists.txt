@@ -29,7 +29,8 @@ traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geomet
               perception/cell_thresholds_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
-traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc LABELS unit)
+traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
+                         sim/cell_limits_test.cc LABELS unit)
 traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)
 traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc LABELS unit)
 traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
