@@ -10,6 +10,7 @@ add_library(traytwin_sim
   mjcf_builder.cc
   mujoco_runtime.cc
   pad_contact.cc
+  perception_limits.cc
   part_geometry.cc
   pick.cc
   pick_video.cc

@@ -11,6 +11,7 @@
 #include "common/errors.h"
 #include "control/scara_model.h"
 #include "sim/cell_limits.h"
+#include "sim/perception_limits.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
@@ -446,6 +447,7 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   CheckCamera(s, src);
   CheckRobot(s, part, src);
   CheckPick(s, part, src);
+  if (const std::optional<LimitViolation> v = CheckPerceptionLimits(s, part)) Refuse(src, v->key, v->message);
 }
 
 Scene LoadSceneText(const std::string& text, const std::string& name, const std::string& base_dir) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "common/errors.h"
+#include "sim/perception_limits.h"
 
 namespace traytwin::sim {
 namespace {
@@ -29,6 +30,7 @@ TEST(CellLimits, TheDefaultCellIsWithinEveryLimit) {
   const Scene s;
   const PartDims part{0.5 * s.part.diameter, s.part.length};
   EXPECT_FALSE(CheckCellLimits(s, part));
+  EXPECT_FALSE(CheckPerceptionLimits(s, part));
 }
 
 TEST(CellLimits, TheSqueezeSinkFollowsForceTimeConstantAndMass) {
@@ -85,6 +87,28 @@ TEST(CellLimits, ThePadsMustReachThePartAndTheLiftMustPassTheSuccessMargin) {
   EXPECT_TRUE(Has(ErrorOf("pick: {floor_clearance_mm: 13}\n"), "the parts stand 15 mm out of the tray and the pads need 3 mm of one to grip; allowed [0, 12]"));
   EXPECT_TRUE(Has(ErrorOf("pick: {success_margin_mm: 23}\n"), "its lowest point rises to 23 mm above the tray"));
   EXPECT_EQ(ErrorOf("pick: {floor_clearance_mm: 12, success_margin_mm: 22.5}\n"), "no error");
+}
+
+TEST(PerceptionLimits, CalibrationErrorsBeyondTheLocalisationsSearchAreRefused) {
+  EXPECT_TRUE(Has(ErrorOf("calibration: {camera_position_error_mm: 6}\n"), "calibration.camera_position_error_mm: 6 mm is beyond the 5 mm the tray localisation searches"));
+  EXPECT_TRUE(Has(ErrorOf("calibration: {tray_rotation_error_deg: 2}\n"), "calibration.tray_rotation_error_deg: 2 deg is beyond the 1 deg"));
+  // without the localisation the calibration is trusted as it is
+  EXPECT_EQ(ErrorOf("calibration: {camera_position_error_mm: 6}\nperception: {tray: {localise: false}}\n"),
+            "no error");
+}
+
+TEST(PerceptionLimits, PartsTheSensorCannotTellFromTheTrayAreRefused) {
+  // a 1 mm stereo baseline: 80 mm of height noise at 1 m
+  EXPECT_TRUE(Has(ErrorOf("camera: {noise: {baseline_mm: 1}}\n"), "camera.noise: the parts stand 15 mm out of the tray, within the"));
+  EXPECT_TRUE(Has(ErrorOf("camera: {depth_unit_mm: 10}\n"), "camera.depth_unit_mm: the parts stand 15 mm"));
+  // 16 rows of pixels: one spans 48 mm at the tray
+  EXPECT_TRUE(Has(ErrorOf("camera: {height: 16}\n"), "camera: "));
+  EXPECT_TRUE(Has(ErrorOf("perception: {segmentation: {min_points: 1000}}\n"), "perception.segmentation.min_points: a part shows at most 100.2 depth pixels"));
+}
+
+TEST(PerceptionLimits, GraspOptionsMustFitThePartAndTheGripper) {
+  EXPECT_TRUE(Has(ErrorOf("perception: {grasp: {depth_below_top_mm: 16}}\n"), "puts the grasp below the tray's top: the parts stand 15 mm out of it; allowed [0, 15]"));
+  EXPECT_TRUE(Has(ErrorOf("perception: {grasp: {clearance_mm: 4}}\n"), "the 17 mm opening leaves 3.5 mm each side of a 10 mm part; allowed [0, 3.5]"));
 }
 
 }  // namespace

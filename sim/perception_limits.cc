@@ -1,0 +1,148 @@
+#include "sim/perception_limits.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/lean.h"
+#include "common/yaml_fields.h"
+#include "perception/cell_thresholds.h"
+#include "sim/capture.h"
+#include "sim/layout.h"
+
+namespace traytwin::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Mm(double metres) { return yaml::FormatNumber(std::round(metres * 1e4) / 10); }
+std::string Deg(double radians) { return yaml::FormatNumber(std::round(radians * 1800 / kPi) / 10); }
+
+// The cell as perception's thresholds see it, from the scene alone (the calibration trusted).
+perception::CellModel CellModelOf(const Scene& s, const PartDims& part, const Layout& layout) {
+  perception::CellModel cell;
+  cell.camera.intrinsics = CameraIntrinsicsOf(s.camera);
+  cell.camera.depth_scale = s.camera.depth_unit;
+  cell.camera.X_WC = CameraPose(s.camera, layout.X_WT);
+  cell.tray = TrayPriorOf(s, layout);
+  cell.part = {part.radius, part.length};
+  cell.max_lean = MaxLean(0.5 * s.tray.hole_diameter, s.tray.hole_depth, part.radius);
+  cell.noise = perception::ResolveSensor(PerceptionOptionsOf(s).sensor, perception::DepthNoise{},
+                                         s.camera.depth_unit);
+  const double area = 2 * kPi * part.radius * (part.length + part.radius);
+  cell.model_spacing = std::sqrt(area / std::max(1, s.perception.icp.model_points));
+  return cell;
+}
+
+std::string HoleName(const perception::TrayHole& h) {
+  return "[" + std::to_string(h.hole[0]) + ", " + std::to_string(h.hole[1]) + "]";
+}
+
+// The key to blame for the sensor's noise: the perceived model where it is given, the
+// camera's noise model where it differs from the D415's, else the camera (its distance,
+// resolution or field of view).
+std::string NoiseKey(const Scene& s) {
+  const perception::SensorOptions& o = s.perception.sensor;
+  if (o.baseline || o.subpixel_px || o.lateral_px) return "perception.sensor";
+  const DepthNoiseConfig& n = s.camera.noise;
+  const DepthNoiseConfig d415;
+  return n.baseline != d415.baseline || n.subpixel_px != d415.subpixel_px ? "camera.noise" : "camera";
+}
+
+std::optional<LimitViolation> CheckHole(const Scene& s, const perception::PerceptionOptions& o,
+                                        const perception::CellModel& cell, size_t h) {
+  const perception::HoleThresholds t = perception::ResolveHoleThresholds(o, cell, h);
+  const double stands_out = cell.part.length - cell.tray.hole_depth;
+  const std::string where = " at hole " + HoleName(cell.tray.holes[h]) + " (" + Mm(t.depth) + " mm from the camera)";
+  if (stands_out <= t.surface_clearance) {
+    std::string key = NoiseKey(s);
+    std::string why = "3 sigma of the sensor's height noise " + Mm(t.sigma_height) + " mm, or two depth units";
+    if (o.segmentation.surface_clearance) {
+      key = "perception.segmentation.surface_clearance_mm";
+      why = "as given";
+    } else if (2 * s.camera.depth_unit >= 3 * t.sigma_height) {
+      key = "camera.depth_unit_mm";
+    }
+    return LimitViolation{key, "the parts stand " + Mm(stands_out) + " mm out of the tray, within the " +
+                                   Mm(t.surface_clearance) + " mm surface clearance perception keeps off it" + where +
+                                   " (" + why + "): no part could be told from the tray; bring the camera closer" +
+                                   " or use a sensor with less noise"};
+  }
+  const int needed = std::max(t.min_points, t.min_found_points);
+  if (t.expected_points < needed) {
+    std::string key = "camera";
+    std::string what = "perception needs " + std::to_string(needed) + " to find and fit one";
+    if (o.segmentation.min_points && t.min_points >= needed) {
+      key = "perception.segmentation.min_points";
+    } else if (o.segmentation.min_found_points && t.min_found_points >= needed) {
+      key = "perception.segmentation.min_found_points";
+    } else {
+      what += " (one pixel spans " + Mm(t.footprint) + " mm there)";
+    }
+    return LimitViolation{key, "a part shows at most " + yaml::FormatNumber(std::round(t.expected_points * 10) / 10) +
+                                   " depth pixels above the tray's clearance" + where + "; " + what +
+                                   "; bring the camera closer, narrow its field of view or raise its resolution"};
+  }
+  // a band around the top face as deep as the parts stand out takes their tops for the tray
+  const perception::TrayLocalisationOptions& loc = o.tray.localisation;
+  if (o.tray.localise && loc.inlier_sigmas * t.sigma_height >= stands_out) {
+    return LimitViolation{"perception.tray.localisation.inlier_sigmas",
+                          yaml::FormatNumber(loc.inlier_sigmas) + " sigma of the height noise is " +
+                              Mm(loc.inlier_sigmas * t.sigma_height) + " mm" + where +
+                              ": the top face's band would take in the parts, which stand " + Mm(stands_out) +
+                              " mm out of it; allowed < " +
+                              yaml::FormatNumber(std::floor(stands_out / t.sigma_height * 10) / 10)};
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<LimitViolation> CheckPerceptionLimits(const Scene& s, const PartDims& part) {
+  const perception::PerceptionOptions o = PerceptionOptionsOf(s);
+  const double stands_out = part.length - s.tray.hole_depth;
+
+  // the localisation searches only as far as it is told the calibration may be off
+  const perception::TrayLocalisationOptions& loc = o.tray.localisation;
+  const CalibrationConfig& c = s.calibration;
+  if (o.tray.localise) {
+    const double moved = std::max(c.camera_position_error, c.tray_position_error);
+    const double turned = std::max(c.camera_rotation_error, c.tray_rotation_error);
+    const std::string which = c.camera_position_error >= c.tray_position_error ? "camera" : "tray";
+    if (moved > loc.max_position_error) {
+      return LimitViolation{"calibration." + which + "_position_error_mm",
+                            Mm(moved) + " mm is beyond the " + Mm(loc.max_position_error) +
+                                " mm the tray localisation searches (perception.tray.localisation." +
+                                "max_position_error_mm); allowed [0, " + Mm(loc.max_position_error) + "]"};
+    }
+    if (turned > loc.max_rotation_error) {
+      const std::string turned_which = c.camera_rotation_error >= c.tray_rotation_error ? "camera" : "tray";
+      return LimitViolation{"calibration." + turned_which + "_rotation_error_deg",
+                            Deg(turned) + " deg is beyond the " + Deg(loc.max_rotation_error) +
+                                " deg the tray localisation searches (perception.tray.localisation." +
+                                "max_rotation_error_deg); allowed [0, " + Deg(loc.max_rotation_error) + "]"};
+    }
+  }
+
+  // the grasp must lie on the part's standing length and leave each jaw its room
+  if (o.grasp.depth_below_top > stands_out) {
+    return LimitViolation{"perception.grasp.depth_below_top_mm",
+                          Mm(o.grasp.depth_below_top) + " mm puts the grasp below the tray's top: the parts stand " +
+                              Mm(stands_out) + " mm out of it; allowed [0, " + Mm(stands_out) + "]"};
+  }
+  const double room = 0.5 * (s.gripper.opening - 2 * part.radius);
+  if (o.grasp.clearance && *o.grasp.clearance > room) {
+    return LimitViolation{"perception.grasp.clearance_mm",
+                          Mm(*o.grasp.clearance) + " mm of room for each jaw does not fit: the " + Mm(s.gripper.opening) +
+                              " mm opening leaves " + Mm(room) + " mm each side of a " + Mm(2 * part.radius) +
+                              " mm part; allowed [0, " + Mm(room) + "]"};
+  }
+
+  const Layout layout = BuildLayout(s, part);
+  const perception::CellModel cell = CellModelOf(s, part, layout);
+  for (size_t h = 0; h < cell.tray.holes.size(); ++h) {
+    if (std::optional<LimitViolation> v = CheckHole(s, o, cell, h)) return v;
+  }
+  return std::nullopt;
+}
+
+}  // namespace traytwin::sim
