@@ -28,7 +28,9 @@ void PickOptions::Fields(yaml::FieldVisitor& v) {
   v.Number("hold_s", &hold, Unit::kSecond, {0.01, 10}, "held still after the lift before judging the grasp");
   v.Number("success_margin_mm", &success_margin, Unit::kMm, {0, 500},
            "success: the part's lowest point this far above the tray after the hold ...");
-  v.Number("max_slip_mm", &max_slip, Unit::kMm, {0.01, 100}, "... and it slid less than this in the pads during the hold");
+  v.Number("max_slip_mm", &max_slip, Unit::kMm, {0.05, 100},
+           "... and it slid less than this in the pads during the hold (a held part settles about "
+           "0.01 mm in the soft pads as the lift stops)");
   v.Number("landing_force_n", &landing_force, Unit::kNone, {0.01, 1000},
            "a pad contact force above this during the descent is a crash, N");
   v.Number("video_fps", &video_fps, Unit::kNone, {1, 1000}, "frame rate of the failed-pick videos, simulated time");

@@ -167,8 +167,9 @@ void TrayLocalisationOptions::Fields(yaml::FieldVisitor& v) {
   using yaml::Unit;
   v.Number("max_position_error_mm", &max_position_error, Unit::kMm, {0, 1000},
            "how far each given pose (camera, tray) may be moved off the truth");
-  v.Number("max_rotation_error_deg", &max_rotation_error, Unit::kDeg, {0, 30},
-           "how far each given pose may be turned off the truth");
+  v.Number("max_rotation_error_deg", &max_rotation_error, Unit::kDeg, {0, 28},
+           "how far each given pose may be turned off the truth (under 0.5 rad: the search's "
+           "small-angle bounds)");
   v.Number("inlier_sigmas", &inlier_sigmas, Unit::kNone, {0.5, 20},
            "top-face points lie within this many sensor sigmas of it");
   v.Number("tukey_constant", &tukey_constant, Unit::kNone, {1, 20},

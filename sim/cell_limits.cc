@@ -131,14 +131,16 @@ std::optional<LimitViolation> CheckCellLimits(const Scene& s, const PartDims& pa
                          Num(kMinGripLength * 1e3) + " mm of one to grip; allowed [0, " +
                          Num((stands_out - kMinGripLength) * 1e3) + "]");
   }
-  // ... and the lift must raise it past the success margin, less the slip allowed
-  const double lifted = stands_out + pick.travel_clearance - pick.max_slip;
+  // ... and the lift must raise it past the success margin, less what a held part may slide in
+  // the pads (at most the length they grip)
+  const double slide = std::min(pick.max_slip, kMinGripLength);
+  const double lifted = stands_out + pick.travel_clearance - slide;
   if (pick.success_margin > lifted) {
     return Violation("pick.success_margin_mm",
                      Num(pick.success_margin * 1e3) + " mm is more than the lift raises the part: its lowest point" +
                          " rises to " + Num((stands_out + pick.travel_clearance) * 1e3) +
-                         " mm above the tray (the tops and travel_clearance_mm), and may slip max_slip_mm; allowed [0, " +
-                         Num(lifted * 1e3) + "]");
+                         " mm above the tray (the tops and travel_clearance_mm), less the " + Num(slide * 1e3) +
+                         " mm it may slide in the pads; allowed [0, " + Num(lifted * 1e3) + "]");
   }
   return std::nullopt;
 }

@@ -67,6 +67,15 @@ std::optional<LimitViolation> CheckHole(const Scene& s, const perception::Percep
                                    " (" + why + "): no part could be told from the tray; bring the camera closer" +
                                    " or use a sensor with less noise"};
   }
+  // below one sigma of the tray's height noise, over 16 % of the tray's own samples pass the
+  // clearance (half of them at 0) and empty holes look occupied
+  if (o.segmentation.surface_clearance && *o.segmentation.surface_clearance < t.sigma_height) {
+    return LimitViolation{"perception.segmentation.surface_clearance_mm",
+                          Mm(*o.segmentation.surface_clearance) + " mm is below one sigma of the tray's height noise" +
+                              where + ", " + Mm(t.sigma_height) +
+                              " mm: over 16 % of the tray's own samples would pass it and empty holes look occupied; "
+                              "allowed >= " + Mm(t.sigma_height)};
+  }
   const int needed = std::max(t.min_points, t.min_found_points);
   if (t.expected_points < needed) {
     std::string key = "camera";

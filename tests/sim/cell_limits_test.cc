@@ -87,6 +87,8 @@ TEST(CellLimits, ThePadsMustReachThePartAndTheLiftMustPassTheSuccessMargin) {
   EXPECT_TRUE(Has(ErrorOf("pick: {floor_clearance_mm: 13}\n"), "the parts stand 15 mm out of the tray and the pads need 3 mm of one to grip; allowed [0, 12]"));
   EXPECT_TRUE(Has(ErrorOf("pick: {success_margin_mm: 23}\n"), "its lowest point rises to 23 mm above the tray"));
   EXPECT_EQ(ErrorOf("pick: {floor_clearance_mm: 12, success_margin_mm: 22.5}\n"), "no error");
+  // a part may slide at most the length the pads grip
+  EXPECT_EQ(ErrorOf("pick: {max_slip_mm: 100, success_margin_mm: 20}\n"), "no error");
 }
 
 TEST(PerceptionLimits, CalibrationErrorsBeyondTheLocalisationsSearchAreRefused) {
@@ -104,6 +106,12 @@ TEST(PerceptionLimits, PartsTheSensorCannotTellFromTheTrayAreRefused) {
   // 16 rows of pixels: one spans 48 mm at the tray
   EXPECT_TRUE(Has(ErrorOf("camera: {height: 16}\n"), "camera: "));
   EXPECT_TRUE(Has(ErrorOf("perception: {segmentation: {min_points: 1000}}\n"), "perception.segmentation.min_points: a part shows at most 100.2 depth pixels"));
+}
+
+TEST(PerceptionLimits, ASurfaceClearanceWithinTheTraysNoiseIsRefused) {
+  EXPECT_TRUE(Has(ErrorOf("perception: {segmentation: {surface_clearance_mm: 1}}\n"),
+                  "1 mm is below one sigma of the tray's height noise"));
+  EXPECT_EQ(ErrorOf("perception: {segmentation: {surface_clearance_mm: 3}}\n"), "no error");
 }
 
 TEST(PerceptionLimits, GraspOptionsMustFitThePartAndTheGripper) {
