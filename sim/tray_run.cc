@@ -121,6 +121,7 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
   control::JointPosition q{scene.robot.park_j1, scene.robot.park_j2, 0, scene.robot.park_j4};
   int order = 0;
   for (const int h : PickOrder(scene, layout)) {
+    if (options.max_picks >= 0 && rep.attempted >= options.max_picks) break;
     const perception::PartResult& r = rep.perception.parts[h];
     const int k = part_at_hole[h];
     PartRun* pr = k >= 0 ? &rep.parts[k] : nullptr;

@@ -25,6 +25,10 @@ struct RunOptions {
   Scorer scorer = Scorer::kPhysics;
   /// Keep the recording of every failed physics pick (for its video).
   bool record_failures = true;
+  /// Pick at most this many parts, the first in the pick order (-1: every part perception gives
+  /// a grasp for); the parts left are not attempted. For a look at a large tray's physics
+  /// without simulating every pick.
+  int max_picks = -1;
 };
 
 struct PartRun {
