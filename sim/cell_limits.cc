@@ -89,26 +89,6 @@ std::optional<LimitViolation> CheckCellLimits(const Scene& s, const PartDims& pa
                                         " g (or lower gripper.force_n)");
   }
 
-  // the pads' friction must hold the part's weight and the lift's acceleration
-  const double lift_accel = s.robot.limits.accel[2];
-  const double mu = GripFriction(s);
-  const double heaviest = HeaviestHeldMass(g.force, mu, lift_accel);
-  if (mass > heaviest) {
-    const std::string load = Num(mass * 1e3) + " g part lifted at " + Num(lift_accel) + " m/s^2 loads the pads with " +
-                             Num(mass * (kGravity + lift_accel)) + " N (m (g + a)), more than the " +
-                             Num(2 * mu * g.force) + " N their friction holds (2 mu F, mu " + Num(mu) + ", F ";
-    if (g.force != GripperConfig().force) {
-      return Violation("gripper.force_n", Num(g.force) + " N is too weak: a " + load + Num(g.force) +
-                                              " N); allowed >= " + Num(g.force * mass / heaviest) + " N");
-    }
-    if (lift_accel != control::JointLimits().accel[2]) {
-      return Violation("robot.j3_accel_mm_s2", "a " + load + Num(g.force) + " N); allowed <= " +
-                                                   Num(1e3 * (2 * mu * g.force / mass - kGravity)) + " mm/s^2");
-    }
-    return Violation("part.mass_g", "a " + load + Num(g.force) + " N); allowed <= " + Num(heaviest * 1e3) +
-                                        " g (or raise gripper.force_n)");
-  }
-
   const PhysicsConfig& p = s.physics;
   if (p.settle_hold > p.settle_max) {
     const std::string why = " s: settling ends before one window of settle_hold_s " + Num(p.settle_hold) +

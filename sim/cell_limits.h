@@ -43,7 +43,8 @@ double PadSink(double force, double timeconst, double mass);
 /// How far a part resting on one contact sinks under its weight.
 double RestingSink(double timeconst);
 /// The heaviest part two pads of `friction` squeezing with `force` hold while lifting at
-/// `lift_accel` (Coulomb: 2 mu F >= m (g + a)).
+/// `lift_accel` (Coulomb: 2 mu F >= m (g + a)). A heavier part is not refused: the physics
+/// lets it slip, and the pick's report says why (a weak gripper is a cell worth studying).
 double HeaviestHeldMass(double force, double friction, double lift_accel);
 /// The friction coefficient of a pad on a part: MuJoCo takes the larger of the two geoms'.
 double GripFriction(const Scene& scene);

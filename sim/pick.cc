@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/errors.h"
+#include "sim/cell_limits.h"
 #include "sim/mjcf_builder.h"
 
 namespace traytwin::sim {
@@ -36,6 +37,17 @@ std::string TrayHeight(double z) {
 
 double AngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a.transpose() * b).angle();
+}
+
+// Why the pads cannot hold the part, when Coulomb says so: its load while lifting, m (g + a),
+// against the most their friction holds, 2 mu F.
+std::string GripShortfall(const Scene& scene) {
+  const double accel = scene.robot.limits.accel[2];
+  const double heaviest = HeaviestHeldMass(scene.gripper.force, GripFriction(scene), accel);
+  if (scene.part.mass <= heaviest) return "";
+  const double hold = 2 * GripFriction(scene) * scene.gripper.force;
+  return Format("; the part's load while lifting, m (g + a) = %.2f N, is more than the pads' friction holds, "
+                "2 mu F = %.2f N", hold * scene.part.mass / heaviest, hold);
 }
 
 }  // namespace
@@ -360,6 +372,7 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
                             out.slip * 1e3, scene.pick.max_slip * 1e3);
       }
     }
+    out.detail += GripShortfall(scene);
   }
 
   if (!out.success) {

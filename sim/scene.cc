@@ -46,7 +46,7 @@ void PartConfig::Fields(FieldVisitor& v) {
   v.Text("mesh", &mesh, "STL or OBJ file, z = central axis (scene folder, then assets/)");
   v.Number("mesh_scale", &mesh_scale, Unit::kNone, {1e-6, 1e3}, "metres per mesh file unit");
   v.Number("mass_g", &mass, Unit::kGram, {0.01, 10000},
-           "mass of one part (the gripper's force bounds it both ways, see docs)");
+           "mass of one part (at least what the pads' squeeze allows, see docs)");
   v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "sliding friction coefficient");
   v.Vector3("color_rgb", &color, Unit::kNone, {0, 1}, "part colour, RGB 0-1 (dark: low albedo)");
   v.Number("specular", &specular, Unit::kNone, {0, 1}, "specular reflectance 0-1");
@@ -143,7 +143,7 @@ void GripperConfig::Fields(FieldVisitor& v) {
   v.Number("pad_width_mm", &pad_width, Unit::kMm, {1, 100}, "pad size along the jaw face");
   v.Number("pad_height_mm", &pad_height, Unit::kMm, {1, 100}, "pad size along z");
   v.Number("force_n", &force, Unit::kNone, {0.1, 1000},
-           "largest closing force per finger, N (the part's mass bounds it both ways, see docs)");
+           "largest closing force per finger, N (at most what the part's mass allows, see docs)");
   v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "pad friction coefficient");
   v.Number("closing_speed_mm_s", &closing_speed, Unit::kMmPerS, {1, 2000},
            "speed of each pad while closing or opening");

@@ -56,15 +56,16 @@ TEST(CellLimits, ASqueezeTooHardForThePartNamesTheForce) {
   EXPECT_TRUE(Has(ErrorOf("gripper: {force_n: 1000}\n"), "allowed <= 111 N"));
 }
 
-TEST(CellLimits, APartHeavierThanThePadsHoldIsRefused) {
-  EXPECT_TRUE(Has(ErrorOf("part: {mass_g: 10000}\n"), "loads the pads with 158 N (m (g + a)), more than the 30 N their friction holds"));
-  EXPECT_TRUE(Has(ErrorOf("gripper: {force_n: 0.1}\n"), "gripper.force_n: 0.1 N is too weak"));
+TEST(CellLimits, ThePadsHoldWhatCoulombSaysAndAHeavierPartIsNotRefused) {
+  EXPECT_NEAR(HeaviestHeldMass(15, 1.0, 6.0), 30 / 15.81, 1e-12);
   // the pads' friction is the larger of the two coefficients, as in MuJoCo
   Scene s;
   s.gripper.friction = 0.3;
   s.part.friction = 1.2;
   EXPECT_EQ(GripFriction(s), 1.2);
-  EXPECT_NEAR(HeaviestHeldMass(15, 1.0, 6.0), 30 / 15.81, 1e-12);
+  // the physics lets it slip, and the pick says why
+  EXPECT_EQ(ErrorOf("part: {mass_g: 10000}\n"), "no error");
+  EXPECT_EQ(ErrorOf("gripper: {force_n: 0.1}\n"), "no error");
 }
 
 TEST(CellLimits, SoftContactsThatSinkThePartsAreRefused) {

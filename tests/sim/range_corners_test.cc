@@ -78,9 +78,9 @@ std::vector<Corner> AllCorners() {
 }
 
 // What a corner is allowed to do instead of working: be refused at load with a message that
-// holds `why`, or run and settle, and have parts refused by perception, each with a reason that
-// holds it (every other part picked).
-enum class Instead { kRefusedAtLoad, kPerceptionRefuses };
+// holds `why`, or run and settle, and have parts not picked, each for a reason that holds it
+// (every other part picked).
+enum class Instead { kRefusedAtLoad, kNotPicked };
 struct Exception {
   Instead instead;
   std::string why;
@@ -104,13 +104,13 @@ const std::map<std::string, Exception>& Exceptions() {
       {"tray.position_mm=[-5000, -5000, -5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
       {"tray.position_mm=[5000, 5000, 5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
       // the part: too small to see, too big for the hole, too long for the stroke, too light
-      // for the squeeze, too heavy for the pads' friction
+      // for the squeeze; too heavy for the pads' friction, which the failed picks say
       {"part.diameter_mm=1", {Instead::kRefusedAtLoad, "makes the pads sink"}},
       {"part.diameter_mm=100", {Instead::kRefusedAtLoad, "leaves no clearance for a 100 mm part"}},
       {"part.length_mm=2", {Instead::kRefusedAtLoad, "too little to grip"}},
       {"part.length_mm=300", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
       {"part.mass_g=0.01", {Instead::kRefusedAtLoad, "makes the pads sink 125 mm into each side of the part"}},
-      {"part.mass_g=10000", {Instead::kRefusedAtLoad, "more than the 30 N their friction holds"}},
+      {"part.mass_g=10000", {Instead::kNotPicked, "is more than the pads' friction holds, 2 mu F = 30.00 N"}},
       {"occupancy.position_jitter_mm=50", {Instead::kRefusedAtLoad, "would push parts into the hole wall"}},
       {"tilt.min_deg=60", {Instead::kRefusedAtLoad, "is above max_deg 12"}},
       {"tilt.max_deg=0", {Instead::kRefusedAtLoad, "tilt.min_deg: 1 is above max_deg 0"}},
@@ -153,11 +153,11 @@ const std::map<std::string, Exception>& Exceptions() {
       {"robot.park_j2_deg=170", {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
       {"robot.park_j4_deg=-720", {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
       {"robot.park_j4_deg=720", {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      // the gripper: an opening narrower than the part, pads taller than the tool, a squeeze
-      // too weak to hold the part or so hard that the soft contacts give way
+      // the gripper: an opening narrower than the part, pads taller than the tool, a squeeze so
+      // hard that the soft contacts give way; too weak to hold the part, which the picks say
       {"gripper.opening_mm=2", {Instead::kRefusedAtLoad, "does not open over a 10 mm part"}},
       {"gripper.pad_height_mm=100", {Instead::kRefusedAtLoad, "leaves under 10 mm of quill above the gripper"}},
-      {"gripper.force_n=0.1", {Instead::kRefusedAtLoad, "0.1 N is too weak"}},
+      {"gripper.force_n=0.1", {Instead::kNotPicked, "is more than the pads' friction holds, 2 mu F = 0.20 N"}},
       {"gripper.force_n=1000", {Instead::kRefusedAtLoad, "makes the pads sink 4.5 mm into each side of the part"}},
       // the physics: a step above the contacts' time constant, contacts stiffer than the step
       // resolves, softer than the parts' weight allows, a settling shorter than its window
@@ -199,22 +199,22 @@ const std::map<std::string, Exception>& Exceptions() {
        {Instead::kRefusedAtLoad, "is beyond the 1 deg the tray localisation searches"}},
       // perception told to expect a sensor other than the camera, or to search less than the
       // frame needs: the tray's localisation says what it found short of what it requires
-      {"camera.noise.lateral_px=5", {Instead::kPerceptionRefuses, "tray not found"}},
-      {"perception.sensor.baseline_mm=500", {Instead::kPerceptionRefuses, "tray not found"}},
-      {"perception.sensor.subpixel_px=0", {Instead::kPerceptionRefuses, "tray not found"}},
-      {"perception.sensor.lateral_px=5", {Instead::kPerceptionRefuses, "tray not found"}},
-      {"perception.tray.localisation.max_rotation_error_deg=0", {Instead::kPerceptionRefuses, "tray not found"}},
-      {"perception.tray.localisation.max_points=100", {Instead::kPerceptionRefuses, "tray not found"}},
-      {"perception.tray.localisation.iterations=1", {Instead::kPerceptionRefuses, "tray not found"}},
+      {"camera.noise.lateral_px=5", {Instead::kNotPicked, "tray not found"}},
+      {"perception.sensor.baseline_mm=500", {Instead::kNotPicked, "tray not found"}},
+      {"perception.sensor.subpixel_px=0", {Instead::kNotPicked, "tray not found"}},
+      {"perception.sensor.lateral_px=5", {Instead::kNotPicked, "tray not found"}},
+      {"perception.tray.localisation.max_rotation_error_deg=0", {Instead::kNotPicked, "tray not found"}},
+      {"perception.tray.localisation.max_points=100", {Instead::kNotPicked, "tray not found"}},
+      {"perception.tray.localisation.iterations=1", {Instead::kNotPicked, "tray not found"}},
       {"perception.tray.localisation.min_plane_fraction=1",
-       {Instead::kPerceptionRefuses, "depth points lie on the top face found"}},
+       {Instead::kNotPicked, "depth points lie on the top face found"}},
       {"perception.tray.localisation.min_edge_fraction=1",
-       {Instead::kPerceptionRefuses, "of the predicted rim and outline samples"}},
+       {Instead::kNotPicked, "of the predicted rim and outline samples"}},
       // fit tolerances set below the sensor's noise, or the noise believed ten times larger
-      {"perception.icp.max_correspondence_mm=0.01", {Instead::kPerceptionRefuses, "ICP diverged"}},
-      {"perception.icp.lateral_sigma_px=10", {Instead::kPerceptionRefuses, "fit too poor"}},
-      {"perception.acceptance.max_rmse_mm=0.01", {Instead::kPerceptionRefuses, "(at most 0.01 mm)"}},
-      {"perception.acceptance.max_bottom_offset_mm=0.01", {Instead::kPerceptionRefuses, "(at most 0.0 mm allowed)"}},
+      {"perception.icp.max_correspondence_mm=0.01", {Instead::kNotPicked, "ICP diverged"}},
+      {"perception.icp.lateral_sigma_px=10", {Instead::kNotPicked, "fit too poor"}},
+      {"perception.acceptance.max_rmse_mm=0.01", {Instead::kNotPicked, "(at most 0.01 mm)"}},
+      {"perception.acceptance.max_bottom_offset_mm=0.01", {Instead::kNotPicked, "(at most 0.0 mm allowed)"}},
   };
   return table;
 }
