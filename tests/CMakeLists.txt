@@ -29,7 +29,8 @@ traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geomet
               perception/cell_thresholds_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
-traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc LABELS unit)
+traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
+                         sim/cell_limits_test.cc LABELS unit)
 traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)
 traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc LABELS unit)
 traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
@@ -47,3 +48,4 @@ target_link_libraries(exit_code_test PRIVATE GTest::gmock)
 traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
 target_link_libraries(grasp_test PRIVATE opencv_videoio)
 traytwin_test(robustness_test SOURCES sim/robustness_test.cc LABELS robustness)
+traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc LABELS corners)
