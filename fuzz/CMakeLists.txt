@@ -7,7 +7,8 @@ target_link_libraries(traytwin_fuzz_input PUBLIC traytwin_common)
 
 # the apps' sources that read campaign results, for the results and report targets
 add_library(traytwin_fuzz_campaign STATIC
-  ${PROJECT_SOURCE_DIR}/apps/campaign.cc ${PROJECT_SOURCE_DIR}/apps/run_results.cc
+  ${PROJECT_SOURCE_DIR}/apps/campaign.cc ${PROJECT_SOURCE_DIR}/apps/campaign_records.cc
+  ${PROJECT_SOURCE_DIR}/apps/run_results.cc
   ${PROJECT_SOURCE_DIR}/apps/report.cc ${PROJECT_SOURCE_DIR}/apps/report_cells.cc)
 target_include_directories(traytwin_fuzz_campaign PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(traytwin_fuzz_campaign PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

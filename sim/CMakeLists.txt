@@ -1,6 +1,7 @@
 add_library(traytwin_sim
   capture.cc
   cell.cc
+  cell_limits.cc
   contact_filter.cc
   depth_sensor.cc
   geometric_scorer.cc
@@ -9,6 +10,7 @@ add_library(traytwin_sim
   mjcf_builder.cc
   mujoco_runtime.cc
   pad_contact.cc
+  perception_limits.cc
   part_geometry.cc
   pick.cc
   pick_video.cc

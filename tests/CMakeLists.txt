@@ -6,7 +6,7 @@ function(traytwin_test name)
   target_compile_definitions(${name} PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TRAYTWIN_BINARY="$<TARGET_FILE:traytwin>")
   target_link_libraries(${name} PRIVATE traytwin_sim traytwin_perception traytwin_control
-                                        GTest::gtest GTest::gtest_main opencv_imgproc opencv_imgcodecs)
+                                        GTest::gtest GTest::gmock GTest::gtest_main opencv_imgproc opencv_imgcodecs)
   if(T_ENV_VARIANTS)
     # the same tests once per environment, e.g. once per OpenGL backend
     foreach(variant ${T_ENV_VARIANTS})
@@ -29,7 +29,8 @@ traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geomet
               perception/cell_thresholds_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
-traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc LABELS unit)
+traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
+                         sim/cell_limits_test.cc LABELS unit)
 traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)
 traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc LABELS unit)
 traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
@@ -40,8 +41,11 @@ traytwin_test(detector_test SOURCES apps/detector_test.cc LABELS detector)
 add_dependencies(detector_test traytwin)
 traytwin_test(campaign_test SOURCES apps/campaign_test.cc LABELS campaign)
 add_dependencies(campaign_test traytwin)
-traytwin_test(report_input_test SOURCES apps/report_input_test.cc LABELS campaign)
-add_dependencies(report_input_test traytwin)
+target_link_libraries(campaign_test PRIVATE GTest::gmock)
+traytwin_test(exit_code_test SOURCES apps/exit_code_test.cc LABELS cli)
+add_dependencies(exit_code_test traytwin)
+target_link_libraries(exit_code_test PRIVATE GTest::gmock)
 traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
 target_link_libraries(grasp_test PRIVATE opencv_videoio)
 traytwin_test(robustness_test SOURCES sim/robustness_test.cc LABELS robustness)
+traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc LABELS corners)
