@@ -16,6 +16,7 @@
 #include "apps/commands.h"
 #include "apps/report.h"
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/output_file.h"
 #include "common/yaml_document.h"
 #include "perception/json_io.h"
@@ -28,7 +29,7 @@ namespace {
 
 void CheckScorer(const std::string& scorer) {
   if (scorer != "physics" && scorer != "geometric") {
-    throw InputError("", 0, "--scorer", "'" + scorer + "' is not one of: physics, geometric");
+    throw InputError("", 0, "--scorer", "'" + Excerpt(scorer) + "' is not one of: physics, geometric");
   }
 }
 

@@ -12,6 +12,7 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/rng.h"
 #include "perception/datasets.h"
 #include "perception/detection_metrics.h"
@@ -182,7 +183,7 @@ int DetectEval(const DetectEvalArgs& args) {
   } else if (by_name.count(args.detector)) {
     kinds.push_back(by_name.at(args.detector));
   } else {
-    throw InputError("", 0, "--detector", "'" + args.detector + "' is not one of: classical, oracle, onnx, all");
+    throw InputError("", 0, "--detector", "'" + Excerpt(args.detector) + "' is not one of: classical, oracle, onnx, all");
   }
   const sim::GlBackend backend = GlBackendFlag(args.gl);
   if (!args.out.empty()) CheckOutputFlag("--out", args.out);

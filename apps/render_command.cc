@@ -12,6 +12,7 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/output_file.h"
 #include "perception/json_io.h"
 #include "sim/capture.h"
@@ -44,7 +45,7 @@ int Render(const RenderArgs& args) {
   if (args.depth_model) {
     if (*args.depth_model == "ideal") scene.camera.depth_model = sim::DepthModel::kIdeal;
     else if (*args.depth_model == "d415") scene.camera.depth_model = sim::DepthModel::kD415;
-    else throw InputError("", 0, "--depth-model", "'" + *args.depth_model + "' is not one of: ideal, d415");
+    else throw InputError("", 0, "--depth-model", "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415");
   }
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 

@@ -13,6 +13,7 @@
 #include "apps/commands.h"
 #include "apps/run_results.h"
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/output_file.h"
 #include "perception/json_io.h"
 #include "perception/poses_io.h"
@@ -41,7 +42,7 @@ int RunCell(const RunArgs& args_in) {
   sim::RunOptions options;
   if (args.scorer == "physics") options.scorer = sim::Scorer::kPhysics;
   else if (args.scorer == "geometric") options.scorer = sim::Scorer::kGeometric;
-  else throw InputError("", 0, "--scorer", "'" + args.scorer + "' is not one of: physics, geometric");
+  else throw InputError("", 0, "--scorer", "'" + Excerpt(args.scorer) + "' is not one of: physics, geometric");
   options.record_failures = !args.no_video;
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 

@@ -5,6 +5,7 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/output_file.h"
 #include "sim/cell.h"
 #include "sim/scene.h"
@@ -19,7 +20,7 @@ void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
 
 sim::GlBackend GlBackendFlag(const std::string& value) {
   if (value != "auto" && value != "egl" && value != "osmesa") {
-    throw InputError("", 0, "--gl", "'" + value.substr(0, 40) + "' is not one of: auto, egl, osmesa");
+    throw InputError("", 0, "--gl", "'" + Excerpt(value) + "' is not one of: auto, egl, osmesa");
   }
   if (value == "auto") {
     const char* env = std::getenv("TRAYTWIN_GL");
@@ -41,7 +42,7 @@ void ApplyDetector(const std::optional<std::string>& name, perception::DetectorO
   if (*name == "classical") options->kind = perception::DetectorKind::kClassical;
   else if (*name == "oracle") options->kind = perception::DetectorKind::kOracle;
   else if (*name == "onnx") options->kind = perception::DetectorKind::kOnnx;
-  else throw InputError("", 0, "--detector", "'" + *name + "' is not one of: classical, oracle, onnx");
+  else throw InputError("", 0, "--detector", "'" + Excerpt(*name) + "' is not one of: classical, oracle, onnx");
 }
 
 int ExportMjcf(const ExportMjcfArgs& args) {

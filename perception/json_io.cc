@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/output_file.h"
 
 namespace traytwin::perception {
@@ -20,10 +21,10 @@ nlohmann::json PoseToJson(const Eigen::Isometry3d& X) {
 nlohmann::json VectorToJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 nlohmann::json ReadJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open the file");
+  // a directory or FIFO is refused before anything is opened (a FIFO would block)
+  const std::string text = ReadRegularFile(path);
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     // parse errors, and numbers too large for a double (out_of_range)
     throw InputError(path, 0, "", std::string("not valid JSON: ") + e.what());

@@ -13,6 +13,7 @@
 #include <GL/osmesa.h>
 
 #include "common/errors.h"
+#include "common/input_checks.h"
 
 namespace traytwin::sim {
 namespace {
@@ -246,7 +247,7 @@ GlBackend ParseGlBackend(const std::string& name) {
   if (name == "auto" || name.empty()) return GlBackend::kAuto;
   if (name == "egl") return GlBackend::kEgl;
   if (name == "osmesa") return GlBackend::kOsmesa;
-  throw InputError("", 0, "TRAYTWIN_GL", "'" + name + "' is not one of: auto, egl, osmesa");
+  throw InputError("", 0, "TRAYTWIN_GL", "'" + Excerpt(name) + "' is not one of: auto, egl, osmesa");
 }
 
 std::string GlContext::Renderer() const {
