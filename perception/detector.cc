@@ -99,9 +99,10 @@ class OracleDetector : public Detector {
     const int w = boxes ? std::lround(width_sum / boxes) : 10, h = boxes ? std::lround(height_sum / boxes) : 15;
     for (int i = 0; i < n_false && tray_box.area() > 0; ++i) {
       Detection d;
-      d.box = cv::Rect(tray_box.x + static_cast<int>(rng.UniformInt(std::max(1, tray_box.width - w))),
-                       tray_box.y + static_cast<int>(rng.UniformInt(std::max(1, tray_box.height - h))), w, h) &
-              image;
+      // drawn one by one: the order of a call's arguments is the compiler's choice
+      const int x = tray_box.x + static_cast<int>(rng.UniformInt(std::max(1, tray_box.width - w)));
+      const int y = tray_box.y + static_cast<int>(rng.UniformInt(std::max(1, tray_box.height - h)));
+      d.box = cv::Rect(x, y, w, h) & image;
       d.score = 0.5;
       out.push_back(std::move(d));
     }

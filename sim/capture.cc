@@ -43,7 +43,11 @@ void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC, percepti
   const CalibrationConfig& c = scene.calibration;
   Rng rng(DeriveSeed(static_cast<uint64_t>(scene.seed), static_cast<uint64_t>(RngStream::kCalibration)));
   auto Direction = [&rng] {
-    Eigen::Vector3d u(rng.Normal(), rng.Normal(), rng.Normal());
+    // drawn one by one: the order of a call's arguments is the compiler's choice
+    const double x = rng.Normal();
+    const double y = rng.Normal();
+    const double z = rng.Normal();
+    const Eigen::Vector3d u(x, y, z);
     return Eigen::Vector3d(u.norm() > 1e-12 ? u.normalized() : Eigen::Vector3d::UnitX());
   };
   // each pose turned about its own origin and moved, in directions drawn in a fixed order

@@ -41,9 +41,12 @@ LabelledImage SyntheticImage(uint64_t seed) {
   const int n = 6;
   for (int i = 0; i < n; ++i) {
     LabelledPart p;
-    p.X_CP = Eigen::Translation3d(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.07, 0.07), rng.Uniform(0.4, 0.48)) *
-             Eigen::AngleAxisd(rng.Uniform(-0.3, 0.3), Eigen::Vector3d::UnitX()) *
-             Eigen::AngleAxisd(rng.Uniform(0, 6.28), Eigen::Vector3d::UnitZ());
+    // drawn one by one: the order of a call's arguments is the compiler's choice
+    const Eigen::Vector3d at{rng.Uniform(-0.1, 0.1), rng.Uniform(-0.07, 0.07), rng.Uniform(0.4, 0.48)};
+    const double tip = rng.Uniform(-0.3, 0.3);
+    const double yaw = rng.Uniform(0, 6.28);
+    p.X_CP = Eigen::Translation3d(at) * Eigen::AngleAxisd(tip, Eigen::Vector3d::UnitX()) *
+             Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
     std::vector<cv::Point> outline;
     for (int k = 0; k < 32; ++k) {
       const double a = 2 * 3.14159265358979 * k / 32;

@@ -28,7 +28,8 @@ std::vector<Eigen::Vector3d> NoisyHalfCylinder(const Eigen::Isometry3d& X_WP, co
     const Eigen::Vector3d normal(std::cos(a), std::sin(a), 0);
     if (normal.dot(view) <= 0) continue;
     const Eigen::Vector3d p(kRadius * normal.x(), kRadius * normal.y(), rng.Uniform(-0.5, 0.5) * kLength);
-    pts.push_back(X_WP * p + noise * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
+    // braces: the draws in their written order, whatever the compiler (not so for a call's arguments)
+    pts.push_back(X_WP * p + noise * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()});
   }
   return pts;
 }
@@ -44,10 +45,10 @@ Eigen::Isometry3d SomePose() {
 TEST(KdTree, NearestMatchesBruteForce) {
   Rng rng(1);
   std::vector<Eigen::Vector3d> pts(2000);
-  for (auto& p : pts) p = Eigen::Vector3d(rng.Uniform(), rng.Uniform(), rng.Uniform());
+  for (auto& p : pts) p = Eigen::Vector3d{rng.Uniform(), rng.Uniform(), rng.Uniform()};
   const KdTree3 tree(pts);
   for (int q = 0; q < 500; ++q) {
-    const Eigen::Vector3d x(rng.Uniform(-0.2, 1.2), rng.Uniform(-0.2, 1.2), rng.Uniform(-0.2, 1.2));
+    const Eigen::Vector3d x{rng.Uniform(-0.2, 1.2), rng.Uniform(-0.2, 1.2), rng.Uniform(-0.2, 1.2)};
     int best = 0;
     for (size_t i = 1; i < pts.size(); ++i) {
       if ((pts[i] - x).squaredNorm() < (pts[best] - x).squaredNorm()) best = static_cast<int>(i);
@@ -81,11 +82,14 @@ TEST(ShapeFit, AxisFitRecoversAKnownAxisFromANoisyHalfCylinder) {
   Rng rng(5);
   const Eigen::Isometry3d X = SomePose();
   const auto pts = NoisyHalfCylinder(X, Eigen::Vector3d(0, 1, 0), 500, 0.5e-3, rng);
-  // the paper's RANSAC line (4 mm) follows the surface: a coarse direction, within ICP's reach
-  const LineFit line = FitLineRansac(pts, 0.004, 200, rng);
+  // the paper's RANSAC line (4 mm) follows the surface: a coarse direction, within ICP's reach.
+  // A line leaning more than atan(2 x 4 mm / 30 mm) = 14.9 deg off the axis cannot keep its band
+  // on the side at both ends of the part, so it would hold fewer points than one along the axis.
+  const double threshold = 0.004;
+  const LineFit line = FitLineRansac(pts, threshold, 200, rng);
   ASSERT_TRUE(line.ok);
   const Eigen::Vector3d axis = X.linear().col(2);
-  EXPECT_LT(std::acos(std::fabs(line.direction.dot(axis))), 10 * kDeg);
+  EXPECT_LT(std::acos(std::fabs(line.direction.dot(axis))), std::atan(2 * threshold / kLength));
   // the cylinder of the part's radius through the same points: the axis
   const Eigen::Vector3d towards_viewer = X.linear() * Eigen::Vector3d(0, 1, 0);
   const CylinderAxis fit = FitCylinderAxis(pts, kRadius, line.direction, line.point - 0.6 * kRadius * towards_viewer);
@@ -116,7 +120,7 @@ TEST_P(IcpFromOff, ConvergesFromTenDegreesAndThreeMillimetresOff) {
   auto scene = NoisyHalfCylinder(X, Eigen::Vector3d(0, 1, 0), 300, 0.3e-3, rng);
   for (int i = 0; i < 100; ++i) {
     const double a = rng.Uniform(0, 2 * M_PI), r = kRadius * std::sqrt(rng.Uniform());
-    scene.push_back(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.5 * kLength) + 0.3e-3 * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
+    scene.push_back(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.5 * kLength) + 0.3e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()});
   }
   Eigen::Isometry3d start = X;
   start.linear() = Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d(1, 1, 0).normalized()) * X.linear();
