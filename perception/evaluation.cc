@@ -80,13 +80,30 @@ double AddS(const ModelCloud& model, const Eigen::Isometry3d& est, const Eigen::
 }
 
 // Largest point distance, minimised over rotations about the part's axis (1 degree steps).
+// Exact, without measuring every point at every rotation: the largest distance over every 32nd
+// point is a lower bound of a rotation's; rotations are measured over all points in the order
+// of that bound, until the bound of the next cannot beat the best found.
 double Mssd(const ModelCloud& model, const Eigen::Isometry3d& est, const Eigen::Isometry3d& gt) {
-  double best = INFINITY;
-  for (int k = 0; k < 360; ++k) {
-    const Eigen::Isometry3d sym = gt * Eigen::AngleAxisd(k * M_PI / 180, Eigen::Vector3d::UnitZ());
+  const std::vector<Eigen::Vector3d>& points = model.points;
+  auto worst_squared = [&](const Eigen::Isometry3d& sym, size_t stride, double enough) {
     double worst = 0;
-    for (const auto& p : model.points) worst = std::max(worst, (est * p - sym * p).squaredNorm());
-    best = std::min(best, worst);
+    for (size_t i = 0; i < points.size() && worst < enough; i += stride) {
+      worst = std::max(worst, (est * points[i] - sym * points[i]).squaredNorm());
+    }
+    return worst;
+  };
+  std::vector<Eigen::Isometry3d> syms(360);
+  std::vector<std::pair<double, int>> bounds(360);
+  for (int k = 0; k < 360; ++k) {
+    syms[k] = gt * Eigen::AngleAxisd(k * M_PI / 180, Eigen::Vector3d::UnitZ());
+    bounds[k] = {worst_squared(syms[k], 32, INFINITY), k};
+  }
+  std::sort(bounds.begin(), bounds.end());
+  double best = INFINITY;
+  for (const auto& [bound, k] : bounds) {
+    if (bound >= best) break;
+    // stopped once it reaches the best: it cannot be the minimum then
+    best = std::min(best, worst_squared(syms[k], 1, best));
   }
   return std::sqrt(best);
 }
@@ -100,11 +117,6 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
     for (size_t j = i + 1; j < model.points.size(); j += 7) {
       e.diameter = std::max(e.diameter, (model.points[i] - model.points[j]).norm());
     }
-  }
-  // a coarser model for MSSD's search over rotations
-  ModelCloud coarse;
-  for (size_t i = 0; i < model.points.size(); i += std::max<size_t>(1, model.points.size() / 500)) {
-    coarse.points.push_back(model.points[i]);
   }
   e.thresholds = {1e-3, 2e-3, 3e-3};
   for (int k = 1; k <= 10; ++k) e.thresholds.push_back(0.05 * k * e.diameter);
@@ -138,7 +150,7 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
       pe.grasp_error = DistanceToLine(r.grasp.p_W, t.bottom_W, t.top_W);
       pe.axis_error = std::acos(std::clamp(r.axis_W.normalized().dot(t.axis_W.normalized()), -1.0, 1.0));
       pe.add_s = AddS(model, r.X_WP, t.X_WP);
-      pe.mssd = Mssd(coarse, r.X_WP, t.X_WP);
+      pe.mssd = Mssd(model, r.X_WP, t.X_WP);
       grasp.push_back(pe.grasp_error);
       axis.push_back(pe.axis_error);
       add_s.push_back(pe.add_s);

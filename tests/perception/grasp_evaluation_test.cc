@@ -1,5 +1,6 @@
 // The grasp, the scoring against ground truth, and poses.json.
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "common/errors.h"
+#include "common/rng.h"
 #include "perception/evaluation.h"
 #include "perception/grasp.h"
 #include "perception/model_cloud.h"
@@ -114,6 +116,44 @@ TEST(Evaluation, MeasuresGraspAndAxisErrorsAndCountsEmptyHoles) {
   EXPECT_EQ(e.detection_tp, 1);  // the second box matches nothing
   EXPECT_NEAR(e.detection_recall.value_or(-1), 0.5, 1e-12);
   EXPECT_NEAR(e.diameter, std::hypot(0.010, 0.030), 0.0005);
+}
+
+// MSSD as BOP defines it for a part symmetric about its axis: the largest distance between the
+// model's points under the two poses, minimised over turns about the axis (1 deg steps), here
+// measured at every point and every turn. Evaluate must give exactly this, poses near and far.
+double MssdByDefinition(const ModelCloud& m, const Eigen::Isometry3d& est, const Eigen::Isometry3d& gt) {
+  double best = INFINITY;
+  for (int k = 0; k < 360; ++k) {
+    const Eigen::Isometry3d sym = gt * Eigen::AngleAxisd(k * M_PI / 180, Eigen::Vector3d::UnitZ());
+    double worst = 0;
+    for (const auto& p : m.points) worst = std::max(worst, (est * p - sym * p).squaredNorm());
+    best = std::min(best, worst);
+  }
+  return std::sqrt(best);
+}
+
+TEST(Evaluation, MssdIsExactlyTheLargestDistanceMinimisedOverTurnsAboutTheAxis) {
+  const ModelCloud model = SampleCylinder(0.005, 0.030, 2000, 1);
+  Rng rng(3);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Isometry3d truth = Leaning(rng.Uniform(0, 15 * kDeg), rng.Uniform(0, 2 * M_PI));
+    // from a tenth of a millimetre and degree off to a part upside down 20 mm away
+    const double scale = std::pow(10.0, rng.Uniform(-1, 1.3));
+    const Eigen::Vector3d axis = Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()}.normalized();
+    const double angle = scale * kDeg * rng.Uniform(0, 9);
+    const Eigen::Vector3d move = scale * 1e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()};
+    Eigen::Isometry3d est = truth;
+    est.linear() = Eigen::AngleAxisd(angle, axis) * truth.linear();
+    est.translation() += move;
+    GroundTruth gt;
+    gt.parts = {TruthAt(0, 0, truth)};
+    PosesFile poses;
+    poses.part = kPart;
+    poses.parts = {PosedAt(0, 0, est)};
+    const Evaluation e = Evaluate(poses, gt, model);
+    ASSERT_EQ(e.parts.size(), 1u);
+    EXPECT_EQ(e.parts[0].mssd, MssdByDefinition(model, est, truth)) << "trial " << trial;
+  }
 }
 
 TEST(PosesFile, WriteThenReadKeepsEveryPartAndNeverWritesNaN) {
