@@ -26,8 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 double Ms(double seconds) { return seconds * 1e3; }
 
 double PeakRssMb() {

@@ -22,7 +22,7 @@ struct Sample {
 // Holes by square buckets of one pitch, to find those near a point.
 class HoleGrid {
  public:
-  HoleGrid(const std::vector<Eigen::Vector2d>& centres, double cell) : centres_(centres), cell_(cell) {
+  HoleGrid(const std::vector<Eigen::Vector2d>& centres, double cell) : cell_(cell) {
     for (size_t h = 0; h < centres.size(); ++h) buckets_[Key(centres[h])].push_back(static_cast<int>(h));
   }
   template <typename F>
@@ -42,7 +42,6 @@ class HoleGrid {
   std::pair<int, int> Key(const Eigen::Vector2d& p) const {
     return {static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_))};
   }
-  const std::vector<Eigen::Vector2d>& centres_;
   double cell_;
   std::map<std::pair<int, int>, std::vector<int>> buckets_;
 };

@@ -1,4 +1,5 @@
-// The exit status of every command as README.md documents it (0 done, 1 failure, 2 bad input),
+// The exit status of every command as README.md documents it (0 done, 1 failure, 2 bad input,
+// 3 a part that did not settle under render --strict),
 // and outputs that name something other than a regular file: a symbolic link is written
 // through and stays, a character device is written through, a FIFO or a directory is refused.
 
@@ -156,6 +157,27 @@ TEST_F(Commands, AFailedWriteIsAFailureForEveryCommandThatWrites) {
   }
   // the report that could not be written left the one there
   EXPECT_EQ(Slurp(*dir_ / "campaign/summary.csv"), report_before);
+}
+
+// Settling stopped at the shortest time allowed (one hold window, 0.1 s), tilted parts have not
+// yet come to rest against their holes' walls: the frame is not of a settled tray.
+TEST_F(Commands, RenderStrictIsThreeWhenAPartDoesNotSettle) {
+  const fs::path scratch = Scratch("exit_codes_strict");
+  std::ofstream(scratch / "unsettled.yaml") << "seed: 4\ntray:\n  rows: 3\n  cols: 3\n"
+                                            << "tilt:\n  fraction: 1\n  min_deg: 8\n  max_deg: 12\n"
+                                            << "physics:\n  settle_max_s: 0.1\n";
+  const std::string scene = (scratch / "unsettled.yaml").string();
+  const CliRun strict = Traytwin("render --strict --scene " + scene + " --out " + (scratch / "a").string(), scratch);
+  EXPECT_EQ(strict.status, 3) << strict.out << strict.err;
+  EXPECT_THAT(strict.out, HasSubstr("SOME PARTS DID NOT SETTLE"));
+  EXPECT_TRUE(fs::exists(scratch / "a/depth.png")) << "the frame is written all the same";
+  const CliRun lax = Traytwin("render --scene " + scene + " --out " + (scratch / "b").string(), scratch);
+  EXPECT_EQ(lax.status, 0) << lax.out << lax.err;
+  EXPECT_THAT(lax.out, HasSubstr("SOME PARTS DID NOT SETTLE"));
+  // the same cell given time to settle passes --strict
+  const CliRun settled = Traytwin("render --strict --scene " + Scene() + " --out " + (scratch / "c").string(), scratch);
+  EXPECT_EQ(settled.status, 0) << settled.out << settled.err;
+  EXPECT_THAT(settled.out, HasSubstr("all parts at rest in their holes"));
 }
 
 TEST_F(Commands, ASlurmVariableThatIsNoTaskIsBadInput) {
