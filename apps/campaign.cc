@@ -1,6 +1,7 @@
 #include "apps/campaign.h"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <poll.h>
 #include <sys/file.h>
 #include <sys/prctl.h>
@@ -72,29 +73,38 @@ std::vector<sim::SceneOverride> PairsFromJson(const nlohmann::json& pairs) {
   return overrides;
 }
 
-// Runs configuration `config` with the calling thread's current OpenGL context.
-nlohmann::json RunWith(const Campaign& c, int config) {
-  nlohmann::json record = RecordHead(c, config);
-  const auto start = std::chrono::steady_clock::now();
-  const sim::Scene scene = c.SceneOf(config);
-  sim::Cell cell(scene);
-  sim::Renderer renderer(cell.model());
-  const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  sim::RunOptions options;
-  options.scorer = c.scorer == "physics" ? sim::Scorer::kPhysics : sim::Scorer::kGeometric;
-  options.record_failures = false;
-  const sim::RunReport rep = sim::RunTray(cell, renderer, options);
-  record["summary"] = SummaryJson(rep);
-  record["parts"] = PartsJson(rep, true);
-  record["timing"] = TimingJson(rep);
-  record["timing"]["wall_time_s"]["build"] = build;
-  // the process's resident memory after the configuration, to see a leak across a long run
+// The process's resident memory in MB, once the heap's free pages are handed back to the kernel:
+// what the process still holds between configurations, whatever the last one's size.
+double ResidentMbBetweenConfigurations() {
+  malloc_trim(0);
   long pages = 0, resident = 0;
   if (FILE* statm = std::fopen("/proc/self/statm", "r")) {
     if (std::fscanf(statm, "%ld %ld", &pages, &resident) != 2) resident = 0;
     std::fclose(statm);
   }
-  record["timing"]["rss_mb"] = resident * (sysconf(_SC_PAGESIZE) / 1048576.0);
+  return resident * (sysconf(_SC_PAGESIZE) / 1048576.0);
+}
+
+// Runs configuration `config` with the calling thread's current OpenGL context.
+nlohmann::json RunWith(const Campaign& c, int config) {
+  nlohmann::json record = RecordHead(c, config);
+  {
+    const auto start = std::chrono::steady_clock::now();
+    const sim::Scene scene = c.SceneOf(config);
+    sim::Cell cell(scene);
+    sim::Renderer renderer(cell.model());
+    const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    sim::RunOptions options;
+    options.scorer = c.scorer == "physics" ? sim::Scorer::kPhysics : sim::Scorer::kGeometric;
+    options.record_failures = false;
+    const sim::RunReport rep = sim::RunTray(cell, renderer, options);
+    record["summary"] = SummaryJson(rep);
+    record["parts"] = PartsJson(rep, true);
+    record["timing"] = TimingJson(rep);
+    record["timing"]["wall_time_s"]["build"] = build;
+  }
+  // after the configuration's cell and renderer are gone, to see a leak across a long run
+  record["timing"]["rss_mb"] = ResidentMbBetweenConfigurations();
   record["timing"]["pid"] = getpid();
   return record;
 }

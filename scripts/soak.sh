@@ -19,8 +19,9 @@
 #   crashes  final records that are errors, runs that ended other than by our signals, and
 #            worker deaths on record that our kills do not explain (even when the retry passed)
 #   lost     configurations without a record;  doubled  configurations with two final records
-#   rss      per worker that ran 20 configurations or more, its resident memory at the end of
-#            its life less at the middle of it (each the mean of 5 configurations)
+#   rss      per worker that ran 20 configurations or more, how much its resident memory between
+#            configurations (rss_mb: after each one, the heap's free pages handed back) grew over
+#            the last half of its life: the slope of the least-squares line times its length
 # Exit status 0 when every campaign has 0 crashes, 0 lost, 0 doubled and rss growth under 5 MB.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -163,10 +164,12 @@ def check(directory, configs):
     for rss in pids.values():
         if len(rss) < 20:
             continue
-        half = len(rss) // 2
-        end = sum(rss[-5:]) / 5
-        middle = sum(rss[half - 2:half + 3]) / 5
-        growth = max(growth, end - middle)
+        # the least-squares line through the last half, over the last half's length
+        half = rss[len(rss) // 2:]
+        n = len(half)
+        mx, my = (n - 1) / 2, sum(half) / n
+        slope = sum((x - mx) * (y - my) for x, y in enumerate(half)) / sum((x - mx) ** 2 for x in range(n))
+        growth = max(growth, slope * (n - 1))
     long_lived = sum(1 for rss in pids.values() if len(rss) >= 20)
     return lost, doubled, errors, torn, growth, long_lived, deaths
 
