@@ -15,8 +15,9 @@ option(TRAYTWIN_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # scripts/sanitize.sh: the tool and the tests with AddressSanitizer (leaks included) and
 # UndefinedBehaviorSanitizer, any report fatal
 option(TRAYTWIN_SANITIZE "Build with -fsanitize=address,undefined" OFF)
-# scripts/fuzz.sh: the libraries and the libFuzzer targets of fuzz/ only (clang)
-option(TRAYTWIN_BUILD_FUZZ "Build the libFuzzer targets instead of the tool, tests and benchmarks" OFF)
+# scripts/sanitize.sh and scripts/fuzz.sh (clang): the libFuzzer targets of fuzz/ as well; every
+# library is instrumented for coverage (-fsanitize=fuzzer-no-link), the tool and the tests too
+option(TRAYTWIN_BUILD_FUZZ "Build the libFuzzer targets (clang; implies the sanitizers)" OFF)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(TRAYTWIN_SANITIZE OR TRAYTWIN_BUILD_FUZZ)
@@ -44,10 +45,6 @@ add_subdirectory(common)
 add_subdirectory(control)
 add_subdirectory(perception)
 add_subdirectory(sim)
-if(TRAYTWIN_BUILD_FUZZ)
-  add_subdirectory(fuzz)
-  return()
-endif()
 add_subdirectory(apps)
 
 if(TRAYTWIN_BUILD_TESTS)
@@ -55,7 +52,9 @@ if(TRAYTWIN_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
-  # the fuzz targets' corpora replayed as tests
+endif()
+if(TRAYTWIN_BUILD_TESTS OR TRAYTWIN_BUILD_FUZZ)
+  # the fuzz targets; with the tests, their corpora replayed as tests
   add_subdirectory(fuzz)
 endif()
 if(TRAYTWIN_BUILD_BENCH)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Fuzzes traytwin's readers of user files with libFuzzer: builds build-fuzz (clang,
-# TRAYTWIN_BUILD_FUZZ=ON: the libraries and fuzz/'s targets only, with AddressSanitizer and
-# UndefinedBehaviorSanitizer) and runs each target for a while, two at a time.
+# Fuzzes traytwin's readers of user files with libFuzzer: builds fuzz/'s targets in the
+# sanitizer build, build-asan (clang, AddressSanitizer and UndefinedBehaviorSanitizer, see
+# scripts/sanitize.sh), and runs each target for a while, two at a time.
 #
 #   scripts/fuzz.sh                  every target for 60 s
 #   scripts/fuzz.sh -t 3600 mesh     one target (or a few) for an hour
@@ -10,7 +10,7 @@
 #   scripts/fuzz.sh --build-only     build only
 #
 # A target starts from its seed corpus, fuzz/corpus/<target>/, and keeps what it finds in
-# build-fuzz/corpus/<target>/ for the next run. A finding (a crash, a sanitizer report, an
+# build-asan/corpus/<target>/ for the next run. A finding (a crash, a sanitizer report, an
 # exception other than traytwin::InputError, an input taking over 5 s, over 2 GB of memory)
 # fails the run, and its input is copied into fuzz/corpus/<target>/: committed there once
 # fixed, it is a regression test (ctest -L fuzz replays every corpus in the normal and the
@@ -44,13 +44,9 @@ for t in "${targets[@]}"; do
   [[ -f "fuzz/${t}_fuzz.cc" ]] || { echo "fuzz: no target '$t' (targets: ${all[*]})" >&2; exit 2; }
 done
 
-build=${TRAYTWIN_FUZZ_BUILD_DIR:-build-fuzz}
-if [[ ! -f "$build/CMakeCache.txt" ]]; then
-  cmake -S . -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
-    -DTRAYTWIN_BUILD_FUZZ=ON >/dev/null
-fi
-cmake --build "$build" -j2
+build=${TRAYTWIN_ASAN_BUILD_DIR:-build-asan}
+[[ -f "$build/CMakeCache.txt" ]] || scripts/sanitize.sh --configure-only
+cmake --build "$build" -j2 --target fuzz_targets
 ((build_only)) && exit 0
 
 mkdir -p "$build/logs" "$build/tmp"

@@ -1,24 +1,32 @@
 #!/usr/bin/env bash
 # The whole test suite under AddressSanitizer (LeakSanitizer included) and
-# UndefinedBehaviorSanitizer: builds build-asan (TRAYTWIN_SANITIZE=ON, -O1, the tool and the
-# tests, no benchmarks) and runs ctest there. Every sanitizer report is fatal, in a test or in a
+# UndefinedBehaviorSanitizer: builds build-asan (clang, TRAYTWIN_SANITIZE=ON, -O2 with line
+# tables: the tool, the tests and the fuzz targets, no benchmarks) and runs ctest there. The one
+# build serves scripts/fuzz.sh too (TRAYTWIN_BUILD_FUZZ=ON: every library also carries
+# libFuzzer's coverage instrumentation). Every sanitizer report is fatal, in a test or in a
 # process it starts (the traytwin tool, campaign workers): reports are written to
 # build-asan/sanitizer/ and any one of them fails the run, whatever the test concluded.
 # Leaks inside the OpenGL libraries are suppressed (tests/sanitizers/lsan.supp), none of ours.
+# TRAYTWIN_CMAKE_ARGS adds options to the first configuration (a compiler launcher, say).
 #
 #   scripts/sanitize.sh               build, then the whole suite
 #   scripts/sanitize.sh -L unit       extra arguments go to ctest
 #   scripts/sanitize.sh --build-only  build only
+#   scripts/sanitize.sh --configure-only  configure build-asan only (scripts/fuzz.sh uses it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 build=${TRAYTWIN_ASAN_BUILD_DIR:-build-asan}
 
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
-  # RelWithDebInfo at -O1 with line tables: stacks that name the line, asserts kept (no NDEBUG)
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-    -DTRAYTWIN_SANITIZE=ON -DTRAYTWIN_BUILD_BENCH=OFF >/dev/null
+  # RelWithDebInfo at -O2 with line tables: stacks that name the line, asserts kept (no NDEBUG);
+  # at -O1 Eigen's code is barely inlined and the suite takes far longer (README)
+  cmake -S . -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only" \
+    -DTRAYTWIN_SANITIZE=ON -DTRAYTWIN_BUILD_FUZZ=ON -DTRAYTWIN_BUILD_BENCH=OFF \
+    ${TRAYTWIN_CMAKE_ARGS:-} >/dev/null
 fi
+[[ "${1:-}" == "--configure-only" ]] && exit 0
 cmake --build "$build" -j2
 [[ "${1:-}" == "--build-only" ]] && exit 0
 

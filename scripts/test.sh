@@ -4,24 +4,25 @@
 #   the Release build (build/: the tool, tests, benchmarks) and the suite there (ctest, the
 #   fuzz targets' corpora included);
 #   the sanitizer suite: the same tests under ASan + UBSan (scripts/sanitize.sh, build-asan/);
-#   fuzzing: each libFuzzer target for 60 s (scripts/fuzz.sh, build-fuzz/).
-# Each phase prints its time; the first that fails stops the run. CI (.ci/run) runs the default.
+#   fuzzing: each libFuzzer target for 60 s (scripts/fuzz.sh, in build-asan/).
+# Each phase prints its time; the first that fails stops the run. CI (.ci/run) runs the default,
+# every phase.
 #
-#   scripts/test.sh                    the packages, the Release build and suite
-#   scripts/test.sh --all              every phase
-#   scripts/test.sh --quick            the same as the default
-#   scripts/test.sh --sanitize         the packages and the sanitizer suite only
-#   scripts/test.sh --fuzz             the packages and the fuzzing only
+#   scripts/test.sh                    every phase
+#   scripts/test.sh --all              the same
+#   scripts/test.sh --quick            the packages, the Release build and suite only
+#   scripts/test.sh --sanitize         the packages and the sanitizer build and suite only
+#   scripts/test.sh --fuzz             the packages and the fuzzing only (building what it needs)
 #   scripts/test.sh --quick -L render  other arguments go to ctest (in either suite)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-phases=(build release)
+phases=(build release sanitize_build sanitize fuzz)
 ctest_args=()
 for a in "$@"; do
   case "$a" in
     --quick) phases=(build release) ;;
-    --all) phases=(build release sanitize_build sanitize fuzz_build fuzz) ;;
+    --all) phases=(build release sanitize_build sanitize fuzz) ;;
     --sanitize) phases=(sanitize_build sanitize) ;;
     --fuzz) phases=(fuzz_build fuzz) ;;
     *) ctest_args+=("$a") ;;
