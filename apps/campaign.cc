@@ -513,6 +513,10 @@ CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const 
   for (const auto& [config, r] : old.records()) {
     if (options.shard.Contains(config) && !IsRetryable(r)) progress.Seed(r);
   }
+  // the records read are not needed past here, and each worker forked below would carry them
+  // (some 80 kB a configuration of 64 parts as parsed JSON: hundreds of MB in a long campaign)
+  old = RecordsOf(c);
+  malloc_trim(0);
   if (pending.empty()) {
     progress.Show(true);
     return summary;
