@@ -9,6 +9,7 @@
 ///    x right, y down, z forward).
 /// In memory, rgb is CV_8UC3 in RGB order (not OpenCV's BGR), depth and mask CV_16UC1.
 
+#include <optional>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -36,9 +37,12 @@ Frame ReadFrame(const std::string& dir);
 /// reader never sees a half-written file. Throws IoError when writing fails.
 void WriteFrame(const std::string& dir, const Frame& frame);
 
-/// Reads one image file (OpenCV's imread `flags`). Throws InputError naming the file when it is
-/// missing, unreadable, or not of `type` (`what` says what it must be: "an 8-bit colour image").
-cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what);
+/// Reads one PNG file (OpenCV's imread `flags`). Throws InputError naming the file when it is
+/// missing, no PNG, unreadable, not of `type` (`what` says what it must be: "an 8-bit colour
+/// image"), larger than kMaxImageSide a side or, when `size` is given, of another size. The size
+/// is checked from the file's header, before the image is decoded.
+cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what,
+                      std::optional<cv::Size> size = std::nullopt);
 /// Writes an image (format by the path's extension) as WriteOutputFile does. Throws IoError
 /// naming the file when it cannot be encoded or written.
 void WriteImageFile(const std::string& path, const cv::Mat& image);

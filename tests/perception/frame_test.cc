@@ -20,6 +20,7 @@ namespace traytwin::perception {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::HasSubstr;
 
 Frame SmallFrame() {
   Frame f;
@@ -105,6 +106,50 @@ TEST(Frame, MissingOrMismatchedFilesAreNamed) {
   }
 }
 
+// The 26 bytes a PNG opens with: signature, IHDR's length and type, width, height, bit depth and
+// colour type (the rest of IHDR, its CRC and the image data do not follow).
+std::string PngHeaderClaiming(uint32_t width, uint32_t height, int bit_depth, int colour_type) {
+  std::string b = "\x89PNG\r\n\x1a\n";
+  b += std::string("\0\0\0\x0d", 4) + "IHDR";
+  for (const uint32_t v : {width, height}) {
+    for (int k = 3; k >= 0; --k) b += static_cast<char>((v >> (8 * k)) & 0xff);
+  }
+  b += static_cast<char>(bit_depth);
+  b += static_cast<char>(colour_type);
+  return b;
+}
+
+TEST(Frame, AnImagesSizeAndTypeAreCheckedFromItsHeaderBeforeDecoding) {
+  const std::string dir = TempDir("header");
+  WriteFrame(dir, SmallFrame());
+  // a header claiming 32832 x 24624 pixels: decoding would allocate 2.4 GB as colour
+  std::ofstream(dir + "/rgb.png", std::ios::binary) << PngHeaderClaiming(32832, 24624, 16, 0);
+  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }),
+              HasSubstr("rgb.png: is 32832x24624 but camera.json says 64x48"));
+  EXPECT_THAT(test_files::ErrorOf([&] {
+                ReadImageFile(dir + "/rgb.png", cv::IMREAD_COLOR, CV_8UC3, "an 8-bit colour image");
+              }),
+              HasSubstr("rgb.png: is 32832x24624; each side must be in [1, 16384] px"));
+  std::ofstream(dir + "/rgb.png", std::ios::binary) << PngHeaderClaiming(0, 48, 8, 2);
+  EXPECT_THAT(test_files::ErrorOf([&] {
+                ReadImageFile(dir + "/rgb.png", cv::IMREAD_COLOR, CV_8UC3, "an 8-bit colour image");
+              }),
+              HasSubstr("rgb.png: is 0x48; each side must be in [1, 16384] px"));
+  // the right size but cut short after the header
+  std::ofstream(dir + "/rgb.png", std::ios::binary) << PngHeaderClaiming(64, 48, 8, 2);
+  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }), HasSubstr("rgb.png: cannot be read as an image"));
+  std::ofstream(dir + "/rgb.png", std::ios::binary) << "P6 64 48 255\n";
+  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }), HasSubstr("rgb.png: is not a PNG image"));
+  // depth must be 16-bit grey: an 8-bit or a colour 16-bit PNG is refused by its header
+  WriteFrame(dir, SmallFrame());
+  cv::imwrite(dir + "/depth.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(1)));
+  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }),
+              HasSubstr("depth.png: must be a 16-bit single-channel image"));
+  cv::imwrite(dir + "/depth.png", cv::Mat(48, 64, CV_16UC3, cv::Scalar(1, 2, 3)));
+  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }),
+              HasSubstr("depth.png: must be a 16-bit single-channel image"));
+}
+
 // A 1 x 2 tray.
 TrayPrior SmallTray() {
   TrayPrior t;
@@ -149,7 +194,6 @@ TEST(Frame, TrayPriorAndGroundTruthRoundTrip) {
   EXPECT_FALSE(gt2.parts[0].settled);
 }
 
-using ::testing::HasSubstr;
 
 // The message of the InputError that `read` throws for a file at `path` holding `text`.
 std::string ErrorOfFile(const std::string& path, const std::string& text, const std::function<void()>& read) {
