@@ -183,7 +183,8 @@ void TrayLocalisationOptions::Fields(yaml::FieldVisitor& v) {
             "most rim and outline samples; beyond, spaced wider");
   v.Number("grey_sigmas", &grey_sigmas, Unit::kNone, {1, 50},
            "top-face pixels lie within this many robust sigmas of its grey level");
-  v.Integer("iterations", &iterations, {1, 100}, "rounds of edge search and Gauss-Newton at most");
+  v.Integer("iterations", &iterations, {2, 100},
+            "rounds of edge search and Gauss-Newton at most (one on a quarter of the points, then one on all)");
   v.Number("step_tolerance_px", &step_tolerance_px, Unit::kPixel, {0, 100},
            "a step moving the tray less than this ends the fit");
   v.Number("min_visible_fraction", &min_visible_fraction, Unit::kNone, {0, 1},
@@ -194,6 +195,22 @@ void TrayLocalisationOptions::Fields(yaml::FieldVisitor& v) {
            "share of the rim and outline samples that must find their edge");
   v.Number("min_outline_contrast", &min_outline_contrast, Unit::kNone, {0, 1},
            "lead of the outline's best place over one a pitch away, in shares of a shift's cost");
+}
+
+double TopFaceShareClear(const TrayPrior& tray, double reach) {
+  const TrayShape shape(tray);
+  // one cell's worth of the face's samples a 64th of the pitch apart, and the outline's border
+  // the same: the count at `reach` over that at 0, on a regular grid over the whole face
+  const double step = shape.pitch / 64;
+  int64_t face = 0, clear = 0;
+  for (double y = -shape.half.y() + 0.5 * step; y < shape.half.y(); y += step) {
+    for (double x = -shape.half.x() + 0.5 * step; x < shape.half.x(); x += step) {
+      if (!shape.OnTopFace(x, y, 0)) continue;
+      ++face;
+      clear += shape.OnTopFace(x, y, reach);
+    }
+  }
+  return face > 0 ? static_cast<double>(clear) / face : 0.0;
 }
 
 std::string ValidateOptions(const TrayLocalisationOptions& o) {
@@ -212,7 +229,10 @@ std::string ValidateOptions(const TrayLocalisationOptions& o) {
   if (!(o.edge_spacing_px > 0)) return bad("edge_spacing_px", o.edge_spacing_px, "must be > 0");
   if (o.max_edge_samples < 10) return bad("max_edge_samples", o.max_edge_samples, "must be >= 10");
   if (!(o.grey_sigmas > 0)) return bad("grey_sigmas", o.grey_sigmas, "must be > 0");
-  if (o.iterations < 1) return bad("iterations", o.iterations, "must be >= 1");
+  if (o.iterations < 2) {
+    return bad("iterations", o.iterations,
+               "must be >= 2: a round on a quarter of the face's points from the coarse pose, then the one on all");
+  }
   if (!(o.step_tolerance_px >= 0))
     return bad("step_tolerance_px", o.step_tolerance_px, "must be >= 0");
   const std::pair<const char*, double> fractions[] = {
@@ -222,6 +242,15 @@ std::string ValidateOptions(const TrayLocalisationOptions& o) {
       {"min_outline_contrast", o.min_outline_contrast}};
   for (const auto& [field, value] : fractions) {
     if (!(value >= 0 && value <= 1)) return bad(field, value, "must be in [0, 1]");
+  }
+  // under Gaussian noise the top face's band of inlier_sigmas holds erf(inlier_sigmas / sqrt 2)
+  // of its points at most (the dropout and what the parts hide take more)
+  const double band_share = std::erf(o.inlier_sigmas / std::sqrt(2.0));
+  if (o.min_plane_fraction >= band_share) {
+    return bad("min_plane_fraction", o.min_plane_fraction,
+               "must be below erf(inlier_sigmas / sqrt 2), the share of the top face's points its band holds "
+               "under Gaussian noise") +
+           Format(", %.4f; allowed [0, %.4f)", band_share, band_share);
   }
   return "";
 }
@@ -255,8 +284,13 @@ TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const 
   }
   // how far any point of the tray may be from where the given poses put it
   const double distance = X_CT_given.translation().norm();
+  // ... and never less than a sample's own noise, inlier_sigmas of the sensor's at the tray
+  // across and along the line of sight, so that a calibration trusted exactly still finds its
+  // tray (the tilt's noise is allowed for where planes are fitted)
+  const double z = std::max(X_CT_given.translation().z(), 1e-3);
   const double max_offset =
-      2 * o.max_position_error + o.max_rotation_error * (distance + 2 * shape.HalfDiagonal());
+      std::max(2 * o.max_position_error + o.max_rotation_error * (distance + 2 * shape.HalfDiagonal()),
+               o.inlier_sigmas * std::hypot(noise.AxialSigma(z, k.fx), noise.LateralSigma(z, k.fx)));
   const double max_turn = 2 * o.max_rotation_error;
 
   // 1. the top face's plane, from the points where the given tray's face lies

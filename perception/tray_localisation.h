@@ -70,6 +70,11 @@ struct TrayLocalisation {
 TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const DepthNoise& noise,
                               const TrayLocalisationOptions& options = {});
 
+/// The share of the top face of `tray` (the outline as its margin gives it) that lies farther
+/// than `reach` (metres) from every hole's rim and from the outline: at most what the precise fit
+/// takes of the face's depth points when a sample's place in the image is known to `reach`.
+double TopFaceShareClear(const TrayPrior& tray, double reach);
+
 /// `given` moved to the tray found: X_WT and every hole's top-edge centre (unchanged when the
 /// tray was not found).
 TrayPrior RelocatedTray(const TrayPrior& given, const TrayLocalisation& found);

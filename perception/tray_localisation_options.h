@@ -47,13 +47,16 @@ struct TrayLocalisationOptions {
   /// then takes Gauss-Newton steps on them until a step moves no point of the tray by more than
   /// `step_tolerance_px` in the image. Rounds end once a round has moved the tray less than a
   /// tenth of a pixel (the same edges would be found again), with one more on every depth point.
+  /// At least 2: the rounds on all points take the face's points by their lines of sight, which
+  /// only a pose already fitted to the holes' webs can do.
   int iterations = 8;
   double step_tolerance_px = 0.01;
   /// Refusals, each as a share of what the tray should show: the part of the top face inside the
   /// image; the depth points on the face's plane (and later in the fit) of those the face would
   /// give with nothing in front of it and no dropout, which the dropout, the bands kept off the
   /// rims and what the parts hide bring down; the rim and outline samples that found their edge
-  /// (about 60 % do on the default cell).
+  /// (about 60 % do on the default cell). The plane's share must lie below the erf(inlier_sigmas
+  /// / sqrt 2) of the face's points its band holds under Gaussian noise (99.7 % at 3 sigma).
   double min_visible_fraction = 0.5;
   double min_plane_fraction = 0.25;
   double min_edge_fraction = 0.1;

@@ -22,9 +22,12 @@ struct Plane {
 };
 
 // Weighted least-squares plane (the smallest principal direction of the weighted scatter) of
-// the points within `inlier_sigmas` of `plane`; normal turned toward the camera.
+// the points within `inlier_sigmas` of `plane`; normal turned toward the camera. `tilt_sigma`:
+// the standard deviation of its normal's direction that the points' scatter about it leaves,
+// sqrt(l0 / (n l1)) for the scatter's smallest eigenvalue l0 (across the plane) and the next
+// l1 (its narrower extent along it).
 bool RefinePlane(const std::vector<DepthPoint>& points, double inlier_sigmas, Plane* plane,
-                 int* inliers) {
+                 int* inliers, double* tilt_sigma) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   double total = 0;
@@ -48,6 +51,8 @@ bool RefinePlane(const std::vector<DepthPoint>& points, double inlier_sigmas, Pl
   if (normal.dot(centre) > 0) normal = -normal;
   plane->normal = normal;
   plane->offset = normal.dot(centre);
+  const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);
+  *tilt_sigma = l(1) > 0 ? std::sqrt(l(0) / (n * l(1))) : M_PI;
   return true;
 }
 
@@ -94,20 +99,26 @@ TopPlane FitTopPlane(const std::vector<DepthPoint>& points, const Eigen::Vector3
   const double all_inliers = std::pow(std::clamp(share, 0.01, 1.0), 3);
   const int iterations = static_cast<int>(std::clamp(
       std::ceil(std::log(1 - options.ransac_confidence) / std::log(1 - all_inliers)), 1.0, 5000.0));
-  const double min_cos = std::cos(max_tilt);
   Rng rng(DeriveSeed(0, static_cast<uint64_t>(RngStream::kPerception)));
   Plane best{normal_guess, 0};
   int best_count = -1;
   const int n = static_cast<int>(scored.size());
   for (int it = 0; it < iterations; ++it) {
-    const Eigen::Vector3d& a = scored[rng.UniformInt(n)];
-    const Eigen::Vector3d& b = scored[rng.UniformInt(n)];
-    const Eigen::Vector3d& c = scored[rng.UniformInt(n)];
+    const int ia = rng.UniformInt(n);
+    const int ib = rng.UniformInt(n);
+    const int ic = rng.UniformInt(n);
+    const Eigen::Vector3d &a = scored[ia], &b = scored[ib], &c = scored[ic];
     Eigen::Vector3d normal = (b - a).cross(c - a);
-    if (normal.norm() < 1e-12) continue;
+    const double twice_area = normal.norm();
+    if (twice_area < 1e-12) continue;
     normal.normalize();
     if (normal.dot(normal_guess) < 0) normal = -normal;
-    if (normal.dot(normal_guess) < min_cos) continue;
+    // the noise alone turns a sample's plane: a corner moved by its inlier reach along the
+    // normal tilts it by that over the corner's height above the opposite side (twice the area
+    // over that side), so a sample of the true face may lean this much more than the face
+    const double noise_tilt =
+        (reach[ia] * (c - b).norm() + reach[ib] * (a - c).norm() + reach[ic] * (b - a).norm()) / twice_area;
+    if (normal.dot(normal_guess) < std::cos(std::min(max_tilt + noise_tilt, M_PI / 2))) continue;
     const double offset = normal.dot(a);
     int count = 0;
     for (int i = 0; i < n; ++i) count += std::abs(normal.dot(scored[i]) - offset) <= reach[i];
@@ -118,10 +129,13 @@ TopPlane FitTopPlane(const std::vector<DepthPoint>& points, const Eigen::Vector3
   }
   if (best_count < 3) return out;
   // least squares twice: the second pass takes the inliers of the refined plane
+  double tilt_sigma = 0;
   for (int pass = 0; pass < 2; ++pass) {
-    if (!RefinePlane(points, options.inlier_sigmas, &best, &out.inliers)) return out;
+    if (!RefinePlane(points, options.inlier_sigmas, &best, &out.inliers, &tilt_sigma)) return out;
   }
-  if (best.normal.dot(normal_guess) < min_cos) return out;
+  // within the tilt searched and what the noise leaves unknown of the fitted normal
+  const double tolerance = max_tilt + options.inlier_sigmas * tilt_sigma;
+  if (best.normal.dot(normal_guess) < std::cos(std::min(tolerance, M_PI / 2))) return out;
   out.ok = true;
   out.normal = best.normal;
   out.offset = best.offset;

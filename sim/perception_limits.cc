@@ -6,7 +6,9 @@
 #include "common/lean.h"
 #include "common/yaml_fields.h"
 #include "perception/cell_thresholds.h"
+#include "perception/tray_localisation.h"
 #include "sim/capture.h"
+#include "sim/depth_sensor.h"
 #include "sim/layout.h"
 
 namespace traytwin::sim {
@@ -104,6 +106,53 @@ std::optional<LimitViolation> CheckHole(const Scene& s, const perception::Percep
   return std::nullopt;
 }
 
+std::string Percent(double share) { return yaml::FormatNumber(std::round(share * 1000) / 10); }
+
+// The tray's localisation must find its top face in what the camera gives with the sensor
+// perception believes in: (1) the plane is found among the points within inlier_sigmas of the
+// believed depth noise, which under the camera's own Gaussian noise holds
+// erf(inlier_sigmas sigma_believed / (sqrt 2 sigma_camera)) of the face's points; (2) the precise
+// fit takes the face's points clear of every rim and the outline by inlier_sigmas of the believed
+// lateral noise. Each share must reach min_plane_fraction (the dropout takes more of both).
+std::optional<LimitViolation> CheckSensorBelief(const Scene& s, const perception::PerceptionOptions& o,
+                                                const perception::CellModel& cell) {
+  if (!o.tray.localise) return std::nullopt;
+  const perception::TrayLocalisationOptions& loc = o.tray.localisation;
+  const perception::DepthNoise camera = PerceivedDepthNoise(s.camera);
+  const double z = (cell.camera.X_WC.inverse() * cell.tray.X_WT.translation()).z();
+  const double fx = cell.camera.intrinsics.fx;
+  const std::string where = " at the tray's centre (" + Mm(z) + " mm from the camera)";
+  const std::string needed = "under the " + Percent(loc.min_plane_fraction) +
+                             " % of them perception.tray.localisation.min_plane_fraction requires: the tray "
+                             "could not be found";
+  const double believed = cell.noise.AxialSigma(z, fx), actual = camera.AxialSigma(z, fx);
+  const double band_share = std::erf(loc.inlier_sigmas * believed / (std::sqrt(2.0) * actual));
+  if (band_share < loc.min_plane_fraction) {
+    const perception::SensorOptions& so = s.perception.sensor;
+    const std::string key = so.subpixel_px ? "perception.sensor.subpixel_px"
+                            : so.baseline  ? "perception.sensor.baseline_mm"
+                                           : "perception.sensor";
+    const auto sigma_mm = [](double m) { return yaml::FormatNumber(std::round(m * 1e5) / 100); };
+    return LimitViolation{key, "perception takes the depth noise" + where + " for " + sigma_mm(believed) +
+                                   " mm (sigma), the camera's is " + sigma_mm(actual) + " mm: the top face's band of " +
+                                   yaml::FormatNumber(loc.inlier_sigmas) + " sigma holds " + Percent(band_share) +
+                                   " % of its points, " + needed +
+                                   "; give perception.sensor the camera's noise (unset, it is the D415's)"};
+  }
+  const double reach = loc.inlier_sigmas * cell.noise.LateralSigma(z, fx);
+  const double clear_share = perception::TopFaceShareClear(cell.tray, reach);
+  if (clear_share < loc.min_plane_fraction) {
+    const std::string key = s.perception.sensor.lateral_px                          ? "perception.sensor.lateral_px"
+                            : s.camera.noise.lateral_px != DepthNoiseConfig().lateral_px ? "camera.noise.lateral_px"
+                                                                                         : "camera";
+    return LimitViolation{key, "perception places a depth sample to within " + Mm(reach) + " mm" + where + " (" +
+                                   yaml::FormatNumber(loc.inlier_sigmas) +
+                                   " sigma of its lateral noise): " + Percent(clear_share) +
+                                   " % of the top face lies that far clear of the holes and the outline, " + needed};
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<LimitViolation> CheckPerceptionLimits(const Scene& s, const PartDims& part) {
@@ -151,7 +200,7 @@ std::optional<LimitViolation> CheckPerceptionLimits(const Scene& s, const PartDi
   for (size_t h = 0; h < cell.tray.holes.size(); ++h) {
     if (std::optional<LimitViolation> v = CheckHole(s, o, cell, h)) return v;
   }
-  return std::nullopt;
+  return CheckSensorBelief(s, o, cell);
 }
 
 }  // namespace traytwin::sim

@@ -68,6 +68,38 @@ TEST(TrayLocalisation, DefaultOptionsAreValid) {
   TrayLocalisationOptions bad;
   bad.min_plane_fraction = 1.5;
   EXPECT_EQ(ValidateOptions(bad), "min_plane_fraction = 1.5: must be in [0, 1]");
+  // the band of 3 sigma holds erf(3 / sqrt 2) = 99.73 % of the face's points, no more
+  bad.min_plane_fraction = 0.998;
+  EXPECT_EQ(ValidateOptions(bad),
+            "min_plane_fraction = 0.998: must be below erf(inlier_sigmas / sqrt 2), the share of the top face's "
+            "points its band holds under Gaussian noise, 0.9973; allowed [0, 0.9973)");
+  bad.min_plane_fraction = 0.997;
+  EXPECT_EQ(ValidateOptions(bad), "");
+  bad.iterations = 1;
+  EXPECT_EQ(ValidateOptions(bad).rfind("iterations = 1: must be >= 2", 0), 0u) << ValidateOptions(bad);
+}
+
+// A 1 x 1 tray, the hole's circle clear of the outline's band: the face clear of both by `reach`
+// is the square shrunk by twice the reach less the circle grown by it.
+TEST(TrayLocalisation, TheFaceClearOfTheRimsIsTheSquareLessTheGrownCircle) {
+  TrayPrior tray;
+  tray.rows = tray.cols = 1;
+  tray.pitch = 0.02;
+  tray.hole_diameter = 0.012;
+  tray.margin = 0.01;
+  const double side = tray.pitch + 2 * tray.margin, r = 0.5 * tray.hole_diameter;
+  const double face = side * side - M_PI * r * r;
+  EXPECT_NEAR(TopFaceShareClear(tray, 0), 1.0, 1e-12);
+  for (const double reach : {0.0005, 0.002, 0.005}) {
+    const double clear = (side - 2 * reach) * (side - 2 * reach) - M_PI * (r + reach) * (r + reach);
+    // samples a 64th of the pitch apart: each boundary, the square's and the circle's, is
+    // placed to within one of them
+    const double step = tray.pitch / 64;
+    const double boundary = 4 * (side - 2 * reach) + 2 * M_PI * (r + reach);
+    EXPECT_NEAR(TopFaceShareClear(tray, reach), clear / face, step * boundary / face) << reach;
+  }
+  // webs and margin narrower than twice the reach: nothing clear
+  EXPECT_EQ(TopFaceShareClear(tray, 0.02), 0.0);
 }
 
 TEST(TrayLocalisation, RecoversCameraAndTrayCalibrationErrorsAtOneMetre) {
@@ -122,6 +154,23 @@ TEST(TrayLocalisation, WithoutTheOutlineTheGridIsPlacedWithinHalfAPitchOfItsCali
   const TrayLocalisation found = LocaliseTray(r.cap.frame, bare, r.noise);
   ASSERT_TRUE(found.ok) << found.reason;
   EXPECT_EQ(found.outline_points, 0);
+  const PoseError e = ErrorOf(r, found.X_WT);
+  EXPECT_LE(e.translation, 0.3e-3);
+  EXPECT_LE(e.angle, 0.05 * kDeg);
+}
+
+// A calibration trusted exactly (no position or rotation searched) still finds the tray: the
+// search covers at least what the sensor's noise leaves unknown.
+TEST(TrayLocalisation, ACalibrationTrustedExactlyIsNotSearchedAndStillFound) {
+  const Rendered r = Render([](sim::Scene* s) {
+    s->seed = 4;
+    s->calibration.camera_position_error = s->calibration.tray_position_error = 0;
+    s->calibration.camera_rotation_error = s->calibration.tray_rotation_error = 0;
+  });
+  TrayLocalisationOptions trusted;
+  trusted.max_position_error = trusted.max_rotation_error = 0;
+  const TrayLocalisation found = LocaliseTray(r.cap.frame, r.cap.tray, r.noise, trusted);
+  ASSERT_TRUE(found.ok) << found.reason;
   const PoseError e = ErrorOf(r, found.X_WT);
   EXPECT_LE(e.translation, 0.3e-3);
   EXPECT_LE(e.angle, 0.05 * kDeg);

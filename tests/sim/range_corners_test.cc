@@ -197,17 +197,20 @@ const std::map<std::string, Exception>& Exceptions() {
        {Instead::kRefusedAtLoad, "is beyond the 5 mm the tray localisation searches"}},
       {"calibration.tray_rotation_error_deg=10",
        {Instead::kRefusedAtLoad, "is beyond the 1 deg the tray localisation searches"}},
-      // perception told to expect a sensor other than the camera, or to search less than the
-      // frame needs: the tray's localisation says what it found short of what it requires
-      {"camera.noise.lateral_px=5", {Instead::kNotPicked, "tray not found"}},
-      {"perception.sensor.baseline_mm=500", {Instead::kNotPicked, "tray not found"}},
-      {"perception.sensor.subpixel_px=0", {Instead::kNotPicked, "tray not found"}},
-      {"perception.sensor.lateral_px=5", {Instead::kNotPicked, "tray not found"}},
-      {"perception.tray.localisation.max_rotation_error_deg=0", {Instead::kNotPicked, "tray not found"}},
-      {"perception.tray.localisation.max_points=100", {Instead::kNotPicked, "tray not found"}},
-      {"perception.tray.localisation.iterations=1", {Instead::kNotPicked, "tray not found"}},
+      // perception told to expect a sensor other than the camera, so that the top face's band
+      // (the believed depth noise) or what lies clear of the rims (the believed lateral noise)
+      // cannot hold the share of the face's points the localisation requires, or told to require
+      // more than the band holds under Gaussian noise; a camera whose lateral noise leaves no
+      // face clear of the rims
+      {"camera.noise.lateral_px=5", {Instead::kRefusedAtLoad, "lies that far clear of the holes and the outline"}},
+      {"perception.sensor.subpixel_px=0", {Instead::kRefusedAtLoad, "the top face's band of 3 sigma holds 4.5 %"}},
+      {"perception.sensor.lateral_px=5", {Instead::kRefusedAtLoad, "lies that far clear of the holes and the outline"}},
       {"perception.tray.localisation.min_plane_fraction=1",
-       {Instead::kNotPicked, "depth points lie on the top face found"}},
+       {Instead::kRefusedAtLoad, "must be below erf(inlier_sigmas / sqrt 2)"}},
+      // the same short of the load's necessary bounds, or a search with fewer points than the
+      // frame needs: the tray's localisation says what it found short of what it requires
+      {"perception.sensor.baseline_mm=500", {Instead::kNotPicked, "tray not found"}},
+      {"perception.tray.localisation.max_points=100", {Instead::kNotPicked, "tray not found"}},
       {"perception.tray.localisation.min_edge_fraction=1",
        {Instead::kNotPicked, "of the predicted rim and outline samples"}},
       // fit tolerances set below the sensor's noise, or the noise believed ten times larger
