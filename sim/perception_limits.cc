@@ -17,6 +17,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 std::string Mm(double metres) { return yaml::FormatNumber(std::round(metres * 1e4) / 10); }
+std::string Mm2(double metres) { return yaml::FormatNumber(std::round(metres * 1e5) / 100); }
+std::string Percent(double share) { return yaml::FormatNumber(std::round(share * 1000) / 10); }
 std::string Deg(double radians) { return yaml::FormatNumber(std::round(radians * 1800 / kPi) / 10); }
 
 // The cell as perception's thresholds see it, from the scene alone (the calibration trusted).
@@ -93,6 +95,27 @@ std::optional<LimitViolation> CheckHole(const Scene& s, const perception::Percep
                                    " depth pixels above the tray's clearance" + where + "; " + what +
                                    "; bring the camera closer, narrow its field of view or raise its resolution"};
   }
+  // a fit's residuals: a sample's noise along any surface normal has at least the smaller of
+  // its standard deviations along and across the line of sight, so even a perfect fit leaves an
+  // RMS of that, and only erf(d / (sqrt 2 sigma)) of its samples lie within d of the surface
+  const double sigma_min = std::min(t.sigma_ray, t.sigma_lateral);
+  const std::string noise = " (the smaller of the sensor's sigma along the line of sight, " + Mm2(t.sigma_ray) +
+                            " mm, and across it, " + Mm2(t.sigma_lateral) + " mm)";
+  const std::string preset = "perception.thresholds";
+  if (t.max_rmse < sigma_min) {
+    return LimitViolation{o.acceptance.max_rmse ? "perception.acceptance.max_rmse_mm" : preset,
+                          Mm2(t.max_rmse) + " mm is below the " + Mm2(sigma_min) +
+                              " mm RMS the sensor's noise leaves on a perfect fit" + where + noise +
+                              ": no fit could be trusted; allowed >= " + Mm2(sigma_min)};
+  }
+  const double within = std::erf(t.max_correspondence / (std::sqrt(2.0) * sigma_min));
+  if (within < o.acceptance.min_inlier_fraction) {
+    return LimitViolation{o.icp.max_correspondence ? "perception.icp.max_correspondence_mm" : preset,
+                          "within " + Mm2(t.max_correspondence) + " mm of the part's surface lie at most " +
+                              Percent(within) + " % of a perfect fit's samples" + where + noise + ", under the " +
+                              Percent(o.acceptance.min_inlier_fraction) +
+                              " % perception.acceptance.min_inlier_fraction requires: no fit could be trusted"};
+  }
   // a band around the top face as deep as the parts stand out takes their tops for the tray
   const perception::TrayLocalisationOptions& loc = o.tray.localisation;
   if (o.tray.localise && loc.inlier_sigmas * t.sigma_height >= stands_out) {
@@ -105,8 +128,6 @@ std::optional<LimitViolation> CheckHole(const Scene& s, const perception::Percep
   }
   return std::nullopt;
 }
-
-std::string Percent(double share) { return yaml::FormatNumber(std::round(share * 1000) / 10); }
 
 // The tray's localisation must find its top face in what the camera gives with the sensor
 // perception believes in: (1) the plane is found among the points within inlier_sigmas of the
@@ -132,9 +153,8 @@ std::optional<LimitViolation> CheckSensorBelief(const Scene& s, const perception
     const std::string key = so.subpixel_px ? "perception.sensor.subpixel_px"
                             : so.baseline  ? "perception.sensor.baseline_mm"
                                            : "perception.sensor";
-    const auto sigma_mm = [](double m) { return yaml::FormatNumber(std::round(m * 1e5) / 100); };
-    return LimitViolation{key, "perception takes the depth noise" + where + " for " + sigma_mm(believed) +
-                                   " mm (sigma), the camera's is " + sigma_mm(actual) + " mm: the top face's band of " +
+    return LimitViolation{key, "perception takes the depth noise" + where + " for " + Mm2(believed) +
+                                   " mm (sigma), the camera's is " + Mm2(actual) + " mm: the top face's band of " +
                                    yaml::FormatNumber(loc.inlier_sigmas) + " sigma holds " + Percent(band_share) +
                                    " % of its points, " + needed +
                                    "; give perception.sensor the camera's noise (unset, it is the D415's)"};

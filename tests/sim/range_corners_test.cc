@@ -213,10 +213,13 @@ const std::map<std::string, Exception>& Exceptions() {
       {"perception.tray.localisation.max_points=100", {Instead::kNotPicked, "tray not found"}},
       {"perception.tray.localisation.min_edge_fraction=1",
        {Instead::kNotPicked, "of the predicted rim and outline samples"}},
-      // fit tolerances set below the sensor's noise, or the noise believed ten times larger
-      {"perception.icp.max_correspondence_mm=0.01", {Instead::kNotPicked, "ICP diverged"}},
+      // fit tolerances set below the sensor's noise: even a perfect fit leaves an RMS of the
+      // smaller of its sigmas, and has too few samples that close
+      {"perception.icp.max_correspondence_mm=0.01", {Instead::kRefusedAtLoad, "of a perfect fit's samples"}},
+      {"perception.acceptance.max_rmse_mm=0.01", {Instead::kRefusedAtLoad, "RMS the sensor's noise leaves on a perfect fit"}},
+      // the bottom's tolerance below what the fit can tell, or ICP's lateral noise believed ten
+      // times larger
       {"perception.icp.lateral_sigma_px=10", {Instead::kNotPicked, "fit too poor"}},
-      {"perception.acceptance.max_rmse_mm=0.01", {Instead::kNotPicked, "(at most 0.01 mm)"}},
       {"perception.acceptance.max_bottom_offset_mm=0.01", {Instead::kNotPicked, "(at most 0.0 mm allowed)"}},
   };
   return table;
