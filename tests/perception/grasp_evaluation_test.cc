@@ -167,7 +167,7 @@ TEST(PosesFile, WriteThenReadKeepsEveryPartAndNeverWritesNaN) {
   result.parts.push_back(missing);
   result.timing_ms = {{"total", 12.5}};
   TrayPrior tray;
-  tray.holes = {{{0, 0}, {}}, {{0, 1}, {}}};
+  tray.holes = {{{0, 0}, Eigen::Vector3d::Zero()}, {{0, 1}, Eigen::Vector3d::Zero()}};
   const std::string path = (std::filesystem::temp_directory_path() / "traytwin_poses_test.json").string();
   WritePoses(path, result, tray, "classical", kPart, "");
   std::ifstream in(path);
