@@ -199,9 +199,9 @@ void TrayLocalisationOptions::Fields(yaml::FieldVisitor& v) {
 
 double TopFaceShareClear(const TrayPrior& tray, double reach) {
   const TrayShape shape(tray);
-  // one cell's worth of the face's samples a 64th of the pitch apart, and the outline's border
-  // the same: the count at `reach` over that at 0, on a regular grid over the whole face
-  const double step = shape.pitch / 64;
+  // samples a 64th of the pitch apart (and no more than 1024 along the longer side: a wide
+  // border or a fine pitch), the count at `reach` over that at 0, on a regular grid over the face
+  const double step = std::max(shape.pitch / 64, 2 * shape.half.maxCoeff() / 1024);
   int64_t face = 0, clear = 0;
   for (double y = -shape.half.y() + 0.5 * step; y < shape.half.y(); y += step) {
     for (double x = -shape.half.x() + 0.5 * step; x < shape.half.x(); x += step) {

@@ -73,6 +73,7 @@ TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const 
 /// The share of the top face of `tray` (the outline as its margin gives it) that lies farther
 /// than `reach` (metres) from every hole's rim and from the outline: at most what the precise fit
 /// takes of the face's depth points when a sample's place in the image is known to `reach`.
+/// Sampled a 64th of the pitch apart (at most 1024 samples along the longer side).
 double TopFaceShareClear(const TrayPrior& tray, double reach);
 
 /// `given` moved to the tray found: X_WT and every hole's top-edge centre (unchanged when the
