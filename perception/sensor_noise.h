@@ -4,9 +4,24 @@
 /// threshold perception derives for a cell (cell_thresholds.h) starts from these figures at the
 /// depth of each hole.
 
+#include <algorithm>
 #include <cmath>
 
 namespace traytwin::perception {
+
+/// The share of a Gaussian's samples within `k` standard deviations of its mean, erf(k / sqrt 2).
+inline double ShareWithinSigmas(double k) { return std::erf(k / std::sqrt(2.0)); }
+
+/// The RMS of a zero-mean Gaussian of standard deviation `sigma` over its samples within `limit`
+/// of the mean: sigma sqrt(1 - 2 a phi(a) / erf(a / sqrt 2)), a = limit / sigma.
+inline double TruncatedRms(double sigma, double limit) {
+  if (!(sigma > 0)) return 0.0;
+  const double a = limit / sigma;
+  const double within = ShareWithinSigmas(a);
+  if (!(within > 0)) return 0.0;
+  const double phi = std::exp(-0.5 * a * a) / std::sqrt(2 * M_PI);
+  return sigma * std::sqrt(std::max(0.0, 1 - 2 * a * phi / within));
+}
 
 struct DepthNoise {
   /// Stereo baseline, metres (D415: 55 mm).

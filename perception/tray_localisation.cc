@@ -245,7 +245,7 @@ std::string ValidateOptions(const TrayLocalisationOptions& o) {
   }
   // under Gaussian noise the top face's band of inlier_sigmas holds erf(inlier_sigmas / sqrt 2)
   // of its points at most (the dropout and what the parts hide take more)
-  const double band_share = std::erf(o.inlier_sigmas / std::sqrt(2.0));
+  const double band_share = ShareWithinSigmas(o.inlier_sigmas);
   if (o.min_plane_fraction >= band_share) {
     return bad("min_plane_fraction", o.min_plane_fraction,
                "must be below erf(inlier_sigmas / sqrt 2), the share of the top face's points its band holds "

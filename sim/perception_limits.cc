@@ -96,25 +96,30 @@ std::optional<LimitViolation> CheckHole(const Scene& s, const perception::Percep
                                    "; bring the camera closer, narrow its field of view or raise its resolution"};
   }
   // a fit's residuals: a sample's noise along any surface normal has at least the smaller of
-  // its standard deviations along and across the line of sight, so even a perfect fit leaves an
-  // RMS of that, and only erf(d / (sqrt 2 sigma)) of its samples lie within d of the surface
+  // its standard deviations along and across the line of sight, so only erf(d / (sqrt 2 sigma))
+  // of a perfect fit's samples lie within d of the surface, and those within max_correspondence
+  // leave an RMS of sigma's Gaussian truncated there
   const double sigma_min = std::min(t.sigma_ray, t.sigma_lateral);
-  const std::string noise = " (the smaller of the sensor's sigma along the line of sight, " + Mm2(t.sigma_ray) +
-                            " mm, and across it, " + Mm2(t.sigma_lateral) + " mm)";
+  const auto noise = [&] {
+    return " (the smaller of the sensor's sigma along the line of sight, " + Mm2(t.sigma_ray) + " mm, and across it, " +
+           Mm2(t.sigma_lateral) + " mm)";
+  };
   const std::string preset = "perception.thresholds";
-  if (t.max_rmse < sigma_min) {
-    return LimitViolation{o.acceptance.max_rmse ? "perception.acceptance.max_rmse_mm" : preset,
-                          Mm2(t.max_rmse) + " mm is below the " + Mm2(sigma_min) +
-                              " mm RMS the sensor's noise leaves on a perfect fit" + where + noise +
-                              ": no fit could be trusted; allowed >= " + Mm2(sigma_min)};
-  }
-  const double within = std::erf(t.max_correspondence / (std::sqrt(2.0) * sigma_min));
+  const double within = perception::ShareWithinSigmas(t.max_correspondence / sigma_min);
   if (within < o.acceptance.min_inlier_fraction) {
     return LimitViolation{o.icp.max_correspondence ? "perception.icp.max_correspondence_mm" : preset,
                           "within " + Mm2(t.max_correspondence) + " mm of the part's surface lie at most " +
-                              Percent(within) + " % of a perfect fit's samples" + where + noise + ", under the " +
+                              Percent(within) + " % of a perfect fit's samples" + where + noise() + ", under the " +
                               Percent(o.acceptance.min_inlier_fraction) +
                               " % perception.acceptance.min_inlier_fraction requires: no fit could be trusted"};
+  }
+  const double rms_floor = perception::TruncatedRms(sigma_min, t.max_correspondence);
+  if (t.max_rmse < rms_floor) {
+    return LimitViolation{o.acceptance.max_rmse ? "perception.acceptance.max_rmse_mm" : preset,
+                          Mm2(t.max_rmse) + " mm is below the " + Mm2(rms_floor) +
+                              " mm RMS the sensor's noise leaves on a perfect fit's correspondences within " +
+                              Mm2(t.max_correspondence) + " mm" + where + noise() +
+                              ": no fit could be trusted; allowed >= " + Mm2(rms_floor)};
   }
   // a band around the top face as deep as the parts stand out takes their tops for the tray
   const perception::TrayLocalisationOptions& loc = o.tray.localisation;
@@ -147,7 +152,7 @@ std::optional<LimitViolation> CheckSensorBelief(const Scene& s, const perception
                              " % of them perception.tray.localisation.min_plane_fraction requires: the tray "
                              "could not be found";
   const double believed = cell.noise.AxialSigma(z, fx), actual = camera.AxialSigma(z, fx);
-  const double band_share = std::erf(loc.inlier_sigmas * believed / (std::sqrt(2.0) * actual));
+  const double band_share = perception::ShareWithinSigmas(loc.inlier_sigmas * believed / actual);
   if (band_share < loc.min_plane_fraction) {
     const perception::SensorOptions& so = s.perception.sensor;
     const std::string key = so.subpixel_px ? "perception.sensor.subpixel_px"

@@ -37,6 +37,28 @@ CellModel StraightDown(double distance) {
   return cell;
 }
 
+// The Gaussian's share within k sigma and its RMS truncated there, against the density summed
+// over a fine grid (the midpoint rule's error is far below the tolerance).
+TEST(GaussianNoise, ShareAndTruncatedRmsAreTheDensitysIntegrals) {
+  const double sigma = 0.0015;
+  for (const double k : {0.25, 0.84, 1.0, 3.0}) {
+    const int n = 200000;
+    const double limit = k * sigma, dx = 2 * limit / n;
+    double mass = 0, second = 0;
+    for (int i = 0; i < n; ++i) {
+      const double x = -limit + (i + 0.5) * dx;
+      const double p = std::exp(-0.5 * x * x / (sigma * sigma)) / (sigma * std::sqrt(2 * M_PI)) * dx;
+      mass += p;
+      second += p * x * x;
+    }
+    EXPECT_NEAR(ShareWithinSigmas(k), mass, 1e-9) << k;
+    EXPECT_NEAR(TruncatedRms(sigma, limit), std::sqrt(second / mass), 1e-9 * sigma) << k;
+  }
+  // no limit: the whole Gaussian; no sigma: nothing
+  EXPECT_NEAR(TruncatedRms(sigma, 1.0), sigma, 1e-12);
+  EXPECT_EQ(TruncatedRms(0, 0.001), 0.0);
+}
+
 TEST(CellThresholds, EachFollowsItsRule) {
   const CellModel cell = StraightDown(1.0);
   const HoleThresholds t = ResolveHoleThresholds(PerceptionOptions{}, cell, 0);
