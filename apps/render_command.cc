@@ -14,6 +14,7 @@
 #include "common/errors.h"
 #include "common/input_checks.h"
 #include "common/output_file.h"
+#include "perception/frame.h"
 #include "perception/json_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
@@ -43,7 +44,8 @@ int Render(const RenderArgs& args) {
   if (args.depth_model) {
     if (*args.depth_model == "ideal") scene.camera.depth_model = sim::DepthModel::kIdeal;
     else if (*args.depth_model == "d415") scene.camera.depth_model = sim::DepthModel::kD415;
-    else throw InputError("", 0, "--depth-model", "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415");
+    else if (*args.depth_model == "stereo") scene.camera.depth_model = sim::DepthModel::kStereo;
+    else throw InputError("", 0, "--depth-model", "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415, stereo");
   }
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 
@@ -57,6 +59,12 @@ int Render(const RenderArgs& args) {
   perception::WriteGroundTruth((fs::path(args.out) / "gt.json").string(), cap.truth);
   perception::WriteTrayPrior((fs::path(args.out) / "tray.json").string(), cap.tray);
   WriteOutputFile((fs::path(args.out) / "scene.yaml").string(), sim::SaveScene(scene));
+  const bool stereo = scene.camera.depth_model == sim::DepthModel::kStereo;
+  if (stereo) {
+    // the IR pair as the imagers read it, 10 bits in 16-bit PNGs
+    perception::WriteImageFile((fs::path(args.out) / "ir_left.png").string(), cap.stereo.left_ir);
+    perception::WriteImageFile((fs::path(args.out) / "ir_right.png").string(), cap.stereo.right_ir);
+  }
 
   nlohmann::json info;
   info["renderer"] = {{"backend", sim::GlBackendName(gl->backend())},
@@ -67,6 +75,13 @@ int Render(const RenderArgs& args) {
                        {"sensor", Ms(cap.timing.sensor)},
                        {"ground_truth", Ms(cap.timing.truth)},
                        {"settle_wall", Ms(settle.wall_time)}};
+  if (stereo) {
+    info["stereo_ms"] = {{"render", Ms(cap.stereo.render_s)},
+                         {"image_formation", Ms(cap.stereo.form_s)},
+                         {"matching", Ms(cap.stereo.match_s)},
+                         {"registration", Ms(cap.stereo.register_s)},
+                         {"disparities", {cap.stereo.min_disparity, cap.stereo.min_disparity + cap.stereo.num_disparities}}};
+  }
   info["peak_rss_mb"] = PeakRssMb();
   info["settle"] = {{"sim_time_s", settle.sim_time},
                     {"steps", settle.steps},
@@ -108,12 +123,18 @@ int Render(const RenderArgs& args) {
   std::printf("  %dx%d frame via %s (%s): rgb %.0f ms, depth+mask %.0f ms, %s sensor %.0f ms\n",
               cap.frame.rgb.cols, cap.frame.rgb.rows, gl->description().c_str(),
               gl->Renderer().c_str(), Ms(cap.timing.rgb), Ms(cap.timing.depth_mask),
-              scene.camera.depth_model == sim::DepthModel::kD415 ? "d415" : "ideal",
+              sim::DepthModelName(scene.camera.depth_model),
               Ms(cap.timing.sensor));
   std::printf("  peak memory %.0f MB\n", PeakRssMb());
+  if (stereo) {
+    std::printf("  stereo: renders %.0f ms, IR images %.0f ms, matching %.0f ms over disparities [%d, %d), "
+                "registration %.0f ms\n",
+                Ms(cap.stereo.render_s), Ms(cap.stereo.form_s), Ms(cap.stereo.match_s), cap.stereo.min_disparity,
+                cap.stereo.min_disparity + cap.stereo.num_disparities, Ms(cap.stereo.register_s));
+  }
   std::printf("  wrote %s/: rgb.png depth.png mask.png camera.json gt.json tray.json scene.yaml "
-              "render_info.json\n",
-              args.out.c_str());
+              "render_info.json%s\n",
+              args.out.c_str(), stereo ? " ir_left.png ir_right.png" : "");
   const bool settled = settle.all_at_rest && settle.all_in_hole;
   return settled || !args.strict ? kOk : kNotSettled;
 }

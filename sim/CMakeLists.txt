@@ -17,7 +17,9 @@ add_library(traytwin_sim
   plane_cylinder.cc
   renderer.cc
   scene.cc
+  sensor_bench.cc
   settle.cc
+  stereo_depth.cc
   tilt_geometry.cc
   tray_run.cc
   tray_mesh.cc
@@ -25,4 +27,4 @@ add_library(traytwin_sim
 target_include_directories(traytwin_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin_sim
   PUBLIC traytwin_common traytwin_perception traytwin_control mujoco::mujoco Eigen3::Eigen
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio ${CMAKE_DL_LIBS})
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d ${CMAKE_DL_LIBS})

@@ -10,6 +10,7 @@
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
+#include "sim/stereo_depth.h"
 
 namespace traytwin::sim {
 namespace {
@@ -102,8 +103,13 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
   renderer.RenderDepthAndInstances(d, camera, geom_instance, &depth, &f.mask);
   cap.timing.depth_mask = Seconds(t0);
   t0 = std::chrono::steady_clock::now();
-  f.depth = SimulateDepth(depth, f.rgb, scene.camera, f.camera.intrinsics.fx,
-                          static_cast<uint64_t>(scene.seed));
+  if (scene.camera.depth_model == DepthModel::kStereo) {
+    f.depth = SimulateStereoDepth(m, d, renderer, scene.camera, f.camera.intrinsics.fx,
+                                  static_cast<uint64_t>(scene.seed), &cap.stereo);
+  } else {
+    f.depth = SimulateDepth(depth, f.rgb, scene.camera, f.camera.intrinsics.fx,
+                            static_cast<uint64_t>(scene.seed));
+  }
   cap.timing.sensor = Seconds(t0);
   cap.tray = TrayPriorOf(scene, cell.layout());
   ApplyCalibrationError(scene, &f.camera.X_WC, &cap.tray);

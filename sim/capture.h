@@ -8,6 +8,7 @@
 #include "sim/cell.h"
 #include "sim/renderer.h"
 #include "sim/settle.h"
+#include "sim/stereo_depth.h"
 
 namespace traytwin::sim {
 
@@ -30,6 +31,7 @@ struct Capture {
   perception::TrayPrior tray;
   CaptureTiming timing;
   std::vector<Silhouette> silhouettes;  ///< per part, with `with_silhouettes` only
+  StereoFrame stereo;                    ///< IR pair and disparity, stereo depth model only
 };
 
 /// Renders the cell's RGB-D camera in its current state. `settle` (optional) marks parts that

@@ -34,19 +34,6 @@ double NormalQuantile(double p) {
          (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
 }
 
-// 4096 quantiles: 16 KB stays in the L1 cache, where a finer table missed on every pixel
-constexpr int kNormalBits = 12;
-constexpr uint64_t kNormalMask = (1u << kNormalBits) - 1;
-
-const std::array<float, 1 << kNormalBits>& NormalTable() {
-  static const std::array<float, 1 << kNormalBits> table = [] {
-    std::array<float, 1 << kNormalBits> t{};
-    for (size_t i = 0; i < t.size(); ++i) t[i] = static_cast<float>(NormalQuantile((i + 0.5) / t.size()));
-    return t;
-  }();
-  return table;
-}
-
 // z in depth units, rounded; 0 for no depth or beyond 16 bits
 uint16_t Quantise(double z, double per_unit) {
   if (!(z > 0)) return 0;
@@ -59,6 +46,15 @@ uint16_t Quantise(double z, double per_unit) {
 int RoundOffset(float x) { return static_cast<int>(x + 64.5f) - 64; }
 
 }  // namespace
+
+const std::array<float, 1 << kNormalBits>& NormalTable() {
+  static const std::array<float, 1 << kNormalBits> table = [] {
+    std::array<float, 1 << kNormalBits> t{};
+    for (size_t i = 0; i < t.size(); ++i) t[i] = static_cast<float>(NormalQuantile((i + 0.5) / t.size()));
+    return t;
+  }();
+  return table;
+}
 
 double StereoDepthSigma(double z, double fx, const DepthNoiseConfig& noise) {
   return z * z * noise.subpixel_px / (fx * noise.baseline);

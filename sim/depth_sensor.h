@@ -16,6 +16,7 @@
 /// Random numbers are counter-based on (seed, pixel), so the image is the same for a seed
 /// whatever the thread count. Normals come from a 4096-entry inverse-CDF table (|z| <= 3.5).
 
+#include <array>
 #include <cstdint>
 
 #include <opencv2/core.hpp>
@@ -29,6 +30,12 @@ namespace traytwin::sim {
 /// Returns CV_16UC1 in units of camera.depth_unit (0 = no depth).
 cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConfig& camera,
                       double fx, uint64_t seed);
+
+/// Standard normal quantiles at (i + 0.5) / 4096: a normal from 12 random bits. 16 KB stays in
+/// the L1 cache, where a finer table missed on every pixel.
+inline constexpr int kNormalBits = 12;
+inline constexpr uint64_t kNormalMask = (1u << kNormalBits) - 1;
+const std::array<float, 1 << kNormalBits>& NormalTable();
 
 /// Axial standard deviation of the d415 model at depth z (metres).
 double StereoDepthSigma(double z, double fx, const DepthNoiseConfig& noise);

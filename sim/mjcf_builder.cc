@@ -306,6 +306,19 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   out << "    <camera name=\"" << mjcf_names::kCamera << "\" pos=\"" << Vec(X_WC.translation())
       << "\" xyaxes=\"" << Vec(x_axis) << " " << Vec(y_up) << "\" fovy=\""
       << Num(cam.fovy * 180 / kPi) << "\"/>\n";
+  if (cam.depth_model == DepthModel::kStereo) {
+    // the IR imagers and the projector share the colour camera's orientation and intrinsics,
+    // on its x axis: the images come rectified, and a point's row is the same in all of them
+    const StereoConfig& st = cam.stereo;
+    const std::pair<const char*, double> views[] = {{mjcf_names::kIrLeft, 0.0},
+                                                    {mjcf_names::kIrRight, st.baseline},
+                                                    {mjcf_names::kProjector, st.projector_offset}};
+    for (const auto& [name, x] : views) {
+      out << "    <camera name=\"" << name << "\" pos=\""
+          << Vec(X_WC.translation() + (x - st.color_offset) * x_axis) << "\" xyaxes=\"" << Vec(x_axis)
+          << " " << Vec(y_up) << "\" fovy=\"" << Num(cam.fovy * 180 / kPi) << "\"/>\n";
+    }
+  }
   WriteRobot(out, scene);
   out << "  </worldbody>\n";
 

@@ -20,6 +20,10 @@ namespace traytwin::sim {
 /// Names of model objects that other code looks up.
 namespace mjcf_names {
 inline constexpr const char* kCamera = "rgbd";
+/// The stereo depth model's viewpoints (only with camera.depth_model: stereo).
+inline constexpr const char* kIrLeft = "ir_left";
+inline constexpr const char* kIrRight = "ir_right";
+inline constexpr const char* kProjector = "ir_projector";
 inline constexpr const char* kPartPrefix = "part_";  ///< body and geom "part_<k>", k = mask_id - 1
 inline constexpr const char* kJoints[4] = {"scara_j1", "scara_j2", "scara_j3", "scara_j4"};
 inline constexpr const char* kFingerJoint = "finger_left";

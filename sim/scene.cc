@@ -82,6 +82,40 @@ void DepthNoiseConfig::Fields(FieldVisitor& v) {
            "probability of no depth on a black surface");
 }
 
+const char* DepthModelName(DepthModel model) {
+  switch (model) {
+    case DepthModel::kIdeal: return "ideal";
+    case DepthModel::kD415: return "d415";
+    case DepthModel::kStereo: return "stereo";
+  }
+  return "?";
+}
+
+void StereoConfig::Fields(FieldVisitor& v) {
+  v.Number("baseline_mm", &baseline, Unit::kMm, {10, 500}, "left to right imager (D415: 55)");
+  v.Number("color_offset_mm", &color_offset, Unit::kMm, {-500, 500},
+           "left imager to the colour camera along x (D415: 15)");
+  v.Number("projector_offset_mm", &projector_offset, Unit::kMm, {-500, 500},
+           "left imager to the dot projector along x");
+  v.Number("dot_spacing_px", &dot_spacing_px, Unit::kPixel, {2, 50}, "mean spacing of the projected dots");
+  v.Number("dot_sigma_px", &dot_sigma_px, Unit::kPixel, {0.3, 5}, "standard deviation of a dot's spot");
+  v.Number("speckle_contrast", &speckle_contrast, Unit::kNone, {0, 1},
+           "laser speckle: std over mean of the pattern's light per pixel");
+  v.Number("ambient_ratio", &ambient_ratio, Unit::kNone, {0, 100},
+           "ambient IR over the pattern's mean irradiance at 1 m");
+  v.Number("full_well_e", &full_well_e, Unit::kNone, {100, 1e6}, "pixel full-well capacity, electrons");
+  v.Number("read_noise_e", &read_noise_e, Unit::kNone, {0, 1000}, "read noise, electrons");
+  v.Number("exposure_level", &exposure_level, Unit::kNone, {0.05, 1},
+           "auto-exposure: the IR image's 99th percentile as a fraction of full scale");
+  v.Integer("window_px", &window_px, {3, 21}, "matching window side, odd (D4 census: 9)");
+  v.Integer("normalise_px", &normalise_px, {3, 21},
+            "neighbourhood each IR intensity is normalised in before matching, odd");
+  v.Integer("search_px", &search_px, {16, 256}, "disparities searched (D4: 128)");
+  v.Integer("disparity_shift_px", &disparity_shift_px, {0, 1000}, "disparity shift (D4: 0)");
+  v.Integer("uniqueness_percent", &uniqueness_percent, {0, 100},
+            "best cost must be this far below the second best");
+}
+
 void CameraConfig::Fields(FieldVisitor& v) {
   v.Integer("width", &width, {16, 4096}, "image width");
   v.Integer("height", &height, {16, 4096}, "image height");
@@ -96,8 +130,10 @@ void CameraConfig::Fields(FieldVisitor& v) {
   v.Number("znear_mm", &znear, Unit::kMm, {10, 10000}, "nearest rendered depth");
   v.Number("zfar_mm", &zfar, Unit::kMm, {20, 20000}, "farthest rendered depth");
   v.Number("depth_unit_mm", &depth_unit, Unit::kMm, {0.01, 10}, "metres per depth.png unit, in mm");
-  v.Enum("depth_model", &depth_model, {"ideal", "d415"}, "sensor model for depth");
+  v.Enum("depth_model", &depth_model, {"ideal", "d415", "stereo"},
+         "sensor model for depth: exact, parametric D415 noise, or rendered active stereo");
   v.Section("noise", [this](FieldVisitor& f) { noise.Fields(f); }, "d415 depth noise");
+  v.Section("stereo", [this](FieldVisitor& f) { stereo.Fields(f); }, "stereo depth model");
 }
 
 void RobotConfig::Fields(FieldVisitor& v) {
@@ -387,6 +423,10 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
 
   if (const std::string why = perception::ValidateOptions(s.perception.tray.localisation); !why.empty()) {
     Refuse(src, "perception.tray.localisation", why);
+  }
+  for (const auto& [key, side] : {std::pair<const char*, int>{"camera.stereo.window_px", s.camera.stereo.window_px},
+                                  {"camera.stereo.normalise_px", s.camera.stereo.normalise_px}}) {
+    if (side % 2 == 0) Refuse(src, key, std::to_string(side) + " has no centre pixel; allowed: odd values in [3, 21]");
   }
   if (t.hole_diameter < d + 2e-4 - kLengthTolerance) {
     Refuse(src, "tray.hole_diameter_mm",

@@ -85,7 +85,9 @@ struct TiltConfig {
   void Fields(yaml::FieldVisitor& v);
 };
 
-enum class DepthModel { kIdeal, kD415 };
+enum class DepthModel { kIdeal, kD415, kStereo };
+/// The name camera.depth_model takes in a scene file.
+const char* DepthModelName(DepthModel model);
 
 /// Stereo depth noise of an active-IR camera (defaults: Intel RealSense D415).
 struct DepthNoiseConfig {
@@ -104,6 +106,44 @@ struct DepthNoiseConfig {
   /// Probability of no depth on a black (luminance 0) surface; falls linearly to 0 at
   /// dark_luminance.
   double dark_dropout = 0.3;
+
+  void Fields(yaml::FieldVisitor& v);
+};
+
+/// The `stereo` depth model: an active-IR stereo head rendered and matched like a D415's
+/// (sim/stereo_depth.h). Positions are along the colour camera's x axis, from the left imager,
+/// which is the origin of the depth it computes.
+struct StereoConfig {
+  /// Left to right imager (D415: 55 mm).
+  double baseline = 0.055;
+  /// Left imager to the colour camera (D415's factory depth-to-colour extrinsics: about 15 mm).
+  double color_offset = 0.015;
+  /// Left imager to the pattern projector, which sits between the imagers.
+  double projector_offset = 0.035;
+  /// Mean spacing of the projected dots in image pixels (angular, so the same at any distance).
+  double dot_spacing_px = 6.0;
+  /// Standard deviation of a dot's spot in image pixels.
+  double dot_sigma_px = 0.7;
+  /// Speckle of the laser pattern: the standard deviation of its light over its mean, per pixel
+  /// and independent between the imagers (they see the surface from different directions).
+  double speckle_contrast = 0.15;
+  /// Ambient IR irradiance over the pattern's mean irradiance on a face-on surface at 1 m.
+  double ambient_ratio = 0.2;
+  /// Full-well capacity and read noise of an imager pixel, electrons; 10-bit readout.
+  double full_well_e = 4500;
+  double read_noise_e = 2.5;
+  /// Auto-exposure: the left image's 99th percentile is put at this fraction of full scale.
+  double exposure_level = 0.8;
+  /// Matching window side (the D4's census window: 9 px by default).
+  int window_px = 9;
+  /// Side of the neighbourhood each IR intensity is normalised in before matching, standing for
+  /// the census's comparisons of a pixel with its neighbours (see sim/stereo_depth.h).
+  int normalise_px = 7;
+  /// Disparities the D4 searches (128) and the disparity shift (0: unlimited range).
+  int search_px = 128;
+  int disparity_shift_px = 0;
+  /// A match whose cost is not this many percent below the second best is dropped.
+  int uniqueness_percent = 10;
 
   void Fields(yaml::FieldVisitor& v);
 };
@@ -130,6 +170,7 @@ struct CameraConfig {
   double depth_unit = 0.0001;
   DepthModel depth_model = DepthModel::kD415;
   DepthNoiseConfig noise;
+  StereoConfig stereo;
 
   void Fields(yaml::FieldVisitor& v);
 };

@@ -108,6 +108,14 @@ TEST(Scene, GeometryThatCannotWorkIsRefused) {
   EXPECT_ERROR("physics:\n  timestep_ms: 3\n", R"(physics\.contact_timeconst_ms: 4 is below twice the timestep; allowed >= 6)");
 }
 
+TEST(Scene, TheStereoModelsWindowsNeedACentrePixel) {
+  EXPECT_EQ(ErrorOf("camera:\n  depth_model: stereo\n"), "no error");
+  EXPECT_ERROR("camera:\n  stereo:\n    window_px: 8\n",
+               R"(^bad\.yaml:3: camera\.stereo\.window_px: 8 has no centre pixel; allowed: odd values in \[3, 21\])");
+  EXPECT_ERROR("camera:\n  stereo:\n    normalise_px: 4\n", R"(camera\.stereo\.normalise_px: 4 has no centre pixel)");
+  EXPECT_ERROR("camera:\n  depth_model: sgm\n", R"(camera\.depth_model: .*ideal, d415, stereo)");
+}
+
 TEST(Scene, OccupancyListsAreChecked) {
   EXPECT_ERROR("occupancy:\n  empty: [[8, 0]]\n", R"(occupancy\.empty: hole \[8, 0\] is outside the tray; rows 0-7, cols 0-7)");
   EXPECT_ERROR("occupancy:\n  filled: [[1, 1], [1, 1]]\n", R"(occupancy\.filled: hole \[1, 1\] is listed twice)");
