@@ -11,6 +11,7 @@ add_executable(traytwin
   run_command.cc
   run_results.cc
   scene_commands.cc
+  sensor_report_command.cc
 )
 target_include_directories(traytwin PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin PRIVATE traytwin_sim traytwin_perception CLI11::CLI11)

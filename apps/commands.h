@@ -42,6 +42,15 @@ struct RenderArgs {
 };
 int Render(const RenderArgs& args);
 
+struct SensorReportArgs {
+  std::string scene;
+  std::string out;
+  std::optional<int> seed;
+  std::string gl = "auto";
+  std::vector<double> distances_m;
+};
+int SensorReport(const SensorReportArgs& args);
+
 struct ExportMjcfArgs {
   std::string scene;
   std::string out;

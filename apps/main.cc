@@ -112,8 +112,21 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--seed", render.seed, "Override the scene's seed");
   render_cmd->add_option("--gl", render.gl, "OpenGL backend: auto, egl or osmesa (default auto, "
                                             "or $TRAYTWIN_GL)");
-  render_cmd->add_option("--depth-model", render.depth_model, "Override camera.depth_model: ideal or d415");
+  render_cmd->add_option("--depth-model", render.depth_model, "Override camera.depth_model: ideal, d415 or stereo");
   render_cmd->add_flag("--strict", render.strict, "Exit with status 3 when a part does not settle");
+
+  traytwin::apps::SensorReportArgs sensor;
+  std::vector<double> sensor_distances_mm = {400, 500, 600, 700, 800, 900, 1000, 1100, 1200,
+                                             1300, 1400, 1500, 1600, 1700, 1800, 1900, 2000};
+  CLI::App* sensor_cmd = app.add_subcommand(
+      "sensor-report", "Measure the d415 and stereo depth models on a flat board and on parts, beside "
+                       "Intel's RMS formula and fill-rate definition; write a report with a plot");
+  sensor_cmd->add_option("--scene", sensor.scene, "Scene YAML: the camera, part and tray colour")->required();
+  sensor_cmd->add_option("--out", sensor.out, "Output directory (created)")->required();
+  sensor_cmd->add_option("--seed", sensor.seed, "Override the scene's seed");
+  sensor_cmd->add_option("--distances-mm", sensor_distances_mm, "Board distances (default 400 to 2000 by 100)")
+      ->delimiter(',');
+  sensor_cmd->add_option("--gl", sensor.gl, "OpenGL backend: auto, egl or osmesa")->default_val("auto");
 
   traytwin::apps::ExportMjcfArgs mjcf;
   CLI::App* mjcf_cmd = app.add_subcommand(
@@ -168,6 +181,10 @@ int main(int argc, char** argv) {
     if (*dataset_cmd) return traytwin::apps::Dataset(dataset);
     if (*detect_eval_cmd) return traytwin::apps::DetectEval(detect_eval);
     if (*mjcf_cmd) return traytwin::apps::ExportMjcf(mjcf);
+    if (*sensor_cmd) {
+      for (double mm : sensor_distances_mm) sensor.distances_m.push_back(mm * 1e-3);
+      return traytwin::apps::SensorReport(sensor);
+    }
     if (*scene_cmd) return traytwin::apps::ShowScene(scene);
     if (*perceive_cmd) return traytwin::apps::Perceive(perceive);
     if (*eval_cmd) return traytwin::apps::Evaluate(eval);

@@ -153,6 +153,28 @@ TEST(Cli, RunIsRepeatableAndRefusesAnUnknownScorer) {
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 
+// The sensor report at one distance: both models measured, the files written, the stereo
+// render's IR pair beside its frame; a distance out of range is bad input before any work.
+TEST(Cli, SensorReportAndAStereoRender) {
+  const fs::path dir = Scratch("sensor_report");
+  const CliRun r = Traytwin("sensor-report --scene scenes/default.yaml --distances-mm 1000 --out " + (dir / "report").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(stereo z 1\.00 m: plane RMS \d+\.\d\d mm \(Intel 1\.55\))"))) << r.out;
+  for (const char* f : {"sensor_report.md", "sensor_report.json", "rms_vs_distance.svg"}) {
+    EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
+  }
+  EXPECT_NE(Slurp(dir / "report/sensor_report.md").find("| stereo | 1.00 |"), std::string::npos);
+  const CliRun bad = Traytwin("sensor-report --scene scenes/default.yaml --distances-mm 100 --out " + (dir / "bad").string(), dir);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_TRUE(std::regex_search(bad.err, std::regex(R"(--distances-mm: 100 is outside the allowed range \[200, 5000\])"))) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  const CliRun st = Traytwin("render --scene scenes/default.yaml --depth-model stereo --out " + (dir / "frame").string(), dir);
+  ASSERT_EQ(st.status, 0) << st.err;
+  EXPECT_TRUE(fs::exists(dir / "frame/ir_left.png"));
+  EXPECT_TRUE(fs::exists(dir / "frame/ir_right.png"));
+  EXPECT_NE(st.out.find("stereo: renders"), std::string::npos) << st.out;
+}
+
 TEST(Cli, EverySubcommandHasHelp) {
   const fs::path dir = Scratch("help");
   for (const char* sub : {"render", "export-mjcf", "scene", "perceive", "eval", "run", "stress", "sweep", "merge",

@@ -1,0 +1,198 @@
+// traytwin sensor-report: the depth models on a test bench, beside their published references.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.h"
+#include "common/errors.h"
+#include "common/output_file.h"
+#include "perception/json_io.h"
+#include "sim/gl_context.h"
+#include "sim/part_geometry.h"
+#include "sim/scene.h"
+#include "sim/sensor_bench.h"
+
+namespace traytwin::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// the plane-fit board is turned this much from square to the camera, so that its disparity
+// covers every subpixel phase (a wall square to the camera would sit at one)
+constexpr double kWallYaw = 10 * 3.14159265358979323846 / 180;
+
+struct Row {
+  double distance = 0;
+  double expected_rms = 0;  ///< Intel's formula
+  sim::PlaneFigures plane;
+  sim::PartFigures parts;
+  double sensor_s = 0;
+};
+
+// RMS error vs distance: Intel's formula and each model's measured figure, as an SVG.
+std::string RmsPlot(const std::vector<std::pair<std::string, std::vector<Row>>>& models) {
+  const double W = 640, H = 400, left = 60, right = 20, top = 20, bottom = 50;
+  double z_lo = 1e9, z_hi = 0, rms_hi = 0;
+  for (const auto& [name, rows] : models) {
+    for (const Row& r : rows) {
+      z_lo = std::min(z_lo, r.distance), z_hi = std::max(z_hi, r.distance);
+      rms_hi = std::max({rms_hi, r.plane.rms, r.expected_rms});
+    }
+  }
+  rms_hi = std::max(rms_hi * 1e3 * 1.1, 0.1);
+  auto X = [&](double z) { return left + (z - z_lo) / std::max(1e-9, z_hi - z_lo) * (W - left - right); };
+  auto Y = [&](double mm) { return H - bottom - mm / rms_hi * (H - top - bottom); };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
+    << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    << "<line x1=\"" << left << "\" y1=\"" << H - bottom << "\" x2=\"" << W - right << "\" y2=\"" << H - bottom << "\" stroke=\"black\"/>\n"
+    << "<line x1=\"" << left << "\" y1=\"" << top << "\" x2=\"" << left << "\" y2=\"" << H - bottom << "\" stroke=\"black\"/>\n"
+    << "<text x=\"" << W / 2 << "\" y=\"" << H - 12 << "\" text-anchor=\"middle\">distance (m)</text>\n"
+    << "<text x=\"14\" y=\"" << H / 2 << "\" transform=\"rotate(-90 14 " << H / 2 << ")\" text-anchor=\"middle\">plane-fit RMS (mm)</text>\n";
+  for (int i = 0; i <= 4; ++i) {
+    const double z = z_lo + i * (z_hi - z_lo) / 4, mm = i * rms_hi / 4;
+    s << "<text x=\"" << X(z) << "\" y=\"" << H - bottom + 16 << "\" text-anchor=\"middle\">" << std::round(z * 100) / 100 << "</text>\n"
+      << "<text x=\"" << left - 6 << "\" y=\"" << Y(mm) + 4 << "\" text-anchor=\"end\">" << std::round(mm * 10) / 10 << "</text>\n";
+  }
+  const char* colours[] = {"#d62728", "#1f77b4", "#2ca02c"};
+  auto Polyline = [&](const std::vector<Row>& rows, bool expected, const char* colour, const char* dash) {
+    s << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"2\" stroke-dasharray=\"" << dash << "\" points=\"";
+    for (const Row& r : rows) s << X(r.distance) << "," << Y((expected ? r.expected_rms : r.plane.rms) * 1e3) << " ";
+    s << "\"/>\n";
+  };
+  Polyline(models.front().second, true, "black", "6,4");
+  s << "<text x=\"" << left + 10 << "\" y=\"" << top + 14 << "\">dashed: Intel's z^2 subpixel / (fx b)</text>\n";
+  for (size_t k = 0; k < models.size(); ++k) {
+    Polyline(models[k].second, false, colours[k % 3], "none");
+    s << "<text x=\"" << left + 10 << "\" y=\"" << top + 30 + 16 * k << "\" fill=\"" << colours[k % 3] << "\">"
+      << models[k].first << "</text>\n";
+  }
+  s << "</svg>\n";
+  return s.str();
+}
+
+std::string Num(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+}  // namespace
+
+int SensorReport(const SensorReportArgs& args) {
+  sim::Scene scene = sim::LoadScene(args.scene);
+  ApplySeed(args.seed, &scene);
+  for (double z : args.distances_m) {
+    if (!(z >= 0.2 && z <= 5.0)) {
+      throw InputError("", 0, "--distances-mm", Num(z * 1e3, 0) + " is outside the allowed range [200, 5000]");
+    }
+  }
+  CheckOutputFlag("--out", (fs::path(args.out) / "sensor_report.json").string());
+  const sim::PartGeometry geometry = sim::ResolvePartGeometry(scene.part, scene.base_dir, args.scene, 0);
+  auto gl = sim::GlContext::Create(GlBackendFlag(args.gl));
+  const double fx = 0.5 * scene.camera.height / std::tan(0.5 * scene.camera.fovy);
+
+  std::vector<std::pair<std::string, std::vector<Row>>> models;
+  for (sim::DepthModel model : {sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
+    sim::CameraConfig camera = scene.camera;
+    camera.depth_model = model;
+    const double baseline = model == sim::DepthModel::kStereo ? camera.stereo.baseline : camera.noise.baseline;
+    std::vector<Row> rows;
+    for (double z : args.distances_m) {
+      Row row;
+      row.distance = z;
+      row.expected_rms = z * z * scene.camera.noise.subpixel_px / (fx * baseline);
+      sim::BenchTarget board;
+      board.distance = z;
+      board.board_color = scene.tray.color;
+      sim::BenchTarget wall = board;
+      wall.board_yaw = kWallYaw;
+      const sim::BenchFrame plane = sim::RenderBench(camera, wall, static_cast<uint64_t>(scene.seed));
+      row.plane = sim::MeasurePlane(plane, camera.depth_unit, fx);
+      sim::BenchTarget parts = board;
+      parts.parts = sim::PartGrid(3, 5, scene.tray.pitch);
+      parts.part_radius = geometry.dims.radius;
+      parts.part_height = std::max(1e-3, geometry.dims.length - scene.tray.hole_depth);
+      parts.part_color = scene.part.color;
+      const sim::BenchFrame with_parts = sim::RenderBench(camera, parts, static_cast<uint64_t>(scene.seed));
+      row.parts = sim::MeasureParts(with_parts, parts, camera.depth_unit, fx);
+      row.sensor_s = plane.sensor_s;
+      rows.push_back(row);
+      std::printf("  %-6s z %.2f m: plane RMS %.2f mm (Intel %.2f), fill %.1f %%; parts fill %.1f %%, board %.1f %%, "
+                  "fattening %.2f px, %.1f samples across (max %d)\n",
+                  sim::DepthModelName(model), z, row.plane.rms * 1e3, row.expected_rms * 1e3,
+                  100 * row.plane.fill_rate, 100 * row.parts.part_fill_rate, 100 * row.parts.board_fill_rate,
+                  row.parts.edge_fattening_px, row.parts.samples_across, row.parts.samples_across_max);
+      std::fflush(stdout);
+    }
+    models.emplace_back(sim::DepthModelName(model), rows);
+  }
+
+  nlohmann::json out;
+  out["scene"] = args.scene;
+  out["seed"] = scene.seed;
+  out["fx_px"] = fx;
+  out["part"] = {{"diameter_mm", 2e3 * geometry.dims.radius},
+                 {"stands_out_mm", 1e3 * std::max(1e-3, geometry.dims.length - scene.tray.hole_depth)},
+                 {"pixels_across_at_1m", 2 * geometry.dims.radius * fx}};
+  out["references"] = {
+      {"rms", "Intel D400 tuning guide: RMS = z^2 subpixel / (fx baseline), subpixel " +
+                  Num(scene.camera.noise.subpixel_px, 2) + " px"},
+      {"fill_rate", "Intel D400 tuning guide: share of the region of interest's pixels with depth"},
+      {"samples_across", "the paper's real cell: up to 11 depth samples across a 1 cm part at 1 m"}};
+  for (const auto& [name, rows] : models) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const Row& r : rows) {
+      list.push_back({{"distance_mm", r.distance * 1e3},
+                      {"plane_rms_mm", r.plane.rms * 1e3},
+                      {"intel_rms_mm", r.expected_rms * 1e3},
+                      {"plane_fill_rate", r.plane.fill_rate},
+                      {"plane_bias_mm", r.plane.bias * 1e3},
+                      {"part_fill_rate", r.parts.part_fill_rate},
+                      {"board_fill_rate", r.parts.board_fill_rate},
+                      {"edge_fattening_px", r.parts.edge_fattening_px},
+                      {"samples_across", r.parts.samples_across},
+                      {"samples_across_max", r.parts.samples_across_max},
+                      {"sensor_ms", r.sensor_s * 1e3}});
+    }
+    out["models"][name] = list;
+  }
+  fs::create_directories(args.out);
+  perception::WriteJsonFile((fs::path(args.out) / "sensor_report.json").string(), out);
+  WriteOutputFile((fs::path(args.out) / "rms_vs_distance.svg").string(), RmsPlot(models));
+
+  std::ostringstream md;
+  md << "# Depth sensor report: " << args.scene << "\n\n"
+     << "A flat board of the tray's colour faces the camera; parts of the scene's colour and diameter stand "
+     << Num(1e3 * std::max(1e-3, geometry.dims.length - scene.tray.hole_depth), 1)
+     << " mm out of it (what stands out of a hole). fx " << Num(fx, 1) << " px; a part is "
+     << Num(2 * geometry.dims.radius * fx, 1) << " px across at 1 m.\n\n"
+     << "References: plane-fit RMS, Intel's formula z^2 subpixel / (fx b) with subpixel "
+     << Num(scene.camera.noise.subpixel_px, 2) << " px; fill rate as in Intel's tuning guide (share of the "
+     << "central 40 % region with depth); the paper's real cell saw up to 11 samples across a 1 cm part at 1 m.\n\n"
+     << "![RMS vs distance](rms_vs_distance.svg)\n\n"
+     << "| model | distance (m) | plane RMS (mm) | Intel RMS (mm) | ratio | plane fill | part fill | board fill "
+        "| edge fattening (px) | samples across (mean / max) | sensor (ms) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [name, rows] : models) {
+    for (const Row& r : rows) {
+      md << "| " << name << " | " << Num(r.distance, 2) << " | " << Num(r.plane.rms * 1e3, 2) << " | "
+         << Num(r.expected_rms * 1e3, 2) << " | " << Num(r.plane.rms / r.expected_rms, 2) << " | "
+         << Num(100 * r.plane.fill_rate, 1) << " % | " << Num(100 * r.parts.part_fill_rate, 1) << " % | "
+         << Num(100 * r.parts.board_fill_rate, 1) << " % | " << Num(r.parts.edge_fattening_px, 2) << " | "
+         << Num(r.parts.samples_across, 1) << " / " << r.parts.samples_across_max << " | "
+         << Num(r.sensor_s * 1e3, 0) << " |\n";
+    }
+  }
+  WriteOutputFile((fs::path(args.out) / "sensor_report.md").string(), md.str());
+  std::printf("  wrote %s/: sensor_report.md sensor_report.json rms_vs_distance.svg\n", args.out.c_str());
+  return kOk;
+}
+
+}  // namespace traytwin::apps
