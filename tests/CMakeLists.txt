@@ -32,7 +32,8 @@ traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.c
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
                          sim/cell_limits_test.cc LABELS unit)
 traytwin_test(physics_test SOURCES sim/settle_test.cc sim/mjcf_test.cc sim/pick_test.cc LABELS sim)
-traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc LABELS unit)
+traytwin_test(sensor_test SOURCES sim/depth_sensor_test.cc sim/stereo_depth_test.cc LABELS unit)
+traytwin_test(stereo_test SOURCES sim/stereo_bench_test.cc LABELS render)
 traytwin_test(render_test SOURCES sim/render_test.cc LABELS render
               ENV_VARIANTS TRAYTWIN_GL=egl TRAYTWIN_GL=osmesa)
 traytwin_test(cli_test SOURCES apps/cli_test.cc LABELS cli)

@@ -374,7 +374,8 @@ TEST(Campaign, PlotScriptDrawsASweepOfCellsThatSetDifferentKeys) {
 TEST(Campaign, FullDiskStopsTheRunAndTheSameCommandCompletesIt) {
   const fs::path dir = Scratch("disk_full");
   const fs::path scene = SmallScene(dir);
-  const int n = 8;
+  // enough records that results.jsonl outgrows campaign.json, which holds every scene key
+  const int n = 12;
   const std::string args = "stress --scene " + scene.string() + " --configs " + std::to_string(n) + " --jobs 2 --out ";
   ASSERT_EQ(Traytwin(args + (dir / "clean").string(), dir).status, 0);
   // a limit that campaign.json and each record pass and results.jsonl does not
@@ -392,7 +393,7 @@ TEST(Campaign, FullDiskStopsTheRunAndTheSameCommandCompletesIt) {
   EXPECT_FALSE(fs::exists(dir / "full/summary.csv"));
   // what it says is on disk is: the whole lines of results.jsonl
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(full.err, m, std::regex("stopped with (\\d+) of 8 configurations on disk"))) << full.err;
+  ASSERT_TRUE(std::regex_search(full.err, m, std::regex("stopped with (\\d+) of " + std::to_string(n) + " configurations on disk"))) << full.err;
   EXPECT_EQ(CompleteLines(dir / "full/results.jsonl"), std::stoi(m[1]));
   EXPECT_LT(std::stoi(m[1]), n);
 

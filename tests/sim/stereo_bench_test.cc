@@ -1,0 +1,117 @@
+// The stereo depth model through its renders, on the depth bench and in a cell: Intel's RMS
+// error on a plane, the projector's shadow, and the same depth for a seed on any thread count.
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "sim/capture.h"
+#include "sim/cell.h"
+#include "sim/sensor_bench.h"
+#include "tests/sim/test_gl.h"
+#include "tests/sim/test_scenes.h"
+
+namespace traytwin::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+CameraConfig Stereo() {
+  CameraConfig camera;
+  camera.depth_model = DepthModel::kStereo;
+  return camera;
+}
+
+double Fx(const CameraConfig& camera) { return 0.5 * camera.height / std::tan(0.5 * camera.fovy); }
+
+// Intel's D400 tuning guide: RMS = z^2 subpixel / (fx baseline), subpixel 0.08 px typical
+double IntelRms(double z, const CameraConfig& camera) {
+  return z * z * 0.08 / (Fx(camera) * camera.stereo.baseline);
+}
+
+TEST(StereoBench, APlaneAtOneMetreHasTheRmsErrorOfIntelsFormula) {
+  test_gl::Shared();
+  const CameraConfig camera = Stereo();
+  // square to the camera (one subpixel phase) and turned 10 deg (all phases); the issue's
+  // bound, 25 %
+  for (double yaw : {0.0, 10 * kPi / 180}) {
+    BenchTarget wall;
+    wall.distance = 1.0;
+    wall.board_yaw = yaw;
+    const PlaneFigures p = MeasurePlane(RenderBench(camera, wall, 1), camera.depth_unit, Fx(camera));
+    SCOPED_TRACE("yaw " + std::to_string(yaw));
+    EXPECT_NEAR(p.rms, IntelRms(1.0, camera), 0.25 * IntelRms(1.0, camera));
+    EXPECT_GT(p.fill_rate, 0.9);
+    EXPECT_LT(std::fabs(p.bias), 3 * IntelRms(1.0, camera));
+  }
+}
+
+TEST(StereoBench, APartInTheProjectorsShadowGetsNoDepth) {
+  test_gl::Shared();
+  const CameraConfig camera = Stereo();
+  BenchTarget target;
+  target.distance = 1.0;
+  target.parts = {Eigen::Vector2d::Zero()};
+  // of the board's colour: a dark part's outline against the board, lit by ambient IR alone,
+  // is texture of its own and is matched (as a real matcher would)
+  target.part_color = target.board_color;
+  // a bar halfway to the board on the projector's line to the part, clear of both imagers'
+  // and the colour camera's lines to it (they pass 7.5 mm and more from its centre, the bar
+  // is 8 mm wide)
+  const double top = target.distance - target.part_height;
+  const double projector_x = camera.stereo.projector_offset - camera.stereo.color_offset;
+  target.bar_distance = 0.5;
+  const double along = (top - target.bar_distance) / top;
+  target.bar_x = along * projector_x;
+  auto PartFill = [&](const BenchTarget& t) {
+    const BenchFrame f = RenderBench(camera, t, 3);
+
+    // the part's pixels two in from its outline: what the matching window sees there is the part
+    cv::Mat inner;
+    cv::erode(f.parts == 1, inner, cv::Mat(), cv::Point(-1, -1), 2);
+    const int n = cv::countNonZero(inner);
+    EXPECT_GE(n, 10);  // a 9.4 px part, 5 px across once eroded
+    return double(cv::countNonZero(inner & (f.depth > 0))) / n;
+  };
+  EXPECT_LT(PartFill(target), 0.02);
+  BenchTarget lit = target;
+  lit.bar_x.reset();
+  EXPECT_GT(PartFill(lit), 0.9);
+}
+
+TEST(StereoBench, TheSameSeedGivesTheSameDepthWhateverTheThreadCount) {
+  test_gl::Shared();
+  const CameraConfig camera = Stereo();
+  BenchTarget target;
+  target.distance = 0.8;
+  target.parts = PartGrid(2, 3, 0.024);
+  // the machine's threads first: once limited to one, TBB keeps the limit
+  const int threads = cv::getNumThreads();
+  const cv::Mat many = RenderBench(camera, target, 5).depth;
+  cv::setNumThreads(1);
+  const cv::Mat one = RenderBench(camera, target, 5).depth;
+  cv::setNumThreads(threads);
+  EXPECT_EQ(cv::norm(many, one, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(RenderBench(camera, target, 6).depth, one, cv::NORM_L1), 0.0);
+}
+
+TEST(StereoCell, ACellFrameGetsStereoDepthOnTheTrayAndItsParts) {
+  test_gl::Shared();
+  Scene scene = LoadScene(test_scenes::SceneFile("default.yaml"));
+  scene.camera.depth_model = DepthModel::kStereo;
+  Cell cell(scene);
+  cell.Settle();
+  Renderer renderer(cell.model());
+  const Capture cap = CaptureFrame(cell, renderer);
+  ASSERT_EQ(cap.frame.depth.type(), CV_16UC1);
+  const cv::Mat on_parts = cap.frame.mask > 0;
+  const double part_fill = double(cv::countNonZero(on_parts & (cap.frame.depth > 0))) / cv::countNonZero(on_parts);
+  EXPECT_GT(part_fill, 0.8);
+  EXPECT_EQ(cap.stereo.left_ir.size(), cap.frame.depth.size());
+  EXPECT_GT(cap.stereo.num_disparities, 0);
+}
+
+}  // namespace
+}  // namespace traytwin::sim
