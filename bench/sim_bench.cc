@@ -98,6 +98,37 @@ void BM_RenderFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
+// The depth sensor model alone on the default frame: 0 the parametric d415 model, 1 the stereo
+// model with its three renders (two IR imagers and the projector). For one core, run the bench
+// under `taskset -c 0`.
+void BM_DepthModel(benchmark::State& state) {
+  static std::unique_ptr<GlContext> gl = GlContext::Create();
+  Scene scene = DefaultScene();
+  scene.camera.depth_model = state.range(0) ? DepthModel::kStereo : DepthModel::kD415;
+  Cell cell(scene);
+  cell.Settle();
+  Renderer renderer(cell.model());
+  CaptureFrame(cell, renderer, nullptr, false);  // compiles the shaders
+  double sensor = 0, render = 0, form = 0, match = 0;
+  for (auto _ : state) {
+    const Capture cap = CaptureFrame(cell, renderer, nullptr, false);
+    sensor += cap.timing.sensor;
+    render += cap.stereo.render_s;
+    form += cap.stereo.form_s;
+    match += cap.stereo.match_s;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["sensor_ms"] = 1e3 * sensor / n;
+  if (state.range(0)) {
+    state.counters["ir_renders_ms"] = 1e3 * render / n;
+    state.counters["ir_images_ms"] = 1e3 * form / n;
+    state.counters["matching_ms"] = 1e3 * match / n;
+  }
+  state.counters["peak_rss_MB"] = PeakRssMb();
+  state.SetLabel(state.range(0) ? "stereo" : "d415");
+}
+BENCHMARK(BM_DepthModel)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
 // The ground truth's extra passes (visible fraction of every part).
 void BM_GroundTruth(benchmark::State& state) {
   static std::unique_ptr<GlContext> gl = GlContext::Create();
