@@ -9,6 +9,9 @@
 
 #include "sim/capture.h"
 #include "sim/cell.h"
+#include "sim/mjcf_builder.h"
+#include "sim/mujoco_runtime.h"
+#include "sim/renderer.h"
 #include "sim/sensor_bench.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
@@ -79,6 +82,49 @@ TEST(StereoBench, APartInTheProjectorsShadowGetsNoDepth) {
   BenchTarget lit = target;
   lit.bar_x.reset();
   EXPECT_GT(PartFill(lit), 0.9);
+}
+
+// The head's geometry: the left imager's exact disparities, moved into the colour camera's
+// image, give the colour camera's own depth (to the depth unit, off the parts' outlines, where
+// each camera sees past a part what the other does not).
+TEST(StereoBench, ExactDisparitiesGiveTheColourCamerasDepth) {
+  test_gl::Shared();
+  const CameraConfig camera = Stereo();
+  BenchTarget target;
+  target.distance = 0.7;
+  target.parts = PartGrid(3, 3, 0.03);
+  const ModelPtr model = LoadModelFromXml(BenchMjcf(camera, target));
+  const DataPtr data = MakeData(model.get());
+  mj_forward(model.get(), data.get());
+  Renderer renderer(model.get());
+  const std::vector<uint16_t> none(model->ngeom, 0);
+  cv::Mat left, colour, ids;
+  renderer.RenderDepthAndInstances(data.get(), RequireId(model.get(), mjOBJ_CAMERA, mjcf_names::kIrLeft), none, &left, &ids);
+  renderer.RenderDepthAndInstances(data.get(), RequireId(model.get(), mjOBJ_CAMERA, mjcf_names::kCamera), none, &colour, &ids);
+  const double fb = Fx(camera) * camera.stereo.baseline;
+  cv::Mat disparity(left.size(), CV_32FC1, cv::Scalar(0));
+  for (int r = 0; r < left.rows; ++r) {
+    for (int c = 0; c < left.cols; ++c) {
+      if (left.at<float>(r, c) > 0) disparity.at<float>(r, c) = static_cast<float>(fb / left.at<float>(r, c));
+    }
+  }
+  const cv::Mat moved = DisparityToColourDepth(disparity, Fx(camera), camera.stereo, camera.depth_unit);
+  // off the outlines: where the colour camera's depth is flat over 5 x 5
+  cv::Mat lo, hi;
+  cv::erode(colour, lo, cv::Mat::ones(5, 5, CV_8U));
+  cv::dilate(colour, hi, cv::Mat::ones(5, 5, CV_8U));
+  long n = 0, off = 0;
+  for (int r = 0; r < colour.rows; ++r) {
+    // the colour camera sees d * 15 / 55 (20 px here) right of what the left imager does
+    for (int c = 40; c < colour.cols - 40; ++c) {
+      if (hi.at<float>(r, c) - lo.at<float>(r, c) > 1e-3f) continue;
+      ++n;
+      const double z = moved.at<uint16_t>(r, c) * camera.depth_unit;
+      off += !(std::fabs(z - colour.at<float>(r, c)) <= camera.depth_unit);
+    }
+  }
+  ASSERT_GT(n, 100000);
+  EXPECT_LT(double(off) / n, 1e-3);
 }
 
 TEST(StereoBench, TheSameSeedGivesTheSameDepthWhateverTheThreadCount) {
