@@ -11,19 +11,23 @@
 ///     distance to the projector and with the cosine of the incidence angle, plus uniform
 ///     ambient IR, times the surface's IR albedo (its colour's luminance: dark parts return
 ///     little);
-///  3. auto-exposure puts the left image's 99th percentile at `exposure_level` of full scale;
-///     each pixel gets shot noise (Poisson, as a normal) and read noise in electrons and is
-///     read out in 10 bits;
-///  4. semi-global matching (OpenCV's StereoSGBM, `window_px` window, parabolic subpixel,
-///     left-right consistency within 1 px, uniqueness), then a texture check: a window whose
-///     intensity variance is not above what the sensor noise alone gives at its mean (a 3 sigma
-///     chi-square bound) has nothing to match and gets no depth, as the D4's texture threshold
-///     does;
+///  3. the pattern's light carries the laser's speckle (`speckle_contrast`, per pixel, different
+///     in each imager); auto-exposure puts the left image's 99th percentile at `exposure_level`
+///     of full scale; each pixel gets shot noise (Poisson, as a normal) and read noise in
+///     electrons and is read out in 10 bits;
+///  4. matching: each image normalised in `normalise_px` neighbourhoods (standing for the D4's
+///     census, which counts a dark surface's texture as much as a bright one's), semi-global
+///     matching (OpenCV's StereoSGBM, `window_px` window, left-right consistency within 1 px,
+///     uniqueness), a texture check (a neighbourhood whose intensity variance is not above what
+///     the sensor noise alone gives at its mean, by a 3 sigma chi-square bound, has nothing to
+///     match and gets no depth, as the D4's texture threshold drops it) and a subpixel
+///     refinement by Gauss-Newton on the window's intensities (SGBM's cost parabola leans
+///     towards whole pixels);
 ///  5. disparity d gives z = fx * baseline / d in the left imager, only for d inside the D4's
 ///     search range [shift, shift + search_px); the depth is moved into the colour camera's
 ///     frame pixel by pixel, the nearest depth winning, as the SDK's aligned stream is.
-/// Everything is deterministic for a seed: the noise is counter-based per pixel and the matcher
-/// runs on one thread.
+/// Everything is deterministic for a seed: the noise is counter-based per pixel, SGBM runs on one
+/// thread and the rest works pixel by pixel.
 
 #include <cstdint>
 #include <utility>
