@@ -196,4 +196,45 @@ PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, dou
   return fig;
 }
 
+CellFrameFigures MeasureCellFrame(const cv::Mat& depth, const cv::Mat& truth, const cv::Mat& parts,
+                                  double depth_unit, double fx, double baseline, double subpixel_px,
+                                  const Eigen::Vector3d& n, double offset) {
+  CellFrameFigures fig;
+  const int W = depth.cols, H = depth.rows;
+  const double cx = 0.5 * (W - 1), cy = 0.5 * (H - 1);
+  long part_px = 0, part_valid = 0, tray_px = 0, tray_valid = 0, within = 0;
+  std::vector<double> errors;
+  for (int r = 0; r < H; ++r) {
+    const uint16_t* d = depth.ptr<uint16_t>(r);
+    const float* z = truth.ptr<float>(r);
+    const uint16_t* p = parts.ptr<uint16_t>(r);
+    for (int c = 0; c < W; ++c) {
+      if (!(z[c] > 0)) continue;
+      if (p[c]) {
+        ++part_px;
+        if (d[c] == 0) continue;
+        ++part_valid;
+        const double e = std::fabs(d[c] * depth_unit - z[c]);
+        errors.push_back(e);
+        within += e <= 3 * z[c] * z[c] * subpixel_px / (fx * baseline);
+        continue;
+      }
+      // on the top face: the exact point within half a millimetre of its plane
+      const Eigen::Vector3d x((c - cx) / fx * z[c], (r - cy) / fx * z[c], z[c]);
+      if (std::fabs(n.dot(x) - offset) > 5e-4) continue;
+      ++tray_px;
+      tray_valid += d[c] > 0;
+    }
+  }
+  fig.part_fill_rate = part_px ? double(part_valid) / part_px : 0;
+  fig.tray_fill_rate = tray_px ? double(tray_valid) / tray_px : 0;
+  if (!errors.empty()) {
+    std::sort(errors.begin(), errors.end());
+    fig.part_error_p50 = errors[errors.size() / 2];
+    fig.part_error_p90 = errors[errors.size() * 9 / 10];
+    fig.part_within_3_sigma = double(within) / errors.size();
+  }
+  return fig;
+}
+
 }  // namespace traytwin::sim

@@ -82,6 +82,23 @@ struct PartFigures {
 PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, double depth_unit,
                          double fx);
 
+/// The same figures on a cell's own frame: fill rates on the parts and on the tray's top face,
+/// and how far the parts' depth samples lie from the exact depth (`truth`, CV_32FC1 metres, the
+/// ideal model's frame of the same cell and seed).
+struct CellFrameFigures {
+  double part_fill_rate = 0;
+  double tray_fill_rate = 0;      ///< pixels whose exact depth lies on the tray's top face
+  double part_error_p50 = 0;      ///< |depth - exact| over the parts' samples, metres
+  double part_error_p90 = 0;
+  double part_within_3_sigma = 0;  ///< share within 3 sigma of Intel's formula at its depth
+};
+
+/// `depth`: CV_16UC1 in `depth_unit`; `parts`: the frame's instance mask; the tray's top face
+/// in the camera frame is the plane n . x = offset (n unit, towards the camera).
+CellFrameFigures MeasureCellFrame(const cv::Mat& depth, const cv::Mat& truth, const cv::Mat& parts,
+                                  double depth_unit, double fx, double baseline, double subpixel_px,
+                                  const Eigen::Vector3d& n, double offset);
+
 /// A grid of parts around the image centre, `spacing` apart, rows x cols.
 std::vector<Eigen::Vector2d> PartGrid(int rows, int cols, double spacing);
 
