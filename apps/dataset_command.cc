@@ -12,6 +12,7 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
+#include "common/timing.h"
 #include "common/input_checks.h"
 #include "common/rng.h"
 #include "perception/datasets.h"
@@ -108,10 +109,6 @@ void CheckCount(int n, const char* key, int lo, int hi) {
   }
 }
 
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 }  // namespace
 
 int Dataset(const DatasetArgs& args) {
@@ -147,7 +144,7 @@ int Dataset(const DatasetArgs& args) {
       for (const auto& p : copy.parts) boxes += !p.box_visib.empty();
     }
     if ((i + 1) % 25 == 0 && i + 1 < args.images) {
-      std::printf("  %d/%d frames, %.0f s\n", i + 1, args.images, Seconds(t0));
+      std::printf("  %d/%d frames, %.0f s\n", i + 1, args.images, SecondsSince(t0));
       std::fflush(stdout);
     }
   }
@@ -165,7 +162,7 @@ int Dataset(const DatasetArgs& args) {
   std::printf("traytwin dataset: %d images (%d rendered, seeds %d-%d, %d augmented copies each), %d boxes, "
               "%s format, %.1f s\n  wrote %s/\n",
               written, args.images, args.first_seed, args.first_seed + args.images - 1, args.augment, boxes,
-              perception::DatasetFormatName(format), Seconds(t0), args.out.c_str());
+              perception::DatasetFormatName(format), SecondsSince(t0), args.out.c_str());
   return kOk;
 }
 
@@ -230,7 +227,7 @@ int DetectEval(const DetectEvalArgs& args) {
       }
       const auto t0 = std::chrono::steady_clock::now();
       const std::vector<perception::Detection> found = detector->Detect(r.capture.frame, r.capture.tray);
-      seconds[kind] += Seconds(t0);
+      seconds[kind] += SecondsSince(t0);
       metrics.at(kind).Add(found, truth, difficult);
     }
     if ((i + 1) % 25 == 0 && i + 1 < args.images) {

@@ -42,10 +42,13 @@ int Render(const RenderArgs& args) {
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
   if (args.depth_model) {
-    if (*args.depth_model == "ideal") scene.camera.depth_model = sim::DepthModel::kIdeal;
-    else if (*args.depth_model == "d415") scene.camera.depth_model = sim::DepthModel::kD415;
-    else if (*args.depth_model == "stereo") scene.camera.depth_model = sim::DepthModel::kStereo;
-    else throw InputError("", 0, "--depth-model", "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415, stereo");
+    bool known = false;
+    for (sim::DepthModel model : {sim::DepthModel::kIdeal, sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
+      if (*args.depth_model == sim::DepthModelName(model)) scene.camera.depth_model = model, known = true;
+    }
+    if (!known) {
+      throw InputError("", 0, "--depth-model", "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415, stereo");
+    }
   }
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 

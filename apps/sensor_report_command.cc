@@ -16,6 +16,7 @@
 #include "perception/json_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
+#include "sim/depth_sensor.h"
 #include "sim/gl_context.h"
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
@@ -101,18 +102,24 @@ int SensorReport(const SensorReportArgs& args) {
   CheckOutputFlag("--out", (fs::path(args.out) / "sensor_report.json").string());
   const sim::PartGeometry geometry = sim::ResolvePartGeometry(scene.part, scene.base_dir, args.scene, 0);
   auto gl = sim::GlContext::Create(GlBackendFlag(args.gl));
-  const double fx = 0.5 * scene.camera.height / std::tan(0.5 * scene.camera.fovy);
+  const double fx = sim::CameraIntrinsicsOf(scene.camera).fx;
+  // Intel's formula with the D415's figures (camera.noise) and the baseline of the model's head
+  auto Intel = [&](sim::DepthModel model) {
+    sim::DepthNoiseConfig intel = scene.camera.noise;
+    if (model == sim::DepthModel::kStereo) intel.baseline = scene.camera.stereo.baseline;
+    return intel;
+  };
 
   std::vector<std::pair<std::string, std::vector<Row>>> models;
   for (sim::DepthModel model : {sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
     sim::CameraConfig camera = scene.camera;
     camera.depth_model = model;
-    const double baseline = model == sim::DepthModel::kStereo ? camera.stereo.baseline : camera.noise.baseline;
+    const sim::DepthNoiseConfig intel = Intel(model);
     std::vector<Row> rows;
     for (double z : args.distances_m) {
       Row row;
       row.distance = z;
-      row.expected_rms = z * z * scene.camera.noise.subpixel_px / (fx * baseline);
+      row.expected_rms = sim::StereoDepthSigma(z, fx, intel);
       sim::BenchTarget board;
       board.distance = z;
       board.board_color = scene.tray.color;
@@ -165,9 +172,8 @@ int SensorReport(const SensorReportArgs& args) {
   for (sim::DepthModel model : {sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
     sim::Capture cap;
     CellFrame(model, nullptr, &cap);
-    const double baseline = model == sim::DepthModel::kStereo ? scene.camera.stereo.baseline : scene.camera.noise.baseline;
     const sim::CellFrameFigures f = sim::MeasureCellFrame(cap.frame.depth, truth, ideal.frame.mask, scene.camera.depth_unit,
-                                                          fx, baseline, scene.camera.noise.subpixel_px, n_C, offset);
+                                                          fx, Intel(model), n_C, offset);
     std::printf("  %-6s the cell's frame: fill on parts %.1f %%, on the tray's top %.1f %%; part samples off the exact "
                 "depth by %.2f mm (median), %.2f mm (p90), %.1f %% within 3 sigma\n",
                 sim::DepthModelName(model), 100 * f.part_fill_rate, 100 * f.tray_fill_rate, 1e3 * f.part_error_p50,

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/rng.h"
+#include "common/timing.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
@@ -16,10 +17,6 @@ namespace traytwin::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 /// Box [x0, y0, x1, y1] (inclusive; x1 = -1 when absent) of each instance 1..n in an image of
 /// instance ids, and, when `pixels` is given, how many pixels each covers.
@@ -97,11 +94,11 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
 
   auto t0 = std::chrono::steady_clock::now();
   f.rgb = renderer.RenderRgb(d, camera);
-  cap.timing.rgb = Seconds(t0);
+  cap.timing.rgb = SecondsSince(t0);
   t0 = std::chrono::steady_clock::now();
   cv::Mat depth;
   renderer.RenderDepthAndInstances(d, camera, geom_instance, &depth, &f.mask);
-  cap.timing.depth_mask = Seconds(t0);
+  cap.timing.depth_mask = SecondsSince(t0);
   t0 = std::chrono::steady_clock::now();
   if (scene.camera.depth_model == DepthModel::kStereo) {
     f.depth = SimulateStereoDepth(m, d, renderer, scene.camera, f.camera.intrinsics.fx,
@@ -110,7 +107,7 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
     f.depth = SimulateDepth(depth, f.rgb, scene.camera, f.camera.intrinsics.fx,
                             static_cast<uint64_t>(scene.seed));
   }
-  cap.timing.sensor = Seconds(t0);
+  cap.timing.sensor = SecondsSince(t0);
   cap.tray = TrayPriorOf(scene, cell.layout());
   ApplyCalibrationError(scene, &f.camera.X_WC, &cap.tray);
   if (!with_truth) return cap;
@@ -162,7 +159,7 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
     }
     cap.truth.parts.push_back(t);
   }
-  cap.timing.truth = Seconds(t0);
+  cap.timing.truth = SecondsSince(t0);
   return cap;
 }
 

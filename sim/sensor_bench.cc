@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "sim/depth_sensor.h"
+#include "sim/layout.h"
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/renderer.h"
@@ -98,7 +99,7 @@ BenchFrame RenderBench(const CameraConfig& camera, const BenchTarget& target, ui
   }
   BenchFrame f;
   renderer.RenderDepthAndInstances(data.get(), id, geom_part, &f.truth, &f.parts);
-  const double fx = 0.5 * camera.height / std::tan(0.5 * camera.fovy);
+  const double fx = CameraIntrinsicsOf(camera).fx;
   const auto t0 = std::chrono::steady_clock::now();
   if (camera.depth_model == DepthModel::kStereo) {
     f.depth = SimulateStereoDepth(m, data.get(), renderer, camera, fx, seed, &f.stereo);
@@ -197,7 +198,7 @@ PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, dou
 }
 
 CellFrameFigures MeasureCellFrame(const cv::Mat& depth, const cv::Mat& truth, const cv::Mat& parts,
-                                  double depth_unit, double fx, double baseline, double subpixel_px,
+                                  double depth_unit, double fx, const DepthNoiseConfig& intel,
                                   const Eigen::Vector3d& n, double offset) {
   CellFrameFigures fig;
   const int W = depth.cols, H = depth.rows;
@@ -216,12 +217,13 @@ CellFrameFigures MeasureCellFrame(const cv::Mat& depth, const cv::Mat& truth, co
         ++part_valid;
         const double e = std::fabs(d[c] * depth_unit - z[c]);
         errors.push_back(e);
-        within += e <= 3 * z[c] * z[c] * subpixel_px / (fx * baseline);
+        within += e <= 3 * StereoDepthSigma(z[c], fx, intel);
         continue;
       }
-      // on the top face: the exact point within half a millimetre of its plane
+      // on the top face: the exact point within half a millimetre of its plane, or within the
+      // depth unit the exact frame was quantised to
       const Eigen::Vector3d x((c - cx) / fx * z[c], (r - cy) / fx * z[c], z[c]);
-      if (std::fabs(n.dot(x) - offset) > 5e-4) continue;
+      if (std::fabs(n.dot(x) - offset) > std::max(5e-4, depth_unit)) continue;
       ++tray_px;
       tray_valid += d[c] > 0;
     }

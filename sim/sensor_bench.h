@@ -95,8 +95,9 @@ struct CellFrameFigures {
 
 /// `depth`: CV_16UC1 in `depth_unit`; `parts`: the frame's instance mask; the tray's top face
 /// in the camera frame is the plane n . x = offset (n unit, towards the camera).
+/// `intel`: the noise figures whose 3 sigma the parts' samples are counted within.
 CellFrameFigures MeasureCellFrame(const cv::Mat& depth, const cv::Mat& truth, const cv::Mat& parts,
-                                  double depth_unit, double fx, double baseline, double subpixel_px,
+                                  double depth_unit, double fx, const DepthNoiseConfig& intel,
                                   const Eigen::Vector3d& n, double offset);
 
 /// A grid of parts around the image centre, `spacing` apart, rows x cols.

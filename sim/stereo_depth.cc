@@ -14,7 +14,9 @@
 
 #include "common/errors.h"
 #include "common/rng.h"
+#include "common/timing.h"
 #include "sim/depth_sensor.h"
+#include "sim/layout.h"
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
 
@@ -25,10 +27,6 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kFullScale = 1023;  // 10-bit readout
 // the pattern is the device's: the same seed for every scene
 constexpr uint64_t kPatternSeed = 0x4415d0751ULL;
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // Depth steps above this many pixel footprints between neighbours are edges, not surface.
 constexpr double kContinuousFootprints = 4.0;
@@ -284,9 +282,11 @@ cv::Mat MatchStereo(const cv::Mat& left, const cv::Mat& right, int min_disparity
   // The spread is floored at 3 sigma of the sensor noise at that mean: noise alone is no
   // texture, and unfloored the gaps between dots, blown up to unit variance, pulled the
   // disparity of the windows around them.
-  auto Normalised = [&](const cv::Mat& image, cv::Mat* normalised) {
-    cv::Mat x, mean, variance;
+  auto Normalised = [&](const cv::Mat& image, cv::Mat* normalised, cv::Mat* mean_out, cv::Mat* variance_out) {
+    cv::Mat x;
     image.convertTo(x, CV_32F);
+    cv::Mat& mean = *mean_out;
+    cv::Mat& variance = *variance_out;
     WindowMoments(x, stereo.normalise_px, &mean, &variance);
     normalised->create(image.size(), CV_32FC1);
     cv::Mat out(image.size(), CV_8UC1);
@@ -304,9 +304,9 @@ cv::Mat MatchStereo(const cv::Mat& left, const cv::Mat& right, int min_disparity
     }
     return out;
   };
-  cv::Mat left_n, right_n;
-  const cv::Mat left8 = Normalised(left, &left_n);
-  const cv::Mat right8 = Normalised(right, &right_n);
+  cv::Mat left_n, right_n, mean, variance, right_mean, right_variance;
+  const cv::Mat left8 = Normalised(left, &left_n, &mean, &variance);
+  const cv::Mat right8 = Normalised(right, &right_n, &right_mean, &right_variance);
   // P1, P2: the smoothness penalties OpenCV recommends for one channel; disp12MaxDiff 1 is the
   // left-right check; no speckle filter (the D4 reports what it matched)
   cv::Ptr<cv::StereoSGBM> sgbm =
@@ -318,11 +318,7 @@ cv::Mat MatchStereo(const cv::Mat& left, const cv::Mat& right, int min_disparity
   // texture: the variance of the neighbourhood the intensities were normalised in must exceed
   // what noise alone gives at its mean, by the 3 sigma bound of a variance estimated from n
   // samples; where it does not, the normalised image holds only noise to match
-  cv::Mat l, mean, variance;
-  left.convertTo(l, CV_32F);
-  const int t = stereo.normalise_px;
-  WindowMoments(l, t, &mean, &variance);
-  const double n = double(t) * t;
+  const double n = double(stereo.normalise_px) * stereo.normalise_px;
   const double bound = 1 + 3 * std::sqrt(2 / (n - 1));
   cv::Mat disparity(left.size(), CV_32FC1, cv::Scalar(0));
   for (int r = 0; r < left.rows; ++r) {
@@ -406,10 +402,10 @@ cv::Mat SimulateStereoDepth(const mjModel* m, mjData* d, Renderer& renderer,
     views[i].x = i == 0 ? 0.0 : st.baseline;
   }
   renderer.RenderDepthAndInstances(d, projector_id, geom_id, &projector_depth, &ids);
-  f.render_s = Seconds(t0);
+  f.render_s = SecondsSince(t0);
 
   t0 = std::chrono::steady_clock::now();
-  const double cx = 0.5 * (camera.width - 1);
+  const double cx = CameraIntrinsicsOf(camera).cx;
   const DotPattern pattern(views[0].depth.size(), st.dot_spacing_px, st.dot_sigma_px);
   const uint64_t key = DeriveSeed(seed, static_cast<uint64_t>(RngStream::kDepthNoise));
   const cv::Mat left_signal = IrSignal(views[0], projector_depth, pattern, st, fx, cx, DeriveSeed(key, 3));
@@ -417,7 +413,7 @@ cv::Mat SimulateStereoDepth(const mjModel* m, mjData* d, Renderer& renderer,
   const double gain = AutoExposure(left_signal, st);  // both imagers share the exposure
   f.left_ir = ExposeIr(left_signal, gain, st, DeriveSeed(key, 1));
   f.right_ir = ExposeIr(right_signal, gain, st, DeriveSeed(key, 2));
-  f.form_s = Seconds(t0);
+  f.form_s = SecondsSince(t0);
 
   // search only the disparities the scene can have, inside the D4's range
   t0 = std::chrono::steady_clock::now();
@@ -438,10 +434,10 @@ cv::Mat SimulateStereoDepth(const mjModel* m, mjData* d, Renderer& renderer,
   } else {
     f.disparity = MatchStereo(f.left_ir, f.right_ir, lo, f.num_disparities, st);
   }
-  f.match_s = Seconds(t0);
+  f.match_s = SecondsSince(t0);
   t0 = std::chrono::steady_clock::now();
   cv::Mat depth = DisparityToColourDepth(f.disparity, fx, st, camera.depth_unit);
-  f.register_s = Seconds(t0);
+  f.register_s = SecondsSince(t0);
   return depth;
 }
 
