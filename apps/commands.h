@@ -48,6 +48,10 @@ struct SensorReportArgs {
   std::optional<int> seed;
   std::string gl = "auto";
   std::vector<double> distances_m;
+  /// Depth model names (d415, stereo); empty for both.
+  std::vector<std::string> models;
+  /// KEY=VALUE scene overrides.
+  std::vector<std::string> overrides;
 };
 int SensorReport(const SensorReportArgs& args);
 

@@ -127,6 +127,11 @@ int main(int argc, char** argv) {
   sensor_cmd->add_option("--distances-mm", sensor_distances_mm, "Board distances (default 400 to 2000 by 100)")
       ->delimiter(',');
   sensor_cmd->add_option("--gl", sensor.gl, "OpenGL backend: auto, egl or osmesa")->default_val("auto");
+  sensor_cmd->add_option("--models", sensor.models, "Depth models to measure: d415, stereo or both")
+      ->delimiter(',');
+  sensor_cmd->add_option("--set", sensor.overrides,
+                         "KEY=VALUE: a scene key changed for this report, in the file's unit "
+                         "(camera.noise.dropout=0.05); repeatable");
 
   traytwin::apps::ExportMjcfArgs mjcf;
   CLI::App* mjcf_cmd = app.add_subcommand(

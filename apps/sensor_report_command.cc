@@ -12,6 +12,7 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/output_file.h"
 #include "perception/json_io.h"
 #include "sim/capture.h"
@@ -83,6 +84,13 @@ std::string RmsPlot(const std::vector<std::pair<std::string, std::vector<Row>>>&
   return s.str();
 }
 
+// {"1px": rho, "2px": ...}
+nlohmann::json Correlations(const sim::PlaneFigures& plane) {
+  nlohmann::json j;
+  for (size_t i = 0; i < sim::kNoiseLags.size(); ++i) j[std::to_string(sim::kNoiseLags[i]) + "px"] = plane.correlation[i];
+  return j;
+}
+
 std::string Num(double v, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
@@ -92,7 +100,25 @@ std::string Num(double v, int decimals) {
 }  // namespace
 
 int SensorReport(const SensorReportArgs& args) {
-  sim::Scene scene = sim::LoadScene(args.scene);
+  std::vector<sim::SceneOverride> overrides;
+  for (const std::string& kv : args.overrides) {
+    const size_t eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw InputError("", 0, "--set", "'" + Excerpt(kv) + "' is not KEY=VALUE (camera.noise.dropout=0.05)");
+    }
+    overrides.push_back({kv.substr(0, eq), kv.substr(eq + 1)});
+  }
+  std::vector<sim::DepthModel> measured;
+  for (const std::string& name : args.models) {
+    bool known = false;
+    for (sim::DepthModel model : {sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
+      if (name == sim::DepthModelName(model)) measured.push_back(model), known = true;
+    }
+    if (!known) throw InputError("", 0, "--models", "'" + Excerpt(name) + "' is not one of: d415, stereo");
+  }
+  if (measured.empty()) measured = {sim::DepthModel::kD415, sim::DepthModel::kStereo};
+  sim::Scene scene = overrides.empty() ? sim::LoadScene(args.scene)
+                                       : sim::LoadSceneWithOverrides(args.scene, overrides, args.scene);
   ApplySeed(args.seed, &scene);
   for (double z : args.distances_m) {
     if (!(z >= 0.2 && z <= 5.0)) {
@@ -111,7 +137,7 @@ int SensorReport(const SensorReportArgs& args) {
   };
 
   std::vector<std::pair<std::string, std::vector<Row>>> models;
-  for (sim::DepthModel model : {sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
+  for (sim::DepthModel model : measured) {
     sim::CameraConfig camera = scene.camera;
     camera.depth_model = model;
     const sim::DepthNoiseConfig intel = Intel(model);
@@ -128,7 +154,7 @@ int SensorReport(const SensorReportArgs& args) {
       const sim::BenchFrame plane = sim::RenderBench(camera, wall, static_cast<uint64_t>(scene.seed));
       row.plane = sim::MeasurePlane(plane, camera.depth_unit, fx);
       sim::BenchTarget parts = board;
-      parts.parts = sim::PartGrid(3, 5, scene.tray.pitch);
+      parts.parts = sim::PartGrid(5, 7, scene.tray.pitch);
       parts.part_radius = geometry.dims.radius;
       parts.part_height = std::max(1e-3, geometry.dims.length - scene.tray.hole_depth);
       parts.part_color = scene.part.color;
@@ -136,10 +162,11 @@ int SensorReport(const SensorReportArgs& args) {
       row.parts = sim::MeasureParts(with_parts, parts, camera.depth_unit, fx);
       row.sensor_s = plane.sensor_s;
       rows.push_back(row);
-      std::printf("  %-6s z %.2f m: plane RMS %.2f mm (Intel %.2f), fill %.1f %%; parts fill %.1f %%, board %.1f %%, "
-                  "fattening %.2f px, %.1f samples across (max %d)\n",
+      std::printf("  %-6s z %.2f m: plane RMS %.2f mm (Intel %.2f), fill %.1f %%, noise correlation %.2f at 1 px, "
+                  "%.2f at 4 px; parts fill %.1f %%, board %.1f %%, fattening %.2f px, %.1f samples across (max %d)\n",
                   sim::DepthModelName(model), z, row.plane.rms * 1e3, row.expected_rms * 1e3,
-                  100 * row.plane.fill_rate, 100 * row.parts.part_fill_rate, 100 * row.parts.board_fill_rate,
+                  100 * row.plane.fill_rate, row.plane.correlation[0], row.plane.correlation[2],
+                  100 * row.parts.part_fill_rate, 100 * row.parts.board_fill_rate,
                   row.parts.edge_fattening_px, row.parts.samples_across, row.parts.samples_across_max);
       std::fflush(stdout);
     }
@@ -169,7 +196,7 @@ int SensorReport(const SensorReportArgs& args) {
   const Eigen::Vector3d n_C = X_CW.linear() * X_WT.linear().col(2);
   const double offset = n_C.dot(X_CW * X_WT.translation());
   std::vector<std::pair<std::string, sim::CellFrameFigures>> cell_figures;
-  for (sim::DepthModel model : {sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
+  for (sim::DepthModel model : measured) {
     sim::Capture cap;
     CellFrame(model, nullptr, &cap);
     const sim::CellFrameFigures f = sim::MeasureCellFrame(cap.frame.depth, truth, ideal.frame.mask, scene.camera.depth_unit,
@@ -201,6 +228,7 @@ int SensorReport(const SensorReportArgs& args) {
                       {"intel_rms_mm", r.expected_rms * 1e3},
                       {"plane_fill_rate", r.plane.fill_rate},
                       {"plane_bias_mm", r.plane.bias * 1e3},
+                      {"noise_correlation", Correlations(r.plane)},
                       {"part_fill_rate", r.parts.part_fill_rate},
                       {"board_fill_rate", r.parts.board_fill_rate},
                       {"edge_fattening_px", r.parts.edge_fattening_px},
@@ -232,14 +260,15 @@ int SensorReport(const SensorReportArgs& args) {
      << "central 40 % region with depth); the paper's real cell saw up to 11 samples across a 1 cm part at 1 m.\n\n"
      << "![RMS vs distance](rms_vs_distance.svg)\n\n"
      << "| model | distance (m) | plane RMS (mm) | Intel RMS (mm) | ratio | plane fill | part fill | board fill "
-        "| edge fattening (px) | samples across (mean / max) | sensor (ms) |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "| noise correlation 1 / 4 px | edge fattening (px) | samples across (mean / max) | sensor (ms) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, rows] : models) {
     for (const Row& r : rows) {
       md << "| " << name << " | " << Num(r.distance, 2) << " | " << Num(r.plane.rms * 1e3, 2) << " | "
          << Num(r.expected_rms * 1e3, 2) << " | " << Num(r.plane.rms / r.expected_rms, 2) << " | "
          << Num(100 * r.plane.fill_rate, 1) << " % | " << Num(100 * r.parts.part_fill_rate, 1) << " % | "
-         << Num(100 * r.parts.board_fill_rate, 1) << " % | " << Num(r.parts.edge_fattening_px, 2) << " | "
+         << Num(100 * r.parts.board_fill_rate, 1) << " % | " << Num(r.plane.correlation[0], 2) << " / "
+         << Num(r.plane.correlation[2], 2) << " | " << Num(r.parts.edge_fattening_px, 2) << " | "
          << Num(r.parts.samples_across, 1) << " / " << r.parts.samples_across_max << " | "
          << Num(r.sensor_s * 1e3, 0) << " |\n";
     }

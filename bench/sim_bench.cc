@@ -103,8 +103,10 @@ BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 // under `taskset -c 0`.
 void BM_DepthModel(benchmark::State& state) {
   static std::unique_ptr<GlContext> gl = GlContext::Create();
-  Scene scene = DefaultScene();
-  scene.camera.depth_model = state.range(0) ? DepthModel::kStereo : DepthModel::kD415;
+  // 0: d415 with its defaults, 1: stereo, 2: d415 fitted to the stereo model
+  Scene scene = state.range(0) == 2 ? LoadScene(std::string(TRAYTWIN_SOURCE_DIR) + "/scenes/fitted_d415.yaml")
+                                    : DefaultScene();
+  if (state.range(0) == 1) scene.camera.depth_model = DepthModel::kStereo;
   Cell cell(scene);
   cell.Settle();
   Renderer renderer(cell.model());
@@ -119,15 +121,15 @@ void BM_DepthModel(benchmark::State& state) {
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["sensor_ms"] = 1e3 * sensor / n;
-  if (state.range(0)) {
+  if (state.range(0) == 1) {
     state.counters["ir_renders_ms"] = 1e3 * render / n;
     state.counters["ir_images_ms"] = 1e3 * form / n;
     state.counters["matching_ms"] = 1e3 * match / n;
   }
   state.counters["peak_rss_MB"] = PeakRssMb();
-  state.SetLabel(state.range(0) ? "stereo" : "d415");
+  state.SetLabel(state.range(0) == 1 ? "stereo" : state.range(0) == 2 ? "d415 fitted" : "d415");
 }
-BENCHMARK(BM_DepthModel)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_DepthModel)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 // The ground truth's extra passes (visible fraction of every part).
 void BM_GroundTruth(benchmark::State& state) {

@@ -1,7 +1,10 @@
 #include "sim/depth_sensor.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
@@ -44,6 +47,81 @@ uint16_t Quantise(double z, double per_unit) {
 // Nearest integer of a small offset (|x| < 60) without a branch or a libm call: the per-pixel
 // loop spent most of its time mispredicting the sign of random offsets.
 int RoundOffset(float x) { return static_cast<int>(x + 64.5f) - 64; }
+
+// Index i reflected into [0, n) without repeating the edge (OpenCV's BORDER_REFLECT_101).
+int Reflect(int i, int n) {
+  if (n == 1) return 0;
+  while (i < 0 || i >= n) i = i < 0 ? -i : 2 * (n - 1) - i;
+  return i;
+}
+
+// Sum over the side x side window around each pixel of `field`, over the square root of the
+// window's pixel count: unit-variance white noise becomes unit-variance noise that neighbours
+// share. Each output is summed in the same order whatever the thread count.
+cv::Mat ShareOverWindow(const cv::Mat& field, int side) {
+  const int H = field.rows, W = field.cols, R = side / 2;
+  cv::Mat rows(H, W, CV_32FC1), out(H, W, CV_32FC1);
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
+    for (int r = range.start; r < range.end; ++r) {
+      const float* f = field.ptr<float>(r);
+      float* o = rows.ptr<float>(r);
+      for (int c = 0; c < W; ++c) {
+        float sum = 0;
+        for (int j = -R; j <= R; ++j) sum += f[Reflect(c + j, W)];
+        o[c] = sum;
+      }
+    }
+  });
+  const float scale = 1.0f / static_cast<float>(side);
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
+    for (int r = range.start; r < range.end; ++r) {
+      float* o = out.ptr<float>(r);
+      for (int c = 0; c < W; ++c) o[c] = 0;
+      for (int i = -R; i <= R; ++i) {
+        const float* f = rows.ptr<float>(Reflect(r + i, H));
+        for (int c = 0; c < W; ++c) o[c] += f[c];
+      }
+      for (int c = 0; c < W; ++c) o[c] *= scale;
+    }
+  });
+  return out;
+}
+
+// The exact depth with nearer surfaces widened: a pixel whose nearest depth within Chebyshev
+// distance k is nearer than its own by more than `jump` (and not already within k - 1) takes
+// that depth with probability clamp(px - (k - 1), 0, 1). No depth counts as infinitely far.
+cv::Mat Fatten(const cv::Mat& depth, double px, float jump, uint64_t key) {
+  const int rings = static_cast<int>(std::ceil(px - 1e-9));
+  if (rings <= 0) return depth;
+  const int H = depth.rows, W = depth.cols;
+  const float kFar = std::numeric_limits<float>::infinity();
+  cv::Mat z = depth.clone();
+  z.setTo(kFar, ~(depth > 0));
+  std::vector<cv::Mat> nearest(rings + 1);
+  nearest[0] = z;
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  for (int k = 1; k <= rings; ++k) {
+    cv::erode(nearest[k - 1], nearest[k], kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  }
+  cv::Mat out = depth.clone();
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
+    for (int r = range.start; r < range.end; ++r) {
+      const float* own = z.ptr<float>(r);
+      float* o = out.ptr<float>(r);
+      for (int c = 0; c < W; ++c) {
+        for (int k = 1; k <= rings; ++k) {
+          const float near = nearest[k].ptr<float>(r)[c];
+          if (!(own[c] - near > jump)) continue;
+          const double p = std::clamp(px - (k - 1), 0.0, 1.0);
+          const uint64_t bits = SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+          if ((bits >> 11) * 0x1.0p-53 < p) o[c] = near;
+          break;
+        }
+      }
+    }
+  });
+  return out;
+}
 
 }  // namespace
 
@@ -124,14 +202,36 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
                               ? n.dark_dropout * std::max(0.0, 1.0 - y / 255.0 / n.dark_luminance)
                               : 0.0;
     for (int e = 0; e < 2; ++e) {
-      const double p_keep = (1 - p_dark) * (e ? 1 - n.edge_dropout : 1.0);
+      const double p_keep = (1 - n.dropout) * (1 - p_dark) * (e ? 1 - n.edge_dropout : 1.0);
       keep[e][y] = static_cast<uint32_t>(std::lround(p_keep * (1u << 28)));
     }
   }
 
+  // the axial noise: 12 bits of each pixel's draw, shared over correlation_px when above 1
+  // (independent noise is drawn in the pixel loop below)
+  const bool shared = n.correlation_px > 1;
+  cv::Mat axial;
+  if (shared) {
+    axial.create(H, W, CV_32FC1);
+    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+      for (int r = rows.start; r < rows.end; ++r) {
+        float* a = axial.ptr<float>(r);
+        for (int c = 0; c < W; ++c) {
+          const uint64_t bits =
+              SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+          a[c] = normal[(bits >> 24) & kNormalMask];
+        }
+      }
+    });
+    axial = ShareOverWindow(axial, n.correlation_px);
+  }
+  const cv::Mat source =
+      Fatten(depth, n.fattening_px, jump, DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthNoise)));
+
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
     for (int r = rows.start; r < rows.end; ++r) {
       const uint8_t* e = edge.ptr<uint8_t>(r);
+      const float* a = shared ? axial.ptr<float>(r) : nullptr;
       const uint8_t* y = grey.ptr<uint8_t>(r);
       uint16_t* o = out.ptr<uint16_t>(r);
       for (int c = 0; c < W; ++c) {
@@ -148,8 +248,9 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
           sc = std::clamp(c + RoundOffset(lateral * normal[bits & kNormalMask]), 0, W - 1);
           sr = std::clamp(r + RoundOffset(lateral * normal[(bits >> 12) & kNormalMask]), 0, H - 1);
         }
-        const double z = depth.ptr<float>(sr)[sc];
-        o[c] = Quantise(z + axial_scale * z * z * normal[(bits >> 24) & kNormalMask], per_unit);
+        const double z = source.ptr<float>(sr)[sc];
+        const float g = shared ? a[c] : normal[(bits >> 24) & kNormalMask];
+        o[c] = Quantise(z + axial_scale * z * z * g, per_unit);
       }
     }
   });

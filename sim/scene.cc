@@ -80,6 +80,11 @@ void DepthNoiseConfig::Fields(FieldVisitor& v) {
            "colour luminance below which IR return drops");
   v.Number("dark_dropout", &dark_dropout, Unit::kNone, {0, 1},
            "probability of no depth on a black surface");
+  v.Number("dropout", &dropout, Unit::kNone, {0, 1}, "probability of no depth on any surface");
+  v.Integer("correlation_px", &correlation_px, {1, 31},
+            "window over which neighbours share their axial noise, odd (1: independent)");
+  v.Number("fattening_px", &fattening_px, Unit::kPixel, {0, 3},
+           "mean width a nearer surface is widened by at a depth edge");
 }
 
 const char* DepthModelName(DepthModel model) {
@@ -429,9 +434,17 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   if (const std::string why = perception::ValidateOptions(s.perception.tray.localisation); !why.empty()) {
     Refuse(src, "perception.tray.localisation", why);
   }
-  for (const auto& [key, side] : {std::pair<const char*, int>{"camera.stereo.window_px", s.camera.stereo.window_px},
-                                  {"camera.stereo.normalise_px", s.camera.stereo.normalise_px}}) {
-    if (side % 2 == 0) Refuse(src, key, std::to_string(side) + " has no centre pixel; allowed: odd values in [3, 21]");
+  struct OddKey {
+    const char* key;
+    int side;
+    const char* range;
+  };
+  for (const OddKey& k : {OddKey{"camera.stereo.window_px", s.camera.stereo.window_px, "[3, 21]"},
+                          OddKey{"camera.stereo.normalise_px", s.camera.stereo.normalise_px, "[3, 21]"},
+                          OddKey{"camera.noise.correlation_px", s.camera.noise.correlation_px, "[1, 31]"}}) {
+    if (k.side % 2 == 0) {
+      Refuse(src, k.key, std::to_string(k.side) + " has no centre pixel; allowed: odd values in " + k.range);
+    }
   }
   if (t.hole_diameter < d + 2e-4 - kLengthTolerance) {
     Refuse(src, "tray.hole_diameter_mm",

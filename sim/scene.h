@@ -107,6 +107,15 @@ struct DepthNoiseConfig {
   /// Probability of no depth on a black (luminance 0) surface; falls linearly to 0 at
   /// dark_luminance.
   double dark_dropout = 0.3;
+  /// Probability of no depth anywhere: the matches a stereo matcher drops on any surface (its
+  /// uniqueness and left-right checks).
+  double dropout = 0.0;
+  /// Side of the square window over which neighbouring samples share their axial noise, as a
+  /// matcher's window makes them (1: independent per pixel). Odd.
+  int correlation_px = 1;
+  /// Mean width by which a nearer surface is widened over a farther one at a depth edge (edge
+  /// fattening).
+  double fattening_px = 0.0;
 
   void Fields(yaml::FieldVisitor& v);
 };

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
 
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
@@ -27,6 +28,40 @@ std::string V3(double x, double y, double z) {
 }
 
 std::string Rgba(const Eigen::Vector3d& c) { return V3(c.x(), c.y(), c.z()) + " 1"; }
+
+// Correlation of the residuals from the plane (normal n through `mean`) of samples kNoiseLags
+// apart along rows and columns, over the pairs that both have depth.
+std::array<double, 4> ResidualCorrelation(const cv::Mat& depth, double depth_unit, double fx, double cx,
+                                          double cy, const Eigen::Vector3d& n, const Eigen::Vector3d& mean) {
+  cv::Mat residual(depth.size(), CV_64FC1);
+  cv::Mat valid(depth.size(), CV_8UC1);
+  for (int r = 0; r < depth.rows; ++r) {
+    for (int c = 0; c < depth.cols; ++c) {
+      const uint16_t d = depth.at<uint16_t>(r, c);
+      valid.at<uint8_t>(r, c) = d > 0;
+      const double Z = d * depth_unit;
+      residual.at<double>(r, c) = d ? n.dot(Eigen::Vector3d((c - cx) / fx * Z, (r - cy) / fx * Z, Z) - mean) : 0;
+    }
+  }
+  std::array<double, 4> out{};
+  for (size_t i = 0; i < kNoiseLags.size(); ++i) {
+    const int k = kNoiseLags[i];
+    double sab = 0, saa = 0, sbb = 0;
+    for (int r = 0; r < depth.rows; ++r) {
+      for (int c = 0; c < depth.cols; ++c) {
+        if (!valid.at<uint8_t>(r, c)) continue;
+        const double a = residual.at<double>(r, c);
+        for (const auto& [dr, dc] : {std::pair{0, k}, std::pair{k, 0}}) {
+          if (r + dr >= depth.rows || c + dc >= depth.cols || !valid.at<uint8_t>(r + dr, c + dc)) continue;
+          const double b = residual.at<double>(r + dr, c + dc);
+          sab += a * b, saa += a * a, sbb += b * b;
+        }
+      }
+    }
+    out[i] = saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0;
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -139,6 +174,8 @@ PlaneFigures MeasurePlane(const BenchFrame& frame, double depth_unit, double fx,
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(C);
   p.rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / points.size());
   p.bias = mean.z() - truth_sum / roi.area();
+  p.correlation = ResidualCorrelation(frame.depth(roi), depth_unit, fx, cx - roi.x, cy - roi.y,
+                                      eig.eigenvectors().col(0), mean);
   return p;
 }
 
@@ -147,7 +184,24 @@ PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, dou
   const int W = frame.depth.cols, H = frame.depth.rows;
   // a sample is the part's when it is nearer than halfway between the part's top and the board
   const double middle = target.distance - 0.5 * target.part_height;
-  const int reach = static_cast<int>(std::ceil(3 * target.part_radius * fx / target.distance));
+  auto Near = [&](uint16_t d) { return d > 0 && d * depth_unit < middle; };
+  const double radius_px = target.part_radius * fx / target.distance;
+  const int reach = static_cast<int>(std::ceil(3 * radius_px));
+  // each board pixel's distance to the nearest part; the rate at which noise alone reports a
+  // part's depth on the board, from the pixels two to three radii from every part
+  cv::Mat dist;
+  cv::distanceTransform(frame.parts == 0, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  long far_px = 0, far_near = 0;
+  for (int r = 0; r < H; ++r) {
+    const float* t = dist.ptr<float>(r);
+    const uint16_t* d = frame.depth.ptr<uint16_t>(r);
+    for (int c = 0; c < W; ++c) {
+      if (t[c] < 2 * radius_px || t[c] > 3 * radius_px) continue;
+      ++far_px;
+      far_near += Near(d[c]);
+    }
+  }
+  const double noise_rate = far_px ? double(far_near) / far_px : 0.0;
   long part_px = 0, part_valid = 0, board_px = 0, board_valid = 0;
   double fattening_sum = 0, across_sum = 0;
   for (size_t k = 0; k < target.parts.size(); ++k) {
@@ -161,15 +215,15 @@ PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, dou
     }
     if (x1 < 0) continue;
     ++fig.parts;
-    long outline = 0, fattened = 0;
+    long outline = 0, band = 0, fattened = 0;
     int across_best = 0;
     for (int r = std::max(0, y0 - reach); r <= std::min(H - 1, y1 + reach); ++r) {
       const uint16_t* p = frame.parts.ptr<uint16_t>(r);
       const uint16_t* d = frame.depth.ptr<uint16_t>(r);
+      const float* t = dist.ptr<float>(r);
       int across = 0;
       for (int c = std::max(0, x0 - reach); c <= std::min(W - 1, x1 + reach); ++c) {
-        const bool near = d[c] > 0 && d[c] * depth_unit < middle;
-        across += near;
+        across += Near(d[c]);
         if (p[c] == id) {
           ++part_px;
           part_valid += d[c] > 0;
@@ -180,12 +234,15 @@ PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, dou
         } else if (p[c] == 0) {
           ++board_px;
           board_valid += d[c] > 0;
-          fattened += near;
+          if (t[c] <= radius_px) {
+            ++band;
+            fattened += Near(d[c]);
+          }
         }
       }
       across_best = std::max(across_best, across);
     }
-    fattening_sum += outline > 0 ? double(fattened) / outline : 0.0;
+    fattening_sum += outline > 0 ? (fattened - noise_rate * band) / outline : 0.0;
     across_sum += across_best;
     fig.samples_across_max = std::max(fig.samples_across_max, across_best);
   }

@@ -5,12 +5,16 @@
 ///  - plane-fit RMS: the RMS distance of the samples in the central region of interest from
 ///    their least-squares plane (the guide's "RMS error", expected z^2 subpixel / (fx b));
 ///  - fill rate: the share of the region's pixels that have depth (the guide's definition);
+///  - noise correlation: the correlation of the plane-fit residuals of samples k pixels apart
+///    along a row or a column, which a matcher's window makes neighbours share;
 ///  - on parts: the fill rate on the parts and on the board around them, the edge fattening
-///    (pixels outside a part's true outline that report the part's depth, per pixel of outline)
-///    and the depth samples across a part (the most along a row through it).
+///    (pixels outside a part's true outline that report the part's depth, per pixel of outline,
+///    less the share that noise alone puts there, measured on the board farther out) and the
+///    depth samples across a part (the most along a row through it).
 /// The bench is built from a cell's camera, part and tray colour, so the figures are those of
 /// the cell's own sensor, part and surface.
 
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -64,7 +68,12 @@ struct PlaneFigures {
   double rms = 0;        ///< metres
   double fill_rate = 0;  ///< 0-1
   double bias = 0;       ///< mean depth minus the board's, metres
+  /// Correlation of the residuals of samples kNoiseLags[i] pixels apart (rows and columns).
+  std::array<double, 4> correlation{};
 };
+
+/// The pixel offsets the noise correlation is measured at.
+inline constexpr std::array<int, 4> kNoiseLags = {1, 2, 4, 8};
 
 /// Plane fit and fill rate over the central `roi_fraction` of the image (each side).
 PlaneFigures MeasurePlane(const BenchFrame& frame, double depth_unit, double fx,
@@ -73,7 +82,10 @@ PlaneFigures MeasurePlane(const BenchFrame& frame, double depth_unit, double fx,
 struct PartFigures {
   double part_fill_rate = 0;   ///< share of the parts' pixels with depth
   double board_fill_rate = 0;  ///< share of the board's pixels within 3 radii of a part with depth
-  double edge_fattening_px = 0;  ///< mean over parts
+  /// Mean over parts of the board pixels within a part's radius of its outline that report the
+  /// part's depth, per pixel of outline, less what the rate of such pixels between two and
+  /// three radii out (noise alone: no window reaches there) predicts.
+  double edge_fattening_px = 0;
   double samples_across = 0;     ///< mean over parts of the most samples along a row
   int samples_across_max = 0;    ///< the most over all parts
   int parts = 0;

@@ -1,5 +1,6 @@
 #include "sim/depth_sensor.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -64,12 +65,83 @@ TEST(DepthSensor, AxialNoiseAtOneMetreMatchesTheStereoFormula) {
     EXPECT_NEAR(expected, z0 * z0 * 1.551e-3, 0.001e-3);  // 0.08 px / (937.8 px * 55 mm)
     EXPECT_NEAR(s.stddev, expected, 0.2 * expected) << "at " << z0 << " m";
     EXPECT_NEAR(s.mean, z0, 0.1e-3);  // unbiased
-    EXPECT_EQ(s.missing, 0.0);        // bright and flat: no dropout
+    // bright and flat: only the matcher's dropout on any surface (binomial sd 0.0006)
+    EXPECT_NEAR(s.missing, cam.noise.dropout, 0.005);
   }
 }
 
+// Correlation of the depth of samples `lag` pixels apart along rows, about the plane's depth.
+double RowCorrelation(const cv::Mat& raw, double unit, double z0, int lag) {
+  double ab = 0, aa = 0, bb = 0;
+  for (int r = 0; r < raw.rows; ++r) {
+    for (int c = 0; c + lag < raw.cols; ++c) {
+      const uint16_t u = raw.at<uint16_t>(r, c), v = raw.at<uint16_t>(r, c + lag);
+      if (!u || !v) continue;
+      const double a = u * unit - z0, b = v * unit - z0;
+      ab += a * b, aa += a * a, bb += b * b;
+    }
+  }
+  return ab / std::sqrt(aa * bb);
+}
+
+TEST(DepthSensor, NeighboursShareTheirNoiseOverTheCorrelationWindow) {
+  CameraConfig cam = D415();
+  cam.noise.lateral_px = 0;
+  const float z0 = 1.0f;
+  const cv::Mat z(800, 800, CV_32FC1, cv::Scalar(z0));
+  const cv::Mat grey(800, 800, CV_8UC3, cv::Scalar::all(200));
+  for (int side : {1, 5, 11}) {
+    cam.noise.correlation_px = side;
+    const cv::Mat raw = SimulateDepth(z, grey, cam, kFx, 21);
+    // a box window of side W shares 1 - k / W of the noise of samples k apart; 0 beyond W.
+    // 800 x 800 samples hold about 5 000 independent windows of 11 x 11: a standard error of
+    // the estimate near 0.015
+    for (int lag : {1, 4, 8, 12}) {
+      EXPECT_NEAR(RowCorrelation(raw, cam.depth_unit, z0, lag), std::max(0.0, 1.0 - double(lag) / side), 0.05)
+          << "window " << side << ", lag " << lag;
+    }
+    // the noise each sample has stays Intel's formula
+    const Stats s = Measure(raw, cam.depth_unit, cv::Rect(10, 10, 780, 780));
+    EXPECT_NEAR(s.stddev, StereoDepthSigma(z0, kFx, cam.noise), 0.2 * StereoDepthSigma(z0, kFx, cam.noise));
+  }
+}
+
+TEST(DepthSensor, NearerSurfacesAreWidenedByTheFatteningWidth) {
+  CameraConfig cam = D415();
+  cam.noise.lateral_px = cam.noise.subpixel_px = cam.noise.dropout = cam.noise.edge_dropout = 0;
+  cv::Mat z(300, 200, CV_32FC1, cv::Scalar(1.0f));
+  z(cv::Rect(100, 0, 100, 300)).setTo(0.98f);  // a nearer surface from column 100 on
+  const cv::Mat grey(300, 200, CV_8UC3, cv::Scalar::all(200));
+  for (double width : {0.0, 0.4, 1.5, 3.0}) {
+    cam.noise.fattening_px = width;
+    const cv::Mat raw = SimulateDepth(z, grey, cam, kFx, 22);
+    long widened = 0;
+    for (int r = 0; r < raw.rows; ++r) {
+      for (int c = 0; c < 100; ++c) widened += raw.at<uint16_t>(r, c) == 9800;
+      for (int c = 100; c < 200; ++c) ASSERT_EQ(raw.at<uint16_t>(r, c), 9800);  // the nearer side keeps its depth
+    }
+    // a column of 300 pixels a ring: binomial standard error under 0.03 px
+    EXPECT_NEAR(double(widened) / raw.rows, width, 0.1) << "width " << width;
+    // nothing beyond the last ring
+    for (int r = 0; r < raw.rows; ++r) {
+      for (int c = 0; c < 100 - static_cast<int>(std::ceil(width)); ++c) ASSERT_EQ(raw.at<uint16_t>(r, c), 10000);
+    }
+  }
+}
+
+TEST(DepthSensor, MatcherDropoutFallsOnAnySurface) {
+  CameraConfig cam = D415();
+  cam.noise.dropout = 0.2;
+  const cv::Mat z(300, 300, CV_32FC1, cv::Scalar(1.0f));
+  const Stats s = Measure(SimulateDepth(z, cv::Mat(300, 300, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 23),
+                          cam.depth_unit, cv::Rect(5, 5, 290, 290));
+  EXPECT_NEAR(s.missing, 0.2, 0.01);
+}
+
 TEST(DepthSensor, DarkSurfacesLoseDepthAtTheConfiguredRate) {
-  const CameraConfig cam = D415();
+  CameraConfig cam = D415();
+  cam.noise.dropout = 0;
+  cam.noise.dark_dropout = 0.3;
   const cv::Mat z(300, 300, CV_32FC1, cv::Scalar(1.0f));
   const cv::Mat black(300, 300, CV_8UC3, cv::Scalar::all(0));
   const Stats s = Measure(SimulateDepth(z, black, cam, kFx, 4), cam.depth_unit, cv::Rect(5, 5, 290, 290));
@@ -82,7 +154,8 @@ TEST(DepthSensor, DarkSurfacesLoseDepthAtTheConfiguredRate) {
 
 TEST(DepthSensor, EdgesLoseDepth) {
   CameraConfig cam = D415();
-  cam.noise.lateral_px = 0;
+  cam.noise.lateral_px = cam.noise.dropout = cam.noise.fattening_px = 0;
+  cam.noise.edge_dropout = 0.5;
   cv::Mat z(200, 200, CV_32FC1, cv::Scalar(1.0f));
   z(cv::Rect(100, 0, 100, 200)).setTo(0.98f);  // a 20 mm step at column 100
   const cv::Mat raw = SimulateDepth(z, cv::Mat(200, 200, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 5);

@@ -131,6 +131,8 @@ const std::map<std::string, Exception>& Exceptions() {
       {"camera.depth_unit_mm=10", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
       {"camera.noise.baseline_mm=1", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
       {"camera.noise.subpixel_px=2", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
+      // a camera that drops every match gives no depth to find the tray in
+      {"camera.noise.dropout=1", {Instead::kNotPicked, "the tray was not found in the frame"}},
       // the robot: reach, stroke, parked pose within the limits
       {"robot.base_position_mm=[-5000, -5000, -5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
       {"robot.base_position_mm=[5000, 5000, 5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},

@@ -114,6 +114,9 @@ TEST(Scene, TheStereoModelsWindowsNeedACentrePixel) {
                R"(^bad\.yaml:3: camera\.stereo\.window_px: 8 has no centre pixel; allowed: odd values in \[3, 21\])");
   EXPECT_ERROR("camera:\n  stereo:\n    normalise_px: 4\n", R"(camera\.stereo\.normalise_px: 4 has no centre pixel)");
   EXPECT_ERROR("camera:\n  depth_model: sgm\n", R"(camera\.depth_model: .*ideal, d415, stereo)");
+  EXPECT_ERROR("camera:\n  noise:\n    correlation_px: 10\n",
+               R"(^bad\.yaml:3: camera\.noise\.correlation_px: 10 has no centre pixel; allowed: odd values in \[1, 31\])");
+  EXPECT_ERROR("camera:\n  noise:\n    correlation_px: 33\n", R"(camera\.noise\.correlation_px: 33 .*\[1, 31\])");
 }
 
 TEST(Scene, OccupancyListsAreChecked) {

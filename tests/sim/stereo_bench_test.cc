@@ -12,6 +12,7 @@
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/renderer.h"
+#include "sim/scene.h"
 #include "sim/sensor_bench.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
@@ -157,6 +158,43 @@ TEST(StereoCell, ACellFrameGetsStereoDepthOnTheTrayAndItsParts) {
   EXPECT_GT(part_fill, 0.8);
   EXPECT_EQ(cap.stereo.left_ir.size(), cap.frame.depth.size());
   EXPECT_GT(cap.stereo.num_disparities, 0);
+}
+
+// scenes/fitted_d415.yaml holds the d415 parameters scripts/fit_depth_model.py fitted to the
+// stereo model (the default cell's part, tray colour and camera; seeds 1-3). On seed 1 here, at
+// the three
+// distances: plane RMS, the fill rates on a wall, on parts and on the board around them each
+// within the 20 %, and the noise shared by samples 4 px apart within 0.05 of the
+// stereo model's. Edge fattening is not within 20 % at every distance (the stereo model's grows
+// from 0.5 px at 1 m to 0.9 px at 1.5 m, the d415 model widens by a constant width): it is held
+// to within a factor of two, which a model without fattening (0.1 px) fails.
+TEST(FittedD415, ItsStatisticsMatchTheStereoModelsAtThreeDistances) {
+  test_gl::Shared();
+  const CameraConfig stereo = Stereo();
+  CameraConfig d415 = stereo;
+  d415.depth_model = DepthModel::kD415;
+  d415.noise = LoadScene(test_scenes::SceneFile("fitted_d415.yaml")).camera.noise;
+  const double fx = Fx(stereo);
+  for (double z : {0.6, 1.0, 1.5}) {
+    SCOPED_TRACE("at " + std::to_string(z) + " m");
+    BenchTarget wall;
+    wall.distance = z;
+    wall.board_yaw = 10 * kPi / 180;
+    BenchTarget parts;
+    parts.distance = z;
+    parts.parts = PartGrid(5, 7, 0.024);
+    const PlaneFigures ps = MeasurePlane(RenderBench(stereo, wall, 1), stereo.depth_unit, fx);
+    const PlaneFigures pd = MeasurePlane(RenderBench(d415, wall, 1), d415.depth_unit, fx);
+    const PartFigures fs = MeasureParts(RenderBench(stereo, parts, 1), parts, stereo.depth_unit, fx);
+    const PartFigures fd = MeasureParts(RenderBench(d415, parts, 1), parts, d415.depth_unit, fx);
+    EXPECT_NEAR(pd.rms, ps.rms, 0.2 * ps.rms);
+    EXPECT_NEAR(pd.fill_rate, ps.fill_rate, 0.2 * ps.fill_rate);
+    EXPECT_NEAR(fd.part_fill_rate, fs.part_fill_rate, 0.2 * fs.part_fill_rate);
+    EXPECT_NEAR(fd.board_fill_rate, fs.board_fill_rate, 0.2 * fs.board_fill_rate);
+    EXPECT_NEAR(pd.correlation[2], ps.correlation[2], 0.05);
+    EXPECT_GT(fd.edge_fattening_px, 0.5 * fs.edge_fattening_px);
+    EXPECT_LT(fd.edge_fattening_px, 2.0 * fs.edge_fattening_px);
+  }
 }
 
 }  // namespace

@@ -1,0 +1,159 @@
+#!/usr/bin/env python3
+"""Fits the parametric `d415` depth model to the `stereo` model's statistics.
+
+The stereo model renders the IR pair and matches it as a D415 does; the d415 model draws its
+errors from a few parameters and is fifty times faster, so campaigns use it. This script
+measures both on `traytwin sensor-report`'s bench (a wall turned 10 deg, a grid of parts standing
+out of a board) at a few distances and several seeds, and sets each d415 parameter from the
+statistic it governs:
+
+  camera.noise.correlation_px  the noise correlation of samples 1, 2, 4 and 8 px apart: a box
+                               window of side W shares noise as 1 - k / W (least squares, W odd)
+  camera.noise.dropout         the wall's fill rate: 1 - fill (the d415 drops nothing else there)
+  camera.noise.fattening_px    the edge fattening: bisection, least relative error over distances
+  camera.noise.dark_dropout    the fill on the parts, where the stereo model's is lower than the
+                               d415 model's without it (bisection), else 0
+  camera.noise.edge_dropout    the fill on the board around the parts, likewise
+
+camera.noise.subpixel_px stays Intel's figure: the report prints both models' plane RMS beside
+Intel's formula, and the script only checks that they agree.
+
+Prints each statistic of both models at each distance, the relative difference and whether it
+is within --tolerance, and writes DIR/fitted_noise.yaml (a `camera: noise:` block to paste into
+a scene) and DIR/fit.json. Exits 1 when a statistic is out of tolerance.
+
+  scripts/fit_depth_model.py --scene scenes/default.yaml --out out/fit
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+LAGS = ["1px", "2px", "4px", "8px"]
+FITTED = ["correlation_px", "dropout", "fattening_px", "dark_dropout", "edge_dropout"]
+
+
+def report(args, model, settings, tag):
+    """Mean over seeds of the sensor report's rows for `model`, by distance."""
+    rows_by_distance = {}
+    for seed in args.seeds:
+        out = os.path.join(args.out, "runs", f"{model}_{tag}_seed{seed}")
+        cmd = [args.traytwin, "sensor-report", "--scene", args.scene, "--seed", str(seed),
+               "--models", model, "--distances-mm", ",".join(str(d) for d in args.distances_mm),
+               "--out", out]
+        for key, value in settings.items():
+            cmd += ["--set", f"camera.noise.{key}={value}"]
+        done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        if done.returncode != 0:
+            sys.exit(f"fit_depth_model: {' '.join(cmd)} failed:\n{done.stdout}")
+        with open(os.path.join(out, "sensor_report.json")) as f:
+            for row in json.load(f)["models"][model]:
+                rows_by_distance.setdefault(row["distance_mm"], []).append(row)
+    figures = {}
+    for distance, rows in rows_by_distance.items():
+        mean = lambda key: sum(r[key] for r in rows) / len(rows)
+        figures[distance] = {
+            "plane_rms_mm": mean("plane_rms_mm"),
+            "plane_fill_rate": mean("plane_fill_rate"),
+            "part_fill_rate": mean("part_fill_rate"),
+            "board_fill_rate": mean("board_fill_rate"),
+            "edge_fattening_px": mean("edge_fattening_px"),
+            "correlation": {lag: sum(r["noise_correlation"][lag] for r in rows) / len(rows) for lag in LAGS},
+        }
+    return figures
+
+
+def fit_correlation(stereo):
+    best = None
+    for side in range(1, 32, 2):
+        err = 0.0
+        for fig in stereo.values():
+            for lag in LAGS:
+                k = int(lag[:-2])
+                err += (fig["correlation"][lag] - max(0.0, 1.0 - k / side)) ** 2
+        if best is None or err < best[0]:
+            best = (err, side)
+    return best[1]
+
+
+def bisect(measure, target, lo, hi, increasing, steps):
+    """The parameter in [lo, hi] whose measured figure is nearest `target` (monotone figure)."""
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        above = measure(mid) > target
+        if above == increasing:
+            hi = mid
+        else:
+            lo = mid
+    return round(0.5 * (lo + hi), 3)
+
+
+def mean_relative(d415, stereo, key):
+    """Mean over distances of (d415 - stereo) / stereo."""
+    return sum((d415[d][key] - stereo[d][key]) / stereo[d][key] for d in stereo) / len(stereo)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scene", default=os.path.join(HERE, "..", "scenes", "default.yaml"))
+    parser.add_argument("--out", default="out/fit_depth_model")
+    parser.add_argument("--traytwin", default=os.path.join(HERE, "..", "build", "apps", "traytwin"))
+    parser.add_argument("--distances-mm", default="600,1000,1500")
+    parser.add_argument("--seeds", default="1,2,3")
+    parser.add_argument("--tolerance", type=float, default=0.2, help="relative tolerance per statistic")
+    args = parser.parse_args()
+    args.distances_mm = [int(d) for d in args.distances_mm.split(",")]
+    args.seeds = [int(s) for s in args.seeds.split(",")]
+    os.makedirs(args.out, exist_ok=True)
+
+    stereo = report(args, "stereo", {}, "reference")
+    settings = {"correlation_px": fit_correlation(stereo),
+                "dropout": round(1 - sum(f["plane_fill_rate"] for f in stereo.values()) / len(stereo), 4),
+                "fattening_px": 0.0, "dark_dropout": 0.0, "edge_dropout": 0.0}
+    runs = [0]
+
+    def measure(key, value, figure):
+        runs[0] += 1
+        trial = dict(settings, **{key: value})
+        return mean_relative(report(args, "d415", trial, f"{key}_{runs[0]}"), stereo, figure)
+
+    settings["fattening_px"] = bisect(lambda v: measure("fattening_px", v, "edge_fattening_px"), 0.0, 0.0, 4.0,
+                                      increasing=True, steps=8)
+    for key, figure in (("dark_dropout", "part_fill_rate"), ("edge_dropout", "board_fill_rate")):
+        if measure(key, 0.0, figure) > 0:  # the d415 model fills more there than the stereo model
+            settings[key] = bisect(lambda v: measure(key, v, figure), 0.0, 0.0, 1.0, increasing=False, steps=8)
+
+    d415 = report(args, "d415", settings, "fitted")
+    statistics = ["plane_rms_mm", "plane_fill_rate", "part_fill_rate", "board_fill_rate", "edge_fattening_px"]
+    rows, worst = [], 0.0
+    print(f"fitted: {settings}")
+    print(f"{'statistic':<20} {'distance':>8} {'stereo':>9} {'d415':>9} {'diff':>7}")
+    for d in sorted(stereo):
+        for key in statistics + ["correlation 4px"]:
+            s = stereo[d]["correlation"]["4px"] if key.startswith("corr") else stereo[d][key]
+            p = d415[d]["correlation"]["4px"] if key.startswith("corr") else d415[d][key]
+            rel = (p - s) / s if s else float("inf")
+            worst = max(worst, abs(rel)) if key in statistics else worst
+            rows.append({"statistic": key, "distance_mm": d, "stereo": s, "d415": p, "relative": rel})
+            print(f"{key:<20} {d:>8.0f} {s:>9.4f} {p:>9.4f} {100 * rel:>6.1f}%")
+    verdict = worst <= args.tolerance
+    print(f"largest difference {100 * worst:.1f} % (tolerance {100 * args.tolerance:.0f} %): "
+          f"{'within' if verdict else 'OUT OF TOLERANCE'}")
+    with open(os.path.join(args.out, "fitted_noise.yaml"), "w") as f:
+        f.write("# camera.noise fitted to the stereo model by scripts/fit_depth_model.py\n")
+        f.write(f"# scene {args.scene}, seeds {args.seeds}, distances {args.distances_mm} mm\n")
+        f.write("camera:\n  noise:\n")
+        for key in FITTED:
+            f.write(f"    {key}: {settings[key]}\n")
+    with open(os.path.join(args.out, "fit.json"), "w") as f:
+        json.dump({"scene": args.scene, "seeds": args.seeds, "settings": settings, "rows": rows,
+                   "largest_relative_difference": worst, "within_tolerance": verdict}, f, indent=2)
+    print(f"wrote {args.out}/fitted_noise.yaml and fit.json")
+    return 0 if verdict else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
