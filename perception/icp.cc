@@ -16,6 +16,7 @@ struct Pair {
   Eigen::Vector3d q;  // scene point in the model frame
   SurfacePoint m;     // its model point
   double w;           // weight of its point-to-plane residual (1 / variance, or 1)
+  Eigen::Vector3d u = Eigen::Vector3d::Zero();  // its line of sight (model frame), with a shared shift
 };
 
 struct Context {
@@ -25,7 +26,18 @@ struct Context {
   const IcpAnchor* anchor;
   const IcpSensor* sensor;
   std::vector<int>* hints = nullptr;  // each scene point's last model point, to search from
+  double* shift = nullptr;  // the samples' shared shift along their lines of sight, when estimated
 };
+
+// The shared shift's terms of the point-to-plane system: the residuals' derivative along it
+// (c: cross terms with the pose, a: its own, with its prior) and its right-hand side.
+struct ShiftTerms {
+  Eigen::Matrix<double, 6, 1> c = Eigen::Matrix<double, 6, 1>::Zero();
+  double a = 0;
+  double b = 0;
+};
+
+bool EstimatesShift(const Context& ctx) { return ctx.shift && ctx.sensor && ctx.sensor->shared_sigma > 0; }
 
 // Correspondences of the scene (in the model frame) within the distance limit.
 void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>* pairs,
@@ -34,8 +46,10 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
   const double max2 = ctx.rules.max_correspondence * ctx.rules.max_correspondence;
   pairs->clear();
   *sum2 = 0;
+  const bool shifted = EstimatesShift(ctx);
   for (size_t i = 0; i < ctx.scene_W.size(); ++i) {
-    const Eigen::Vector3d& s = ctx.scene_W[i];
+    const Eigen::Vector3d ray = shifted ? (ctx.scene_W[i] - ctx.sensor->camera_W).normalized() : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d s = shifted ? Eigen::Vector3d(ctx.scene_W[i] + *ctx.shift * ray) : ctx.scene_W[i];
     const Eigen::Vector3d q = X_PW * s;
     double d2 = 0;
     SurfacePoint m;
@@ -47,7 +61,7 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
       w = 1.0 / e.normal_variance;
       q_expected = X_PW * (s - e.offset_W);
     }
-    pairs->push_back({q_expected, m, w});
+    pairs->push_back({q_expected, m, w, X_PW.linear() * ray});
     *sum2 += d2;
   }
 }
@@ -90,9 +104,15 @@ Eigen::Isometry3d StepPointToPoint(const std::vector<Pair>& pairs) {
 // side it is matched to and hardly counts, where a hard distance gate would either let it pull
 // or, made tight enough to keep it out, drop the noisy samples of a far part.
 // The normal equations of the point-to-plane step (model frame).
+// With a shared shift estimated (EstimatesShift), the shift is eliminated: A and b are the
+// pose's system with it marginalised (Schur complement), and `shift` its terms.
 void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs, const Eigen::Isometry3d& X_WP,
                         double mse, Eigen::Matrix<double, 6, 6>* A_out, Eigen::Matrix<double, 6, 1>* b_out,
-                        double* chi2) {
+                        double* chi2, ShiftTerms* shift = nullptr) {
+  ShiftTerms local;
+  ShiftTerms& st = shift ? *shift : local;
+  st = ShiftTerms{};
+  const bool shifted = EstimatesShift(ctx);
   Eigen::Matrix<double, 6, 6>& A = *A_out;
   Eigen::Matrix<double, 6, 1>& b = *b_out;
   A.setZero();
@@ -109,6 +129,13 @@ void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs, cons
     A += w * J * J.transpose();
     b -= w * J * r;
     *chi2 += w * r * r;
+    if (shifted) {
+      // the residual's change as the sample moves along its line of sight
+      const double g = p.u.dot(n);
+      st.c += w * J * g;
+      st.a += w * g * g;
+      st.b -= w * g * r;
+    }
   }
   if (const IcpAnchor* anchor = ctx.anchor) {
     // the step moves model-frame points q to q + w x q + t; the anchor's target, moved so,
@@ -143,6 +170,15 @@ void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs, cons
       b -= w * J * (lean - anchor->max_lean);
     }
   }
+  if (shifted) {
+    // the shift's prior (residuals are in standard deviations here), then its elimination
+    const double prior = 1.0 / (ctx.sensor->shared_sigma * ctx.sensor->shared_sigma);
+    st.a += prior;
+    st.b -= prior * *ctx.shift;
+    *chi2 += prior * *ctx.shift * *ctx.shift;
+    A -= st.c * st.c.transpose() / st.a;
+    b -= st.c * (st.b / st.a);
+  }
 }
 
 Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& pairs,
@@ -150,10 +186,12 @@ Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& 
   Eigen::Matrix<double, 6, 6> A;
   Eigen::Matrix<double, 6, 1> b;
   double chi2 = 0;
-  PointToPlaneSystem(ctx, pairs, X_WP, mse, &A, &b, &chi2);
+  ShiftTerms shift;
+  PointToPlaneSystem(ctx, pairs, X_WP, mse, &A, &b, &chi2, &shift);
   const double damping = 1e-6 * (A.trace() / 6 + 1e-12);
   A.diagonal().array() += damping;
   const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+  if (EstimatesShift(ctx)) *ctx.shift += (shift.b - shift.c.dot(x)) / shift.a;
   Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
   const double angle = x.head<3>().norm();
   if (angle > 0) step.linear() = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix();
@@ -367,7 +405,8 @@ IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>
                      const Eigen::Isometry3d& X_WP_start, const IcpRules& rules,
                      const IcpAnchor* anchor, const IcpSensor* sensor) {
   std::vector<int> hints(scene_W.size(), -1);
-  const Context ctx{model, scene_W, rules, anchor, sensor, &hints};
+  double shift = 0;
+  const Context ctx{model, scene_W, rules, anchor, sensor, &hints, &shift};
   IcpResult result;
   result.X_WP = X_WP_start;
   std::vector<Pair> pairs;
@@ -407,7 +446,16 @@ IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>
       pairs.size() >= 3) {
     result.covariance = Covariance(ctx, pairs, result.X_WP, sum2 / pairs.size());
   }
+  result.ray_shift = shift;
   return result;
+}
+
+std::vector<Eigen::Vector3d> ShiftAlongRays(const std::vector<Eigen::Vector3d>& scene_W,
+                                            const Eigen::Vector3d& camera_W, double shift) {
+  std::vector<Eigen::Vector3d> out = scene_W;
+  if (shift == 0) return out;
+  for (Eigen::Vector3d& p : out) p += shift * (p - camera_W).normalized();
+  return out;
 }
 
 }  // namespace traytwin::perception

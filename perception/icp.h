@@ -73,7 +73,14 @@ struct IcpResult {
   /// From the point-to-plane normal equations at the end (noise-weighted residuals and the
   /// hole prior), scaled up when the residuals exceed the noise; zero for point-to-point.
   PoseCovariance covariance = PoseCovariance::Zero();
+  /// The shift of the samples along their lines of sight (away from the camera positive) that
+  /// the fit found they share (IcpSensor::shared_sigma; 0 without it).
+  double ray_shift = 0;
 };
+
+/// `scene_W` moved by `shift` along each sample's line of sight from `camera_W`.
+std::vector<Eigen::Vector3d> ShiftAlongRays(const std::vector<Eigen::Vector3d>& scene_W,
+                                            const Eigen::Vector3d& camera_W, double shift);
 
 /// Prior knowledge of where a point of the part must be: `p_P` (part frame) near `target_W`,
 /// with standard deviation `sigma` in the horizontal plane of `up_W` and `vertical_sigma` along
@@ -113,6 +120,11 @@ struct IcpSensor {
   Eigen::Vector3d up_W = Eigen::Vector3d::UnitZ();
   double top_height = 0;
   double clearance = 0;
+  /// Standard deviation of a depth error the part's samples share along their lines of sight
+  /// (a matcher's window spans the part: DepthNoise::SharedShare of a sample's). Above 0, the fit
+  /// estimates that common shift with the pose, the shift's prior of this spread against the
+  /// hole prior, so the shared error moves the samples rather than the part.
+  double shared_sigma = 0;
 
   /// Standard deviation of a sample at p_W along its line of sight.
   double RaySigma(const Eigen::Vector3d& p_W) const;

@@ -127,6 +127,8 @@ void SensorOptions::Fields(FieldVisitor& v) {
                "disparity noise (auto: the scene's camera; 0 under ideal depth)");
   v.AutoNumber("lateral_px", &lateral_px, Unit::kPixel, {0, 5},
                "lateral jitter of depth samples (auto: the scene's camera; 0 under ideal depth)");
+  v.AutoNumber("correlation_px", &correlation_px, Unit::kPixel, {1, 31},
+               "window over which samples share their noise (auto: the scene's camera; 1: independent)");
 }
 
 void TrayOptions::Fields(FieldVisitor& v) {

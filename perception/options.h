@@ -226,6 +226,7 @@ struct SensorOptions {
   std::optional<double> baseline;
   std::optional<double> subpixel_px;
   std::optional<double> lateral_px;
+  std::optional<double> correlation_px;
   void Fields(yaml::FieldVisitor& v);
 };
 

@@ -222,6 +222,8 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   sensor.up_W = up;
   sensor.top_height = up.dot(tray.X_WT.translation());
   sensor.clearance = th.surface_clearance;
+  // a matcher's window as wide as the part gives its samples one error in common
+  sensor.shared_sigma = th.sigma_ray * cell.noise.SharedShare(2 * part.radius / th.footprint);
   const IcpSensor* noise = options_.icp.sensor_weights ? &sensor : nullptr;
   const IcpRules rules = RulesOf(options_.icp, th);
 
@@ -245,6 +247,9 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   res.icp_iterations = best.iterations;
   res.icp_stop = IcpStopName(best.stop_rule);
   res.covariance = best.covariance;
+  res.ray_shift = best.ray_shift;
+  // the samples where the fit put them: moved by the error they share
+  const std::vector<Eigen::Vector3d> points_W = ShiftAlongRays(seg.points_W, camera, best.ray_shift);
   // the axis points out of the hole, whichever way ICP turned the symmetric model
   Eigen::Isometry3d X = best.X_WP;
   if (X.linear().col(2).dot(up) < 0) {
@@ -257,13 +262,13 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
     if (observed.ok) {
       t = Clock::now();
       const SilhouetteInputs in{part,      frame.camera, tray.X_WT,     tray.holes[h].p_W,
-                                0.5 * tray.hole_diameter, observed, *model_, seg.points_W,
+                                0.5 * tray.hole_diameter, observed, *model_, points_W,
                                 sensor,    prior,        rules.max_correspondence,
                                 options_.refine.outline_sigma_px};
       const SilhouetteRefinement refined = RefineWithSilhouette(X, in, options_.refine.iterations);
       X = refined.X_WP;
       if (refined.covariance.trace() > 0) res.covariance = refined.covariance;
-      ScoreAlignment(*model_, seg.points_W, X, rules.max_correspondence, &best.rmse, &best.inlier_fraction,
+      ScoreAlignment(*model_, points_W, X, rules.max_correspondence, &best.rmse, &best.inlier_fraction,
                      noise);
       res.rmse = best.rmse;
       res.inlier_fraction = best.inlier_fraction;

@@ -58,6 +58,9 @@ struct PartResult {
   /// grasp point; the jaws' clearance used (the option's, or three standard deviations along
   /// the closing direction and the pads' landing tolerance).
   PoseCovariance covariance = PoseCovariance::Zero();
+  /// The depth error the part's samples were found to share along their lines of sight
+  /// (IcpResult::ray_shift; 0 where the sensor's noise is independent per pixel).
+  double ray_shift = 0;
   GraspUncertainty uncertainty;
   double grasp_clearance = 0;
   /// Of the chosen grasp: how far its pads, swept down to it, pass from the nearest neighbour

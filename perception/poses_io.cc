@@ -84,6 +84,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
     p["inlier_fraction"] = fitted ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
     p["icp_iterations"] = r.icp_iterations;
     p["icp_stop"] = r.icp_stop;
+    p["ray_shift_mm"] = fitted ? nlohmann::json(r.ray_shift * 1e3) : nlohmann::json();
     // how far the pose may be off: one standard deviation of the grasp point along the jaws'
     // closing direction, across it and vertically, and of the axis direction
     if (posed) {
@@ -121,6 +122,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
   j["sensor"] = {{"baseline_mm", result.sensor.baseline * 1e3},
                  {"subpixel_px", result.sensor.subpixel_px},
                  {"lateral_px", result.sensor.lateral_px},
+                 {"correlation_px", result.sensor.correlation_px},
                  {"depth_unit_mm", result.sensor.depth_unit * 1e3}};
   j["thresholds"] = ThresholdsToJson(result.thresholds);
   j["tray"] = TrayJson(result);

@@ -4,11 +4,11 @@
 /// {"detector": "...", "model": {"radius", "length", "mesh"},
 ///  "parts": [{"hole": [r, c], "found", "detected", "status", "reason", "points",
 ///             "grasp_W", "closing_W", "axis_W", "X_WP", "tilt_deg", "yaw_rad",
-///             "grasp_width_mm", "rmse_mm", "inlier_fraction", "icp_iterations", "icp_stop",
+///             "grasp_width_mm", "rmse_mm", "inlier_fraction", "icp_iterations", "icp_stop", "ray_shift_mm",
 ///             "grasp_sigma_mm": [along the closing direction, across it, vertical],
 ///             "axis_sigma_deg", "grasp_clearance_mm", "thresholds": {keys that differ from the
 ///             frame's}}],
-///  "sensor": {"baseline_mm", "subpixel_px", "lateral_px", "depth_unit_mm"},
+///  "sensor": {"baseline_mm", "subpixel_px", "lateral_px", "correlation_px", "depth_unit_mm"},
 ///  "thresholds": {the cell at the tray's centre and the thresholds there, cell_thresholds.h},
 ///  "tray": {"localised", "reference" (tray | camera), "X_WC", "X_WT" (the poses perception used),
 ///           "found", "reason", "X_CT", "correction_mm", "correction_deg", "position_sigma_mm",

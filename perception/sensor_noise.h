@@ -32,6 +32,21 @@ struct DepthNoise {
   double lateral_px = 0.3;
   /// Quantisation step of the depth image, metres.
   double depth_unit = 0.0001;
+  /// Side of the window over which neighbouring samples share their depth noise, pixels (a
+  /// stereo matcher's window; 1: independent per pixel).
+  double correlation_px = 1;
+
+  /// The standard deviation all samples of a patch `extent_px` across share, over a sample's
+  /// own: with a box window of side W, samples k px apart share 1 - k / W of their noise; over
+  /// the pairs of a patch of side a that averages g = 1 - a / (3 W) for a <= W and
+  /// W / a - W^2 / (3 a^2) beyond, on each image axis, so the patch's mean error has a variance
+  /// of g^2 of a sample's, and a standard deviation of g. 0 for independent samples.
+  double SharedShare(double extent_px) const {
+    const double W = correlation_px;
+    if (!(W > 1)) return 0.0;
+    const double a = std::max(extent_px, 0.0);
+    return a <= W ? 1 - a / (3 * W) : W / a - W * W / (3 * a * a);
+  }
 
   /// Standard deviation of planar depth at depth `z` (metres) for a focal length of `fx`
   /// pixels: z^2 subpixel / (fx baseline), the stereo depth RMS error of Intel's D400-series

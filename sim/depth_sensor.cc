@@ -148,6 +148,7 @@ perception::DepthNoise PerceivedDepthNoise(const CameraConfig& camera) {
   noise.baseline = camera.noise.baseline;
   noise.subpixel_px = camera.noise.subpixel_px;
   noise.lateral_px = camera.noise.lateral_px;
+  noise.correlation_px = camera.noise.correlation_px;
   return noise;
 }
 

@@ -310,6 +310,7 @@ perception::PerceptionOptions PerceptionOptionsOf(const Scene& scene) {
   if (!o.sensor.baseline) o.sensor.baseline = n.baseline;
   if (!o.sensor.subpixel_px) o.sensor.subpixel_px = n.subpixel_px;
   if (!o.sensor.lateral_px) o.sensor.lateral_px = n.lateral_px;
+  if (!o.sensor.correlation_px) o.sensor.correlation_px = n.correlation_px;
   return o;
 }
 

@@ -10,6 +10,7 @@
 #include "perception/icp.h"
 #include "perception/kd_tree.h"
 #include "perception/model_cloud.h"
+#include "perception/sensor_noise.h"
 #include "perception/shape_fit.h"
 
 namespace traytwin::perception {
@@ -155,6 +156,72 @@ TEST(Icp, StopsByThePapersRules) {
   Eigen::Isometry3d far = X;
   far.translation() += Eigen::Vector3d(0.05, 0, 0);
   EXPECT_EQ(AlignModel(model, scene, far, rules).stop_rule, IcpStop::kNoCorrespondences);
+}
+
+// A stereo matcher's window as wide as a part gives all its samples one error along their lines
+// of sight. With that shared spread known, the fit takes the common shift for the samples' and
+// the hole prior keeps the part where it stands; without it the part follows its samples.
+TEST(Icp, ASharedShiftAlongTheLinesOfSightMovesTheSamplesNotThePart) {
+  const ModelIndex model(SampleCylinder(kRadius, kLength, 4000, 2));
+  const Eigen::Isometry3d X = SomePose();
+  // the camera 1 m away, above the part and on the side its samples face
+  const Eigen::Vector3d camera_W = X.translation() + Eigen::Vector3d(0, 0.45, 0.89);
+  auto Scene = [&](double shift) {
+    Rng rng(13);
+    auto scene = NoisyHalfCylinder(X, X.linear().transpose() * Eigen::Vector3d(0, 1, 0), 300, 0.3e-3, rng);
+    for (int i = 0; i < 100; ++i) {
+      const double a = rng.Uniform(0, 2 * M_PI), r = kRadius * std::sqrt(rng.Uniform());
+      scene.push_back(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.5 * kLength) +
+                      0.3e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()});
+    }
+    return ShiftAlongRays(scene, camera_W, shift);
+  };
+  IcpAnchor anchor;
+  anchor.p_P = Eigen::Vector3d(0, 0, -0.5 * kLength);
+  anchor.target_W = X * anchor.p_P;
+  anchor.up_W = Eigen::Vector3d::UnitZ();
+  IcpSensor sensor;
+  sensor.camera_W = camera_W;
+  sensor.optical_axis_W = (X.translation() - camera_W).normalized();
+  sensor.fx = 1000;
+  sensor.noise.subpixel_px = 0.3e-3 * sensor.fx * sensor.noise.baseline;  // 0.3 mm at 1 m, as drawn
+  sensor.lateral_sigma_px = 0.3;
+  IcpRules rules;
+  rules.variant = IcpKind::kPointToPlane;
+  rules.max_correspondence = 0.006;
+  rules.max_iterations = 100;
+  rules.mse_change = 0;
+  auto Fit = [&](const std::vector<Eigen::Vector3d>& scene, double shared_sigma) {
+    sensor.shared_sigma = shared_sigma;
+    return AlignModel(model, scene, X, rules, &anchor, &sensor);
+  };
+  const double shift = 0.003;
+  const IcpResult free_part = Fit(Scene(shift), 0);
+  const IcpResult shared = Fit(Scene(shift), 0.005);
+  const double moved = (free_part.X_WP.translation() - X.translation()).norm();
+  const double held = (shared.X_WP.translation() - X.translation()).norm();
+  EXPECT_EQ(free_part.ray_shift, 0.0);
+  EXPECT_GT(moved, 1.5e-3);  // the samples pull the part most of their 3 mm
+  EXPECT_LT(held, 0.5 * moved);
+  EXPECT_NEAR(shared.ray_shift, -shift, 1e-3);  // the fit moves the samples back, toward the camera
+  // samples with no shared error: the fit finds none to speak of
+  const IcpResult none = Fit(Scene(0), 0.005);
+  EXPECT_LT(std::fabs(none.ray_shift), 0.5e-3);
+  EXPECT_LT((none.X_WP.translation() - X.translation()).norm(), 0.5e-3);
+  // the pose is less certain along the lines of sight once their shift is unknown
+  const Eigen::Vector3d ray = sensor.optical_axis_W;
+  const double along_free = ray.dot(Fit(Scene(0), 0).covariance.bottomRightCorner<3, 3>() * ray);
+  EXPECT_GT(ray.dot(none.covariance.bottomRightCorner<3, 3>() * ray), along_free);
+}
+
+TEST(DepthNoise, SharedShareOfABoxWindow) {
+  DepthNoise n;
+  EXPECT_EQ(n.SharedShare(5), 0.0);  // independent samples share nothing
+  n.correlation_px = 11;
+  EXPECT_NEAR(n.SharedShare(0), 1.0, 1e-12);        // one pixel: all of it
+  EXPECT_NEAR(n.SharedShare(11), 2.0 / 3, 1e-12);   // both forms meet at a = W
+  EXPECT_NEAR(n.SharedShare(11 + 1e-9), 2.0 / 3, 1e-9);
+  EXPECT_LT(n.SharedShare(100), 0.12);              // a patch much wider than the window: little
 }
 
 TEST(Camera, BackProjectionRoundTripsAPoint) {
