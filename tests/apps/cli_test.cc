@@ -175,6 +175,30 @@ TEST(Cli, SensorReportAndAStereoRender) {
   EXPECT_NE(st.out.find("stereo: renders"), std::string::npos) << st.out;
 }
 
+TEST(Cli, SensorReportMeasuresTheModelsAskedForWithTheKeysChanged) {
+  const fs::path dir = Scratch("sensor_report_set");
+  // a quarter of the samples dropped anywhere: the flat wall keeps three quarters (binomial
+  // standard error 0.1 % over its 147 000 pixels)
+  const CliRun r = Traytwin("sensor-report --scene scenes/default.yaml --models d415 --set camera.noise.dropout=0.25 "
+                            "--distances-mm 1000 --out " + (dir / "report").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(d415   z 1\.00 m: plane RMS [0-9.]+ mm \(Intel 1\.55\), fill 7[45]\.\d %)")))
+      << r.out;
+  EXPECT_EQ(r.out.find("stereo"), std::string::npos) << r.out;
+  EXPECT_EQ(Slurp(dir / "report/sensor_report.json").find("\"stereo\""), std::string::npos);
+  const std::string out = " --distances-mm 1000 --out " + (dir / "bad").string();
+  const CliRun no_value = Traytwin("sensor-report --scene scenes/default.yaml --set camera.noise.dropout" + out, dir);
+  EXPECT_EQ(no_value.status, 2);
+  EXPECT_NE(no_value.err.find("--set: 'camera.noise.dropout' is not KEY=VALUE"), std::string::npos) << no_value.err;
+  const CliRun range = Traytwin("sensor-report --scene scenes/default.yaml --set camera.noise.dropout=2" + out, dir);
+  EXPECT_EQ(range.status, 2);
+  EXPECT_TRUE(std::regex_search(range.err, std::regex(R"(camera\.noise\.dropout: 2 .*\[0, 1\])"))) << range.err;
+  const CliRun model = Traytwin("sensor-report --scene scenes/default.yaml --models sgm" + out, dir);
+  EXPECT_EQ(model.status, 2);
+  EXPECT_NE(model.err.find("--models: 'sgm' is not one of: d415, stereo"), std::string::npos) << model.err;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 TEST(Cli, EverySubcommandHasHelp) {
   const fs::path dir = Scratch("help");
   for (const char* sub : {"render", "export-mjcf", "scene", "perceive", "eval", "run", "stress", "sweep", "merge",
