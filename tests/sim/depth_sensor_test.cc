@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 #include <opencv2/core/utility.hpp>
@@ -166,20 +167,44 @@ TEST(DepthSensor, EdgesLoseDepth) {
 }
 
 TEST(DepthSensor, SameSeedSameImageWhateverTheThreadCount) {
-  const CameraConfig cam = D415();
-  cv::Mat z(240, 320, CV_32FC1);
-  cv::randu(z, 0.5, 1.5);
-  cv::Mat rgb(240, 320, CV_8UC3);
-  cv::randu(rgb, 0, 255);
-  const int threads = cv::getNumThreads();
-  cv::setNumThreads(1);
-  const cv::Mat one = SimulateDepth(z, rgb, cam, kFx, 11);
-  cv::setNumThreads(4);
-  const cv::Mat four = SimulateDepth(z, rgb, cam, kFx, 11);
-  cv::setNumThreads(threads);
-  EXPECT_EQ(cv::norm(one, four, cv::NORM_INF), 0);
-  const cv::Mat other = SimulateDepth(z, rgb, cam, kFx, 12);
-  EXPECT_GT(cv::norm(one, other, cv::NORM_INF), 0);
+  // the defaults, and shared noise, fattening and dropout everywhere as the fitted model has
+  CameraConfig fitted = D415();
+  fitted.noise.correlation_px = 11;
+  fitted.noise.fattening_px = 1.5;
+  fitted.noise.dropout = 0.1;
+  for (const CameraConfig& cam : {D415(), fitted}) {
+    cv::Mat z(240, 320, CV_32FC1);
+    cv::randu(z, 0.5, 1.5);
+    cv::Mat rgb(240, 320, CV_8UC3);
+    cv::randu(rgb, 0, 255);
+    const int threads = cv::getNumThreads();
+    cv::setNumThreads(1);
+    const cv::Mat one = SimulateDepth(z, rgb, cam, kFx, 11);
+    cv::setNumThreads(4);
+    const cv::Mat four = SimulateDepth(z, rgb, cam, kFx, 11);
+    cv::setNumThreads(threads);
+    EXPECT_EQ(cv::norm(one, four, cv::NORM_INF), 0);
+    const cv::Mat other = SimulateDepth(z, rgb, cam, kFx, 12);
+    EXPECT_GT(cv::norm(one, other, cv::NORM_INF), 0);
+  }
+}
+
+TEST(DepthSensor, MissingOrNaNDepthStaysMissingAndIsNeverWidenedIntoNaN) {
+  CameraConfig cam = D415();
+  cam.noise.correlation_px = 11;
+  cam.noise.fattening_px = 2;
+  cv::Mat z(60, 60, CV_32FC1, cv::Scalar(1.0f));
+  z(cv::Rect(0, 0, 30, 60)).setTo(std::numeric_limits<float>::quiet_NaN());
+  z(cv::Rect(30, 0, 10, 60)).setTo(0.0f);
+  const cv::Mat raw = SimulateDepth(z, cv::Mat(60, 60, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 7);
+  for (int r = 0; r < 60; ++r) {
+    for (int c = 0; c < 60; ++c) {
+      const uint16_t v = raw.at<uint16_t>(r, c);
+      // the surface at 1 m, widened over what has no depth, or nothing: within 5 sigma of 1 m
+      if (v) ASSERT_NEAR(v * cam.depth_unit, 1.0, 5 * StereoDepthSigma(1.0, kFx, cam.noise)) << r << ", " << c;
+      if (c < 36) ASSERT_EQ(v, 0) << r << ", " << c;  // more than the widening from the surface
+    }
+  }
 }
 
 }  // namespace
