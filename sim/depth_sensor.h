@@ -4,14 +4,20 @@
 ///
 /// `ideal`: depth quantised to the depth unit, nothing else.
 /// `d415`, per pixel, in this order:
+///  - fattening (fattening_px, off by default): a pixel within k px (Chebyshev) of a surface
+///    nearer by more than edge_jump takes that surface's depth with probability
+///    clamp(fattening_px - (k - 1), 0, 1), as a matcher's window widens near objects;
 ///  - lateral jitter: the sample is taken from a pixel offset by N(0, lateral_px) in u and v,
 ///    which frays depth edges the way stereo matching windows do;
 ///  - dropout: no depth (0) with probability edge_dropout on depth edges (a neighbour more than
 ///    edge_jump nearer or farther, or missing) and with probability
 ///    dark_dropout * (1 - luminance / dark_luminance) on dark surfaces, which return little of
 ///    the projector's IR pattern (luminance: the colour image's grey level, 0-1);
+///  - dropout anywhere with probability `dropout` (a matcher's uniqueness and left-right checks);
 ///  - axial noise N(0, sigma_z) with sigma_z = z^2 * subpixel_px / (fx * baseline), the stereo
-///    depth RMS error of Intel's D400-series tuning guide;
+///    depth RMS error of Intel's D400-series tuning guide; with correlation_px W above 1 the
+///    per-pixel normals are summed over the W x W window around each pixel and divided by W, so
+///    each sample keeps sigma_z and samples k px apart share 1 - k / W of it (per axis);
 ///  - quantisation to depth_unit; depths beyond the 16-bit range become 0.
 /// Random numbers are counter-based on (seed, pixel), so the image is the same for a seed
 /// whatever the thread count. Normals come from a 4096-entry inverse-CDF table (|z| <= 3.5).
