@@ -52,6 +52,8 @@ struct SensorReportArgs {
   std::vector<std::string> models;
   /// KEY=VALUE scene overrides.
   std::vector<std::string> overrides;
+  /// The bench alone, not the cell's own frame.
+  bool bench_only = false;
 };
 int SensorReport(const SensorReportArgs& args);
 

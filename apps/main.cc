@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
   sensor_cmd->add_option("--set", sensor.overrides,
                          "KEY=VALUE: a scene key changed for this report, in the file's unit "
                          "(camera.noise.dropout=0.05); repeatable");
+  sensor_cmd->add_flag("--bench-only", sensor.bench_only, "Measure the bench alone, not the cell's own frame");
 
   traytwin::apps::ExportMjcfArgs mjcf;
   CLI::App* mjcf_cmd = app.add_subcommand(

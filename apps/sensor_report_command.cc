@@ -174,38 +174,41 @@ int SensorReport(const SensorReportArgs& args) {
   }
 
   // the cell's own frame under each model, against the ideal model's frame of the same tray
-  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity(), X_WT = Eigen::Isometry3d::Identity();
-  auto CellFrame = [&](sim::DepthModel model, cv::Mat* truth, sim::Capture* out) {
-    sim::Scene s = scene;
-    s.camera.depth_model = model;
-    sim::Cell cell(s);
-    cell.Settle();
-    sim::Renderer renderer(cell.model());
-    *out = sim::CaptureFrame(cell, renderer, nullptr, false);
-    X_WT = cell.layout().X_WT;
-    X_WC = sim::CameraPose(s.camera, X_WT);  // the true pose, whatever the calibration error
-    if (truth) {
-      // the exact planar depth: the ideal model's, to its depth unit
-      out->frame.depth.convertTo(*truth, CV_32F, s.camera.depth_unit);
-    }
-  };
-  cv::Mat truth;
-  sim::Capture ideal;
-  CellFrame(sim::DepthModel::kIdeal, &truth, &ideal);
-  const Eigen::Isometry3d X_CW = X_WC.inverse();
-  const Eigen::Vector3d n_C = X_CW.linear() * X_WT.linear().col(2);
-  const double offset = n_C.dot(X_CW * X_WT.translation());
+  // (not with --bench-only)
   std::vector<std::pair<std::string, sim::CellFrameFigures>> cell_figures;
-  for (sim::DepthModel model : measured) {
-    sim::Capture cap;
-    CellFrame(model, nullptr, &cap);
-    const sim::CellFrameFigures f = sim::MeasureCellFrame(cap.frame.depth, truth, ideal.frame.mask, scene.camera.depth_unit,
-                                                          fx, Intel(model), n_C, offset);
-    std::printf("  %-6s the cell's frame: fill on parts %.1f %%, on the tray's top %.1f %%; part samples off the exact "
-                "depth by %.2f mm (median), %.2f mm (p90), %.1f %% within 3 sigma\n",
-                sim::DepthModelName(model), 100 * f.part_fill_rate, 100 * f.tray_fill_rate, 1e3 * f.part_error_p50,
-                1e3 * f.part_error_p90, 100 * f.part_within_3_sigma);
-    cell_figures.emplace_back(sim::DepthModelName(model), f);
+  if (!args.bench_only) {
+    Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity(), X_WT = Eigen::Isometry3d::Identity();
+    auto CellFrame = [&](sim::DepthModel model, cv::Mat* truth, sim::Capture* out) {
+      sim::Scene s = scene;
+      s.camera.depth_model = model;
+      sim::Cell cell(s);
+      cell.Settle();
+      sim::Renderer renderer(cell.model());
+      *out = sim::CaptureFrame(cell, renderer, nullptr, false);
+      X_WT = cell.layout().X_WT;
+      X_WC = sim::CameraPose(s.camera, X_WT);  // the true pose, whatever the calibration error
+      if (truth) {
+        // the exact planar depth: the ideal model's, to its depth unit
+        out->frame.depth.convertTo(*truth, CV_32F, s.camera.depth_unit);
+      }
+    };
+    cv::Mat truth;
+    sim::Capture ideal;
+    CellFrame(sim::DepthModel::kIdeal, &truth, &ideal);
+    const Eigen::Isometry3d X_CW = X_WC.inverse();
+    const Eigen::Vector3d n_C = X_CW.linear() * X_WT.linear().col(2);
+    const double offset = n_C.dot(X_CW * X_WT.translation());
+    for (sim::DepthModel model : measured) {
+      sim::Capture cap;
+      CellFrame(model, nullptr, &cap);
+      const sim::CellFrameFigures f = sim::MeasureCellFrame(cap.frame.depth, truth, ideal.frame.mask, scene.camera.depth_unit,
+                                                            fx, Intel(model), n_C, offset);
+      std::printf("  %-6s the cell's frame: fill on parts %.1f %%, on the tray's top %.1f %%; part samples off the exact "
+                  "depth by %.2f mm (median), %.2f mm (p90), %.1f %% within 3 sigma\n",
+                  sim::DepthModelName(model), 100 * f.part_fill_rate, 100 * f.tray_fill_rate, 1e3 * f.part_error_p50,
+                  1e3 * f.part_error_p90, 100 * f.part_within_3_sigma);
+      cell_figures.emplace_back(sim::DepthModelName(model), f);
+    }
   }
 
   nlohmann::json out;
@@ -273,14 +276,16 @@ int SensorReport(const SensorReportArgs& args) {
          << Num(r.sensor_s * 1e3, 0) << " |\n";
     }
   }
-  md << "\nThe cell's own frame (the scene's tray and camera, seed " << scene.seed
-     << "), against the ideal model's frame of the same tray:\n\n"
-     << "| model | fill on parts | fill on the tray's top | part samples off the exact depth, median / p90 (mm) "
-        "| within 3 sigma of Intel's formula |\n|---|---|---|---|---|\n";
-  for (const auto& [name, f] : cell_figures) {
-    md << "| " << name << " | " << Num(100 * f.part_fill_rate, 1) << " % | " << Num(100 * f.tray_fill_rate, 1) << " % | "
-       << Num(1e3 * f.part_error_p50, 2) << " / " << Num(1e3 * f.part_error_p90, 2) << " | "
-       << Num(100 * f.part_within_3_sigma, 1) << " % |\n";
+  if (!cell_figures.empty()) {
+    md << "\nThe cell's own frame (the scene's tray and camera, seed " << scene.seed
+       << "), against the ideal model's frame of the same tray:\n\n"
+       << "| model | fill on parts | fill on the tray's top | part samples off the exact depth, median / p90 (mm) "
+          "| within 3 sigma of Intel's formula |\n|---|---|---|---|---|\n";
+    for (const auto& [name, f] : cell_figures) {
+      md << "| " << name << " | " << Num(100 * f.part_fill_rate, 1) << " % | " << Num(100 * f.tray_fill_rate, 1)
+         << " % | " << Num(1e3 * f.part_error_p50, 2) << " / " << Num(1e3 * f.part_error_p90, 2) << " | "
+         << Num(100 * f.part_within_3_sigma, 1) << " % |\n";
+    }
   }
   WriteOutputFile((fs::path(args.out) / "sensor_report.md").string(), md.str());
   std::printf("  wrote %s/: sensor_report.md sensor_report.json rms_vs_distance.svg\n", args.out.c_str());

@@ -43,7 +43,7 @@ def report(args, model, settings, tag):
         out = os.path.join(args.out, "runs", f"{model}_{tag}_seed{seed}")
         cmd = [args.traytwin, "sensor-report", "--scene", args.scene, "--seed", str(seed),
                "--models", model, "--distances-mm", ",".join(str(d) for d in args.distances_mm),
-               "--out", out]
+               "--out", out, "--bench-only"]
         for key, value in settings.items():
             cmd += ["--set", f"camera.noise.{key}={value}"]
         done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -180,11 +180,12 @@ TEST(Cli, SensorReportMeasuresTheModelsAskedForWithTheKeysChanged) {
   // a quarter of the samples dropped anywhere: the flat wall keeps three quarters (binomial
   // standard error 0.1 % over its 147 000 pixels)
   const CliRun r = Traytwin("sensor-report --scene scenes/default.yaml --models d415 --set camera.noise.dropout=0.25 "
-                            "--distances-mm 1000 --out " + (dir / "report").string(), dir);
+                            "--distances-mm 1000 --bench-only --out " + (dir / "report").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(d415   z 1\.00 m: plane RMS [0-9.]+ mm \(Intel 1\.55\), fill 7[45]\.\d %)")))
       << r.out;
   EXPECT_EQ(r.out.find("stereo"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("the cell's frame"), std::string::npos) << r.out;  // the bench alone
   EXPECT_EQ(Slurp(dir / "report/sensor_report.json").find("\"stereo\""), std::string::npos);
   const std::string out = " --distances-mm 1000 --out " + (dir / "bad").string();
   const CliRun no_value = Traytwin("sensor-report --scene scenes/default.yaml --set camera.noise.dropout" + out, dir);
@@ -197,6 +198,27 @@ TEST(Cli, SensorReportMeasuresTheModelsAskedForWithTheKeysChanged) {
   EXPECT_EQ(model.status, 2);
   EXPECT_NE(model.err.find("--models: 'sgm' is not one of: d415, stereo"), std::string::npos) << model.err;
   EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
+// scripts/fit_depth_model.py as a user runs it, on one seed and one distance to keep it short;
+// a tolerance of 100 % so that its verdict does not decide (the fit's own figures are held by
+// FittedD415.ItsStatisticsMatchTheStereoModelsAtThreeDistances)
+TEST(Cli, FitDepthModelWritesABlockASceneLoads) {
+  const fs::path dir = Scratch("fit_depth_model");
+  const std::string cmd = std::string("cd ") + TRAYTWIN_SOURCE_DIR + " && /usr/bin/python3 scripts/fit_depth_model.py" +
+                          " --traytwin " + TRAYTWIN_BINARY + " --seeds 1 --distances-mm 1000 --tolerance 1 --out " +
+                          (dir / "fit").string() + " > " + (dir / "out.txt").string() + " 2>&1";
+  const int raw = std::system(cmd.c_str());
+  const std::string out = Slurp(dir / "out.txt");
+  ASSERT_TRUE(WIFEXITED(raw) && WEXITSTATUS(raw) == 0) << out;
+  // the stereo model's noise correlation is a box window's of 11 px whatever the seed
+  EXPECT_NE(out.find("'correlation_px': 11"), std::string::npos) << out;
+  EXPECT_NE(out.find("edge_fattening_px"), std::string::npos) << out;
+  const std::string block = Slurp(dir / "fit/fitted_noise.yaml");
+  ASSERT_NE(block.find("camera:\n  noise:\n    correlation_px: 11\n"), std::string::npos) << block;
+  const CliRun scene = Traytwin("scene --scene " + (dir / "fit/fitted_noise.yaml").string(), dir);
+  EXPECT_EQ(scene.status, 0) << scene.err;
+  EXPECT_TRUE(fs::exists(dir / "fit/fit.json"));
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
