@@ -42,13 +42,11 @@ int Render(const RenderArgs& args) {
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
   if (args.depth_model) {
-    bool known = false;
-    for (sim::DepthModel model : {sim::DepthModel::kIdeal, sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
-      if (*args.depth_model == sim::DepthModelName(model)) scene.camera.depth_model = model, known = true;
-    }
-    if (!known) {
+    const std::optional<sim::DepthModel> model = sim::DepthModelNamed(*args.depth_model);
+    if (!model) {
       throw InputError("", 0, "--depth-model", "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415, stereo");
     }
+    scene.camera.depth_model = *model;
   }
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 

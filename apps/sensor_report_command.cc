@@ -110,11 +110,11 @@ int SensorReport(const SensorReportArgs& args) {
   }
   std::vector<sim::DepthModel> measured;
   for (const std::string& name : args.models) {
-    bool known = false;
-    for (sim::DepthModel model : {sim::DepthModel::kD415, sim::DepthModel::kStereo}) {
-      if (name == sim::DepthModelName(model)) measured.push_back(model), known = true;
+    const std::optional<sim::DepthModel> model = sim::DepthModelNamed(name);
+    if (!model || *model == sim::DepthModel::kIdeal) {
+      throw InputError("", 0, "--models", "'" + Excerpt(name) + "' is not one of: d415, stereo");
     }
-    if (!known) throw InputError("", 0, "--models", "'" + Excerpt(name) + "' is not one of: d415, stereo");
+    measured.push_back(*model);
   }
   if (measured.empty()) measured = {sim::DepthModel::kD415, sim::DepthModel::kStereo};
   sim::Scene scene = overrides.empty() ? sim::LoadScene(args.scene)

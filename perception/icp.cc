@@ -26,7 +26,9 @@ struct Context {
   const IcpAnchor* anchor;
   const IcpSensor* sensor;
   std::vector<int>* hints = nullptr;  // each scene point's last model point, to search from
-  double* shift = nullptr;  // the samples' shared shift along their lines of sight, when estimated
+  // with a shared shift estimated: its current value and each sample's line of sight (world)
+  double* shift = nullptr;
+  const std::vector<Eigen::Vector3d>* rays = nullptr;
 };
 
 // The shared shift's terms of the point-to-plane system: the residuals' derivative along it
@@ -37,7 +39,14 @@ struct ShiftTerms {
   double b = 0;
 };
 
-bool EstimatesShift(const Context& ctx) { return ctx.shift && ctx.sensor && ctx.sensor->shared_sigma > 0; }
+bool EstimatesShift(const Context& ctx) { return ctx.shift && ctx.rays; }
+
+// Unit lines of sight from the camera to each sample.
+std::vector<Eigen::Vector3d> Rays(const std::vector<Eigen::Vector3d>& scene_W, const Eigen::Vector3d& camera_W) {
+  std::vector<Eigen::Vector3d> rays(scene_W.size());
+  for (size_t i = 0; i < scene_W.size(); ++i) rays[i] = (scene_W[i] - camera_W).normalized();
+  return rays;
+}
 
 // Correspondences of the scene (in the model frame) within the distance limit.
 void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>* pairs,
@@ -48,7 +57,7 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
   *sum2 = 0;
   const bool shifted = EstimatesShift(ctx);
   for (size_t i = 0; i < ctx.scene_W.size(); ++i) {
-    const Eigen::Vector3d ray = shifted ? (ctx.scene_W[i] - ctx.sensor->camera_W).normalized() : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d ray = shifted ? (*ctx.rays)[i] : Eigen::Vector3d::Zero();
     const Eigen::Vector3d s = shifted ? Eigen::Vector3d(ctx.scene_W[i] + *ctx.shift * ray) : ctx.scene_W[i];
     const Eigen::Vector3d q = X_PW * s;
     double d2 = 0;
@@ -406,7 +415,9 @@ IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>
                      const IcpAnchor* anchor, const IcpSensor* sensor) {
   std::vector<int> hints(scene_W.size(), -1);
   double shift = 0;
-  const Context ctx{model, scene_W, rules, anchor, sensor, &hints, &shift};
+  const bool shared = sensor && sensor->shared_sigma > 0;
+  const std::vector<Eigen::Vector3d> rays = shared ? Rays(scene_W, sensor->camera_W) : std::vector<Eigen::Vector3d>{};
+  const Context ctx{model, scene_W, rules, anchor, sensor, &hints, &shift, shared ? &rays : nullptr};
   IcpResult result;
   result.X_WP = X_WP_start;
   std::vector<Pair> pairs;
@@ -452,9 +463,8 @@ IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>
 
 std::vector<Eigen::Vector3d> ShiftAlongRays(const std::vector<Eigen::Vector3d>& scene_W,
                                             const Eigen::Vector3d& camera_W, double shift) {
-  std::vector<Eigen::Vector3d> out = scene_W;
-  if (shift == 0) return out;
-  for (Eigen::Vector3d& p : out) p += shift * (p - camera_W).normalized();
+  std::vector<Eigen::Vector3d> out = Rays(scene_W, camera_W);
+  for (size_t i = 0; i < out.size(); ++i) out[i] = scene_W[i] + shift * out[i];
   return out;
 }
 

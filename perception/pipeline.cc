@@ -249,7 +249,9 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   res.covariance = best.covariance;
   res.ray_shift = best.ray_shift;
   // the samples where the fit put them: moved by the error they share
-  const std::vector<Eigen::Vector3d> points_W = ShiftAlongRays(seg.points_W, camera, best.ray_shift);
+  const std::vector<Eigen::Vector3d> shifted =
+      best.ray_shift != 0 ? ShiftAlongRays(seg.points_W, camera, best.ray_shift) : std::vector<Eigen::Vector3d>{};
+  const std::vector<Eigen::Vector3d>& points_W = best.ray_shift != 0 ? shifted : seg.points_W;
   // the axis points out of the hole, whichever way ICP turned the symmetric model
   Eigen::Isometry3d X = best.X_WP;
   if (X.linear().col(2).dot(up) < 0) {

@@ -120,7 +120,8 @@ def main():
         trial = dict(settings, **{key: value})
         return mean_relative(report(args, "d415", trial, f"{key}_{runs[0]}"), stereo, figure)
 
-    settings["fattening_px"] = bisect(lambda v: measure("fattening_px", v, "edge_fattening_px"), 0.0, 0.0, 4.0,
+    # over camera.noise.fattening_px's allowed range
+    settings["fattening_px"] = bisect(lambda v: measure("fattening_px", v, "edge_fattening_px"), 0.0, 0.0, 4.5,
                                       increasing=True, steps=8)
     for key, figure in (("dark_dropout", "part_fill_rate"), ("edge_dropout", "board_fill_rate")):
         if measure(key, 0.0, figure) > 0:  # the d415 model fills more there than the stereo model

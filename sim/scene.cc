@@ -83,8 +83,15 @@ void DepthNoiseConfig::Fields(FieldVisitor& v) {
   v.Number("dropout", &dropout, Unit::kNone, {0, 1}, "probability of no depth on any surface");
   v.Integer("correlation_px", &correlation_px, {1, 31},
             "window over which neighbours share their axial noise, odd (1: independent)");
-  v.Number("fattening_px", &fattening_px, Unit::kPixel, {0, 3},
+  v.Number("fattening_px", &fattening_px, Unit::kPixel, {0, 4.5},
            "mean width a nearer surface is widened by at a depth edge");
+}
+
+std::optional<DepthModel> DepthModelNamed(const std::string& name) {
+  for (DepthModel model : {DepthModel::kIdeal, DepthModel::kD415, DepthModel::kStereo}) {
+    if (name == DepthModelName(model)) return model;
+  }
+  return std::nullopt;
 }
 
 const char* DepthModelName(DepthModel model) {

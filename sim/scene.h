@@ -9,6 +9,7 @@
 /// x along the tray's columns (toward the column index increasing), y along the rows. The
 /// tray itself may be moved with `tray.position_mm` and `tray.yaw_deg`.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,8 @@ struct TiltConfig {
 enum class DepthModel { kIdeal, kD415, kStereo };
 /// The name camera.depth_model takes in a scene file.
 const char* DepthModelName(DepthModel model);
+/// The model of that name (ideal, d415, stereo); nullopt for any other.
+std::optional<DepthModel> DepthModelNamed(const std::string& name);
 
 /// Stereo depth noise of an active-IR camera (defaults: Intel RealSense D415).
 struct DepthNoiseConfig {

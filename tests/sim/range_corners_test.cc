@@ -133,6 +133,8 @@ const std::map<std::string, Exception>& Exceptions() {
       {"camera.noise.subpixel_px=2", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
       // a camera that drops every match gives no depth to find the tray in
       {"camera.noise.dropout=1", {Instead::kNotPicked, "the tray was not found in the frame"}},
+      // widened by half the D4's 9 px window on each side, a 9.4 px part looks twice as wide
+      {"camera.noise.fattening_px=4.5", {Instead::kNotPicked, "ICP diverged"}},
       // the robot: reach, stroke, parked pose within the limits
       {"robot.base_position_mm=[-5000, -5000, -5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
       {"robot.base_position_mm=[5000, 5000, 5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
