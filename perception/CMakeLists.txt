@@ -29,6 +29,7 @@ add_library(traytwin_perception
   tray_pose_fit.cc
   tray_prior.cc
   tray_top_plane.cc
+  window_blend.cc
 )
 target_include_directories(traytwin_perception PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin_perception

@@ -149,6 +149,7 @@ DepthNoise ResolveSensor(const SensorOptions& options, const DepthNoise& fallbac
   if (options.subpixel_px) n.subpixel_px = *options.subpixel_px;
   if (options.lateral_px) n.lateral_px = *options.lateral_px;
   if (options.correlation_px) n.correlation_px = *options.correlation_px;
+  if (options.window_px) n.window_px = *options.window_px;
   if (depth_unit > 0) n.depth_unit = depth_unit;
   return n;
 }

@@ -56,9 +56,19 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
   pairs->clear();
   *sum2 = 0;
   const bool shifted = EstimatesShift(ctx);
-  for (size_t i = 0; i < ctx.scene_W.size(); ++i) {
+  // where the matcher's window puts each sample's surface, at this pose
+  const WindowBlend* blend = ctx.sensor ? ctx.sensor->blend : nullptr;
+  std::vector<Eigen::Vector3d> moved, blended;
+  if (shifted) {
+    moved.resize(ctx.scene_W.size());
+    for (size_t i = 0; i < moved.size(); ++i) moved[i] = ctx.scene_W[i] + *ctx.shift * (*ctx.rays)[i];
+  }
+  const std::vector<Eigen::Vector3d>& samples = shifted ? moved : ctx.scene_W;
+  if (blend) blend->Offsets(X_WP, samples, &blended);
+  for (size_t i = 0; i < samples.size(); ++i) {
     const Eigen::Vector3d ray = shifted ? (*ctx.rays)[i] : Eigen::Vector3d::Zero();
-    const Eigen::Vector3d s = shifted ? Eigen::Vector3d(ctx.scene_W[i] + *ctx.shift * ray) : ctx.scene_W[i];
+    const Eigen::Vector3d b = blend ? blended[i] : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d s = samples[i] - b;
     const Eigen::Vector3d q = X_PW * s;
     double d2 = 0;
     SurfacePoint m;
@@ -66,7 +76,7 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
     double w = 1.0;
     Eigen::Vector3d q_expected = q;
     if (ctx.sensor) {
-      const IcpSensor::Expectation e = ctx.sensor->Expect(s, m, X_WP);
+      const IcpSensor::Expectation e = ctx.sensor->Expect(s, m, X_WP, b);
       w = 1.0 / e.normal_variance;
       q_expected = X_PW * (s - e.offset_W);
     }
@@ -294,7 +304,7 @@ Eigen::Vector3d IcpSensor::CurvatureShift(const Eigen::Vector3d& p_W, const Eige
 }
 
 IcpSensor::Expectation IcpSensor::Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m,
-                                         const Eigen::Isometry3d& X_WP) const {
+                                         const Eigen::Isometry3d& X_WP, const Eigen::Vector3d& blend_W) const {
   const Eigen::Vector3d n_W = X_WP.linear() * m.normal;
   const Eigen::Vector3d bent = CurvatureShift(p_W, n_W, X_WP.linear() * m.bend);
   const Eigen::Vector3d ray = p_W - camera_W;
@@ -303,8 +313,11 @@ IcpSensor::Expectation IcpSensor::Expect(const Eigen::Vector3d& p_W, const Surfa
   const double lateral = lateral_sigma_px * range / fx;
   const double c = n_W.dot(ray) / range;
   Expectation e;
-  e.offset_W = SelectionShift(p_W, X_WP * m.point) + bent;
-  e.normal_variance = lateral * lateral + (depth * depth - lateral * lateral) * c * c + bent.squaredNorm();
+  e.offset_W = SelectionShift(p_W, X_WP * m.point + blend_W) + bent;
+  // the window's weighting by texture (where the dots fall) is unknown: the blend it gives lies
+  // anywhere from none to twice the even weighting's, a spread of blend / sqrt(3)
+  const double blend = blend_W.squaredNorm() / 3;
+  e.normal_variance = lateral * lateral + (depth * depth - lateral * lateral + blend) * c * c + bent.squaredNorm();
   return e;
 }
 

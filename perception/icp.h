@@ -16,6 +16,7 @@
 #include "perception/cell_thresholds.h"
 #include "perception/kd_tree.h"
 #include "perception/model_cloud.h"
+#include "perception/window_blend.h"
 #include "perception/options.h"
 #include "perception/sensor_noise.h"
 
@@ -125,6 +126,9 @@ struct IcpSensor {
   /// estimates that common shift with the pose, the shift's prior of this spread against the
   /// hole prior, so the shared error moves the samples rather than the part.
   double shared_sigma = 0;
+  /// The matcher's window over the part (window_blend.h), or null: with it each sample is
+  /// compared where the window puts the surface its pixel sees, not on the surface.
+  const WindowBlend* blend = nullptr;
 
   /// Standard deviation of a sample at p_W along its line of sight.
   double RaySigma(const Eigen::Vector3d& p_W) const;
@@ -150,7 +154,10 @@ struct IcpSensor {
     Eigen::Vector3d offset_W = Eigen::Vector3d::Zero();
     double normal_variance = 0;
   };
-  Expectation Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m, const Eigen::Isometry3d& X_WP) const;
+  /// `blend_W`: the window's offset of the sample (WindowBlend::Offsets), which moves its
+  /// height against the clearance as well.
+  Expectation Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m, const Eigen::Isometry3d& X_WP,
+                     const Eigen::Vector3d& blend_W = Eigen::Vector3d::Zero()) const;
 };
 
 /// Cauchy's constant of 95 % efficiency on Gaussian residuals, for the robust loss of depth

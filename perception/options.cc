@@ -96,6 +96,9 @@ void RefineOptions::Fields(FieldVisitor& v) {
   v.Flag("silhouette", &silhouette, "refine with the detector's mask outline after ICP");
   v.Number("outline_sigma_px", &outline_sigma_px, Unit::kPixel, {0.05, 20}, "outline noise");
   v.Integer("iterations", &iterations, {1, 100}, "Gauss-Newton steps");
+  v.Flag("upright_start", &upright_start, "refine from upright over the hole as well, the lower cost kept");
+  v.Flag("outline_only", &outline_only,
+         "pose a detected part with too few depth samples by its outline and the hole alone");
 }
 
 void GraspOptions::Fields(FieldVisitor& v) {
@@ -129,6 +132,8 @@ void SensorOptions::Fields(FieldVisitor& v) {
                "lateral jitter of depth samples (auto: the scene's camera; 0 under ideal depth)");
   v.AutoNumber("correlation_px", &correlation_px, Unit::kPixel, {1, 31},
                "window over which samples share their noise (auto: the scene's camera; 1: independent)");
+  v.AutoNumber("window_px", &window_px, Unit::kPixel, {1, 31},
+               "matching window each sample's depth is blended over, odd (auto: the scene's camera; 1: none)");
 }
 
 void TrayOptions::Fields(FieldVisitor& v) {

@@ -181,6 +181,12 @@ struct RefineOptions {
   /// How far (pixels, standard deviation) a mask's outline strays from the true one.
   double outline_sigma_px = 0.5;
   int iterations = 8;
+  /// Refine from upright over the hole's floor as well as from ICP's pose, keeping the lower
+  /// cost (outline, depth and priors together).
+  bool upright_start = true;
+  /// Pose a part the detector shows where the depth has too few samples of it by its outline
+  /// and the hole alone, when the outline fits within its noise.
+  bool outline_only = true;
   void Fields(yaml::FieldVisitor& v);
 };
 
@@ -227,6 +233,7 @@ struct SensorOptions {
   std::optional<double> subpixel_px;
   std::optional<double> lateral_px;
   std::optional<double> correlation_px;
+  std::optional<double> window_px;
   void Fields(yaml::FieldVisitor& v);
 };
 

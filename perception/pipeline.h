@@ -42,6 +42,9 @@ enum class PartStatus {
 
 const char* StatusName(PartStatus status);
 
+enum class PosedBy { kDepth, kDepthAndOutline, kOutline };
+const char* PosedByName(PosedBy p);
+
 struct PartResult {
   std::array<int, 2> hole{};
   bool found = false;       ///< a part stands in the hole (whatever the status)
@@ -71,6 +74,11 @@ struct PartResult {
   double neighbour_clearance_needed = 0;
   int grasp_candidates = 0;
   int clear_grasps = 0;
+  /// What posed the part: its depth samples (ICP), those and its outline in the image, or the
+  /// outline alone (a part the image shows where the depth has too few samples of it).
+  PosedBy posed_by = PosedBy::kDepth;
+  /// RMS distance between the predicted and the detected outline, pixels (0: not refined).
+  double outline_rms_px = 0;
   // of the fit (also set when it was too poor)
   double rmse = 0;
   double inlier_fraction = 0;
@@ -156,6 +164,20 @@ class Pipeline {
                      const std::vector<Detection>& detections, const CellModel& cell,
                      const HoleThresholds& thresholds, const TrayLocalisation* world_from_tray,
                      StageTimes* times) const;
+  struct HoleModel;
+  PartResult FitOutlineOnly(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
+                            const std::vector<Detection>& detections, const CellModel& cell,
+                            const HoleThresholds& thresholds, const TrayLocalisation* world_from_tray,
+                            StageTimes* times, PartResult rejected,
+                            const std::vector<Eigen::Vector3d>& points_W) const;
+  double RmseBound(const HoleThresholds& thresholds, const HoleModel& hm, const Eigen::Isometry3d& X,
+                   const std::vector<Eigen::Vector3d>& points_W) const;
+  bool RefineByOutline(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
+                       const std::vector<Detection>& detections, const HoleModel& hm,
+                       const std::vector<Eigen::Vector3d>& points_W, Eigen::Isometry3d* X, PartResult* res) const;
+  bool Accept(const TrayPrior& tray, const CellModel& cell, const HoleThresholds& thresholds, const HoleModel& hm,
+              const Eigen::Isometry3d& X, const TrayLocalisation* world_from_tray, bool no_correspondences,
+              const std::string& too_poor, PartResult* res) const;
   /// The grasp of every posed part, against the other parts as the frame shows them. Returns
   /// how far from a grasp axis the search looked for obstacles, the most over the parts (0:
   /// none posed).

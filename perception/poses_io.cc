@@ -80,11 +80,14 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
     p["grasp_width_mm"] = posed ? nlohmann::json(r.grasp.width * 1e3) : nlohmann::json();
     p["grasp_depth_below_top_mm"] = posed ? nlohmann::json(r.grasp.depth_below_top * 1e3) : nlohmann::json();
     const bool fitted = posed || r.status == PartStatus::kFitTooPoor || r.status == PartStatus::kIcpDiverged;
-    p["rmse_mm"] = fitted && std::isfinite(r.rmse) ? nlohmann::json(r.rmse * 1e3) : nlohmann::json();
-    p["inlier_fraction"] = fitted ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
+    const bool by_depth = fitted && r.posed_by != PosedBy::kOutline;
+    p["posed_by"] = posed ? nlohmann::json(PosedByName(r.posed_by)) : nlohmann::json();
+    p["outline_rms_px"] = posed && r.posed_by != PosedBy::kDepth ? nlohmann::json(r.outline_rms_px) : nlohmann::json();
+    p["rmse_mm"] = by_depth && std::isfinite(r.rmse) ? nlohmann::json(r.rmse * 1e3) : nlohmann::json();
+    p["inlier_fraction"] = by_depth ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
     p["icp_iterations"] = r.icp_iterations;
     p["icp_stop"] = r.icp_stop;
-    p["ray_shift_mm"] = fitted ? nlohmann::json(r.ray_shift * 1e3) : nlohmann::json();
+    p["ray_shift_mm"] = by_depth ? nlohmann::json(r.ray_shift * 1e3) : nlohmann::json();
     // how far the pose may be off: one standard deviation of the grasp point along the jaws'
     // closing direction, across it and vertically, and of the axis direction
     if (posed) {
@@ -123,6 +126,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
                  {"subpixel_px", result.sensor.subpixel_px},
                  {"lateral_px", result.sensor.lateral_px},
                  {"correlation_px", result.sensor.correlation_px},
+                 {"window_px", result.sensor.window_px},
                  {"depth_unit_mm", result.sensor.depth_unit * 1e3}};
   j["thresholds"] = ThresholdsToJson(result.thresholds);
   j["tray"] = TrayJson(result);

@@ -35,6 +35,9 @@ struct DepthNoise {
   /// Side of the window over which neighbouring samples share their depth noise, pixels (a
   /// stereo matcher's window; 1: independent per pixel).
   double correlation_px = 1;
+  /// Side of the window a matcher finds each sample's disparity over, pixels: a part about as
+  /// wide reads as if drawn toward what surrounds it (window_blend.h). 1: no blend.
+  double window_px = 1;
 
   /// The standard deviation all samples of a patch `extent_px` across share, over a sample's
   /// own: with a box window of side W, samples k px apart share 1 - k / W of their noise; over

@@ -171,16 +171,20 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
   // depth correspondences at a pose, fixed for one step; each search starts from the sample's
   // last match
   std::vector<int> hints(in.points_W.size(), -1);
+  std::vector<Eigen::Vector3d> blended;
   auto match = [&](const Eigen::Isometry3d& X) {
     pairs.clear();
     const Eigen::Isometry3d X_PW = X.inverse();
+    // where the matcher's window puts each sample's surface, at this pose, as ICP has it
+    if (in.sensor.blend) in.sensor.blend->Offsets(X, in.points_W, &blended);
     for (size_t i = 0; i < in.points_W.size(); ++i) {
-      const Eigen::Vector3d& s = in.points_W[i];
+      const Eigen::Vector3d b = in.sensor.blend ? blended[i] : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d s = in.points_W[i] - b;
       double d2 = 0;
       SurfacePoint m;
       if (!in.model.Nearest(X_PW * s, max2, &hints[i], &m, &d2)) continue;
       // weighted by the sensor's noise along the normal, as ICP weighs it
-      const IcpSensor::Expectation e = in.sensor.Expect(s, m, X);
+      const IcpSensor::Expectation e = in.sensor.Expect(s, m, X, b);
       pairs.push_back({s - e.offset_W, m, 1.0 / std::sqrt(e.normal_variance)});
     }
   };
@@ -226,6 +230,12 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
   match(out.X_WP);
   const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
   if (jacobian(out.X_WP, pivot, &J)) {
+    double sum2 = 0, weight = 0;
+    for (double x : r0) sum2 += x * x;
+    for (const DepthPair& d : pairs) weight += d.sqrt_w;
+    const double gate = pairs.empty() ? 3 * kCauchy : in.max_correspondence * weight / pairs.size();
+    const double unmatched = double(in.points_W.size() - pairs.size());
+    out.cost = sum2 + unmatched * kCauchy * kCauchy * std::log1p(gate * gate / (kCauchy * kCauchy));
     Eigen::Matrix<double, 6, 6> cov = InvertInformation(J.transpose() * J);
     cov *= std::max(1.0, std::pow(RobustSpread(r0), 2));
     Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();

@@ -41,6 +41,10 @@ struct SilhouetteRefinement {
   Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
   double outline_rms_px = 0;  ///< RMS distance between the outlines at the end
   int iterations = 0;
+  /// The robust cost at the end (squared standard deviations): the outline's, the depth
+  /// samples' (one that finds no model point within the gate counts as lying at it) and the
+  /// priors'. Refinements of one part from different starts compare by it.
+  double cost = INFINITY;
   /// Of the pose at the end, from the Gauss-Newton system of the outline, depth and prior
   /// residuals (each in standard deviations), scaled up when they exceed their noise.
   PoseCovariance covariance = PoseCovariance::Zero();

@@ -149,6 +149,9 @@ perception::DepthNoise PerceivedDepthNoise(const CameraConfig& camera) {
   noise.subpixel_px = camera.noise.subpixel_px;
   noise.lateral_px = camera.noise.lateral_px;
   noise.correlation_px = camera.noise.correlation_px;
+  // the stereo model matches windows: its samples are blended over them (the d415 model's are
+  // not)
+  noise.window_px = camera.depth_model == DepthModel::kStereo ? camera.stereo.window_px : 1;
   return noise;
 }
 

@@ -318,6 +318,7 @@ perception::PerceptionOptions PerceptionOptionsOf(const Scene& scene) {
   if (!o.sensor.subpixel_px) o.sensor.subpixel_px = n.subpixel_px;
   if (!o.sensor.lateral_px) o.sensor.lateral_px = n.lateral_px;
   if (!o.sensor.correlation_px) o.sensor.correlation_px = n.correlation_px;
+  if (!o.sensor.window_px) o.sensor.window_px = n.window_px;
   return o;
 }
 
@@ -453,6 +454,11 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
     if (k.side % 2 == 0) {
       Refuse(src, k.key, std::to_string(k.side) + " has no centre pixel; allowed: odd values in " + k.range);
     }
+  }
+  if (const std::optional<double>& w = s.perception.sensor.window_px;
+      w && (*w != std::floor(*w) || static_cast<int>(*w) % 2 == 0)) {
+    Refuse(src, "perception.sensor.window_px",
+           yaml::FormatNumber(*w) + " has no centre pixel; allowed: odd whole numbers in [1, 31], or auto");
   }
   if (t.hole_diameter < d + 2e-4 - kLengthTolerance) {
     Refuse(src, "tray.hole_diameter_mm",

@@ -26,7 +26,7 @@ traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajector
                            control/pick_plan_test.cc LABELS unit)
 traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
               perception/grasp_evaluation_test.cc perception/grasp_candidates_test.cc perception/datasets_test.cc
-              perception/cell_thresholds_test.cc LABELS unit)
+              perception/cell_thresholds_test.cc perception/window_blend_test.cc LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc

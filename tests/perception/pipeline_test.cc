@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
 
+#include "common/lean.h"
 #include "perception/evaluation.h"
 #include "perception/json_io.h"
 #include "perception/pipeline.h"
@@ -181,6 +182,62 @@ TEST(Pipeline, MissingDepthGivesAReasonPerPartAndNoPose) {
   EXPECT_LE(b.eval.grasp_error.p95, 3.0e-3);
 }
 
+// A window matcher can draw a small part's samples into the tray around it, so that the depth
+// shows the tray where the image shows the part: the outline and the hole then pose it, within
+// the uncertainty the pose states and the room the jaws have beside the part.
+TEST(Pipeline, APartWhoseDepthShowsOnlyTheTrayIsPosedByItsOutline) {
+  Rendered r = Render("default.yaml", 1);
+  cv::Mat& depth = r.cap.frame.depth;
+  const cv::Mat& mask = r.cap.frame.mask;
+  int changed = 0;
+  std::vector<std::array<int, 2>> flattened;
+  for (const PartTruth& t : r.cap.truth.parts) {
+    if (t.tilt_deg > 1 || t.hole[0] < 2 || t.hole[0] > 5 || t.hole[1] < 2 || t.hole[1] > 5) continue;
+    if (flattened.size() == 3) break;
+    // each of its pixels takes the depth of the tray's face 8 px right of the part on its row:
+    // past the 2 mm of play to the hole's rim, short of the neighbour's rim 12 mm on
+    const int right = t.bbox[2] + 8;
+    for (int v = t.bbox[1]; v <= t.bbox[3]; ++v) {
+      for (int u = t.bbox[0]; u <= t.bbox[2]; ++u) {
+        if (mask.at<uint16_t>(v, u) != t.mask_id) continue;
+        depth.at<uint16_t>(v, u) = depth.at<uint16_t>(v, right);
+        ++changed;
+      }
+    }
+    flattened.push_back(t.hole);
+  }
+  ASSERT_EQ(flattened.size(), 3u);
+  ASSERT_GT(changed, 150);
+  const Outcome o = Perceive(r, r.scene.perception);
+  const double jaw_room = 0.5 * (r.scene.gripper.opening - r.scene.part.diameter);
+  const double max_lean = MaxLean(0.5 * r.scene.tray.hole_diameter, r.scene.tray.hole_depth, 0.5 * r.scene.part.diameter);
+  for (const std::array<int, 2>& hole : flattened) {
+    const PartResult* p = nullptr;
+    for (const PartResult& q : o.result.parts) p = q.hole == hole ? &q : p;
+    ASSERT_NE(p, nullptr);
+    ASSERT_EQ(p->status, PartStatus::kOk) << p->reason;
+    EXPECT_EQ(p->posed_by, PosedBy::kOutline);
+    for (const PartError& e : o.eval.parts) {
+      if (e.hole != hole) continue;
+      const Eigen::Vector3d c = p->grasp.closing_W, across = Eigen::Vector3d::UnitZ().cross(c);
+      const double bound = 3 * std::hypot(p->uncertainty.SigmaAlong(c), p->uncertainty.SigmaAlong(across));
+      EXPECT_LE(e.grasp_error, bound) << hole[0] << "," << hole[1];
+      EXPECT_LT(bound, jaw_room);
+      // upright told from leaning: within half the lean the hole allows
+      EXPECT_LT(e.axis_error, 0.5 * max_lean) << hole[0] << "," << hole[1];
+    }
+  }
+  // without the outline's fallback those parts have too few samples
+  PerceptionOptions depth_only = r.scene.perception;
+  depth_only.refine.outline_only = false;
+  const Outcome d = Perceive(r, depth_only);
+  for (const PartResult& q : d.result.parts) {
+    for (const std::array<int, 2>& hole : flattened) {
+      if (q.hole == hole) EXPECT_NE(q.status, PartStatus::kOk);
+    }
+  }
+}
+
 // A camera 1.5 m away, the paper's working limit: the depth noise is 3.5 mm, twice the part's
 // exposed side is below the fixed thresholds' reach; the cell's own thresholds pose it.
 TEST(FarCamera, TheDefaultPartAtOnePointFiveMetresIsPosedWithinTheGraspTarget) {
@@ -192,6 +249,8 @@ TEST(FarCamera, TheDefaultPartAtOnePointFiveMetresIsPosedWithinTheGraspTarget) {
   PerceptionOptions paper = r.scene.perception;
   paper.thresholds = ThresholdPreset::kPaper;
   paper.segmentation.grouping = GroupingKind::kRegionGrowing;
+  // the thresholds alone: the outline does not stand in for the depth the paper's leave
+  paper.refine.outline_only = false;
   EXPECT_LT(Perceive(r, paper).eval.posed, 16);
   // poses.json states the thresholds it derived and each pose's uncertainty
   const std::string file = (std::filesystem::temp_directory_path() / "traytwin_far_poses.json").string();

@@ -133,8 +133,6 @@ const std::map<std::string, Exception>& Exceptions() {
       {"camera.noise.subpixel_px=2", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
       // a camera that drops every match gives no depth to find the tray in
       {"camera.noise.dropout=1", {Instead::kNotPicked, "the tray was not found in the frame"}},
-      // widened by half the D4's 9 px window on each side, a 9.4 px part looks twice as wide
-      {"camera.noise.fattening_px=4.5", {Instead::kNotPicked, "ICP diverged"}},
       // the robot: reach, stroke, parked pose within the limits
       {"robot.base_position_mm=[-5000, -5000, -5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
       {"robot.base_position_mm=[5000, 5000, 5000]", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
@@ -222,9 +220,7 @@ const std::map<std::string, Exception>& Exceptions() {
       // smaller of its sigmas, and has too few samples that close
       {"perception.icp.max_correspondence_mm=0.01", {Instead::kRefusedAtLoad, "of a perfect fit's samples"}},
       {"perception.acceptance.max_rmse_mm=0.01", {Instead::kRefusedAtLoad, "RMS the sensor's noise leaves on a perfect fit"}},
-      // the bottom's tolerance below what the fit can tell, or ICP's lateral noise believed ten
-      // times larger
-      {"perception.icp.lateral_sigma_px=10", {Instead::kNotPicked, "fit too poor"}},
+      // the bottom's tolerance below what the fit can tell
       {"perception.acceptance.max_bottom_offset_mm=0.01", {Instead::kNotPicked, "(at most 0.0 mm allowed)"}},
   };
   return table;
