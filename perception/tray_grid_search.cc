@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "common/errors.h"
 #include "perception/tray_localisation_internal.h"
@@ -19,9 +20,11 @@ struct Flat {
   float x, y;
 };
 
-// Points of the top face and below it, in-plane coordinates of the tray frame of `X_CT`.
+// Points of the top face, below it and (where `above` is given) above it, in-plane coordinates
+// of the tray frame of `X_CT`.
 void Classify(const std::vector<DepthPoint>& points, const Eigen::Isometry3d& X_CT,
-              double inlier_sigmas, std::vector<Flat>* on, std::vector<Flat>* below) {
+              double inlier_sigmas, std::vector<Flat>* on, std::vector<Flat>* below,
+              std::vector<Flat>* above = nullptr) {
   const Eigen::Isometry3f X_TC = X_CT.inverse().cast<float>();
   const Eigen::Vector3d normal = X_CT.linear().col(2);
   for (const DepthPoint& p : points) {
@@ -31,6 +34,8 @@ void Classify(const std::vector<DepthPoint>& points, const Eigen::Isometry3d& X_
       on->push_back({q.x(), q.y()});
     else if (q.z() < -reach)
       below->push_back({q.x(), q.y()});
+    else if (above)
+      above->push_back({q.x(), q.y()});
   }
 }
 
@@ -51,12 +56,14 @@ class PhaseSearch {
   }
   double bin() const { return bin_; }
 
-  // Best score over the phases at `yaw`; its phase (hole centre, in [0, pitch)^2).
-  double Best(const std::vector<Flat>& on, const std::vector<Flat>& below, double yaw,
-              Eigen::Vector2d* phase) const {
+  // Best score over the phases at `yaw`; its phase (hole centre, in [0, pitch)^2). What stands
+  // above the face (`above`: the parts) counts as the holes' as what lies below it does.
+  double Best(const std::vector<Flat>& on, const std::vector<Flat>& below, const std::vector<Flat>& above,
+              double yaw, Eigen::Vector2d* phase) const {
     std::vector<double> inner(bins_ * bins_, 0.0), outer(bins_ * bins_, 0.0);
     Accumulate(on, yaw, -2, &inner);
     Accumulate(below, yaw, +1, &inner);
+    Accumulate(above, yaw, +1, &inner);
     Accumulate(on, yaw, +1, &outer);
     const std::vector<double> inner_sums = RowSums(inner), outer_sums = RowSums(outer);
     std::vector<double> score(bins_ * bins_, 0.0);
@@ -155,7 +162,7 @@ class PhaseSearch {
 std::string FixPitchMultiple(const std::vector<Flat>& on, const std::vector<Flat>& below,
                              const TrayShape& shape, double yaw, const Eigen::Vector2d& phase,
                              double max_offset, double band, const TrayLocalisationOptions& options,
-                             int* kx, int* ky) {
+                             int* kx, int* ky, int* best_score = nullptr) {
   // no outline to tell: the calibration is trusted to half a pitch
   if (!shape.outline_known) {
     *kx = *ky = 0;
@@ -203,6 +210,7 @@ std::string FixPitchMultiple(const std::vector<Flat>& on, const std::vector<Flat
       second = i;
     }
   }
+  if (best_score) *best_score = score[first];
   *kx = first % side - reach;
   *ky = first / side - reach;
   if (second < 0) return "";
@@ -222,12 +230,18 @@ GridPlacement PlaceGrid(const std::vector<DepthPoint>& points, const Eigen::Isom
                         const TrayShape& shape, double max_offset, double max_yaw, double bin,
                         const TrayLocalisationOptions& options) {
   GridPlacement out;
-  std::vector<Flat> on, below;
-  Classify(points, X_CT, options.inlier_sigmas, &on, &below);
+  std::vector<Flat> on, below, above;
+  Classify(points, X_CT, options.inlier_sigmas, &on, &below, &above);
   // only where the true grid must be whatever the offset: no margin or table in the histograms
   const Eigen::Vector2d grid(0.5 * shape.cols * shape.pitch, 0.5 * shape.rows * shape.pitch);
   const Eigen::Vector2d window = (grid.array() - max_offset).max(0.5 * shape.pitch);
   const PhaseSearch search(shape, bin, window);
+  std::vector<Flat> above_in_window;
+  for (const Flat& p : above) {
+    if (std::max(std::abs(p.x) - window.x(), std::abs(p.y) - window.y()) < window.norm() * max_yaw) {
+      above_in_window.push_back(p);
+    }
+  }
   // the points below that the phase search can see, whatever the yaw
   std::vector<Flat> below_in_window;
   for (const Flat& p : below) {
@@ -244,7 +258,7 @@ GridPlacement PlaceGrid(const std::vector<DepthPoint>& points, const Eigen::Isom
   int best = 0;
   for (int i = -steps; i <= steps; ++i) {
     Eigen::Vector2d phase;
-    scores.push_back(search.Best(on, below_in_window, i * yaw_step, &phase));
+    scores.push_back(search.Best(on, below_in_window, above_in_window, i * yaw_step, &phase));
     if (scores.back() > scores[best]) best = static_cast<int>(scores.size()) - 1;
   }
   const int last = static_cast<int>(scores.size()) - 1;
@@ -254,11 +268,31 @@ GridPlacement PlaceGrid(const std::vector<DepthPoint>& points, const Eigen::Isom
           : 0.0;
   const double yaw = (best - steps + yaw_offset) * yaw_step;
   Eigen::Vector2d phase;
-  search.Best(on, below_in_window, yaw, &phase);
+  search.Best(on, below_in_window, above_in_window, yaw, &phase);
   // the grid's offset within one pitch: the hole centre nearest the frame's
   for (int a = 0; a < 2; ++a) phase[a] -= shape.pitch * std::round(phase[a] / shape.pitch);
 
   int kx = 0, ky = 0;
+  if (shape.outline_known) {
+    // the hole pattern alone cannot tell a phase from one half a pitch over where what stands in
+    // the holes reads near the face's height (a window matcher draws a small part into the tray
+    // around it): the outline, which holds whole rows and columns of the face, chooses
+    int best_outline = std::numeric_limits<int>::min();
+    Eigen::Vector2d chosen = phase;
+    for (int hy = 0; hy < 2; ++hy) {
+      for (int hx = 0; hx < 2; ++hx) {
+        Eigen::Vector2d shifted = phase + 0.5 * shape.pitch * Eigen::Vector2d(hx, hy);
+        for (int a = 0; a < 2; ++a) shifted[a] -= shape.pitch * std::round(shifted[a] / shape.pitch);
+        int x = 0, y = 0, score = 0;
+        FixPitchMultiple(on, below, shape, yaw, shifted, max_offset, 2 * search.bin(), options, &x, &y, &score);
+        if (score > best_outline) {
+          best_outline = score;
+          chosen = shifted;
+        }
+      }
+    }
+    phase = chosen;
+  }
   out.reason = FixPitchMultiple(on, below, shape, yaw, phase, max_offset, 2 * search.bin(), options,
                                 &kx, &ky);
   if (!out.reason.empty()) return out;

@@ -4,6 +4,7 @@
 // and frames without the tray are refused with a reason.
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 
 #include <gtest/gtest.h>
@@ -142,6 +143,30 @@ TEST(TrayLocalisation, OutlineFixesAnOffsetBeyondHalfAPitch) {
   const PoseError e = ErrorOf(r, found.X_WT);
   EXPECT_LE(e.translation, 0.3e-3);
   EXPECT_LE(e.angle, 0.05 * kDeg);
+}
+
+// Stereo depth 1.6 m away: the 9 px matching window draws each 6 px part into the tray around
+// it, so that what stands in the holes reads near the face's height, and on these trays the
+// holes' pattern alone put the grid half a pitch off (the outline then could not tell which
+// multiple of the pitch it lay at). The parts standing above the face count as what the holes
+// hold, and the outline chooses between the phase and the one half a pitch over.
+TEST(TrayLocalisation, StereoDepthAtOnePointSixMetresStillPlacesTheGrid) {
+  for (int seed : {2107036044, 576955452}) {
+    const Rendered r = Render([&](sim::Scene* s) {
+      s->seed = seed;
+      s->camera.distance = 1.6;
+      s->camera.depth_model = sim::DepthModel::kStereo;
+    });
+    const TrayLocalisation found = LocaliseTray(r.cap.frame, r.cap.tray, r.noise);
+    ASSERT_TRUE(found.ok) << "seed " << seed << ": " << found.reason;
+    const PoseError e = ErrorOf(r, found.X_WT);
+    std::printf("seed %d: %.2f mm, %.3f deg\n", seed, e.translation * 1e3, e.angle / kDeg);
+    // every hole, the farthest from the centre turned by the angle, placed within the play a
+    // part has in its hole (2 mm each side)
+    const double corner = std::sqrt(2.0) * 0.5 * (r.scene.tray.cols - 1) * r.scene.tray.pitch;
+    const double play = 0.5 * (r.scene.tray.hole_diameter - r.scene.part.diameter);
+    EXPECT_LE(e.translation + e.angle * corner, play) << "seed " << seed;
+  }
 }
 
 TEST(TrayLocalisation, WithoutTheOutlineTheGridIsPlacedWithinHalfAPitchOfItsCalibration) {
