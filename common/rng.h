@@ -36,6 +36,7 @@ enum class RngStream : uint64_t {
   kCalibration = 8,
   kDataset = 9,
   kAugment = 10,
+  kDepthTexture = 11,
 };
 
 /// Sequential generator (xoshiro256**).

@@ -449,13 +449,6 @@ PartResult Pipeline::FitOutlineOnly(size_t h, const HoleSegment& seg, const Fram
                   Format(", at most %.1f px)", outline_bound);
     return res;
   }
-  // a pose the outline does not place within its own hole is no measurement
-  const double position_sigma = std::sqrt(posed.covariance.bottomRightCorner<3, 3>().eigenvalues().real().maxCoeff());
-  if (!(position_sigma <= 0.5 * tray.hole_diameter)) {
-    res.reason += Format("; its outline does not place it (%.1f mm standard deviation", position_sigma * 1e3) +
-                  Format(", more than the hole's %.1f mm radius)", 0.5e3 * tray.hole_diameter);
-    return res;
-  }
   posed.posed_by = PosedBy::kOutline;
   posed.rmse = 0;
   posed.inlier_fraction = 0;
@@ -491,6 +484,14 @@ bool Pipeline::Accept(const TrayPrior& tray, const CellModel& cell, const HoleTh
   if (!too_poor.empty()) {
     res->status = PartStatus::kFitTooPoor;
     res->reason = too_poor;
+    return false;
+  }
+  // a pose the fit does not place within its own hole is no measurement
+  const double position_sigma = std::sqrt(std::max(0.0, res->covariance.bottomRightCorner<3, 3>().eigenvalues().real().maxCoeff()));
+  if (!(position_sigma <= 0.5 * tray.hole_diameter)) {
+    res->status = PartStatus::kFitTooPoor;
+    res->reason = Format("the fit places the part to %.1f mm (one standard deviation)", position_sigma * 1e3) +
+                  Format(", more than the hole's %.1f mm radius", 0.5e3 * tray.hole_diameter);
     return false;
   }
   if (tilt > cell.max_lean + 5 * M_PI / 180) {

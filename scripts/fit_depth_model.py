@@ -10,10 +10,16 @@ statistic it governs:
   camera.noise.correlation_px  the noise correlation of samples 1, 2, 4 and 8 px apart: a box
                                window of side W shares noise as 1 - k / W (least squares, W odd)
   camera.noise.dropout         the wall's fill rate: 1 - fill (the d415 drops nothing else there)
-  camera.noise.fattening_px    the edge fattening: bisection, least relative error over distances
+  camera.noise.fattening_px    the edge fattening: the least largest relative difference over the
+                               distances (ternary search)
   camera.noise.dark_dropout    the fill on the parts, where the stereo model's is lower than the
                                d415 model's without it (bisection), else 0
   camera.noise.edge_dropout    the fill on the board around the parts, likewise
+  camera.noise.window_px       the window over which the d415 model blends a pixel's disparity
+                               with its neighbours' (a part about as wide reads drawn toward
+                               what surrounds it): the same W, the matcher's effective window
+  camera.noise.texture_px      how unevenly that window weighs its pixels: the stereo head's
+                               dot spacing (camera.stereo.dot_spacing_px), taken from the scene
 
 camera.noise.subpixel_px stays Intel's figure: the report prints both models' plane RMS beside
 Intel's formula, and the script only checks that they agree.
@@ -33,7 +39,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 LAGS = ["1px", "2px", "4px", "8px"]
-FITTED = ["correlation_px", "dropout", "fattening_px", "dark_dropout", "edge_dropout"]
+FITTED = ["correlation_px", "dropout", "fattening_px", "dark_dropout", "edge_dropout", "window_px", "texture_px"]
 
 
 def report(args, model, settings, tag):
@@ -91,9 +97,47 @@ def bisect(measure, target, lo, hi, increasing, steps):
     return round(0.5 * (lo + hi), 3)
 
 
+def least_largest(measure, lo, hi, steps):
+    """The parameter in [lo, hi] whose largest |relative difference| over the distances is least:
+    each distance's difference grows with it, so the largest of their sizes falls, then rises
+    (ternary search)."""
+    for _ in range(steps):
+        a, b = lo + (hi - lo) / 3, hi - (hi - lo) / 3
+        if max(abs(x) for x in measure(a)) <= max(abs(x) for x in measure(b)):
+            hi = b
+        else:
+            lo = a
+    return round(0.5 * (lo + hi), 3)
+
+
+def relatives(d415, stereo, key):
+    """(d415 - stereo) / stereo at each distance."""
+    return [(d415[d][key] - stereo[d][key]) / stereo[d][key] for d in stereo]
+
+
 def mean_relative(d415, stereo, key):
     """Mean over distances of (d415 - stereo) / stereo."""
     return sum((d415[d][key] - stereo[d][key]) / stereo[d][key] for d in stereo) / len(stereo)
+
+
+def stereo_key(args, key):
+    """camera.stereo.KEY of the scene, defaults filled in by `traytwin scene`."""
+    text = subprocess.run([args.traytwin, "scene", "--scene", args.scene], check=True, capture_output=True,
+                          text=True).stdout
+    section = ""
+    for line in text.splitlines():
+        stripped = line.split("#")[0].rstrip()
+        if stripped and not stripped.startswith(" "):
+            section = stripped.rstrip(":")
+        elif stripped.strip() == "stereo:":
+            section += ".stereo"
+        elif section == "camera.stereo" and stripped.strip().startswith(key + ":"):
+            return float(stripped.split(":")[1])
+    raise SystemExit(f"{args.scene}: no camera.stereo.{key} in `traytwin scene`'s output")
+
+
+def dot_spacing(args):
+    return stereo_key(args, "dot_spacing_px")
 
 
 def main():
@@ -110,9 +154,11 @@ def main():
     os.makedirs(args.out, exist_ok=True)
 
     stereo = report(args, "stereo", {}, "reference")
-    settings = {"correlation_px": fit_correlation(stereo),
+    window = fit_correlation(stereo)
+    settings = {"correlation_px": window,
                 "dropout": round(1 - sum(f["plane_fill_rate"] for f in stereo.values()) / len(stereo), 4),
-                "fattening_px": 0.0, "dark_dropout": 0.0, "edge_dropout": 0.0}
+                "fattening_px": 0.0, "dark_dropout": 0.0, "edge_dropout": 0.0,
+                "window_px": window, "texture_px": dot_spacing(args)}
     runs = [0]
 
     def measure(key, value, figure):
@@ -120,9 +166,14 @@ def main():
         trial = dict(settings, **{key: value})
         return mean_relative(report(args, "d415", trial, f"{key}_{runs[0]}"), stereo, figure)
 
-    # over camera.noise.fattening_px's allowed range
-    settings["fattening_px"] = bisect(lambda v: measure("fattening_px", v, "edge_fattening_px"), 0.0, 0.0, 4.5,
-                                      increasing=True, steps=8)
+    # over camera.noise.fattening_px's allowed range, the largest difference least: the width
+    # widens the steps the window resolves (near), the window's blend widens the others (far)
+    def fattening(v):
+        runs[0] += 1
+        trial = dict(settings, fattening_px=v)
+        return relatives(report(args, "d415", trial, f"fattening_px_{runs[0]}"), stereo, "edge_fattening_px")
+
+    settings["fattening_px"] = least_largest(fattening, 0.0, 4.5, steps=10)
     for key, figure in (("dark_dropout", "part_fill_rate"), ("edge_dropout", "board_fill_rate")):
         if measure(key, 0.0, figure) > 0:  # the d415 model fills more there than the stereo model
             settings[key] = bisect(lambda v: measure(key, v, figure), 0.0, 0.0, 1.0, increasing=False, steps=8)

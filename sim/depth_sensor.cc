@@ -11,6 +11,7 @@
 
 #include "common/errors.h"
 #include "common/rng.h"
+#include "perception/window_blend.h"
 
 namespace traytwin::sim {
 namespace {
@@ -90,7 +91,9 @@ cv::Mat ShareOverWindow(const cv::Mat& field, int side) {
 // The exact depth with nearer surfaces widened: a pixel whose nearest depth within Chebyshev
 // distance k is nearer than its own by more than `jump` (and not already within k - 1) takes
 // that depth with probability clamp(px - (k - 1), 0, 1). No depth counts as infinitely far.
-cv::Mat Fatten(const cv::Mat& depth, double px, float jump, uint64_t key) {
+// With `resolved` above 0 (fb, metres x pixels), only where the step is one a window matcher
+// resolves, kBlendSpanPx of disparity or more: a smaller one is blended (BlendOverWindow).
+cv::Mat Fatten(const cv::Mat& depth, double px, float jump, uint64_t key, double resolved = 0) {
   const int rings = static_cast<int>(std::ceil(px - 1e-9));
   if (rings <= 0) return depth;
   const int H = depth.rows, W = depth.cols;
@@ -112,11 +115,71 @@ cv::Mat Fatten(const cv::Mat& depth, double px, float jump, uint64_t key) {
         for (int k = 1; k <= rings; ++k) {
           const float near = nearest[k].ptr<float>(r)[c];
           if (!(own[c] - near > jump)) continue;
+          if (resolved > 0 && !(resolved / near - resolved / own[c] >= perception::kBlendSpanPx)) break;
           const double p = std::clamp(px - (k - 1), 0.0, 1.0);
           const uint64_t bits = SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
           if ((bits >> 11) * 0x1.0p-53 < p) o[c] = near;
           break;
         }
+      }
+    }
+  });
+  return out;
+}
+
+// The depth a window matcher reads (DepthNoiseConfig::window_px): each pixel's window's
+// disparities fb / z, weighted, averaged where they span less than kBlendSpanPx and the centre
+// has depth; elsewhere the centre's own. Only pixels with a depth edge (`edge`: a step over
+// edge_jump, or no depth, beside them) within the window are blended: elsewhere the window
+// holds one smooth surface, whose mean over it is its centre's. The weights are log-normal,
+// exp(s g - s^2 / 2) with g a counter-based normal per pixel and s^2 = 2 ln(texture_px), so
+// that a window of n pixels weighs like n / texture_px^2 even ones (E w^2 / (E w)^2 =
+// exp(s^2)); 1 with no texture.
+cv::Mat BlendOverWindow(const cv::Mat& depth, const cv::Mat& edge, int window, double texture_px, double fb,
+                        uint64_t key) {
+  if (window <= 1) return depth;
+  const int H = depth.rows, W = depth.cols, R = window / 2;
+  const double s = texture_px > 1 ? std::sqrt(2 * std::log(texture_px)) : 0.0;
+  const auto& normal = NormalTable();
+  std::vector<float> weight_of(normal.size());
+  for (size_t i = 0; i < normal.size(); ++i) weight_of[i] = static_cast<float>(std::exp(s * normal[i] - 0.5 * s * s));
+  cv::Mat near_edge;
+  cv::dilate(edge, near_edge, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(window, window)));
+  cv::Mat disparity(H, W, CV_32FC1), weight(H, W, CV_32FC1);
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+    for (int r = rows.start; r < rows.end; ++r) {
+      const float* z = depth.ptr<float>(r);
+      float* d = disparity.ptr<float>(r);
+      float* w = weight.ptr<float>(r);
+      for (int c = 0; c < W; ++c) {
+        const bool seen = z[c] > 0;
+        d[c] = seen ? static_cast<float>(fb / z[c]) : 0.0f;
+        const uint64_t bits = SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+        w[c] = seen ? weight_of[bits & kNormalMask] : 0.0f;
+      }
+    }
+  });
+  cv::Mat out = depth.clone();
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+    for (int r = rows.start; r < rows.end; ++r) {
+      const uint8_t* m = near_edge.ptr<uint8_t>(r);
+      const float* d0 = disparity.ptr<float>(r);
+      float* o = out.ptr<float>(r);
+      for (int c = 0; c < W; ++c) {
+        if (!m[c] || !(d0[c] > 0)) continue;
+        float lo = INFINITY, hi = 0, sw = 0, swd = 0;
+        for (int y = std::max(0, r - R); y <= std::min(H - 1, r + R); ++y) {
+          const float* d = disparity.ptr<float>(y);
+          const float* w = weight.ptr<float>(y);
+          for (int x = std::max(0, c - R); x <= std::min(W - 1, c + R); ++x) {
+            if (!(d[x] > 0)) continue;
+            lo = std::min(lo, d[x]);
+            hi = std::max(hi, d[x]);
+            sw += w[x];
+            swd += w[x] * d[x];
+          }
+        }
+        if (hi - lo < perception::kBlendSpanPx && swd > 0) o[c] = static_cast<float>(fb * sw / swd);
       }
     }
   });
@@ -149,9 +212,8 @@ perception::DepthNoise PerceivedDepthNoise(const CameraConfig& camera) {
   noise.subpixel_px = camera.noise.subpixel_px;
   noise.lateral_px = camera.noise.lateral_px;
   noise.correlation_px = camera.noise.correlation_px;
-  // the stereo model matches windows: its samples are blended over them (the d415 model's are
-  // not)
-  noise.window_px = camera.depth_model == DepthModel::kStereo ? camera.stereo.window_px : 1;
+  // a matcher's samples are blended over its window
+  noise.window_px = camera.depth_model == DepthModel::kStereo ? camera.stereo.window_px : camera.noise.window_px;
   return noise;
 }
 
@@ -229,8 +291,10 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
     });
     axial = ShareOverWindow(axial, n.correlation_px);
   }
-  const cv::Mat source =
-      Fatten(depth, n.fattening_px, jump, DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthNoise)));
+  const cv::Mat blended = BlendOverWindow(depth, edge, n.window_px, n.texture_px, fx * n.baseline,
+                                          DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthTexture)));
+  const cv::Mat source = Fatten(blended, n.fattening_px, jump, DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthNoise)),
+                                n.window_px > 1 ? fx * n.baseline : 0.0);
 
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
     for (int r = rows.start; r < rows.end; ++r) {

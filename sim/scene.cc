@@ -85,6 +85,10 @@ void DepthNoiseConfig::Fields(FieldVisitor& v) {
             "window over which neighbours share their axial noise, odd (1: independent)");
   v.Number("fattening_px", &fattening_px, Unit::kPixel, {0, 4.5},
            "mean width a nearer surface is widened by at a depth edge");
+  v.Integer("window_px", &window_px, {1, 21},
+            "matching window each pixel's disparity is blended over where it spans under 2 px, odd (1: none)");
+  v.Number("texture_px", &texture_px, Unit::kPixel, {0, 50},
+           "dot spacing the window's weights follow (0: even)");
 }
 
 std::optional<DepthModel> DepthModelNamed(const std::string& name) {
@@ -450,7 +454,8 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   };
   for (const OddKey& k : {OddKey{"camera.stereo.window_px", s.camera.stereo.window_px, "[3, 21]"},
                           OddKey{"camera.stereo.normalise_px", s.camera.stereo.normalise_px, "[3, 21]"},
-                          OddKey{"camera.noise.correlation_px", s.camera.noise.correlation_px, "[1, 31]"}}) {
+                          OddKey{"camera.noise.correlation_px", s.camera.noise.correlation_px, "[1, 31]"},
+                          OddKey{"camera.noise.window_px", s.camera.noise.window_px, "[1, 21]"}}) {
     if (k.side % 2 == 0) {
       Refuse(src, k.key, std::to_string(k.side) + " has no centre pixel; allowed: odd values in " + k.range);
     }

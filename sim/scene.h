@@ -119,6 +119,15 @@ struct DepthNoiseConfig {
   /// Mean width by which a nearer surface is widened over a farther one at a depth edge (edge
   /// fattening).
   double fattening_px = 0.0;
+  /// Side of the window a matcher finds each pixel's disparity over (1: none). Where the
+  /// window's surfaces span less than perception::kBlendSpanPx of disparity, the pixel reads
+  /// their weighted mean disparity: a part about as wide as the window is drawn toward what
+  /// surrounds it. Odd, at most 21 (the stereo model's largest window).
+  int window_px = 1;
+  /// How unevenly the window weighs its pixels: the mean spacing of the projected pattern's
+  /// dots, whose texture the matcher follows. Log-normal weights give the window as many
+  /// effective samples as it holds dots, (window / spacing)^2. 0: even weights.
+  double texture_px = 0.0;
 
   void Fields(yaml::FieldVisitor& v);
 };

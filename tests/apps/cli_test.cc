@@ -118,6 +118,17 @@ TEST(Cli, RunWritesResultsAndAVideoOfEachFailedPick) {
   EXPECT_GT(failed, 0);
   EXPECT_NEAR(s.at("success_rate").get<double>(), s.at("succeeded").get<double>() / 9, 1e-12);
   ASSERT_EQ(j.at("parts").size(), 9u);
+  // a pad may strike a part only where a neighbour picked before it fell back (the weak grip's
+  // doing: that neighbour no longer stands where the frame saw it)
+  auto after_a_neighbour_fell = [&](const nlohmann::json& p) {
+    for (const nlohmann::json& q : j.at("parts")) {
+      const bool beside = std::abs(q.at("hole")[0].get<int>() - p.at("hole")[0].get<int>()) <= 1 &&
+                          std::abs(q.at("hole")[1].get<int>() - p.at("hole")[1].get<int>()) <= 1;
+      const bool fell = q.at("reason") == "slipped" || q.at("reason") == "dropped";
+      if (beside && fell && q.at("order").get<int>() < p.at("order").get<int>()) return true;
+    }
+    return false;
+  };
   for (const nlohmann::json& p : j.at("parts")) {
     EXPECT_GT(p.at("cycle_time_s").get<double>(), 0.5);
     EXPECT_LT(p.at("perception").at("grasp_error_mm").get<double>(), 2.0);
@@ -125,7 +136,8 @@ TEST(Cli, RunWritesResultsAndAVideoOfEachFailedPick) {
       EXPECT_EQ(p.at("reason"), "none");
       continue;
     }
-    EXPECT_TRUE(p.at("reason") == "slipped" || p.at("reason") == "dropped") << p.at("reason");
+    const bool weak = p.at("reason") == "slipped" || p.at("reason") == "dropped";
+    EXPECT_TRUE(weak || (p.at("reason") == "jaw_on_neighbour" && after_a_neighbour_fell(p))) << p.at("reason");
     ASSERT_TRUE(p.contains("video")) << p.at("hole");
     EXPECT_TRUE(fs::exists(out / p.at("video").get<std::string>())) << p.at("video");
   }

@@ -130,6 +130,87 @@ TEST(DepthSensor, NearerSurfacesAreWidenedByTheFatteningWidth) {
   }
 }
 
+// A matcher's window over a small raised square: a step of less than 2 px of disparity is
+// blended (the square reads its window's mean disparity), a larger one is resolved, and a plane
+// blended over the window stays where it is.
+TEST(DepthSensor, AWindowBlendsAStepItCannotResolveAndKeepsOneItCan) {
+  CameraConfig cam = D415();
+  cam.noise.subpixel_px = cam.noise.lateral_px = cam.noise.dropout = 0;
+  cam.noise.edge_dropout = cam.noise.dark_dropout = 0;
+  cam.noise.window_px = 11;
+  const cv::Mat grey(61, 61, CV_8UC3, cv::Scalar::all(200));
+  const double fb = kFx * cam.noise.baseline;
+  for (double top : {0.985, 0.9}) {
+    cv::Mat z(61, 61, CV_32FC1, cv::Scalar(1.0f));
+    z(cv::Rect(26, 26, 9, 9)).setTo(static_cast<float>(top));  // a 9 x 9 px square centred at (30, 30)
+    const cv::Mat raw = SimulateDepth(z, grey, cam, kFx, 3);
+    const double centre = raw.at<uint16_t>(30, 30) * cam.depth_unit;
+    const double step_px = fb / top - fb / 1.0;
+    if (step_px < 2) {
+      // 81 of the window's 121 pixels on the square (0.78 px above the plane at 1 m)
+      const double expected = fb / ((81 * fb / top + 40 * fb / 1.0) / 121);
+      EXPECT_NEAR(centre, expected, cam.depth_unit) << "step " << step_px << " px";
+      EXPECT_GT(centre, top + 0.004);
+    } else {
+      // 5.7 px: the matcher tells the two surfaces apart
+      EXPECT_NEAR(centre, top, cam.depth_unit) << "step " << step_px << " px";
+      EXPECT_NEAR(raw.at<uint16_t>(30, 24) * cam.depth_unit, 1.0, cam.depth_unit);
+    }
+    // the plane beyond the window's reach of the square is the plane
+    EXPECT_NEAR(raw.at<uint16_t>(30, 10) * cam.depth_unit, 1.0, cam.depth_unit);
+  }
+  // edge fattening widens only the steps the matcher resolves: the window blends the others
+  cam.noise.fattening_px = 3;
+  for (double top : {0.985, 0.9}) {
+    cv::Mat z(61, 61, CV_32FC1, cv::Scalar(1.0f));
+    z(cv::Rect(26, 26, 9, 9)).setTo(static_cast<float>(top));
+    const double beside = SimulateDepth(z, grey, cam, kFx, 3).at<uint16_t>(30, 24) * cam.depth_unit;
+    if (top > 0.95) {
+      EXPECT_GT(beside, top + 0.004) << "blended, not widened";
+    } else {
+      EXPECT_NEAR(beside, top, cam.depth_unit) << "widened by 2 of its 3 px";
+    }
+  }
+  cam.noise.fattening_px = 0;
+  // a tilted plane, blended over the window, stays on itself: its disparity is linear in the
+  // pixel, and the window's mean of it is the centre's
+  cv::Mat tilted(61, 61, CV_32FC1);
+  for (int r = 0; r < 61; ++r) {
+    for (int c = 0; c < 61; ++c) tilted.at<float>(r, c) = static_cast<float>(fb / (fb / 1.0 + 0.02 * c));
+  }
+  const cv::Mat raw = SimulateDepth(tilted, grey, cam, kFx, 3);
+  EXPECT_NEAR(raw.at<uint16_t>(30, 30) * cam.depth_unit, tilted.at<float>(30, 30), cam.depth_unit);
+}
+
+TEST(DepthSensor, TheWindowsTextureWeighsItsPixelsUnevenly) {
+  CameraConfig cam = D415();
+  cam.noise.subpixel_px = cam.noise.lateral_px = cam.noise.dropout = 0;
+  cam.noise.edge_dropout = cam.noise.dark_dropout = 0;
+  cam.noise.window_px = 11;
+  cam.noise.texture_px = 6;
+  const cv::Mat grey(61, 61, CV_8UC3, cv::Scalar::all(200));
+  cv::Mat z(61, 61, CV_32FC1, cv::Scalar(1.0f));
+  z(cv::Rect(26, 26, 9, 9)).setTo(0.985f);
+  // the centre's reading moves from seed to seed (where the dots fall), always between the two
+  // surfaces; over many seeds its mean is near the even weighting's
+  double sum = 0, lo = INFINITY, hi = -INFINITY;
+  const int seeds = 200;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const double v = SimulateDepth(z, grey, cam, kFx, seed).at<uint16_t>(30, 30) * cam.depth_unit;
+    EXPECT_GE(v, 0.985 - cam.depth_unit);
+    EXPECT_LE(v, 1.0 + cam.depth_unit);
+    sum += v;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  EXPECT_GT(hi - lo, 0.003);  // the 15 mm step shared out anew each frame
+  const double fb = kFx * cam.noise.baseline;
+  const double even = fb / ((81 * fb / 0.985 + 40 * fb / 1.0) / 121);
+  // the share of the square's weight varies by about its own size over (121 / 36) dots: the
+  // mean of 200 frames lies within a millimetre of the even weighting's
+  EXPECT_NEAR(sum / seeds, even, 1e-3);
+}
+
 TEST(DepthSensor, MatcherDropoutFallsOnAnySurface) {
   CameraConfig cam = D415();
   cam.noise.dropout = 0.2;
@@ -172,6 +253,8 @@ TEST(DepthSensor, SameSeedSameImageWhateverTheThreadCount) {
   fitted.noise.correlation_px = 11;
   fitted.noise.fattening_px = 1.5;
   fitted.noise.dropout = 0.1;
+  fitted.noise.window_px = 11;
+  fitted.noise.texture_px = 6;
   for (const CameraConfig& cam : {D415(), fitted}) {
     cv::Mat z(240, 320, CV_32FC1);
     cv::randu(z, 0.5, 1.5);
@@ -193,6 +276,8 @@ TEST(DepthSensor, MissingOrNaNDepthStaysMissingAndIsNeverWidenedIntoNaN) {
   CameraConfig cam = D415();
   cam.noise.correlation_px = 11;
   cam.noise.fattening_px = 2;
+  cam.noise.window_px = 11;
+  cam.noise.texture_px = 6;
   cv::Mat z(60, 60, CV_32FC1, cv::Scalar(1.0f));
   z(cv::Rect(0, 0, 30, 60)).setTo(std::numeric_limits<float>::quiet_NaN());
   z(cv::Rect(30, 0, 10, 60)).setTo(0.0f);

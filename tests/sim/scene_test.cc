@@ -117,6 +117,9 @@ TEST(Scene, TheStereoModelsWindowsNeedACentrePixel) {
   EXPECT_ERROR("camera:\n  noise:\n    correlation_px: 10\n",
                R"(^bad\.yaml:3: camera\.noise\.correlation_px: 10 has no centre pixel; allowed: odd values in \[1, 31\])");
   EXPECT_ERROR("camera:\n  noise:\n    correlation_px: 33\n", R"(camera\.noise\.correlation_px: 33 .*\[1, 31\])");
+  EXPECT_ERROR("camera:\n  noise:\n    window_px: 4\n",
+               R"(^bad\.yaml:3: camera\.noise\.window_px: 4 has no centre pixel; allowed: odd values in \[1, 21\])");
+  EXPECT_ERROR("camera:\n  noise:\n    texture_px: 60\n", R"(camera\.noise\.texture_px: 60 .*\[0, 50\])");
   EXPECT_ERROR("perception:\n  sensor:\n    window_px: 8\n",
                R"(^bad\.yaml:3: perception\.sensor\.window_px: 8 has no centre pixel; allowed: odd whole numbers in \[1, 31\], or auto)");
   EXPECT_ERROR("perception:\n  sensor:\n    window_px: 4.5\n", R"(perception\.sensor\.window_px: 4\.5 has no centre pixel)");
