@@ -236,20 +236,17 @@ GridPlacement PlaceGrid(const std::vector<DepthPoint>& points, const Eigen::Isom
   const Eigen::Vector2d grid(0.5 * shape.cols * shape.pitch, 0.5 * shape.rows * shape.pitch);
   const Eigen::Vector2d window = (grid.array() - max_offset).max(0.5 * shape.pitch);
   const PhaseSearch search(shape, bin, window);
-  std::vector<Flat> above_in_window;
-  for (const Flat& p : above) {
-    if (std::max(std::abs(p.x) - window.x(), std::abs(p.y) - window.y()) < window.norm() * max_yaw) {
-      above_in_window.push_back(p);
+  // the points below and above that the phase search can see, whatever the yaw
+  auto in_window = [&](const std::vector<Flat>& points) {
+    std::vector<Flat> kept;
+    for (const Flat& p : points) {
+      if (std::max(std::abs(p.x) - window.x(), std::abs(p.y) - window.y()) < window.norm() * max_yaw) {
+        kept.push_back(p);
+      }
     }
-  }
-  // the points below that the phase search can see, whatever the yaw
-  std::vector<Flat> below_in_window;
-  for (const Flat& p : below) {
-    if (std::max(std::abs(p.x) - window.x(), std::abs(p.y) - window.y()) <
-        window.norm() * max_yaw) {
-      below_in_window.push_back(p);
-    }
-  }
+    return kept;
+  };
+  const std::vector<Flat> below_in_window = in_window(below), above_in_window = in_window(above);
 
   // yaw in steps that blur the folded window's corners by half a bin at most
   const double yaw_step = 0.5 * search.bin() / window.norm();
@@ -272,29 +269,26 @@ GridPlacement PlaceGrid(const std::vector<DepthPoint>& points, const Eigen::Isom
   // the grid's offset within one pitch: the hole centre nearest the frame's
   for (int a = 0; a < 2; ++a) phase[a] -= shape.pitch * std::round(phase[a] / shape.pitch);
 
-  int kx = 0, ky = 0;
-  if (shape.outline_known) {
-    // the hole pattern alone cannot tell a phase from one half a pitch over where what stands in
-    // the holes reads near the face's height (a window matcher draws a small part into the tray
-    // around it): the outline, which holds whole rows and columns of the face, chooses
-    int best_outline = std::numeric_limits<int>::min();
-    Eigen::Vector2d chosen = phase;
-    for (int hy = 0; hy < 2; ++hy) {
-      for (int hx = 0; hx < 2; ++hx) {
-        Eigen::Vector2d shifted = phase + 0.5 * shape.pitch * Eigen::Vector2d(hx, hy);
-        for (int a = 0; a < 2; ++a) shifted[a] -= shape.pitch * std::round(shifted[a] / shape.pitch);
-        int x = 0, y = 0, score = 0;
+  // the hole pattern alone cannot tell a phase from one half a pitch over where what stands in
+  // the holes reads near the face's height (a window matcher draws a small part into the tray
+  // around it): the outline, which holds whole rows and columns of the face, chooses (with no
+  // outline the calibration is trusted to half a pitch, and the phase found stands)
+  int kx = 0, ky = 0, best_outline = std::numeric_limits<int>::min();
+  const Eigen::Vector2d found = phase;
+  for (int h = 0; h < (shape.outline_known ? 4 : 1); ++h) {
+    Eigen::Vector2d shifted = found + 0.5 * shape.pitch * Eigen::Vector2d(h % 2, h / 2);
+    for (int a = 0; a < 2; ++a) shifted[a] -= shape.pitch * std::round(shifted[a] / shape.pitch);
+    int x = 0, y = 0, score = 0;
+    const std::string reason =
         FixPitchMultiple(on, below, shape, yaw, shifted, max_offset, 2 * search.bin(), options, &x, &y, &score);
-        if (score > best_outline) {
-          best_outline = score;
-          chosen = shifted;
-        }
-      }
+    if (h == 0 || score > best_outline) {
+      best_outline = score;
+      phase = shifted;
+      kx = x;
+      ky = y;
+      out.reason = reason;
     }
-    phase = chosen;
   }
-  out.reason = FixPitchMultiple(on, below, shape, yaw, phase, max_offset, 2 * search.bin(), options,
-                                &kx, &ky);
   if (!out.reason.empty()) return out;
   out.ok = true;
   const Eigen::Vector3d move(phase.x() + kx * shape.pitch, phase.y() + ky * shape.pitch, 0);

@@ -172,8 +172,8 @@ TEST(DepthSensor, AWindowBlendsAStepItCannotResolveAndKeepsOneItCan) {
     }
   }
   cam.noise.fattening_px = 0;
-  // a tilted plane, blended over the window, stays on itself: its disparity is linear in the
-  // pixel, and the window's mean of it is the centre's
+  // a tilted plane, with no depth edge within any window, is left as it is (a smooth surface's
+  // mean over the window is its centre's)
   cv::Mat tilted(61, 61, CV_32FC1);
   for (int r = 0; r < 61; ++r) {
     for (int c = 0; c < 61; ++c) tilted.at<float>(r, c) = static_cast<float>(fb / (fb / 1.0 + 0.02 * c));
