@@ -33,25 +33,102 @@ class ClassicalDetector : public Detector {
     cv::Mat labels, stats, centroids;
     const int n = cv::connectedComponentsWithStats(dark, labels, stats, centroids, 8, CV_32S);
     const double expected = ExpectedPartArea(frame, tray, part_);
+    const std::vector<AxisImage> axes = ProjectAxes(frame, tray, roi);
     for (int i = 1; i < n; ++i) {
       const int area = stats.at<int>(i, cv::CC_STAT_AREA);
       if (area < options_.min_area_ratio * expected || area > options_.max_area_ratio * expected) continue;
-      Detection d;
-      d.box = cv::Rect(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                       stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-      d.mask = labels(d.box) == i;
-      // darker and closer to the expected size scores higher
-      const double mean_grey = cv::mean(grey(d.box), d.mask)[0] / 255.0;
-      const double size = std::min(area / expected, expected / area);
-      d.score = std::clamp(size * (1.0 - mean_grey / options_.dark_threshold), 0.0, 1.0);
-      d.box.x += roi.x;
-      d.box.y += roi.y;
-      out.push_back(std::move(d));
+      const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                         stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+      for (const cv::Mat& piece : Split(labels(box) == i, box, axes, options_.min_area_ratio * expected)) {
+        Detection d;
+        d.box = cv::boundingRect(piece);
+        d.mask = piece(d.box).clone();
+        d.box.x += box.x;
+        d.box.y += box.y;
+        // darker and closer to the expected size scores higher
+        const double pixels = cv::countNonZero(d.mask);
+        const double mean_grey = cv::mean(grey(d.box), d.mask)[0] / 255.0;
+        const double size = std::min(pixels / expected, expected / pixels);
+        d.score = std::clamp(size * (1.0 - mean_grey / options_.dark_threshold), 0.0, 1.0);
+        d.box.x += roi.x;
+        d.box.y += roi.y;
+        out.push_back(std::move(d));
+      }
     }
     return out;
   }
 
  private:
+  // An upright part's axis in the image, from its hole's centre on the tray's top to the
+  // height the part stands out to (pixels of the detector's region of interest).
+  struct AxisImage {
+    cv::Point2d a, b;
+    double Distance2(const cv::Point2d& p) const {
+      const cv::Point2d ab = b - a, ap = p - a;
+      const double len2 = ab.dot(ab);
+      const double t = len2 > 0 ? std::clamp(ap.dot(ab) / len2, 0.0, 1.0) : 0.0;
+      const cv::Point2d off = ap - t * ab;
+      return off.dot(off);
+    }
+  };
+
+  std::vector<AxisImage> ProjectAxes(const Frame& frame, const TrayPrior& tray, const cv::Rect& roi) const {
+    const Eigen::Isometry3d X_CW = frame.camera.X_WC.inverse();
+    const Eigen::Vector3d up = tray.X_WT.linear().col(2);
+    std::vector<AxisImage> axes;
+    for (const TrayHole& hole : tray.holes) {
+      const Eigen::Vector3d a_C = X_CW * hole.p_W, b_C = X_CW * (hole.p_W + stand_out_ * up);
+      if (a_C.z() <= 0 || b_C.z() <= 0) continue;
+      const Eigen::Vector2d a = frame.camera.intrinsics.Project(a_C), b = frame.camera.intrinsics.Project(b_C);
+      axes.push_back({{a.x() - roi.x, a.y() - roi.y}, {b.x() - roi.x, b.y() - roi.y}});
+    }
+    return axes;
+  }
+
+  // Parts of neighbouring holes that touch in the image (rows running away from an oblique
+  // camera close up) make one dark component: each pixel goes to the hole whose upright axis
+  // it lies nearest in the image, and the component is split where two or more holes get at
+  // least a part's smallest area each; the pixels of the others go to the nearest of those. A
+  // component that no two holes share stays whole (a leaning part reaches toward its
+  // neighbour's axis with a sliver, never a part's area).
+  static std::vector<cv::Mat> Split(const cv::Mat& mask, const cv::Rect& box, const std::vector<AxisImage>& axes,
+                                    double min_area) {
+    // the holes whose axes come near the component
+    const double reach = std::max(box.width, box.height);
+    const cv::Point2d centre(box.x + 0.5 * box.width, box.y + 0.5 * box.height);
+    std::vector<const AxisImage*> near;
+    for (const AxisImage& axis : axes) {
+      if (axis.Distance2(centre) <= reach * reach) near.push_back(&axis);
+    }
+    // each pixel of the mask to the nearest of `among`, by index into it; f(r, c, index)
+    auto assign = [&](const std::vector<const AxisImage*>& among, const auto& f) {
+      for (int r = 0; r < mask.rows; ++r) {
+        for (int c = 0; c < mask.cols; ++c) {
+          if (!mask.at<uchar>(r, c)) continue;
+          const cv::Point2d p(box.x + c, box.y + r);
+          size_t best = 0;
+          for (size_t k = 1; k < among.size(); ++k) {
+            if (among[k]->Distance2(p) < among[best]->Distance2(p)) best = k;
+          }
+          f(r, c, best);
+        }
+      }
+    };
+    std::vector<const AxisImage*> kept;
+    if (near.size() >= 2) {
+      std::vector<int> count(near.size(), 0);
+      assign(near, [&](int, int, size_t k) { ++count[k]; });
+      for (size_t k = 0; k < near.size(); ++k) {
+        if (count[k] >= min_area) kept.push_back(near[k]);
+      }
+    }
+    if (kept.size() < 2) return {mask.clone()};
+    std::vector<cv::Mat> pieces;
+    for (size_t k = 0; k < kept.size(); ++k) pieces.emplace_back(mask.size(), CV_8UC1, cv::Scalar(0));
+    assign(kept, [&](int r, int c, size_t k) { pieces[k].at<uchar>(r, c) = 255; });
+    return pieces;
+  }
+
   ClassicalDetectorOptions options_;
   PartShape part_;
   double stand_out_;
