@@ -315,9 +315,12 @@ IcpSensor::Expectation IcpSensor::Expect(const Eigen::Vector3d& p_W, const Surfa
   Expectation e;
   e.offset_W = SelectionShift(p_W, X_WP * m.point + blend_W) + bent;
   // the window's weighting by texture (where the dots fall) is unknown: the blend it gives lies
-  // anywhere from none to twice the even weighting's, a spread of blend / sqrt(3)
-  const double blend = blend_W.squaredNorm() / 3;
-  e.normal_variance = lateral * lateral + (depth * depth - lateral * lateral + blend) * c * c + bent.squaredNorm();
+  // anywhere from none to twice the even weighting's, a spread of blend / sqrt(3), and the
+  // samples whose windows share those dots share that error (blend_share)
+  const double blend = blend_W.squaredNorm() / 3 * blend_share;
+  e.normal_variance =
+      lateral * lateral + (depth * depth * noise_share - lateral * lateral + blend) * c * c + bent.squaredNorm();
+  e.blend_variance = blend * c * c;
   return e;
 }
 

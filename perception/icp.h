@@ -129,6 +129,18 @@ struct IcpSensor {
   /// The matcher's window over the part (window_blend.h), or null: with it each sample is
   /// compared where the window puts the surface its pixel sees, not on the surface.
   const WindowBlend* blend = nullptr;
+  /// How many of the part's samples share one error of the blend: the window's weighting of its
+  /// pixels follows where the projected dots fall, and every window over the same dots weighs
+  /// them alike. Windows W px wide overlap by (1 - k/W) per axis at k px apart, which sums to
+  /// W^2 samples; a part with fewer samples shares one error among all of them. Each sample's
+  /// blend variance counts this many times over, so the part's depth tells its lean no better
+  /// than its independent windows do.
+  double blend_share = 1;
+  /// How many of the part's samples share their depth noise: a matcher's window `correlation_px`
+  /// wide gives neighbouring samples most of their error in common, so over a part no wider than
+  /// the window the noise moves and tilts its samples together rather than scattering them. As
+  /// blend_share: min(W^2, the part's expected samples); 1 for independent noise.
+  double noise_share = 1;
 
   /// Standard deviation of a sample at p_W along its line of sight.
   double RaySigma(const Eigen::Vector3d& p_W) const;
@@ -153,6 +165,8 @@ struct IcpSensor {
   struct Expectation {
     Eigen::Vector3d offset_W = Eigen::Vector3d::Zero();
     double normal_variance = 0;
+    /// The share of normal_variance the blend's spread makes (0 without a blend).
+    double blend_variance = 0;
   };
   /// `blend_W`: the window's offset of the sample (WindowBlend::Offsets), which moves its
   /// height against the clearance as well.

@@ -209,7 +209,17 @@ struct Pipeline::HoleModel {
     // a matcher's window as wide as the part gives its samples one error in common, and draws
     // them toward what surrounds the part
     sensor.shared_sigma = th.sigma_ray * cell.noise.SharedShare(2 * part.radius / th.footprint);
-    if (blend.window() > 1) sensor.blend = &blend;
+    // samples within one window share their noise and their blend: each counts as many times
+    // over as there are samples sharing it (IcpSensor::noise_share, blend_share), so a part no
+    // wider than the window weighs like the few independent windows it holds
+    if (cell.noise.correlation_px > 1) {
+      sensor.noise_share =
+          std::clamp(cell.noise.correlation_px * cell.noise.correlation_px, 1.0, std::max(1.0, th.expected_points));
+    }
+    if (blend.window() > 1) {
+      sensor.blend = &blend;
+      sensor.blend_share = std::clamp(double(blend.window()) * blend.window(), 1.0, std::max(1.0, th.expected_points));
+    }
     prior = options.icp.hole_prior ? &anchor : nullptr;
     noise = options.icp.sensor_weights ? &sensor : nullptr;
     rules = RulesOf(options.icp, th);

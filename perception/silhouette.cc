@@ -29,6 +29,7 @@ struct DepthPair {
   Eigen::Vector3d s_W;  // where the sample's surface point is expected (its selection shift removed)
   SurfacePoint m;
   double sqrt_w;
+  double log_blend;  // log of the sample's variance over what it would be without the blend
 };
 
 }  // namespace
@@ -148,10 +149,12 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     PredictOutline(X, in.part, in.camera, in.X_WT, in.hole_W, in.hole_radius, &hull);
     if (hull.size() < 3) return;
     // observed outline pixels onto the predicted outline: the centre of a boundary pixel lies
-    // half a pixel inside the true outline; pixels far off it (a neighbour's shadow, a cut by
-    // the box) count no more than three standard deviations
+    // half a pixel inside the true outline; through Cauchy's robust loss, so pixels far off it
+    // (a neighbour's shadow, a cut by the box) count little, while an outline the pose misses
+    // by several pixels still pulls it back
     for (const cv::Point2f& o : in.observed.contour) {
-      r->push_back(std::clamp(inv_sigma * (SignedDistance(o, hull) - 0.5), -3.0, 3.0));
+      const double z = inv_sigma * (SignedDistance(o, hull) - 0.5);
+      r->push_back(std::copysign(kCauchy * std::sqrt(std::log1p(z * z / (kCauchy * kCauchy))), z));
     }
     // depth points on the model, in their noise along the normal, through Cauchy's robust loss
     // (as ICP weighs them: a sample from behind the outline hardly counts)
@@ -185,7 +188,8 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
       if (!in.model.Nearest(X_PW * s, max2, &hints[i], &m, &d2)) continue;
       // weighted by the sensor's noise along the normal, as ICP weighs it
       const IcpSensor::Expectation e = in.sensor.Expect(s, m, X, b);
-      pairs.push_back({s - e.offset_W, m, 1.0 / std::sqrt(e.normal_variance)});
+      pairs.push_back({s - e.offset_W, m, 1.0 / std::sqrt(e.normal_variance),
+                       std::log(e.normal_variance / (e.normal_variance - e.blend_variance))});
     }
   };
   std::vector<double> r0, r1;
@@ -212,14 +216,22 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     Eigen::Matrix<double, 6, 6> A = J.transpose() * J;
     // rotation about the part's own axis is not observable: damp it, and every step a little
     A.diagonal().array() += 1e-6 * A.trace() / 6;
-    const Eigen::Matrix<double, 6, 1> step = A.ldlt().solve(-J.transpose() * r);
+    Eigen::Matrix<double, 6, 1> step = A.ldlt().solve(-J.transpose() * r);
     if (!step.allFinite()) break;
-    const Eigen::Isometry3d next = Perturb(out.X_WP, step, pivot);
-    residuals(next, &r1);
+    // a step that raises the cost (the outline's pixels change sides of the predicted hull, a
+    // robust residual bends) is halved, up to a sixteenth, before the refinement stops
     const double before = r.squaredNorm();
-    double after = 0;
-    for (double x : r1) after += x * x;
-    if (r1.empty() || after > before) break;
+    Eigen::Isometry3d next = out.X_WP;
+    bool lower = false;
+    for (int half = 0; half < 5 && !lower; ++half) {
+      if (half > 0) step *= 0.5;
+      next = Perturb(out.X_WP, step, pivot);
+      residuals(next, &r1);
+      double after = 0;
+      for (double x : r1) after += x * x;
+      lower = !r1.empty() && r1.size() == r0.size() && after <= before;
+    }
+    if (!lower) break;
     out.X_WP = next;
     out.iterations = it + 1;
     if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-6) break;
@@ -235,7 +247,12 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     for (const DepthPair& d : pairs) weight += d.sqrt_w;
     const double gate = pairs.empty() ? 3 * kCauchy : in.max_correspondence * weight / pairs.size();
     const double unmatched = double(in.points_W.size() - pairs.size());
-    out.cost = sum2 + unmatched * kCauchy * kCauchy * std::log1p(gate * gate / (kCauchy * kCauchy));
+    // the variances depend on the pose (a pose that puts more of the tray in the samples'
+    // windows widens their blend): the likelihood's log-variance term keeps such a pose from
+    // winning by the doubt it casts on its own samples
+    double log_variance = 0;
+    for (const DepthPair& d : pairs) log_variance += d.log_blend;
+    out.cost = sum2 + log_variance + unmatched * kCauchy * kCauchy * std::log1p(gate * gate / (kCauchy * kCauchy));
     Eigen::Matrix<double, 6, 6> cov = InvertInformation(J.transpose() * J);
     cov *= std::max(1.0, std::pow(RobustSpread(r0), 2));
     Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();

@@ -211,9 +211,11 @@ perception::DepthNoise PerceivedDepthNoise(const CameraConfig& camera) {
   noise.baseline = camera.noise.baseline;
   noise.subpixel_px = camera.noise.subpixel_px;
   noise.lateral_px = camera.noise.lateral_px;
-  noise.correlation_px = camera.noise.correlation_px;
-  // a matcher's samples are blended over its window
-  noise.window_px = camera.depth_model == DepthModel::kStereo ? camera.stereo.window_px : camera.noise.window_px;
+  // a matcher's samples share their noise and are blended over its window (the stereo model's
+  // residuals correlate 0.91, 0.64 and 0.25 at 1, 4 and 8 px: about a box of its window and more)
+  const bool stereo = camera.depth_model == DepthModel::kStereo;
+  noise.correlation_px = stereo ? camera.stereo.window_px : camera.noise.correlation_px;
+  noise.window_px = stereo ? camera.stereo.window_px : camera.noise.window_px;
   return noise;
 }
 
