@@ -59,6 +59,8 @@ Outcome Perceive(const Rendered& r, PerceptionOptions options) {
   if (!options.sensor.baseline) options.sensor.baseline = camera.baseline;
   if (!options.sensor.subpixel_px) options.sensor.subpixel_px = camera.subpixel_px;
   if (!options.sensor.lateral_px) options.sensor.lateral_px = camera.lateral_px;
+  if (!options.sensor.correlation_px) options.sensor.correlation_px = camera.correlation_px;
+  if (!options.sensor.window_px) options.sensor.window_px = camera.window_px;
   const Pipeline pipeline(options, r.part, {r.scene.gripper.opening, r.scene.gripper.pad_height},
                           static_cast<uint64_t>(r.scene.seed));
   const auto detector = MakeDetector(options.detector, r.part.shape, r.cap.tray, &r.cap.truth,
@@ -233,10 +235,46 @@ TEST(Pipeline, APartWhoseDepthShowsOnlyTheTrayIsPosedByItsOutline) {
   const Outcome d = Perceive(r, depth_only);
   for (const PartResult& q : d.result.parts) {
     for (const std::array<int, 2>& hole : flattened) {
-      if (q.hole == hole) EXPECT_NE(q.status, PartStatus::kOk);
+      if (q.hole == hole) {
+        EXPECT_NE(q.status, PartStatus::kOk);
+      }
     }
   }
 }
+
+// Depth from the stereo model: a 9 px matching window over a 9 px part blends the part's
+// samples with the tray around it, and the dots the window follows fall differently on each
+// part, so the samples within a window share one error. Perception counts the blend's spread
+// once per window's worth of samples, and the outline, not the blended depth, tells the lean
+// toward or away from the camera (counted per sample, the fits leaned up to 17 deg away from
+// the camera and missed the grasp by 5-7 mm). In seed 4 three pairs of parts of neighbouring
+// rows touch in the image (seed 5: two): the classical detector splits each pair at the holes'
+// axes, so every part is detected on its own. The default pads (8 mm wide, 12 mm tall) hold a
+// part whose axis passes within 4.4 mm of their middle (half their width and 8 % of the part's
+// radius, as sim/geometric_scorer.cc has it): each pose's grasp error and its axis error over
+// the 6 mm from the grasp point to the pads' edge stay within that.
+class StereoTray : public ::testing::TestWithParam<int> {};
+
+TEST_P(StereoTray, TouchingPartsAreSplitAndTheLeanComesFromTheOutline) {
+  const Rendered r = Render("default.yaml", GetParam(), [](sim::Scene* s) {
+    s->camera.depth_model = sim::DepthModel::kStereo;
+  });
+  const Outcome o = Perceive(r, r.scene.perception);
+  EXPECT_EQ(o.eval.detection_tp, 64);
+  EXPECT_GE(o.eval.posed, 63) << "of 64";
+  EXPECT_EQ(o.eval.false_found, 0);
+  // every posed part's axis passes within 4.4 mm of the pads' middle up to their edge
+  const double reach = 0.5 * r.scene.gripper.pad_height;
+  const double hold = 0.5 * r.scene.gripper.pad_width + 0.08 * r.part.shape.radius;
+  for (const PartError& p : o.eval.parts) {
+    if (!p.posed) continue;
+    EXPECT_LE(p.grasp_error + reach * std::tan(p.axis_error), hold)
+        << "hole " << p.hole[0] << "," << p.hole[1] << ": grasp " << p.grasp_error * 1e3 << " mm, axis "
+        << p.axis_error / kDeg << " deg";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, StereoTray, ::testing::Values(4, 5));
 
 // A camera 1.5 m away, the paper's working limit: the depth noise is 3.5 mm, twice the part's
 // exposed side is below the fixed thresholds' reach; the cell's own thresholds pose it.
