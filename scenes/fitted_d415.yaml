@@ -1,6 +1,6 @@
 # The default cell with the d415 depth model's parameters fitted to the stereo model
 # (scripts/fit_depth_model.py --scene scenes/default.yaml: seeds 1-3 at 0.6, 1.0 and 1.5 m).
-# Its depth shares noise over 11 px, is blended over an 11 px window where a part stands less
+# Its depth shares noise over 11 px, is blended over a 13 px window where a part stands less
 # than 2 px of disparity out (so a 1 cm part reads drawn toward the tray), loses 5.8 % of
 # samples anywhere and widens parts' edges, as the stereo model's does; see scenes/README.md
 # "Camera".
@@ -55,10 +55,10 @@ camera:
   noise:                # fitted_noise.yaml of the fit
     correlation_px: 11
     dropout: 0.0578
-    fattening_px: 0.127
+    fattening_px: 0.268
     dark_dropout: 0.0
     edge_dropout: 0.0
-    window_px: 11
+    window_px: 13
     texture_px: 6.0
 
 robot:

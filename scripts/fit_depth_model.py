@@ -17,7 +17,10 @@ statistic it governs:
   camera.noise.edge_dropout    the fill on the board around the parts, likewise
   camera.noise.window_px       the window over which the d415 model blends a pixel's disparity
                                with its neighbours' (a part about as wide reads drawn toward
-                               what surrounds it): the same W, the matcher's effective window
+                               what surrounds it): the matcher's effective window, which widens
+                               the edges it does not resolve, so fitted with the fattening: the
+                               odd window from W up whose least largest fattening difference is
+                               least
   camera.noise.texture_px      how unevenly that window weighs its pixels: the stereo head's
                                dot spacing (camera.stereo.dot_spacing_px), taken from the scene
 
@@ -173,6 +176,19 @@ def main():
         trial = dict(settings, fattening_px=v)
         return relatives(report(args, "d415", trial, f"fattening_px_{runs[0]}"), stereo, "edge_fattening_px")
 
+    # the window's blend widens the steps it does not resolve (far), so the window comes from the
+    # fattening too: with the width fitted at the correlation's window, each odd window from
+    # there to the largest (21) is tried and the least largest difference kept, and the width
+    # is fitted again at that window
+    settings["fattening_px"] = least_largest(fattening, 0.0, 4.5, steps=10)
+
+    def largest(w):
+        runs[0] += 1
+        trial = dict(settings, window_px=w)
+        return max(abs(x) for x in relatives(report(args, "d415", trial, f"window_px_{runs[0]}"), stereo,
+                                             "edge_fattening_px"))
+
+    settings["window_px"] = min(range(window, 22, 2), key=largest)
     settings["fattening_px"] = least_largest(fattening, 0.0, 4.5, steps=10)
     for key, figure in (("dark_dropout", "part_fill_rate"), ("edge_dropout", "board_fill_rate")):
         if measure(key, 0.0, figure) > 0:  # the d415 model fills more there than the stereo model

@@ -1,7 +1,9 @@
 // The stereo depth model through its renders, on the depth bench and in a cell: Intel's RMS
 // error on a plane, the projector's shadow, and the same depth for a seed on any thread count.
 
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/core/utility.hpp>
@@ -161,13 +163,14 @@ TEST(StereoCell, ACellFrameGetsStereoDepthOnTheTrayAndItsParts) {
 }
 
 // scenes/fitted_d415.yaml holds the d415 parameters scripts/fit_depth_model.py fitted to the
-// stereo model (the default cell's part, tray colour and camera; seeds 1-3). On seed 1 here, at
-// the three
-// distances: plane RMS, the fill rates on a wall, on parts and on the board around them each
-// within the 20 %, and the noise shared by samples 4 px apart within 0.05 of the
-// stereo model's. Edge fattening is not within 20 % at every distance (the stereo model's grows
-// from 0.5 px at 1 m to 0.9 px at 1.5 m, the d415 model widens by a constant width): it is held
-// to within a factor of two, which a model without fattening (0.1 px) fails.
+// stereo model (the default cell's part, tray colour and camera). Over the fit's seeds (1-3), at
+// the three distances: plane RMS, the fill rates on a wall, on parts and on the board
+// around them and the edge fattening each within the 20 %, and the noise shared by
+// samples 4 px apart within 0.05 of the stereo model's. The stereo model's fattening grows from
+// 0.5 px at 1 m to 0.9 px at 1.5 m, where the part is narrower than the window: the d415 model's
+// width widens the edges its window resolves (near), its window's blend the others (far). One
+// seed's figures scatter about the mean (seed 1's fattening at 1 m lies 21 % off), so the
+// test takes the fit's mean.
 TEST(FittedD415, ItsStatisticsMatchTheStereoModelsAtThreeDistances) {
   test_gl::Shared();
   const CameraConfig stereo = Stereo();
@@ -175,6 +178,7 @@ TEST(FittedD415, ItsStatisticsMatchTheStereoModelsAtThreeDistances) {
   d415.depth_model = DepthModel::kD415;
   d415.noise = LoadScene(test_scenes::SceneFile("fitted_d415.yaml")).camera.noise;
   const double fx = Fx(stereo);
+  const std::vector<uint64_t> seeds = {1, 2, 3};
   for (double z : {0.6, 1.0, 1.5}) {
     SCOPED_TRACE("at " + std::to_string(z) + " m");
     BenchTarget wall;
@@ -183,17 +187,23 @@ TEST(FittedD415, ItsStatisticsMatchTheStereoModelsAtThreeDistances) {
     BenchTarget parts;
     parts.distance = z;
     parts.parts = PartGrid(5, 7, 0.024);
-    const PlaneFigures ps = MeasurePlane(RenderBench(stereo, wall, 1), stereo.depth_unit, fx);
-    const PlaneFigures pd = MeasurePlane(RenderBench(d415, wall, 1), d415.depth_unit, fx);
-    const PartFigures fs = MeasureParts(RenderBench(stereo, parts, 1), parts, stereo.depth_unit, fx);
-    const PartFigures fd = MeasureParts(RenderBench(d415, parts, 1), parts, d415.depth_unit, fx);
-    EXPECT_NEAR(pd.rms, ps.rms, 0.2 * ps.rms);
-    EXPECT_NEAR(pd.fill_rate, ps.fill_rate, 0.2 * ps.fill_rate);
-    EXPECT_NEAR(fd.part_fill_rate, fs.part_fill_rate, 0.2 * fs.part_fill_rate);
-    EXPECT_NEAR(fd.board_fill_rate, fs.board_fill_rate, 0.2 * fs.board_fill_rate);
-    EXPECT_NEAR(pd.correlation[2], ps.correlation[2], 0.05);
-    EXPECT_GT(fd.edge_fattening_px, 0.5 * fs.edge_fattening_px);
-    EXPECT_LT(fd.edge_fattening_px, 2.0 * fs.edge_fattening_px);
+    // per model: plane RMS, wall fill, part fill, board fill, correlation at 4 px, fattening
+    std::array<std::array<double, 6>, 2> mean{};
+    for (uint64_t seed : seeds) {
+      for (int m = 0; m < 2; ++m) {
+        const CameraConfig& camera = m == 0 ? stereo : d415;
+        const PlaneFigures p = MeasurePlane(RenderBench(camera, wall, seed), camera.depth_unit, fx);
+        const PartFigures f = MeasureParts(RenderBench(camera, parts, seed), parts, camera.depth_unit, fx);
+        const double figures[6] = {p.rms, p.fill_rate, f.part_fill_rate, f.board_fill_rate, p.correlation[2],
+                                   f.edge_fattening_px};
+        for (int k = 0; k < 6; ++k) mean[m][k] += figures[k] / seeds.size();
+      }
+    }
+    const char* names[6] = {"plane RMS", "wall fill", "part fill", "board fill", "correlation 4 px", "fattening"};
+    for (int k = 0; k < 6; ++k) {
+      const double tolerance = k == 4 ? 0.05 : 0.2 * mean[0][k];
+      EXPECT_NEAR(mean[1][k], mean[0][k], tolerance) << names[k];
+    }
   }
 }
 
