@@ -19,6 +19,7 @@ add_library(traytwin_perception
   onnx_detector.cc
   options.cc
   pipeline.cc
+  pipeline_fit.cc
   poses_io.cc
   segmentation.cc
   shape_fit.cc
