@@ -107,8 +107,13 @@ class ClassicalDetector : public Detector {
           if (!mask.at<uchar>(r, c)) continue;
           const cv::Point2d p(box.x + c, box.y + r);
           size_t best = 0;
+          double best2 = among[0]->Distance2(p);
           for (size_t k = 1; k < among.size(); ++k) {
-            if (among[k]->Distance2(p) < among[best]->Distance2(p)) best = k;
+            const double d2 = among[k]->Distance2(p);
+            if (d2 < best2) {
+              best = k;
+              best2 = d2;
+            }
           }
           f(r, c, best);
         }

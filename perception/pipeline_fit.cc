@@ -120,13 +120,11 @@ struct Pipeline::HoleModel {
     // samples within one window share their noise and their blend: each counts as many times
     // over as there are samples sharing it (IcpSensor::noise_share, blend_share), so a part no
     // wider than the window weighs like the few independent windows it holds
-    if (cell.noise.correlation_px > 1) {
-      sensor.noise_share =
-          std::clamp(cell.noise.correlation_px * cell.noise.correlation_px, 1.0, std::max(1.0, th.expected_points));
-    }
+    auto sharing = [&](double window) { return std::clamp(window * window, 1.0, std::max(1.0, th.expected_points)); };
+    sensor.noise_share = sharing(cell.noise.correlation_px);
     if (blend.window() > 1) {
       sensor.blend = &blend;
-      sensor.blend_share = std::clamp(double(blend.window()) * blend.window(), 1.0, std::max(1.0, th.expected_points));
+      sensor.blend_share = sharing(blend.window());
     }
     prior = options.icp.hole_prior ? &anchor : nullptr;
     noise = options.icp.sensor_weights ? &sensor : nullptr;

@@ -32,6 +32,12 @@ struct DepthPair {
   double log_blend;  // log of the sample's variance over what it would be without the blend
 };
 
+// A residual of z standard deviations through Cauchy's robust loss, as a residual whose square
+// is the loss.
+double CauchyResidual(double z) {
+  return std::copysign(kCauchy * std::sqrt(std::log1p(z * z / (kCauchy * kCauchy))), z);
+}
+
 }  // namespace
 
 SilhouetteObservation ObserveSilhouette(const cv::Mat& mask, const cv::Rect& box) {
@@ -154,7 +160,7 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     // by several pixels still pulls it back
     for (const cv::Point2f& o : in.observed.contour) {
       const double z = inv_sigma * (SignedDistance(o, hull) - 0.5);
-      r->push_back(std::copysign(kCauchy * std::sqrt(std::log1p(z * z / (kCauchy * kCauchy))), z));
+      r->push_back(CauchyResidual(z));
     }
     // depth points on the model, in their noise along the normal, through Cauchy's robust loss
     // (as ICP weighs them: a sample from behind the outline hardly counts)
@@ -162,7 +168,7 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     for (const DepthPair& d : pairs) {
       const Eigen::Vector3d q = X_PW * d.s_W;
       const double z = d.sqrt_w * (q - d.m.point).dot(d.m.normal);
-      r->push_back(std::copysign(kCauchy * std::sqrt(std::log1p(z * z / (kCauchy * kCauchy))), z));
+      r->push_back(CauchyResidual(z));
     }
     // the bottom over the hole
     if (in.anchor) {
