@@ -34,8 +34,16 @@ reports="$root/$build/sanitizer"
 rm -rf "$reports" "$root/$build/tmp"
 mkdir -p "$reports" "$root/$build/tmp"
 # the environment reaches every process the tests start; each process's report goes to
-# report.<pid>, and a distinct exit status makes a report fail a test that expects a failure
+# report.<pid>, and a distinct exit status makes a report fail a test that expects a failure.
+# intercept_tls_get_addr=0: clang 14's runtime takes a dynamic TLS block that starts 16 bytes
+# past a page boundary for glibc 2.19's layout and reads the two words before it as the
+# block's range; since glibc 2.25 no such header is there, so where a block lands on that
+# offset by chance the range is garbage and LeakSanitizer's tracer dies scanning it at exit
+# ("Tracer caught signal 11", google/sanitizers#1322). The layout repeats from run to run on
+# one machine, so a run once more fails the same way. Without the interception the dynamic
+# TLS blocks are not scanned for pointers; no leak report came of that in the whole suite.
 common="halt_on_error=1:print_stacktrace=1:exitcode=86:log_path=$reports/report"
+common+=":intercept_tls_get_addr=0"
 export ASAN_OPTIONS="$common:detect_leaks=1:strict_string_checks=1"
 export LSAN_OPTIONS="$common:suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="$common"
@@ -46,9 +54,9 @@ export TMPDIR="$root/$build/tmp"
 # runs of `traytwin replay` (google/sanitizers#1353; 4 of 6 runs with them, 0 of 3 without)
 export LP_NUM_THREADS=0
 
-# LeakSanitizer's own tracer now and then crashes as a process exits ("Tracer caught signal 11",
-# google/sanitizers#1353): no finding, but it fails the test. Such reports are set apart, and
-# when they are all there is, the failed tests run once more.
+# LeakSanitizer's own tracer can still crash as a process exits for other reasons ("Tracer
+# caught signal 11", google/sanitizers#1353): no finding, but it fails the test. Such reports
+# are set apart, and when they are all there is, the failed tests run once more.
 set_tracer_crashes_apart() {
   mkdir -p "$reports/tracer"
   local f
