@@ -36,10 +36,13 @@ class ClassicalDetector : public Detector {
     const std::vector<AxisImage> axes = ProjectAxes(frame, tray, roi);
     for (int i = 1; i < n; ++i) {
       const int area = stats.at<int>(i, cv::CC_STAT_AREA);
-      if (area < options_.min_area_ratio * expected || area > options_.max_area_ratio * expected) continue;
+      if (area < options_.min_area_ratio * expected) continue;
       const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
                          stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+      // the size bound holds for each piece: a column of touching parts (a whole tray row seen
+      // from its end) is larger than any one part and splits into parts each within it
       for (const cv::Mat& piece : Split(labels(box) == i, box, axes, options_.min_area_ratio * expected)) {
+        if (cv::countNonZero(piece) > options_.max_area_ratio * expected) continue;
         Detection d;
         d.box = cv::boundingRect(piece);
         d.mask = piece(d.box).clone();

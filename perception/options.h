@@ -25,8 +25,8 @@ struct ClassicalDetectorOptions {
   double dark_threshold = 0.14;
   /// Radius of the morphological opening that removes specks, pixels.
   int open_radius_px = 1;
-  /// Connected components smaller or larger than these multiples of a part's expected image
-  /// area are not parts.
+  /// Connected components smaller than the first multiple of a part's expected image area are
+  /// not parts, nor pieces of them (split between the holes they cover) larger than the second.
   double min_area_ratio = 0.2;
   double max_area_ratio = 4.0;
   void Fields(yaml::FieldVisitor& v);
