@@ -277,6 +277,20 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
     }
     times->silhouette += Ms(t);
   }
+  // the outline against the depth, where a matcher's window blends the samples: where the
+  // outline and the hole alone fit the outline better, past its noise, the depth pulled the pose
+  // from what the image shows (a part narrower than the window reads as leaning into what lies
+  // behind it, beyond what the blend's model predicts) and the outline poses it
+  if (res.posed_by == PosedBy::kDepthAndOutline && options_.refine.outline_only && hm.sensor.blend) {
+    PartResult alone = FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, res, {});
+    const Detection& d = detections[seg.detections.front()];
+    if (alone.status == PartStatus::kOk &&
+        OutlineFitsWorse(ObserveSilhouette(d.mask, d.box).contour.size(), res.outline_rms_px, alone.outline_rms_px,
+                         options_.refine.outline_sigma_px)) {
+      alone.reason.clear();
+      return alone;
+    }
+  }
   const double max_rmse = RmseBound(th, hm, X, points_W);
   std::string too_poor;
   if (!std::isfinite(res.rmse) || res.rmse > max_rmse ||

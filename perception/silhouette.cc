@@ -58,6 +58,13 @@ SilhouetteObservation ObserveSilhouette(const cv::Mat& mask, const cv::Rect& box
   return obs;
 }
 
+bool OutlineFitsWorse(size_t contour_px, double rms_px, double rms_best_px, double sigma_px) {
+  constexpr double kOutlineCorrelationPx = 2;
+  constexpr double kChiSquare6ThreeSigma = 20.06;  // P(chi^2 with 6 dof > 20.06) = 0.27 %
+  const double rise = static_cast<double>(contour_px) * (rms_px * rms_px - rms_best_px * rms_best_px);
+  return rise / (sigma_px * sigma_px * kOutlineCorrelationPx) > kChiSquare6ThreeSigma;
+}
+
 namespace {
 
 // The outline: the convex hull of the top rim and of the part's side down to where the tray

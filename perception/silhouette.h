@@ -30,6 +30,14 @@ struct SilhouetteObservation {
 /// `mask`: CV_8UC1 over `box` (non-zero: part).
 SilhouetteObservation ObserveSilhouette(const cv::Mat& mask, const cv::Rect& box);
 
+/// Whether one pose of a part fits its outline of `contour_px` pixels (RMS `rms_px`) worse than
+/// another does (`rms_best_px`) by more than the outline's noise `sigma_px` allows. The sum of
+/// squares rises by N (rms^2 - rms_best^2); in units of the outline's variance, and per
+/// kOutlineCorrelationPx pixels that share one error (an edge's staircase and blur), it follows
+/// a chi-square of the pose's 6 degrees of freedom where the two poses differ by noise alone:
+/// past that distribution's 3 sigma quantile they differ by more.
+bool OutlineFitsWorse(size_t contour_px, double rms_px, double rms_best_px, double sigma_px);
+
 /// The predicted outline (image coordinates, convex hull) of the part at X_WP in the hole
 /// centred at `hole_W` (on the tray's top surface through X_WT, z up): what of the part shows
 /// above the tray and, through the play, below its surface.

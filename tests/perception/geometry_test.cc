@@ -12,6 +12,7 @@
 #include "perception/model_cloud.h"
 #include "perception/sensor_noise.h"
 #include "perception/shape_fit.h"
+#include "perception/silhouette.h"
 
 namespace traytwin::perception {
 namespace {
@@ -222,6 +223,21 @@ TEST(DepthNoise, SharedShareOfABoxWindow) {
   EXPECT_NEAR(n.SharedShare(11), 2.0 / 3, 1e-12);   // both forms meet at a = W
   EXPECT_NEAR(n.SharedShare(11 + 1e-9), 2.0 / 3, 1e-9);
   EXPECT_LT(n.SharedShare(100), 0.12);              // a patch much wider than the window: little
+}
+
+// Two poses of one part differ by more than the outline's noise past the 3 sigma quantile of a
+// chi-square of 6 degrees of freedom, per 2 outline pixels: over 60 pixels of 0.5 px noise,
+// against a best pose at 0.5 px RMS, from sqrt(0.25 + 20.06 * 2 * 0.25 / 60) = 0.646 px.
+TEST(Outline, APoseIsToldWorseOnlyPastTheOutlinesNoise) {
+  EXPECT_FALSE(OutlineFitsWorse(60, 0.5, 0.5, 0.5));
+  EXPECT_FALSE(OutlineFitsWorse(60, 0.64, 0.5, 0.5));
+  EXPECT_TRUE(OutlineFitsWorse(60, 0.65, 0.5, 0.5));
+  // pins posed leaning 8-16 deg away from the camera: 0.74 px and more over ~70 px, 0.55 alone
+  EXPECT_TRUE(OutlineFitsWorse(70, 0.74, 0.55, 0.5));
+  // a longer outline tells a smaller difference; a fit no worse is never told worse
+  EXPECT_TRUE(OutlineFitsWorse(600, 0.55, 0.5, 0.5));
+  EXPECT_FALSE(OutlineFitsWorse(600, 0.45, 0.5, 0.5));
+  EXPECT_FALSE(OutlineFitsWorse(0, 2.0, 0.5, 0.5));
 }
 
 TEST(Camera, BackProjectionRoundTripsAPoint) {

@@ -276,6 +276,44 @@ TEST_P(StereoTray, TouchingPartsAreSplitAndTheLeanComesFromTheOutline) {
 
 INSTANTIATE_TEST_SUITE_P(Seeds, StereoTray, ::testing::Values(4, 5));
 
+// Seen from a row's end (1.2 m away, 40 deg, azimuth 0) each row's 8 parts touch in the image
+// and make one dark component, eight parts' area: split between the holes it covers, each
+// piece is a part.
+TEST(Pipeline, ARowSeenFromItsEndIsSplitIntoItsParts) {
+  const Rendered r = Render("default.yaml", 1, [](sim::Scene* s) {
+    s->camera.distance = 1.2;
+    s->camera.tilt = 40 * kDeg;
+    s->camera.azimuth = 0;
+  });
+  const Outcome o = Perceive(r, r.scene.perception);
+  EXPECT_GE(o.eval.detection_tp, 60) << "of 64";
+  EXPECT_GE(o.eval.posed, 62) << "of 64";
+  EXPECT_EQ(o.eval.false_found, 0);
+}
+
+// 6 mm pins standing 30 mm out of their holes at 1 m are 5.6 px wide, narrower than the stereo
+// matcher's 9 px window: their depth reads as leaning into the tray behind them, and posed by it
+// they missed their grasps by 4-9 mm. The outline, fitted better alone, poses them: no more
+// than 4 of the parts posed miss by more than a pin's radius (12 and 13 did by depth).
+class StereoPins : public ::testing::TestWithParam<int> {};
+
+TEST_P(StereoPins, APinNarrowerThanTheWindowIsPosedByWhatItsOutlineShows) {
+  const Rendered r = Render("default.yaml", GetParam(), [](sim::Scene* s) {
+    s->camera.depth_model = sim::DepthModel::kStereo;
+    s->part.diameter = 0.006;
+    s->part.length = 0.040;
+    s->tray.hole_diameter = 0.010;
+  });
+  const Outcome o = Perceive(r, r.scene.perception);
+  EXPECT_GE(o.eval.posed, 58) << "of 64";
+  EXPECT_EQ(o.eval.false_found, 0);
+  int off = 0;
+  for (const PartError& p : o.eval.parts) off += p.posed && p.grasp_error > r.part.shape.radius;
+  EXPECT_LE(off, 4);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, StereoPins, ::testing::Values(1, 2));
+
 // A camera 1.5 m away, the paper's working limit: the depth noise is 3.5 mm, twice the part's
 // exposed side is below the fixed thresholds' reach; the cell's own thresholds pose it.
 TEST(FarCamera, TheDefaultPartAtOnePointFiveMetresIsPosedWithinTheGraspTarget) {
