@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <Eigen/Eigenvalues>
 
@@ -281,14 +282,14 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   // outline and the hole alone fit the outline better, past its noise, the depth pulled the pose
   // from what the image shows (a part narrower than the window reads as leaning into what lies
   // behind it, beyond what the blend's model predicts) and the outline poses it
+  std::optional<PartResult> alone;
   if (res.posed_by == PosedBy::kDepthAndOutline && options_.refine.outline_only && hm.sensor.blend) {
-    PartResult alone = FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, res, {});
+    alone = FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, res, {});
     const Detection& d = detections[seg.detections.front()];
-    if (alone.status == PartStatus::kOk &&
-        OutlineFitsWorse(ObserveSilhouette(d.mask, d.box).contour.size(), res.outline_rms_px, alone.outline_rms_px,
+    if (alone->status == PartStatus::kOk &&
+        OutlineFitsWorse(ObserveSilhouette(d.mask, d.box).contour.size(), res.outline_rms_px, alone->outline_rms_px,
                          options_.refine.outline_sigma_px)) {
-      alone.reason.clear();
-      return alone;
+      return *alone;
     }
   }
   const double max_rmse = RmseBound(th, hm, X, points_W);
@@ -302,8 +303,12 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
     return res;
   }
   // the depth samples and the outline disagree past their noise: the outline, precise to a
-  // pixel, and the hole alone pose the part where the outline fits
-  return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, std::move(res), {});
+  // pixel, and the hole alone pose the part where the outline fits (tried above already: its
+  // pose, or why not after the depth's reason)
+  if (!alone) return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, std::move(res), {});
+  if (alone->status == PartStatus::kOk) return *alone;
+  res.reason += alone->reason;
+  return res;
 }
 
 // The largest RMS distance of a fit's samples from the model: the cell's (th.max_rmse), widened
