@@ -25,6 +25,7 @@
 #include "sim/gl_context.h"
 #include "sim/layout.h"
 #include "sim/scene.h"
+#include "common/units.h"
 
 namespace traytwin::apps {
 
@@ -33,7 +34,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 /// Parts showing less than this of their silhouette are VOC's `difficult`: not counted for
 /// or against a detector.
 constexpr double kDifficultVisibleFraction = 0.25;

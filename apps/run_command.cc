@@ -22,6 +22,7 @@
 #include "sim/pick_video.h"
 #include "sim/scene.h"
 #include "sim/tray_run.h"
+#include "common/units.h"
 
 namespace traytwin::apps {
 
@@ -29,7 +30,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
 
 }  // namespace
 
@@ -128,7 +128,7 @@ int RunCell(const RunArgs& args_in) {
   for (const sim::PartRun& p : rep.parts) {
     if (p.success) continue;
     const auto v = videos.find(p.part);
-    std::printf("    [%d, %d] tilt %.1f deg: %s: %s%s\n", p.hole[0], p.hole[1], p.tilt * kDeg,
+    std::printf("    [%d, %d] tilt %.1f deg: %s: %s%s\n", p.hole[0], p.hole[1], p.tilt * kDegPerRad,
                 sim::FailureName(p.failure), p.detail.c_str(),
                 v == videos.end() ? "" : (" (" + v->second + ")").c_str());
   }

@@ -1,4 +1,5 @@
 #include "apps/run_results.h"
+#include "common/units.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +8,6 @@
 namespace traytwin::apps {
 namespace {
 
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
 
 nlohmann::json OrNull(bool present, double value) {
   return present ? nlohmann::json(value) : nlohmann::json(nullptr);
@@ -52,7 +52,7 @@ nlohmann::json SummaryJson(const sim::RunReport& rep) {
       {"perception", {{"posed", grasp_err.size()},
                       {"empty_holes_reported", rep.evaluation.false_found},
                       {"grasp_error_mm", SpreadJson(grasp_err, 1e3)},
-                      {"axis_error_deg", SpreadJson(axis_err, kDeg)},
+                      {"axis_error_deg", SpreadJson(axis_err, kDegPerRad)},
                       {"cell", CellFacts(rep)}}},
       {"settled", rep.settle.all_at_rest && rep.settle.all_in_hole},
   };
@@ -71,13 +71,13 @@ nlohmann::json CellFacts(const sim::RunReport& rep) {
   // in is from the true one: what every grasp carries
   if (result.localised && result.tray_found.ok) {
     facts["tray_correction_mm"] = result.tray_found.correction_translation.norm() * 1e3;
-    facts["tray_correction_deg"] = result.tray_found.correction_angle * kDeg;
+    facts["tray_correction_deg"] = result.tray_found.correction_angle * kDegPerRad;
   }
   const perception::GroundTruth& truth = rep.capture.truth;
   if (truth.has_poses) {
     const Eigen::Isometry3d off = truth.X_WT.inverse() * result.X_WT;
     facts["world_error_mm"] = off.translation().norm() * 1e3;
-    facts["world_error_deg"] = Eigen::AngleAxisd(off.linear()).angle() * kDeg;
+    facts["world_error_deg"] = Eigen::AngleAxisd(off.linear()).angle() * kDegPerRad;
   }
   return facts;
 }
@@ -102,13 +102,13 @@ nlohmann::json PartsJson(const sim::RunReport& rep, bool compact, const std::map
   for (const sim::PartRun& p : rep.parts) {
     nlohmann::json j = {
         {"hole", HoleJson(p.hole)},
-        {"tilt_deg", p.tilt * kDeg},
+        {"tilt_deg", p.tilt * kDegPerRad},
         {"success", p.success},
         {"reason", p.success ? "none" : sim::FailureName(p.failure)},
         {"cycle_time_s", OrNull(p.attempted, p.cycle_time)},
     };
     const nlohmann::json grasp_error = OrNull(p.posed, p.grasp_error * 1e3);
-    const nlohmann::json axis_error = OrNull(p.posed, p.axis_error * kDeg);
+    const nlohmann::json axis_error = OrNull(p.posed, p.axis_error * kDegPerRad);
     if (compact) {
       j["perception_status"] = p.perception_status;
       if (!p.perception_reason.empty()) j["perception_reason"] = p.perception_reason;

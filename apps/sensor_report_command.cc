@@ -23,6 +23,7 @@
 #include "sim/part_geometry.h"
 #include "sim/scene.h"
 #include "sim/sensor_bench.h"
+#include "common/units.h"
 
 namespace traytwin::apps {
 
@@ -32,7 +33,7 @@ namespace {
 
 // the plane-fit board is turned this much from square to the camera, so that its disparity
 // covers every subpixel phase (a wall square to the camera would sit at one)
-constexpr double kWallYaw = 10 * 3.14159265358979323846 / 180;
+constexpr double kWallYaw = 10 * kPi / 180;
 
 struct Row {
   double distance = 0;

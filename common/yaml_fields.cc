@@ -10,11 +10,11 @@
 #include "common/errors.h"
 #include "common/input_checks.h"
 #include "common/yaml_document.h"
+#include "common/units.h"
 
 namespace traytwin::yaml {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string Join(const std::string& prefix, const char* key) {
   return prefix.empty() ? std::string(key) : prefix + "." + key;

@@ -1,4 +1,5 @@
 #include "control/pick_plan.h"
+#include "common/units.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +9,6 @@ namespace traytwin::control {
 namespace {
 
 using yaml::Unit;
-constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 

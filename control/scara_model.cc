@@ -1,4 +1,5 @@
 #include "control/scara_model.h"
+#include "common/units.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +8,6 @@
 namespace traytwin::control {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string Mm(double metres) {
   char buf[32];

@@ -7,6 +7,7 @@
 #include <array>
 
 #include "control/scara_model.h"
+#include "common/units.h"
 
 namespace traytwin::control {
 
@@ -14,9 +15,8 @@ namespace traytwin::control {
 /// of a YK400XG-class arm: 420, 720 and 2600 deg/s, 1.1 m/s; 2500, 4000 and 15000 deg/s^2,
 /// 6 m/s^2.
 struct JointLimits {
-  static constexpr double kDeg = 3.14159265358979323846 / 180;
-  std::array<double, 4> speed{420 * kDeg, 720 * kDeg, 1.1, 2600 * kDeg};
-  std::array<double, 4> accel{2500 * kDeg, 4000 * kDeg, 6.0, 15000 * kDeg};
+  std::array<double, 4> speed{420 * kRadPerDeg, 720 * kRadPerDeg, 1.1, 2600 * kRadPerDeg};
+  std::array<double, 4> accel{2500 * kRadPerDeg, 4000 * kRadPerDeg, 6.0, 15000 * kRadPerDeg};
 };
 
 /// One joint's profile over a move of duration T: accelerate at `accel` to `cruise`, hold,

@@ -16,6 +16,7 @@
 #include "common/output_file.h"
 #include "perception/frame.h"
 #include "perception/json_io.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 
@@ -24,7 +25,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr const char* kClassName = "part";
 
 std::string Numbered(int i, const char* ext, int digits = 6) {

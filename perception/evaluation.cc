@@ -11,11 +11,11 @@
 #include "perception/detection_metrics.h"
 #include "perception/json_reader.h"
 #include "perception/kd_tree.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
 
 Summary3 Summarise(std::vector<double> v) {
   Summary3 s;
@@ -211,7 +211,7 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
   j["detection"] = {{"boxes", e.detections}, {"true_positives", e.detection_tp},
                     {"recall", JsonOf(e.detection_recall)}, {"precision", JsonOf(e.detection_precision)}, {"iou", 0.5}};
   j["grasp_error_mm"] = JsonOf(e.grasp_error, 1e3);
-  j["axis_error_deg"] = JsonOf(e.axis_error, kDeg);
+  j["axis_error_deg"] = JsonOf(e.axis_error, kDegPerRad);
   j["diameter_mm"] = e.diameter * 1e3;
   nlohmann::json add_s = nlohmann::json::array(), mssd = nlohmann::json::array();
   for (size_t i = 0; i < e.thresholds.size(); ++i) {
@@ -222,14 +222,14 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
   j["mssd"] = mssd;
   j["bop_mssd_recall"] = JsonOf(e.bop_mssd_recall);
   j["tray_pose_error"] = e.tray_scored ? nlohmann::json({{"position_mm", e.tray_position_error * 1e3},
-                                                         {"rotation_deg", e.tray_rotation_error * kDeg}})
+                                                         {"rotation_deg", e.tray_rotation_error * kDegPerRad}})
                                        : nlohmann::json();
   nlohmann::json parts = nlohmann::json::array();
   for (const PartError& p : e.parts) {
     nlohmann::json pj = {{"hole", {p.hole[0], p.hole[1]}}, {"present", p.present}, {"status", p.status}};
     if (p.posed && p.present) {
       pj["grasp_error_mm"] = p.grasp_error * 1e3;
-      pj["axis_error_deg"] = p.axis_error * kDeg;
+      pj["axis_error_deg"] = p.axis_error * kDegPerRad;
       pj["add_s_mm"] = p.add_s * 1e3;
       pj["mssd_mm"] = p.mssd * 1e3;
     }
@@ -250,7 +250,7 @@ std::string EvaluationSummary(const Evaluation& e) {
                 e.detection_tp, rate(e.detection_recall).c_str(), rate(e.detection_precision).c_str());
   out += buf;
   out += "  grasp point to true axis: " + Text(e.grasp_error, 1e3, "mm") + "\n";
-  out += "  axis angle: " + Text(e.axis_error, kDeg, "deg") + "\n";
+  out += "  axis angle: " + Text(e.axis_error, kDegPerRad, "deg") + "\n";
   std::snprintf(buf, sizeof buf,
                 "  ADD-S recall at 1/2/3 mm: %s %s %s; MSSD recall at 1/2/3 mm: %s %s %s; BOP AR_MSSD (0.05-0.5 x %.1f mm): %s\n",
                 rate(e.add_s_recall[0]).c_str(), rate(e.add_s_recall[1]).c_str(), rate(e.add_s_recall[2]).c_str(),
@@ -259,7 +259,7 @@ std::string EvaluationSummary(const Evaluation& e) {
   out += buf;
   if (e.tray_scored) {
     std::snprintf(buf, sizeof buf, "  tray found relative to the camera: %.3f mm, %.3f deg off\n",
-                  e.tray_position_error * 1e3, e.tray_rotation_error * kDeg);
+                  e.tray_position_error * 1e3, e.tray_rotation_error * kDegPerRad);
     out += buf;
   }
   return out;

@@ -7,11 +7,11 @@
 #include "common/input_checks.h"
 #include "perception/json_io.h"
 #include "perception/json_reader.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
 
 PartStatus StatusFromName(const std::string& name, const JsonReader& part) {
   constexpr PartStatus kAll[] = {PartStatus::kOk, PartStatus::kNotFound, PartStatus::kTooFewPoints,
@@ -40,9 +40,9 @@ nlohmann::json TrayJson(const FrameResult& result) {
   // what the frame shows is the tray relative to the camera
   t["X_CT"] = f.ok ? PoseToJson(result.X_WC.inverse() * result.X_WT) : nlohmann::json();
   t["correction_mm"] = f.correction_translation.norm() * 1e3;
-  t["correction_deg"] = f.correction_angle * kDeg;
+  t["correction_deg"] = f.correction_angle * kDegPerRad;
   t["position_sigma_mm"] = f.position_sigma * 1e3;
-  t["rotation_sigma_deg"] = f.rotation_sigma * kDeg;
+  t["rotation_sigma_deg"] = f.rotation_sigma * kDegPerRad;
   t["plane_points"] = f.plane_points;
   t["plane_rms_mm"] = f.plane_rms * 1e3;
   t["rim_points"] = f.rim_points;
@@ -76,7 +76,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
     // a pose that only failed at the grasp is still a measured pose
     p["axis_W"] = posed ? VectorToJson(r.axis_W) : nlohmann::json();
     p["X_WP"] = posed ? PoseToJson(r.X_WP) : nlohmann::json();
-    p["tilt_deg"] = posed ? nlohmann::json(r.tilt * kDeg) : nlohmann::json();
+    p["tilt_deg"] = posed ? nlohmann::json(r.tilt * kDegPerRad) : nlohmann::json();
     p["grasp_width_mm"] = posed ? nlohmann::json(r.grasp.width * 1e3) : nlohmann::json();
     p["grasp_depth_below_top_mm"] = posed ? nlohmann::json(r.grasp.depth_below_top * 1e3) : nlohmann::json();
     const bool fitted = posed || r.status == PartStatus::kFitTooPoor || r.status == PartStatus::kIcpDiverged;
@@ -95,7 +95,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
       const Eigen::Vector3d c = r.grasp.closing_W;
       p["grasp_sigma_mm"] = {r.uncertainty.SigmaAlong(c) * 1e3, r.uncertainty.SigmaAlong(up.cross(c).normalized()) * 1e3,
                              r.uncertainty.SigmaAlong(up) * 1e3};
-      p["axis_sigma_deg"] = r.uncertainty.axis_sigma * kDeg;
+      p["axis_sigma_deg"] = r.uncertainty.axis_sigma * kDegPerRad;
       p["grasp_clearance_mm"] = r.grasp_clearance * 1e3;
       // the chosen grasp's pads from the nearest neighbour, and what it needed
       const bool near = std::isfinite(r.neighbour_clearance);

@@ -12,11 +12,11 @@
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
 #include "sim/stereo_depth.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 /// Box [x0, y0, x1, y1] (inclusive; x1 = -1 when absent) of each instance 1..n in an image of
 /// instance ids, and, when `pixels` is given, how many pixels each covers.

@@ -6,11 +6,11 @@
 
 #include "sim/cell_limits.h"
 #include "sim/tray_mesh.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // The arm's position loops, stiff like an industrial SCARA's: 15 N on the tool moves it by
 // about 0.1 mm. Each joint's damping is its loop's derivative term (MuJoCo integrates joint

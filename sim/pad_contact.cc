@@ -1,4 +1,5 @@
 #include "sim/pad_contact.h"
+#include "common/units.h"
 
 #include <cmath>
 #include <mutex>
@@ -12,7 +13,7 @@ mjfCollision g_mujoco_cylinder_box = nullptr;
 int g_pad_group = -1;
 
 // The side must lie within this angle of the face for a line contact.
-const double kMaxAxisToFace = std::sin(10.0 * 3.14159265358979323846 / 180.0);
+const double kMaxAxisToFace = std::sin(10.0 * kPi / 180.0);
 
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>;

@@ -10,11 +10,11 @@
 #include "sim/capture.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string Mm(double metres) { return yaml::FormatNumber(std::round(metres * 1e4) / 10); }
 std::string Mm2(double metres) { return yaml::FormatNumber(std::round(metres * 1e5) / 100); }

@@ -8,11 +8,11 @@
 #include "common/errors.h"
 #include "sim/cell_limits.h"
 #include "sim/mjcf_builder.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Parts whose centre stands within this many pitches of the target's are live: the eight
 // neighbours of a full tray (1.41 pitches away) and whatever leans or lies between them.

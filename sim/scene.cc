@@ -15,6 +15,7 @@
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
 #include "sim/tilt_geometry.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 
@@ -252,7 +253,6 @@ void CalibrationConfig::Fields(FieldVisitor& v) {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // lengths that agree to this are equal: a value written in millimetres is not exact in metres
 // (9 mm is not 7 mm + 2 mm in binary)
 constexpr double kLengthTolerance = 1e-9;

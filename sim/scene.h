@@ -21,6 +21,7 @@
 #include "control/trajectory.h"
 #include "perception/grasp.h"
 #include "perception/options.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 
@@ -81,8 +82,8 @@ struct OccupancyConfig {
 /// deformed floor under one side) that physically holds it at the drawn tilt.
 struct TiltConfig {
   double fraction = 0.5;
-  double min = 1.0 * 3.14159265358979323846 / 180.0;
-  double max = 12.0 * 3.14159265358979323846 / 180.0;
+  double min = 1.0 * kPi / 180.0;
+  double max = 12.0 * kPi / 180.0;
 
   void Fields(yaml::FieldVisitor& v);
 };
@@ -175,14 +176,14 @@ struct CameraConfig {
   int width = 1280;
   int height = 720;
   /// Vertical field of view; fx = fy = (height/2) / tan(fovy/2).
-  double fovy = 42.0 * 3.14159265358979323846 / 180.0;
+  double fovy = 42.0 * kPi / 180.0;
   /// Distance from the camera to the target point.
   double distance = 1.0;
   /// Angle between the optical axis and the tray normal (0: looking straight down).
-  double tilt = 25.0 * 3.14159265358979323846 / 180.0;
+  double tilt = 25.0 * kPi / 180.0;
   /// Direction of the camera seen from the target, about the tray z axis (-90: in front,
   /// on the tray's -y side).
-  double azimuth = -90.0 * 3.14159265358979323846 / 180.0;
+  double azimuth = -90.0 * kPi / 180.0;
   double roll = 0.0;
   /// Point looked at, in the tray frame (origin at the top-surface centre).
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
@@ -211,12 +212,12 @@ struct RobotConfig {
   /// From the arm plane down to the finger tips with the Z axis fully up.
   double tool_length = 0.095;
   double z_stroke = 0.150;
-  double j1_limit = 132.0 * 3.14159265358979323846 / 180.0;
-  double j2_limit = 150.0 * 3.14159265358979323846 / 180.0;
-  double j4_limit = 360.0 * 3.14159265358979323846 / 180.0;
+  double j1_limit = 132.0 * kPi / 180.0;
+  double j2_limit = 150.0 * kPi / 180.0;
+  double j4_limit = 360.0 * kPi / 180.0;
   /// Parked pose, out of the camera's way over the tray.
-  double park_j1 = 120.0 * 3.14159265358979323846 / 180.0;
-  double park_j2 = 150.0 * 3.14159265358979323846 / 180.0;
+  double park_j1 = 120.0 * kPi / 180.0;
+  double park_j2 = 150.0 * kPi / 180.0;
   double park_j4 = 0.0;
   /// Rated joint speeds and accelerations (J3 in m/s and m/s^2).
   control::JointLimits limits;
@@ -246,7 +247,7 @@ struct PhysicsConfig {
   /// Settling ends when, over a window of settle_hold, every part's mean speed and turning
   /// rate are below these ...
   double settle_speed = 0.001;
-  double settle_angular_speed = 1.0 * 3.14159265358979323846 / 180.0;
+  double settle_angular_speed = 1.0 * kPi / 180.0;
   double settle_hold = 0.1;
   /// ... or after settle_max; parts still moving then are reported.
   double settle_max = 3.0;

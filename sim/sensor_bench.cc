@@ -14,11 +14,11 @@
 #include "sim/mujoco_runtime.h"
 #include "sim/renderer.h"
 #include "sim/stereo_depth.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string V3(double x, double y, double z) {
   std::ostringstream s;

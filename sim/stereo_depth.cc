@@ -19,11 +19,11 @@
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kFullScale = 1023;  // 10-bit readout
 // the pattern is the device's: the same seed for every scene
 constexpr uint64_t kPatternSeed = 0x4415d0751ULL;

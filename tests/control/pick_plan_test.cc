@@ -27,7 +27,7 @@ PickTarget Target(double x, double y, double z, double yaw) {
   return t;
 }
 
-const JointPosition kPark{120 * kDeg, 150 * kDeg, 0, 0};
+const JointPosition kPark{120 * kRadPerDeg, 150 * kRadPerDeg, 0, 0};
 
 TEST(PickPlan, SegmentsAreContinuousWithinLimitsAndGraspWhereAsked) {
   const ScaraModel model = Yk400xg();

@@ -10,17 +10,17 @@
 #include "common/lean.h"
 #include "perception/hole_volumes.h"
 #include "perception/icp.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 // One hole at the world origin (tray top, z up), the default part and hole, a 1280x720 camera
 // `distance` above the middle of the part's exposed length looking straight down.
 CellModel StraightDown(double distance) {
   CellModel cell;
-  cell.camera.intrinsics = IntrinsicsFromFovy(1280, 720, 42 * kDeg);
+  cell.camera.intrinsics = IntrinsicsFromFovy(1280, 720, 42 * kRadPerDeg);
   cell.camera.depth_scale = 1e-4;
   cell.tray.rows = cell.tray.cols = 1;
   cell.tray.pitch = 0.024;

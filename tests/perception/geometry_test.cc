@@ -13,11 +13,11 @@
 #include "perception/sensor_noise.h"
 #include "perception/shape_fit.h"
 #include "perception/silhouette.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 constexpr double kRadius = 0.005, kLength = 0.030;
 
 // The half of a cylinder's side facing `view` (part frame), with Gaussian noise, in the world
@@ -38,7 +38,7 @@ std::vector<Eigen::Vector3d> NoisyHalfCylinder(const Eigen::Isometry3d& X_WP, co
 
 Eigen::Isometry3d SomePose() {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(8 * kDeg, Eigen::Vector3d::UnitX()))
+  X.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(8 * kRadPerDeg, Eigen::Vector3d::UnitX()))
                    .toRotationMatrix();
   X.translation() = Eigen::Vector3d(0.02, -0.01, 0.3);
   return X;
@@ -96,7 +96,7 @@ TEST(ShapeFit, AxisFitRecoversAKnownAxisFromANoisyHalfCylinder) {
   const Eigen::Vector3d towards_viewer = X.linear() * Eigen::Vector3d(0, 1, 0);
   const CylinderAxis fit = FitCylinderAxis(pts, kRadius, line.direction, line.point - 0.6 * kRadius * towards_viewer);
   ASSERT_TRUE(fit.ok);
-  EXPECT_LT(std::acos(std::fabs(fit.direction.dot(axis))), 0.5 * kDeg);
+  EXPECT_LT(std::acos(std::fabs(fit.direction.dot(axis))), 0.5 * kRadPerDeg);
   const Eigen::Vector3d off = fit.point - X.translation();
   EXPECT_LT((off - off.dot(axis) * axis).norm(), 0.1e-3);
   EXPECT_NEAR(fit.rms, 0.5e-3, 0.15e-3);  // the noise, across the surface
@@ -104,7 +104,7 @@ TEST(ShapeFit, AxisFitRecoversAKnownAxisFromANoisyHalfCylinder) {
   const PlaneFit plane = FitPlaneParallelRansac(pts, line.direction, 0.002, 200, rng);
   ASSERT_TRUE(plane.ok);
   EXPECT_NEAR(plane.normal.dot(line.direction), 0.0, 1e-9);
-  EXPECT_GT(std::fabs(plane.normal.dot(X.linear() * Eigen::Vector3d(0, 1, 0))), std::cos(20 * kDeg));
+  EXPECT_GT(std::fabs(plane.normal.dot(X.linear() * Eigen::Vector3d(0, 1, 0))), std::cos(20 * kRadPerDeg));
   // the axis of a cylinder of known radius, from the seen side alone
   const Eigen::Vector3d guess = line.point - 0.6 * kRadius * (X.linear() * Eigen::Vector3d(0, 1, 0));
   const Eigen::Vector3d on_axis = FitCylinderAxisPoint(pts, axis, kRadius, guess);
@@ -125,7 +125,7 @@ TEST_P(IcpFromOff, ConvergesFromTenDegreesAndThreeMillimetresOff) {
     scene.push_back(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.5 * kLength) + 0.3e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()});
   }
   Eigen::Isometry3d start = X;
-  start.linear() = Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d(1, 1, 0).normalized()) * X.linear();
+  start.linear() = Eigen::AngleAxisd(10 * kRadPerDeg, Eigen::Vector3d(1, 1, 0).normalized()) * X.linear();
   start.translation() += Eigen::Vector3d(3e-3, 0, 0);
   IcpRules rules;
   rules.variant = GetParam();
@@ -135,7 +135,7 @@ TEST_P(IcpFromOff, ConvergesFromTenDegreesAndThreeMillimetresOff) {
   rules.mse_change = 0;
   const IcpResult r = AlignModel(model, scene, start, rules);
   const Eigen::Vector3d axis = X.linear().col(2), got = r.X_WP.linear().col(2);
-  EXPECT_LT(std::acos(std::clamp(got.dot(axis), -1.0, 1.0)), 1.0 * kDeg);
+  EXPECT_LT(std::acos(std::clamp(got.dot(axis), -1.0, 1.0)), 1.0 * kRadPerDeg);
   const Eigen::Vector3d d = r.X_WP.translation() - X.translation();
   EXPECT_LT(d.norm(), 0.5e-3);
   EXPECT_LT(r.rmse, 1e-3);
@@ -241,7 +241,7 @@ TEST(Outline, APoseIsToldWorseOnlyPastTheOutlinesNoise) {
 }
 
 TEST(Camera, BackProjectionRoundTripsAPoint) {
-  const CameraIntrinsics k = IntrinsicsFromFovy(1280, 720, 42 * kDeg);
+  const CameraIntrinsics k = IntrinsicsFromFovy(1280, 720, 42 * kRadPerDeg);
   EXPECT_NEAR(k.fx, 937.8, 0.05);
   const Eigen::Vector3d p(0.031, -0.047, 0.973);
   const Eigen::Vector2d px = k.Project(p);

@@ -7,12 +7,12 @@
 #include <gtest/gtest.h>
 
 #include "perception/grasp.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
 constexpr double kMm = 1e-3;
-constexpr double kDeg = M_PI / 180;
 const PartShape kPart{0.005, 0.030};
 const GripperShape kGripper{0.017, 0.012, 0.003, 0.008};
 const Eigen::Vector3d kUp = Eigen::Vector3d::UnitZ();
@@ -54,8 +54,8 @@ TEST(PadClearance, IsTheDistanceFromThePadsSweptVolume) {
   const GraspObstacles::Part n = Neighbour(0.020, 0);
   EXPECT_NEAR(PadClearance(g, kGripper, kUp, n.bottom_W, n.top_W, n.radius), 3.5 * kMm, 1e-12);
   // leaning 10 deg towards the gripper about its bottom: its top comes 5.2 mm nearer
-  const Eigen::Vector3d top = n.bottom_W + 0.030 * Eigen::Vector3d(-std::sin(10 * kDeg), 0, std::cos(10 * kDeg));
-  EXPECT_NEAR(PadClearance(g, kGripper, kUp, n.bottom_W, top, n.radius), 3.5 * kMm - 0.030 * std::sin(10 * kDeg),
+  const Eigen::Vector3d top = n.bottom_W + 0.030 * Eigen::Vector3d(-std::sin(10 * kRadPerDeg), 0, std::cos(10 * kRadPerDeg));
+  EXPECT_NEAR(PadClearance(g, kGripper, kUp, n.bottom_W, top, n.radius), 3.5 * kMm - 0.030 * std::sin(10 * kRadPerDeg),
               0.3 * kMm);
 }
 
@@ -69,7 +69,7 @@ GraspObstacles TightTrayWithALeaningNeighbour() {
     o.parts.push_back(Neighbour(x, y));
   }
   GraspObstacles::Part leaning = Neighbour(0.018, 0);
-  leaning.top_W = leaning.bottom_W + 0.030 * Eigen::Vector3d(-std::sin(12 * kDeg), 0, std::cos(12 * kDeg));
+  leaning.top_W = leaning.bottom_W + 0.030 * Eigen::Vector3d(-std::sin(12 * kRadPerDeg), 0, std::cos(12 * kRadPerDeg));
   o.parts.push_back(leaning);
   return o;
 }
@@ -94,11 +94,11 @@ TEST(GraspSearch, ChoosesAYawClearOfANeighbourLeaningTowardsThePart) {
   EXPECT_LT(PadClearance(rule, kGripper, kUp, leaning.bottom_W, leaning.top_W, leaning.radius), 0.0);
   // and no other candidate passes farther from its nearest neighbour than the chosen one
   for (int k = 0; k < 180; ++k) {
-    const Grasp g = ClosingAlong(Eigen::Vector3d(std::cos(k * kDeg), std::sin(k * kDeg), 0));
+    const Grasp g = ClosingAlong(Eigen::Vector3d(std::cos(k * kRadPerDeg), std::sin(k * kRadPerDeg), 0));
     double nearest = INFINITY;
     for (const auto& n : o.parts) nearest = std::min(nearest, PadClearance(g, kGripper, kUp, n.bottom_W, n.top_W, n.radius));
     // the search's 5 deg steps: within what a 2.5 deg turn moves a pad's far corner (12.2 mm out)
-    EXPECT_LE(nearest, choice.clearance + 12.2 * kMm * 2.5 * kDeg) << k << " deg";
+    EXPECT_LE(nearest, choice.clearance + 12.2 * kMm * 2.5 * kRadPerDeg) << k << " deg";
   }
 }
 
@@ -108,14 +108,14 @@ TEST(GraspSearch, PointsOfAnUnfittedNeighbourBlockTheRuleAsItsCylinderWould) {
   const Eigen::Vector3d centre = 0.017 * kDiagonal;
   for (int a = -60; a <= 60; a += 10) {
     for (double z = 0.002; z <= 0.015; z += 0.002) {
-      const Eigen::Vector3d out = Eigen::AngleAxisd(M_PI + a * kDeg, kUp) * kDiagonal;
+      const Eigen::Vector3d out = Eigen::AngleAxisd(M_PI + a * kRadPerDeg, kUp) * kDiagonal;
       o.points_W.push_back(centre + kPart.radius * out + Eigen::Vector3d(0, 0, z));
     }
   }
   o.point_sigma = 0.5 * kMm;
   const GraspChoice choice = ChooseGrasp(kUpright, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, kJawNeed, kSigmaAt, o, {});
   ASSERT_TRUE(choice.feasible) << choice.reason;
-  EXPECT_LT(std::fabs(choice.grasp.closing_W.dot(kDiagonal)), std::cos(30 * kDeg));
+  EXPECT_LT(std::fabs(choice.grasp.closing_W.dot(kDiagonal)), std::cos(30 * kRadPerDeg));
   // the rule's pads, along the diagonal, would pass within what the poses need of the samples
   const Grasp rule = PlanGrasp(kUpright, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, kJawNeed(Eigen::Vector3d::Zero(), kDiagonal));
   double nearest = INFINITY;
@@ -128,7 +128,7 @@ TEST(GraspSearch, AnEnclosedPartHasNoCollisionFreeGrasp) {
   GraspObstacles o;
   // a ring of neighbours 16.5 mm out every 30 deg: every yaw brings a pad within 1 mm of one
   for (int a = 0; a < 360; a += 30) {
-    o.parts.push_back(Neighbour(0.0165 * std::cos(a * kDeg), 0.0165 * std::sin(a * kDeg)));
+    o.parts.push_back(Neighbour(0.0165 * std::cos(a * kRadPerDeg), 0.0165 * std::sin(a * kRadPerDeg)));
   }
   const GraspChoice choice = ChooseGrasp(kUpright, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, kJawNeed, kSigmaAt, o, {});
   EXPECT_FALSE(choice.feasible);
@@ -145,7 +145,7 @@ TEST(GraspSearch, AnEnclosedPartHasNoCollisionFreeGrasp) {
 // samples by what they need (three sigma of both and the landing tolerance, 1.0 mm) is taken.
 TEST(GraspSearch, WhatStandsLowAroundThePartIsClearedByARaisedGrasp) {
   GraspObstacles o;
-  for (int a = 0; a < 360; a += 5) o.points_W.emplace_back(0.010 * std::cos(a * kDeg), 0.010 * std::sin(a * kDeg), 0.005);
+  for (int a = 0; a < 360; a += 5) o.points_W.emplace_back(0.010 * std::cos(a * kRadPerDeg), 0.010 * std::sin(a * kRadPerDeg), 0.005);
   o.point_sigma = kSigma;
   GraspOptions options;  // heights 6, 4, 2 and 0 mm below the top
   ASSERT_THAT(GraspDepths(options),
@@ -182,7 +182,7 @@ TEST(GraspSearch, WithNoCandidatesTheRulesYawIsTakenUnchecked) {
   GraspOptions options;
   options.yaw_candidates = 0;
   const GraspObstacles o = TightTrayWithALeaningNeighbour();
-  const Eigen::Isometry3d X(Eigen::AngleAxisd(8 * kDeg, Eigen::Vector3d(0.3, 1, 0).normalized()));
+  const Eigen::Isometry3d X(Eigen::AngleAxisd(8 * kRadPerDeg, Eigen::Vector3d(0.3, 1, 0).normalized()));
   const GraspChoice choice = ChooseGrasp(X, kPart, kGripper, kUp, kDiagonal, options, kJawNeed, kSigmaAt, o, {});
   const Grasp rule = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, options, kJawNeed(Eigen::Vector3d::Zero(), kDiagonal));
   ASSERT_TRUE(choice.feasible);
@@ -196,7 +196,7 @@ TEST(GraspSearch, ALeaningPartWithRoomAroundIsClosedOnAcrossItsLean) {
   GraspObstacles o;
   o.parts.push_back(Neighbour(0.024, 0));
   o.parts.push_back(Neighbour(0, 0.024));
-  const Eigen::Isometry3d X(Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d(0.6, 0.8, 0)));
+  const Eigen::Isometry3d X(Eigen::AngleAxisd(10 * kRadPerDeg, Eigen::Vector3d(0.6, 0.8, 0)));
   const GraspChoice choice = ChooseGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, kJawNeed, kSigmaAt, o, {});
   ASSERT_TRUE(choice.feasible);
   EXPECT_NEAR(choice.grasp.closing_W.dot(X.linear().col(2)), 0.0, 1e-12);

@@ -16,11 +16,11 @@
 #include "perception/model_cloud.h"
 #include "perception/poses_io.h"
 #include "tests/common/input_errors.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 const PartShape kPart{0.005, 0.030};
 const GripperShape kGripper{0.017, 0.012};
 const Eigen::Vector3d kUp = Eigen::Vector3d::UnitZ();
@@ -45,7 +45,7 @@ TEST(Grasp, UprightPartIsClosedOnAcrossTheTrayDiagonal) {
 }
 
 TEST(Grasp, LeaningPartIsClosedOnAcrossItsLean) {
-  const Eigen::Isometry3d X = Leaning(12 * kDeg, 0.7);
+  const Eigen::Isometry3d X = Leaning(12 * kRadPerDeg, 0.7);
   const Grasp g = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
   EXPECT_NEAR(g.closing_W.dot(X.linear().col(2)), 0.0, 1e-12);  // across the axis
   EXPECT_NEAR(g.closing_W.z(), 0.0, 1e-12);                       // horizontal
@@ -85,11 +85,11 @@ PartResult PosedAt(int row, int col, const Eigen::Isometry3d& X) {
 }
 
 TEST(Evaluation, MeasuresGraspAndAxisErrorsAndCountsEmptyHoles) {
-  const Eigen::Isometry3d truth = Leaning(5 * kDeg, 1.0);
+  const Eigen::Isometry3d truth = Leaning(5 * kRadPerDeg, 1.0);
   Eigen::Isometry3d shifted = truth;
   shifted.translation() += Eigen::Vector3d(0.001, 0, 0);  // 1 mm off, same axis direction
   Eigen::Isometry3d turned = truth;
-  turned.linear() = Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitX()) * truth.linear();
+  turned.linear() = Eigen::AngleAxisd(2 * kRadPerDeg, Eigen::Vector3d::UnitX()) * truth.linear();
   GroundTruth gt;
   gt.parts = {TruthAt(0, 0, truth), TruthAt(0, 1, truth)};
   PosesFile poses;
@@ -136,11 +136,11 @@ TEST(Evaluation, MssdIsExactlyTheLargestDistanceMinimisedOverTurnsAboutTheAxis) 
   const ModelCloud model = SampleCylinder(0.005, 0.030, 2000, 1);
   Rng rng(3);
   for (int trial = 0; trial < 40; ++trial) {
-    const Eigen::Isometry3d truth = Leaning(rng.Uniform(0, 15 * kDeg), rng.Uniform(0, 2 * M_PI));
+    const Eigen::Isometry3d truth = Leaning(rng.Uniform(0, 15 * kRadPerDeg), rng.Uniform(0, 2 * M_PI));
     // from a tenth of a millimetre and degree off to a part upside down 20 mm away
     const double scale = std::pow(10.0, rng.Uniform(-1, 1.3));
     const Eigen::Vector3d axis = Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()}.normalized();
-    const double angle = scale * kDeg * rng.Uniform(0, 9);
+    const double angle = scale * kRadPerDeg * rng.Uniform(0, 9);
     const Eigen::Vector3d move = scale * 1e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()};
     Eigen::Isometry3d est = truth;
     est.linear() = Eigen::AngleAxisd(angle, axis) * truth.linear();
@@ -158,7 +158,7 @@ TEST(Evaluation, MssdIsExactlyTheLargestDistanceMinimisedOverTurnsAboutTheAxis) 
 
 TEST(PosesFile, WriteThenReadKeepsEveryPartAndNeverWritesNaN) {
   FrameResult result;
-  result.parts = {PosedAt(0, 0, Leaning(3 * kDeg, 0.2))};
+  result.parts = {PosedAt(0, 0, Leaning(3 * kRadPerDeg, 0.2))};
   PartResult missing;
   missing.hole = {0, 1};
   missing.status = PartStatus::kTooFewPoints;
@@ -203,7 +203,7 @@ std::string ReadError(const std::string& path, const TrayPrior* tray = nullptr) 
 
 TEST(PosesFile, AHoleListedTwiceIsRefusedNamingTheHoleAndTheFile) {
   FrameResult result;
-  result.parts = {PosedAt(0, 0, Leaning(3 * kDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0)), PosedAt(0, 0, Leaning(0, 0))};
+  result.parts = {PosedAt(0, 0, Leaning(3 * kRadPerDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0)), PosedAt(0, 0, Leaning(0, 0))};
   const std::string path = WrittenPoses(result, "traytwin_poses_twice.json");
   EXPECT_THAT(ReadError(path),
               HasSubstr("traytwin_poses_twice.json: parts[2].hole: hole [0, 0] is listed twice (first at parts[0].hole)"));
@@ -215,7 +215,7 @@ TEST(PosesFile, AHoleListedTwiceIsRefusedNamingTheHoleAndTheFile) {
 
 TEST(PosesFile, HolesStatusesAndPosesAreChecked) {
   FrameResult result;
-  result.parts = {PosedAt(0, 0, Leaning(3 * kDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0))};
+  result.parts = {PosedAt(0, 0, Leaning(3 * kRadPerDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0))};
   const std::string path = WrittenPoses(result, "traytwin_poses_checked.json");
   TrayPrior tray;
   tray.rows = 2;

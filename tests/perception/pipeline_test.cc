@@ -19,11 +19,11 @@
 #include "sim/cell.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 // A rendered, settled tray and the perception set up for it.
 struct Rendered {
@@ -82,7 +82,7 @@ TEST_P(DefaultTray, ClassicalDetectorMeetsTheAccuracyTargets) {
   EXPECT_EQ(e.false_found, 0);
   EXPECT_LE(e.grasp_error.median, 1.0e-3);
   EXPECT_LE(e.grasp_error.p95, 3.0e-3);
-  EXPECT_LE(e.axis_error.median, 1.5 * kDeg);
+  EXPECT_LE(e.axis_error.median, 1.5 * kRadPerDeg);
   EXPECT_GE(e.detection_recall, 0.95);
   EXPECT_GE(e.detection_precision, 0.95);
   for (const PartResult& p : o.result.parts) {
@@ -270,7 +270,7 @@ TEST_P(StereoTray, TouchingPartsAreSplitAndTheLeanComesFromTheOutline) {
     if (!p.posed) continue;
     EXPECT_LE(p.grasp_error + reach * std::tan(p.axis_error), hold)
         << "hole " << p.hole[0] << "," << p.hole[1] << ": grasp " << p.grasp_error * 1e3 << " mm, axis "
-        << p.axis_error / kDeg << " deg";
+        << p.axis_error / kRadPerDeg << " deg";
   }
 }
 
@@ -282,7 +282,7 @@ INSTANTIATE_TEST_SUITE_P(Seeds, StereoTray, ::testing::Values(4, 5));
 TEST(Pipeline, ARowSeenFromItsEndIsSplitIntoItsParts) {
   const Rendered r = Render("default.yaml", 1, [](sim::Scene* s) {
     s->camera.distance = 1.2;
-    s->camera.tilt = 40 * kDeg;
+    s->camera.tilt = 40 * kRadPerDeg;
     s->camera.azimuth = 0;
   });
   const Outcome o = Perceive(r, r.scene.perception);

@@ -15,11 +15,11 @@
 #include "sim/depth_sensor.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 // A settled, rendered cell and the depth noise perception assumes for its camera.
 struct Rendered {
@@ -46,7 +46,7 @@ const Rendered& Miscalibrated() {
   static const Rendered r = Render([](sim::Scene* s) {
     s->seed = 2;
     s->calibration.camera_position_error = s->calibration.tray_position_error = 0.003;
-    s->calibration.camera_rotation_error = s->calibration.tray_rotation_error = 0.5 * kDeg;
+    s->calibration.camera_rotation_error = s->calibration.tray_rotation_error = 0.5 * kRadPerDeg;
   });
   return r;
 }
@@ -111,16 +111,16 @@ TEST(TrayLocalisation, RecoversCameraAndTrayCalibrationErrorsAtOneMetre) {
   ASSERT_TRUE(found.ok) << found.reason;
   const PoseError e = ErrorOf(r, found.X_WT);
   EXPECT_LE(e.translation, 0.3e-3);
-  EXPECT_LE(e.angle, 0.05 * kDeg);
+  EXPECT_LE(e.angle, 0.05 * kRadPerDeg);
   // the stated sigma covers the error, and means something (a tenth of a millimetre or so)
   EXPECT_LE(e.translation, 3 * found.position_sigma);
   EXPECT_LE(e.angle, 3 * found.rotation_sigma);
   EXPECT_LE(found.position_sigma, 0.15e-3);
-  EXPECT_LE(found.rotation_sigma, 0.05 * kDeg);
+  EXPECT_LE(found.rotation_sigma, 0.05 * kRadPerDeg);
   // what it corrected is what the calibration had wrong, and it saw the tray
   EXPECT_NEAR(found.correction_translation.norm(),
               (r.cap.tray.X_WT.translation() - found.X_WT.translation()).norm(), 1e-12);
-  EXPECT_GT(found.correction_angle, 0.2 * kDeg);
+  EXPECT_GT(found.correction_angle, 0.2 * kRadPerDeg);
   EXPECT_GT(found.plane_points, 10000);
   EXPECT_GT(found.rim_points, 100);
   EXPECT_GT(found.outline_points, 100);
@@ -132,7 +132,7 @@ TEST(TrayLocalisation, OutlineFixesAnOffsetBeyondHalfAPitch) {
   // half the 24 mm pitch, so the hole grid alone would be placed one hole off
   const Rendered r = Render([](sim::Scene* s) {
     s->seed = 3;
-    s->calibration.camera_rotation_error = 1.0 * kDeg;
+    s->calibration.camera_rotation_error = 1.0 * kRadPerDeg;
   });
   const Eigen::Isometry3d X_CT_given = r.cap.frame.camera.X_WC.inverse() * r.cap.tray.X_WT;
   const Eigen::Isometry3d X_CT_true = r.cap.truth.X_WC.inverse() * r.cap.truth.X_WT;
@@ -142,7 +142,7 @@ TEST(TrayLocalisation, OutlineFixesAnOffsetBeyondHalfAPitch) {
   ASSERT_TRUE(found.ok) << found.reason;
   const PoseError e = ErrorOf(r, found.X_WT);
   EXPECT_LE(e.translation, 0.3e-3);
-  EXPECT_LE(e.angle, 0.05 * kDeg);
+  EXPECT_LE(e.angle, 0.05 * kRadPerDeg);
 }
 
 // Stereo depth 1.6 m away: the 9 px matching window draws each 6 px part into the tray around
@@ -160,7 +160,7 @@ TEST(TrayLocalisation, StereoDepthAtOnePointSixMetresStillPlacesTheGrid) {
     const TrayLocalisation found = LocaliseTray(r.cap.frame, r.cap.tray, r.noise);
     ASSERT_TRUE(found.ok) << "seed " << seed << ": " << found.reason;
     const PoseError e = ErrorOf(r, found.X_WT);
-    std::printf("seed %d: %.2f mm, %.3f deg\n", seed, e.translation * 1e3, e.angle / kDeg);
+    std::printf("seed %d: %.2f mm, %.3f deg\n", seed, e.translation * 1e3, e.angle / kRadPerDeg);
     // every hole, the farthest from the centre turned by the angle, placed within the play a
     // part has in its hole (2 mm each side)
     const double corner = std::sqrt(2.0) * 0.5 * (r.scene.tray.cols - 1) * r.scene.tray.pitch;
@@ -181,7 +181,7 @@ TEST(TrayLocalisation, WithoutTheOutlineTheGridIsPlacedWithinHalfAPitchOfItsCali
   EXPECT_EQ(found.outline_points, 0);
   const PoseError e = ErrorOf(r, found.X_WT);
   EXPECT_LE(e.translation, 0.3e-3);
-  EXPECT_LE(e.angle, 0.05 * kDeg);
+  EXPECT_LE(e.angle, 0.05 * kRadPerDeg);
 }
 
 // A calibration trusted exactly (no position or rotation searched) still finds the tray: the
@@ -198,7 +198,7 @@ TEST(TrayLocalisation, ACalibrationTrustedExactlyIsNotSearchedAndStillFound) {
   ASSERT_TRUE(found.ok) << found.reason;
   const PoseError e = ErrorOf(r, found.X_WT);
   EXPECT_LE(e.translation, 0.3e-3);
-  EXPECT_LE(e.angle, 0.05 * kDeg);
+  EXPECT_LE(e.angle, 0.05 * kRadPerDeg);
 }
 
 TEST(TrayLocalisation, TheSameFrameGivesTheSameResult) {

@@ -7,17 +7,17 @@
 #include <gtest/gtest.h>
 
 #include "perception/window_blend.h"
+#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 // A D415-like camera `distance` above the tray's top (z = 0), looking straight down, and a
 // 10 mm x 30 mm pin standing in a 14 mm x 15 mm hole under the image centre.
 struct Cell {
   explicit Cell(double distance, int window) {
-    camera.intrinsics = IntrinsicsFromFovy(1280, 720, 42 * kDeg);
+    camera.intrinsics = IntrinsicsFromFovy(1280, 720, 42 * kRadPerDeg);
     camera.intrinsics.cx = 640;
     camera.intrinsics.cy = 360;
     camera.X_WC.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();

@@ -5,11 +5,11 @@
 #include "sim/capture.h"
 #include "sim/layout.h"
 #include "sim/scene.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 double Angle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return Eigen::AngleAxisd(a.transpose() * b).angle(); }
 
@@ -27,9 +27,9 @@ TEST(Calibration, ErrorsMoveTheBelievedPosesByExactlyTheSetAmountsAndTheTrayRigi
   EXPECT_TRUE(tray.X_WT.isApprox(truth.X_WT, 1e-15));
 
   scene.calibration.camera_position_error = 0.002;
-  scene.calibration.camera_rotation_error = 0.5 * kDeg;
+  scene.calibration.camera_rotation_error = 0.5 * kRadPerDeg;
   scene.calibration.tray_position_error = 0.001;
-  scene.calibration.tray_rotation_error = 0.2 * kDeg;
+  scene.calibration.tray_rotation_error = 0.2 * kRadPerDeg;
   std::vector<Eigen::Vector3d> moves;
   for (int seed : {1, 2, 3}) {
     scene.seed = seed;
@@ -37,9 +37,9 @@ TEST(Calibration, ErrorsMoveTheBelievedPosesByExactlyTheSetAmountsAndTheTrayRigi
     tray = truth;
     ApplyCalibrationError(scene, &camera, &tray);
     EXPECT_NEAR((camera.translation() - X_WC.translation()).norm(), 0.002, 1e-12);
-    EXPECT_NEAR(Angle(camera.linear(), X_WC.linear()), 0.5 * kDeg, 1e-12);
+    EXPECT_NEAR(Angle(camera.linear(), X_WC.linear()), 0.5 * kRadPerDeg, 1e-12);
     EXPECT_NEAR((tray.X_WT.translation() - truth.X_WT.translation()).norm(), 0.001, 1e-12);
-    EXPECT_NEAR(Angle(tray.X_WT.linear(), truth.X_WT.linear()), 0.2 * kDeg, 1e-12);
+    EXPECT_NEAR(Angle(tray.X_WT.linear(), truth.X_WT.linear()), 0.2 * kRadPerDeg, 1e-12);
     // the hole array moves as one body with the tray frame
     for (size_t h = 0; h < truth.holes.size(); ++h) {
       const Eigen::Vector3d in_tray = truth.X_WT.inverse() * truth.holes[h].p_W;

@@ -24,11 +24,11 @@
 #include "sim/tray_run.h"
 #include "tests/sim/pick_helpers.h"
 #include "tests/sim/test_scenes.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 class DefaultTrayEndToEnd : public ::testing::TestWithParam<int> {};
 
@@ -109,7 +109,7 @@ RunReport NudgedTray(control::Reperceive policy, int* nudged) {
     const Eigen::Vector3d lean_dir = X_WH.linear() * Eigen::Vector3d(1, 0, 0);
     const Eigen::Vector3d up = X_WH.linear().col(2);
     const Eigen::Vector3d bottom = X_WH.translation() - layout.hole.depth * up - 0.0015 * lean_dir;
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(10 * kDeg, up.cross(lean_dir)).toRotationMatrix() * X_WH.linear();
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(10 * kRadPerDeg, up.cross(lean_dir)).toRotationMatrix() * X_WH.linear();
     const Eigen::Vector3d centre = bottom + 0.5 * layout.part.length * R.col(2);
     const Eigen::Quaterniond q(R);
     mjData* d = c.data();
@@ -256,7 +256,7 @@ Agreement ScoreBoth(Cell& cell, int trials, uint64_t seed,
     out.physics_successes += physics.success;
     ++confusion[std::string(FailureName(physics.failure)) + " / " + FailureName(geometric.failure)];
     if (physics.success != geometric.success) {
-      std::printf("disagree: grasp %d, part %d, yaw %.1f deg: physics %s (%s); geometric %s (%s)\n", i, k, yaw / kDeg,
+      std::printf("disagree: grasp %d, part %d, yaw %.1f deg: physics %s (%s); geometric %s (%s)\n", i, k, yaw / kRadPerDeg,
                   FailureName(physics.failure), physics.detail.c_str(), FailureName(geometric.failure),
                   geometric.detail.c_str());
     }
@@ -282,7 +282,7 @@ TEST(GeometricScorer, APadLandsOnALeaningNeighboursRaisedRim) {
   pick.hole_clearance = 0.001;
   // the target upright between the jaws, its top level with the pads' top
   pick.X_W_target.translation() = Eigen::Vector3d(0, 0, pick.gripper.pad_height - 0.015);
-  const double tilt = 12 * kDeg, r = pick.part.radius;
+  const double tilt = 12 * kRadPerDeg, r = pick.part.radius;
   const Eigen::Vector3d axis(std::sin(tilt), 0, std::cos(tilt));
   // the axis ends half the rim's rise below the pads' bottom; the raised rim lies under the
   // right pad, across its thickness (8.5-11.5 mm from the grasp axis)
@@ -309,7 +309,7 @@ TEST(Scorers, GeometricAgreesWithPhysicsOnAtLeast98PercentOfGrasps) {
     *k = i % cell.num_parts();
     const bool gross = i % 4 == 3;
     const double r = gross ? rng.Uniform(0.008, 0.014) : std::fabs(0.002 * rng.Normal());
-    *yaw = gross ? rng.Uniform(-90 * kDeg, 90 * kDeg) : 8 * kDeg * rng.Normal();
+    *yaw = gross ? rng.Uniform(-90 * kRadPerDeg, 90 * kRadPerDeg) : 8 * kRadPerDeg * rng.Normal();
     const double angle = rng.Uniform(0, 2 * M_PI);
     *offset = Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), 0.001 * rng.Normal());
   });
@@ -334,7 +334,7 @@ TEST(Scorers, GeometricAgreesWithPhysicsOnTheSearchsYawsInATightTray) {
   const Agreement a = ScoreBoth(cell, 200, 2, [&](int i, Rng& rng, int* k, Eigen::Vector3d* offset, double* yaw) {
     *k = (37 * i) % cell.num_parts();
     const double r = std::fabs(0.001 * rng.Normal());
-    *yaw = rng.Uniform(-90 * kDeg, 90 * kDeg);
+    *yaw = rng.Uniform(-90 * kRadPerDeg, 90 * kRadPerDeg);
     const double angle = rng.Uniform(0, 2 * M_PI);
     *offset = Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), 0);
   });

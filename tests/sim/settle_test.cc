@@ -8,11 +8,11 @@
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
 #include "tests/sim/test_scenes.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 // The default tray, settled; built once per test.
 class SettledDefaultTray : public ::testing::Test {
@@ -42,9 +42,9 @@ TEST_F(SettledDefaultTray, TiltedPartsKeepTheirDrawnTiltAndUprightOnesStandUprig
     SCOPED_TRACE(::testing::Message() << "part at [" << p.row << ", " << p.col << "]");
     if (p.tilted) {
       ++tilted;
-      EXPECT_NEAR(report_.parts[k].tilt, p.requested_tilt, 0.5 * kDeg);
+      EXPECT_NEAR(report_.parts[k].tilt, p.requested_tilt, 0.5 * kRadPerDeg);
     } else {
-      EXPECT_LT(report_.parts[k].tilt, 0.2 * kDeg);
+      EXPECT_LT(report_.parts[k].tilt, 0.2 * kRadPerDeg);
     }
   }
   EXPECT_EQ(tilted, 32);  // tilt.fraction 0.5 of 64
@@ -59,9 +59,9 @@ TEST_F(SettledDefaultTray, SettledTiltsSpreadOverTheRequestedRange) {
     hi = std::max(hi, report_.parts[k].tilt);
   }
   // 32 draws from [1, 12] deg leave no gap over 1.5 deg at either end (p > 0.99)
-  EXPECT_LT(lo, range.min + 1.5 * kDeg);
-  EXPECT_GT(hi, range.max - 1.5 * kDeg);
-  EXPECT_GE(hi, 10 * kDeg);  // the default scene spans 0 to at least 10 deg
+  EXPECT_LT(lo, range.min + 1.5 * kRadPerDeg);
+  EXPECT_GT(hi, range.max - 1.5 * kRadPerDeg);
+  EXPECT_GE(hi, 10 * kRadPerDeg);  // the default scene spans 0 to at least 10 deg
 }
 
 TEST_F(SettledDefaultTray, NothingMovesAfterSettling) {
@@ -73,7 +73,7 @@ TEST_F(SettledDefaultTray, NothingMovesAfterSettling) {
   for (int k = 0; k < cell_->num_parts(); ++k) {
     const Eigen::Isometry3d X = cell_->PartPose(k);
     EXPECT_LT((X.translation() - before[k].translation()).norm(), 0.05e-3);  // 0.05 mm in 1 s
-    EXPECT_LT(Eigen::AngleAxisd(X.linear() * before[k].linear().transpose()).angle(), 0.1 * kDeg);
+    EXPECT_LT(Eigen::AngleAxisd(X.linear() * before[k].linear().transpose()).angle(), 0.1 * kRadPerDeg);
   }
 }
 
@@ -89,10 +89,10 @@ TEST_F(SettledDefaultTray, SeatsReallyHoldTheTilts) {
   mj_forward(m, cell_->data());
   for (int k = 0; k < cell_->num_parts(); ++k) {
     const PartPlacement& p = cell_->layout().parts[k];
-    if (!p.tilted || p.requested_tilt < 4 * kDeg) continue;
+    if (!p.tilted || p.requested_tilt < 4 * kRadPerDeg) continue;
     const PartSettle s = InspectPart(cell_->data(), cell_->part_joint(k), cell_->layout(), k);
-    EXPECT_LT(s.tilt, 1.0 * kDeg) << "part at [" << p.row << ", " << p.col << "] drawn at "
-                                   << p.requested_tilt / kDeg << " deg";
+    EXPECT_LT(s.tilt, 1.0 * kRadPerDeg) << "part at [" << p.row << ", " << p.col << "] drawn at "
+                                   << p.requested_tilt / kRadPerDeg << " deg";
   }
 }
 
@@ -120,7 +120,7 @@ TEST(Settle, EverySceneLoadsAndSettles) {
     EXPECT_TRUE(r.warnings.empty());
     for (size_t k = 0; k < r.parts.size(); ++k) {
       if (!cell.layout().parts[k].tilted) continue;
-      EXPECT_NEAR(r.parts[k].tilt, cell.layout().parts[k].requested_tilt, 1.0 * kDeg) << "part " << k;
+      EXPECT_NEAR(r.parts[k].tilt, cell.layout().parts[k].requested_tilt, 1.0 * kRadPerDeg) << "part " << k;
     }
   }
 }

@@ -18,11 +18,11 @@
 #include "sim/sensor_bench.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 CameraConfig Stereo() {
   CameraConfig camera;

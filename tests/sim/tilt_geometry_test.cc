@@ -1,4 +1,5 @@
 #include "sim/tilt_geometry.h"
+#include "common/units.h"
 
 #include <cmath>
 
@@ -7,7 +8,6 @@
 namespace traytwin::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 const HoleGeometry kHole{0.007, 0.015};
 const PartDims kPart{0.005, 0.030};
 
@@ -15,7 +15,7 @@ const PartDims kPart{0.005, 0.030};
 std::vector<Eigen::Vector3d> CapRim(const PartRest& rest, double z_local) {
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < 360; ++i) {
-    const double a = i * kDeg;
+    const double a = i * kRadPerDeg;
     pts.push_back(rest.X_HP * Eigen::Vector3d(kPart.radius * std::cos(a), kPart.radius * std::sin(a), z_local));
   }
   return pts;
@@ -24,8 +24,8 @@ std::vector<Eigen::Vector3d> CapRim(const PartRest& rest, double z_local) {
 TEST(TiltGeometry, MaxTiltIsWhereThePartSpansTheHole) {
   const double t = MaxTilt(kHole, kPart);
   EXPECT_NEAR(2 * kHole.radius - kRimGap, kHole.depth * std::tan(t) + 2 * kPart.radius * std::cos(t), 1e-12);
-  EXPECT_GT(t, 14 * kDeg);
-  EXPECT_LT(t, 16 * kDeg);
+  EXPECT_GT(t, 14 * kRadPerDeg);
+  EXPECT_LT(t, 16 * kRadPerDeg);
   EXPECT_EQ(MaxTilt({0.005, 0.015}, kPart), 0.0);  // no clearance
   EXPECT_GT(MaxTilt({0.008, 0.015}, kPart), t);    // a wider hole allows more
   EXPECT_GT(MaxTilt({0.007, 0.010}, kPart), t);    // so does a shallower one
@@ -42,8 +42,8 @@ TEST(TiltGeometry, TiltedPartRestsOnFloorAndSeatInsideTheHole) {
   for (double tilt_deg : {1.0, 5.0, 10.0, 15.0}) {
     for (double azimuth : {0.0, 1.0, 2.5, 4.0}) {
       SCOPED_TRACE(::testing::Message() << tilt_deg << " deg toward " << azimuth);
-      const PartRest r = TiltedRest(kHole, kPart, tilt_deg * kDeg, azimuth, 0.7);
-      EXPECT_NEAR(TiltOf(r.X_HP), tilt_deg * kDeg, 1e-12);
+      const PartRest r = TiltedRest(kHole, kPart, tilt_deg * kRadPerDeg, azimuth, 0.7);
+      EXPECT_NEAR(TiltOf(r.X_HP), tilt_deg * kRadPerDeg, 1e-12);
       ASSERT_TRUE(r.has_seat);
       // the seat's top face: through its centre, normal along its z axis
       const Eigen::Vector3d n = r.seat.X_HS.linear().col(2);
