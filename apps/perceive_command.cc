@@ -43,7 +43,7 @@ int Perceive(const PerceiveArgs& args) {
   perception::PartModel part;
   part.shape = {geometry.dims.radius, geometry.dims.length};
   part.mesh = geometry.mesh;
-  const perception::GripperShape gripper = sim::GripperShapeOf(scene);
+  const GripperShape gripper = sim::GripperShapeOf(scene);
   const perception::Pipeline pipeline(options, part, gripper, static_cast<uint64_t>(scene.seed));
   const auto detector = perception::MakeDetector(options.detector, part.shape, tray,
                                                  truth ? &*truth : nullptr, static_cast<uint64_t>(scene.seed));

@@ -1,6 +1,8 @@
 add_library(traytwin_common
   assets.cc
   errors.cc
+  field_check.cc
+  gripper_shape.cc
   input_checks.cc
   lean.cc
   mesh.cc

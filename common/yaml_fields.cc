@@ -20,12 +20,6 @@ std::string Join(const std::string& prefix, const char* key) {
   return prefix.empty() ? std::string(key) : prefix + "." + key;
 }
 
-std::string RangeText(Range r, Unit unit) {
-  std::string text = "[" + FormatNumber(r.lo) + ", " + FormatNumber(r.hi) + "]";
-  if (unit != Unit::kNone) text += std::string(" ") + UnitName(unit);
-  return text;
-}
-
 std::string Quote(const YAML::Node& node) {
   if (node.IsScalar()) return "'" + Excerpt(node.Scalar()) + "'";
   if (node.IsSequence()) return "a list";
@@ -378,6 +372,12 @@ class Describer : public FieldVisitor {
 };
 
 }  // namespace
+
+std::string RangeText(Range r, Unit unit) {
+  std::string text = "[" + FormatNumber(r.lo) + ", " + FormatNumber(r.hi) + "]";
+  if (unit != Unit::kNone) text += std::string(" ") + UnitName(unit);
+  return text;
+}
 
 double PerSi(Unit unit) {
   switch (unit) {

@@ -37,6 +37,8 @@ struct Range {
   double hi = std::numeric_limits<double>::infinity();
 };
 inline constexpr Range kAnyValue{};
+/// "[lo, hi] unit", as messages and the schema table give a range.
+std::string RangeText(Range r, Unit unit);
 
 using Cell = std::array<int, 2>;  // [row, col]
 
@@ -114,6 +116,32 @@ std::vector<std::string> Keys(const FieldList& fields);
 /// section on the way is not a map.
 std::string Override(const std::string& text, const std::string& name, const std::string& key,
                      const std::string& value);
+
+/// What is wrong with one field: its dotted key and why. Empty (false) when nothing is.
+struct FieldError {
+  std::string key;  ///< dotted, as a scene file writes it: "icp.max_iterations"
+  std::string why;  ///< "0 is out of range; allowed [1, 10000]"
+  explicit operator bool() const { return !key.empty(); }
+  std::string Message() const { return key + ": " + why; }
+};
+
+/// The first field whose value in memory lies outside the range its field list allows (the
+/// range of the schema table, compared in file units), is not finite, or names no choice; empty
+/// when every field is valid. This is how options built in code, not read from a file, are
+/// checked against the same ranges the loader applies. `prefix` is put before every key.
+FieldError CheckRanges(const FieldList& fields, const std::string& prefix = "");
+
+/// Throws std::invalid_argument "what: key: why" when `error` is set: options built in code that
+/// their Validate refuses, a caller's error rather than traytwin's.
+void ThrowIfInvalid(const FieldError& error, const std::string& what);
+
+/// CheckRanges over the field list of `options`, any struct with `Fields` (a copy is visited,
+/// for `Fields` takes pointers to write through).
+template <typename Options>
+FieldError CheckFields(const Options& options, const std::string& prefix = "") {
+  Options copy = options;
+  return CheckRanges([&copy](FieldVisitor& v) { copy.Fields(v); }, prefix);
+}
 
 /// Shortest decimal text that reads back as exactly `value`.
 std::string FormatNumber(double value);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 namespace traytwin::control {
 namespace {
@@ -54,6 +55,8 @@ void PickOptions::Fields(yaml::FieldVisitor& v) {
            "a pad contact force above this during the descent is a crash, N");
   v.Number("video_fps", &video_fps, Unit::kNone, {1, 1000}, "frame rate of the failed-pick videos, simulated time");
 }
+
+yaml::FieldError PickOptions::Validate() const { return yaml::CheckFields(*this); }
 
 Segment StillSegment(const std::string& name, SegmentKind kind, const JointPosition& q, double duration,
                      bool contact_phase) {
@@ -120,13 +123,21 @@ std::string CheckMove(const ScaraModel& model, const JointLimits& limits, const 
 
 PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const PickOptions& options,
                   const PickCell& cell, const PickTarget& target, const JointPosition& from) {
+  yaml::ThrowIfInvalid(model.Validate(), "ScaraModel");
+  yaml::ThrowIfInvalid(limits.Validate(), "JointLimits");
+  yaml::ThrowIfInvalid(options.Validate(), "PickOptions");
+  yaml::ThrowIfInvalid(cell.gripper.Validate(), "PickCell.gripper");
+  if (!(cell.closing_speed > 0)) {
+    throw std::invalid_argument("PickCell: closing_speed " + yaml::FormatNumber(cell.closing_speed) +
+                                " m/s; allowed > 0 (the scene's gripper.closing_speed_mm_s)");
+  }
   PickPlan plan;
   if (!target.grasp_W.allFinite() || !std::isfinite(target.yaw)) {
     plan.reason = "the grasp is not finite";
     return plan;
   }
   // heights of the tool point (finger tips)
-  double tool_z = target.grasp_W.z() - 0.5 * cell.pad_height;
+  double tool_z = target.grasp_W.z() - 0.5 * cell.gripper.pad_height;
   const double floor_z = cell.tray_top_z + options.floor_clearance;
   if (tool_z < floor_z) {
     plan.raised_by = floor_z - tool_z;
@@ -186,7 +197,7 @@ PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const Pick
 
   // vertical moves at the pick speed: J3 alone, its speed limited to z_speed
   const JointLimits z_limits = VerticalLimits(limits, options);
-  const double close_time = std::max(0.0, 0.5 * cell.opening) / std::max(1e-6, cell.closing_speed);
+  const double close_time = 0.5 * cell.gripper.opening / cell.closing_speed;
   const double scale = options.transit_speed_scale;
   plan.segments.push_back(MoveSegment("transit", from, approach, limits, scale, false));
   plan.segments.push_back(MoveSegment("descend", approach, grasp, z_limits, 1.0, true));

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "common/yaml_fields.h"
+#include "common/gripper_shape.h"
 #include "control/scara_model.h"
 #include "control/trajectory.h"
 
@@ -60,15 +61,18 @@ struct PickOptions {
   double video_fps = 60;
 
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 /// What the plan needs to know about the cell and the gripper.
 struct PickCell {
   double tray_top_z = 0;       ///< the tray's top surface
   double highest_top_z = 0;    ///< the highest point of any part standing in the tray
-  double pad_height = 0.012;
-  double opening = 0.017;      ///< between the pads, fully open
-  double closing_speed = 0.1;  ///< of each pad
+  GripperShape gripper;
+  /// Of each pad, m/s: the scene's `gripper.closing_speed_mm_s`; no default of its own (0 is
+  /// refused).
+  double closing_speed = 0;
 };
 
 /// Where to grasp: the pads' centre point, the closing direction's yaw (either sense: the

@@ -117,4 +117,22 @@ std::string GraspReachProblem(const ScaraModel& model, const Eigen::Vector3d& gr
   return ik.ok ? std::string() : ik.reason;
 }
 
+void ScaraModel::Fields(yaml::FieldVisitor& v) {
+  using yaml::Unit;
+  v.Vector3("base_position_mm", &base_position, Unit::kMm, {-5000, 5000},
+            "mount point of the base on the table, world");
+  v.Number("base_yaw_deg", &base_yaw, Unit::kDeg, {-180, 180}, "direction of the arm at J1 = 0");
+  v.Number("link1_mm", &link1, Unit::kMm, {50, 2000}, "J1 axis to J2 axis (YK400XG: 225)");
+  v.Number("link2_mm", &link2, Unit::kMm, {50, 2000}, "J2 axis to the quill (YK400XG: 175)");
+  v.Number("column_height_mm", &column_height, Unit::kMm, {50, 3000}, "mount to the arm plane");
+  v.Number("tool_length_mm", &tool_length, Unit::kMm, {10, 1000},
+           "arm plane to the finger tips, quill fully up");
+  v.Number("z_stroke_mm", &z_stroke, Unit::kMm, {10, 1000}, "quill travel (YK400XG: 150)");
+  v.Number("j1_limit_deg", &j1_limit, Unit::kDeg, {10, 180}, "J1 range +/- (YK400XG: 132)");
+  v.Number("j2_limit_deg", &j2_limit, Unit::kDeg, {10, 170}, "J2 range +/- (YK400XG: 150)");
+  v.Number("j4_limit_deg", &j4_limit, Unit::kDeg, {90, 720}, "wrist range +/- (YK400XG: 360)");
+}
+
+yaml::FieldError ScaraModel::Validate() const { return yaml::CheckFields(*this); }
+
 }  // namespace traytwin::control

@@ -12,8 +12,13 @@
 
 #include <Eigen/Geometry>
 
+#include "common/units.h"
+#include "common/yaml_fields.h"
+
 namespace traytwin::control {
 
+/// The defaults are a Yamaha YK400XG's (its data sheet): links 225 and 175 mm, a 150 mm quill,
+/// J1 +-132 deg, J2 +-150 deg, the wrist +-360 deg.
 struct ScaraModel {
   Eigen::Vector3d base_position = Eigen::Vector3d::Zero();  ///< mount point, world
   double base_yaw = 0;
@@ -22,7 +27,15 @@ struct ScaraModel {
   double column_height = 0.26;   ///< mount to the arm plane
   double tool_length = 0.095;    ///< arm plane to tool point, quill fully up
   double z_stroke = 0.150;       ///< quill travel down from fully up
-  double j1_limit = 0, j2_limit = 0, j4_limit = 0;  ///< symmetric limits, radians
+  /// Symmetric joint limits, radians.
+  double j1_limit = 132.0 * kPi / 180.0;
+  double j2_limit = 150.0 * kPi / 180.0;
+  double j4_limit = 360.0 * kPi / 180.0;
+
+  /// The keys of a scene's `robot:` section that describe the arm (sim/scene.h).
+  void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 
   /// World height of the tool point with the quill fully up (J3 = 0) and fully down.
   double ToolTopZ() const { return base_position.z() + column_height - tool_length; }

@@ -8,6 +8,7 @@
 
 #include "control/scara_model.h"
 #include "common/units.h"
+#include "common/yaml_fields.h"
 
 namespace traytwin::control {
 
@@ -17,6 +18,11 @@ namespace traytwin::control {
 struct JointLimits {
   std::array<double, 4> speed{420 * kRadPerDeg, 720 * kRadPerDeg, 1.1, 2600 * kRadPerDeg};
   std::array<double, 4> accel{2500 * kRadPerDeg, 4000 * kRadPerDeg, 6.0, 15000 * kRadPerDeg};
+
+  /// The rated speed and acceleration keys of a scene's `robot:` section.
+  void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 /// One joint's profile over a move of duration T: accelerate at `accel` to `cruise`, hold,

@@ -249,11 +249,13 @@ double ExpectedPartArea(const Frame& frame, const TrayPrior& tray, const PartSha
 
 std::unique_ptr<Detector> MakeClassicalDetector(const ClassicalDetectorOptions& options,
                                                 const PartShape& part, double hole_depth) {
+  yaml::ThrowIfInvalid(options.Validate(), "ClassicalDetectorOptions");
   return std::make_unique<ClassicalDetector>(options, part, hole_depth);
 }
 
 std::unique_ptr<Detector> MakeOracleDetector(const OracleDetectorOptions& options,
                                              const GroundTruth& truth, uint64_t seed) {
+  yaml::ThrowIfInvalid(options.Validate(), "OracleDetectorOptions");
   return std::make_unique<OracleDetector>(options, truth, seed);
 }
 

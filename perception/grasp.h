@@ -19,17 +19,11 @@
 
 #include <Eigen/Geometry>
 
+#include "common/gripper_shape.h"
 #include "perception/coarse_pose.h"
 #include "perception/options.h"
 
 namespace traytwin::perception {
-
-struct GripperShape {
-  double opening = 0.017;       ///< between the pads, fully open
-  double pad_height = 0.012;    ///< along z
-  double pad_thickness = 0.003;  ///< along the closing direction
-  double pad_width = 0.008;     ///< across the closing direction
-};
 
 struct Grasp {
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();      ///< grasp point, on the axis

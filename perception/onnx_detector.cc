@@ -154,6 +154,7 @@ OnnxModelInfo ReadOnnxModelInfo(const std::string& model_path) {
 }
 
 std::unique_ptr<Detector> MakeOnnxDetector(const OnnxDetectorOptions& options) {
+  yaml::ThrowIfInvalid(options.Validate(), "OnnxDetectorOptions");
   const std::string path = FindModelFile(options.model);
   const OnnxModelInfo info = ReadOnnxModelInfo(path);
   if (options.input_width % info.stride || options.input_height % info.stride) {

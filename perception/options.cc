@@ -1,5 +1,7 @@
 #include "perception/options.h"
 
+#include <cmath>
+
 namespace traytwin::perception {
 
 using yaml::FieldVisitor;
@@ -155,6 +157,34 @@ void PerceptionOptions::Fields(FieldVisitor& v) {
   v.Section("refine", [this](FieldVisitor& f) { refine.Fields(f); }, "refinement by the outline");
   v.Section("grasp", [this](FieldVisitor& f) { grasp.Fields(f); }, "grasp pose");
   v.Section("acceptance", [this](FieldVisitor& f) { acceptance.Fields(f); }, "trusting a fit");
+}
+
+yaml::FieldError ClassicalDetectorOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError OracleDetectorOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError OnnxDetectorOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError DetectorOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError SegmentationOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError CoarsePoseOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError IcpOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError RefineOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError GraspOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError AcceptanceOptions::Validate() const { return yaml::CheckFields(*this); }
+yaml::FieldError SensorOptions::Validate() const { return yaml::CheckFields(*this); }
+
+yaml::FieldError TrayOptions::Validate() const {
+  if (yaml::FieldError e = yaml::CheckFields(*this)) return e;
+  if (yaml::FieldError e = localisation.Validate()) return {"localisation." + e.key, e.why};
+  return {};
+}
+
+yaml::FieldError PerceptionOptions::Validate() const {
+  if (yaml::FieldError e = yaml::CheckFields(*this)) return e;
+  if (const std::optional<double>& w = sensor.window_px; w && (*w != std::floor(*w) || static_cast<int>(*w) % 2 == 0)) {
+    return {"sensor.window_px",
+            yaml::FormatNumber(*w) + " has no centre pixel; allowed: odd whole numbers in [1, 31], or auto"};
+  }
+  if (yaml::FieldError e = tray.Validate()) return {"tray." + e.key, e.why};
+  return {};
 }
 
 }  // namespace traytwin::perception

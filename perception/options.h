@@ -30,6 +30,8 @@ struct ClassicalDetectorOptions {
   double min_area_ratio = 0.2;
   double max_area_ratio = 4.0;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 /// Boxes (and masks) from the ground truth, passed through a detector error model.
@@ -40,6 +42,8 @@ struct OracleDetectorOptions {
   double scale_error = 0.05;         ///< standard deviation of the relative box size error
   bool masks = true;                 ///< hand the ground-truth masks on with the boxes
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 /// The learned SSD-style detector (onnx_detector.h).
@@ -60,6 +64,8 @@ struct OnnxDetectorOptions {
   /// level (0-1), whose outline the silhouette refinement fits; 0: boxes only.
   double mask_dark_threshold = 0.14;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 struct DetectorOptions {
@@ -68,6 +74,8 @@ struct DetectorOptions {
   OracleDetectorOptions oracle;
   OnnxDetectorOptions onnx;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 enum class CropKind { kBoxes, kMask };
@@ -109,6 +117,8 @@ struct SegmentationOptions {
   std::optional<int> min_found_points;
   std::optional<int> min_points;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 enum class InitKind { kPaper, kPca, kMultiStart };
@@ -136,6 +146,8 @@ struct CoarsePoseOptions {
   /// Also start ICP with the axis along the tray's normal, and keep the better fit.
   bool tray_normal_start = true;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 enum class IcpKind { kPointToPoint, kPointToPlane };
@@ -172,6 +184,8 @@ struct IcpOptions {
   /// depth edges over its window, so points at a part's outline may carry the next pixel's depth.
   double lateral_sigma_px = 1.0;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 /// After ICP, the pose is refined with the detector's mask outline where it gives one (see
@@ -188,6 +202,8 @@ struct RefineOptions {
   /// and the hole alone, when the outline fits within its noise.
   bool outline_only = true;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 struct GraspOptions {
@@ -210,6 +226,8 @@ struct GraspOptions {
   /// height of it.
   double min_depth_below_top = 0;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 struct AcceptanceOptions {
@@ -223,6 +241,8 @@ struct AcceptanceOptions {
   /// bottom can be, the hole prior's spread and a sample's lateral noise; paper preset 3 mm).
   std::optional<double> max_bottom_offset;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 /// The depth sensor's noise (sensor_noise.h). Auto: the scene's camera (its `camera.noise`
@@ -235,6 +255,8 @@ struct SensorOptions {
   std::optional<double> correlation_px;
   std::optional<double> window_px;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  yaml::FieldError Validate() const;
 };
 
 /// Which calibration places what the frame shows in the world (the robot's frame). The frame
@@ -256,6 +278,9 @@ struct TrayOptions {
   TrayReference reference = TrayReference::kTray;
   TrayLocalisationOptions localisation;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range and the localisation's fractions are
+  /// consistent (TrayLocalisationOptions::Validate); else the first field that is not.
+  yaml::FieldError Validate() const;
 };
 
 /// Which values the thresholds left `auto` take.
@@ -276,6 +301,10 @@ struct PerceptionOptions {
   GraspOptions grasp;
   AcceptanceOptions acceptance;
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's), `sensor.window_px` is
+  /// odd and the tray's options are consistent; else the first field that is not, its key
+  /// relative to the `perception:` section. The scene's loader and the Pipeline call it.
+  yaml::FieldError Validate() const;
 };
 
 }  // namespace traytwin::perception

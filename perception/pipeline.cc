@@ -42,6 +42,7 @@ const char* StatusName(PartStatus status) {
 
 Pipeline::Pipeline(PerceptionOptions options, PartModel part, GripperShape gripper, uint64_t seed)
     : options_(std::move(options)), part_(std::move(part)), gripper_(gripper), seed_(seed) {
+  yaml::ThrowIfInvalid(options_.Validate(), "PerceptionOptions");
   const uint64_t cloud_seed = DeriveSeed(seed_, static_cast<uint64_t>(RngStream::kPerception), 1u << 20);
   ModelCloud cloud = part_.mesh ? SampleMesh(*part_.mesh, options_.icp.model_points, cloud_seed)
                                 : SampleCylinder(part_.shape.radius, part_.shape.length,

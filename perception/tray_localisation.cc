@@ -213,53 +213,25 @@ double TopFaceShareClear(const TrayPrior& tray, double reach) {
   return face > 0 ? static_cast<double>(clear) / face : 0.0;
 }
 
-std::string ValidateOptions(const TrayLocalisationOptions& o) {
-  auto bad = [](const char* field, double value, const char* rule) {
-    return Format((std::string(field) + " = %g: " + rule).c_str(), value);
-  };
-  if (!(o.max_position_error >= 0))
-    return bad("max_position_error", o.max_position_error, "must be >= 0");
-  if (!(o.max_rotation_error >= 0 && o.max_rotation_error < 0.5))
-    return bad("max_rotation_error", o.max_rotation_error, "must be in [0, 0.5) rad");
-  if (!(o.inlier_sigmas > 0)) return bad("inlier_sigmas", o.inlier_sigmas, "must be > 0");
-  if (!(o.tukey_constant > 0)) return bad("tukey_constant", o.tukey_constant, "must be > 0");
-  if (!(o.ransac_confidence > 0 && o.ransac_confidence < 1))
-    return bad("ransac_confidence", o.ransac_confidence, "must be in (0, 1)");
-  if (o.max_points < 100) return bad("max_points", o.max_points, "must be >= 100");
-  if (!(o.edge_spacing_px > 0)) return bad("edge_spacing_px", o.edge_spacing_px, "must be > 0");
-  if (o.max_edge_samples < 10) return bad("max_edge_samples", o.max_edge_samples, "must be >= 10");
-  if (!(o.grey_sigmas > 0)) return bad("grey_sigmas", o.grey_sigmas, "must be > 0");
-  if (o.iterations < 2) {
-    return bad("iterations", o.iterations,
-               "must be >= 2: a round on a quarter of the face's points from the coarse pose, then the one on all");
-  }
-  if (!(o.step_tolerance_px >= 0))
-    return bad("step_tolerance_px", o.step_tolerance_px, "must be >= 0");
-  const std::pair<const char*, double> fractions[] = {
-      {"min_visible_fraction", o.min_visible_fraction},
-      {"min_plane_fraction", o.min_plane_fraction},
-      {"min_edge_fraction", o.min_edge_fraction},
-      {"min_outline_contrast", o.min_outline_contrast}};
-  for (const auto& [field, value] : fractions) {
-    if (!(value >= 0 && value <= 1)) return bad(field, value, "must be in [0, 1]");
-  }
+yaml::FieldError TrayLocalisationOptions::Validate() const {
+  if (yaml::FieldError e = yaml::CheckFields(*this)) return e;
   // under Gaussian noise the top face's band of inlier_sigmas holds erf(inlier_sigmas / sqrt 2)
   // of its points at most (the dropout and what the parts hide take more)
-  const double band_share = ShareWithinSigmas(o.inlier_sigmas);
-  if (o.min_plane_fraction >= band_share) {
-    return bad("min_plane_fraction", o.min_plane_fraction,
-               "must be below erf(inlier_sigmas / sqrt 2), the share of the top face's points its band holds "
-               "under Gaussian noise") +
-           Format(", %.4f; allowed [0, %.4f)", band_share, band_share);
+  const double band_share = ShareWithinSigmas(inlier_sigmas);
+  if (min_plane_fraction >= band_share) {
+    return {"min_plane_fraction",
+            yaml::FormatNumber(min_plane_fraction) +
+                " must be below erf(inlier_sigmas / sqrt 2), the share of the top face's points its band holds "
+                "under Gaussian noise" + Format(", %.4f; allowed [0, %.4f)", band_share, band_share)};
   }
-  return "";
+  return {};
 }
 
 TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const DepthNoise& noise,
                               const TrayLocalisationOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const CameraIntrinsics& k = frame.camera.intrinsics;
-  TT_DEMAND(ValidateOptions(o).empty());
+  yaml::ThrowIfInvalid(o.Validate(), "TrayLocalisationOptions");
   TT_DEMAND(frame.rgb.type() == CV_8UC3 && frame.depth.type() == CV_16UC1);
   TT_DEMAND(frame.rgb.cols == k.width && frame.rgb.rows == k.height);
   TT_DEMAND(frame.depth.size() == frame.rgb.size());

@@ -65,8 +65,9 @@ struct TrayLocalisation {
 /// The tray of `given` found in `frame` (whose camera pose is the given one, as camera.json
 /// has it). `noise` is the depth sensor's. Requires rgb CV_8UC3 and depth CV_16UC1 of the
 /// camera's size, a prior with rows, cols, pitch and hole_diameter, and valid `options`
-/// (ValidateOptions); throws std::logic_error otherwise. Every other failure is a result with
-/// ok false and a reason, never a NaN pose.
+/// (their Validate; std::invalid_argument otherwise); throws std::logic_error where the frame or
+/// the prior is not so. Every other failure is a result with ok false and a reason, never a NaN
+/// pose.
 TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const DepthNoise& noise,
                               const TrayLocalisationOptions& options = {});
 

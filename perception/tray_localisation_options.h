@@ -68,9 +68,10 @@ struct TrayLocalisationOptions {
   double min_outline_contrast = 0.25;
 
   void Fields(yaml::FieldVisitor& v);
+  /// Empty when every field lies within its range (the schema table's) and
+  /// `min_plane_fraction` lies below the share of the top face's points that the band of
+  /// `inlier_sigmas` holds under Gaussian noise; else the first field that does not.
+  yaml::FieldError Validate() const;
 };
-
-/// Empty when `options` can be used, else a message naming the first bad field and its value.
-std::string ValidateOptions(const TrayLocalisationOptions& options);
 
 }  // namespace traytwin::perception

@@ -154,46 +154,15 @@ void CameraConfig::Fields(FieldVisitor& v) {
 }
 
 void RobotConfig::Fields(FieldVisitor& v) {
-  v.Vector3("base_position_mm", &base_position, Unit::kMm, {-5000, 5000},
-            "mount point of the base on the table, world");
-  v.Number("base_yaw_deg", &base_yaw, Unit::kDeg, {-180, 180}, "direction of the arm at J1 = 0");
-  v.Number("link1_mm", &link1, Unit::kMm, {50, 2000}, "J1 axis to J2 axis (YK400XG: 225)");
-  v.Number("link2_mm", &link2, Unit::kMm, {50, 2000}, "J2 axis to the quill (YK400XG: 175)");
-  v.Number("column_height_mm", &column_height, Unit::kMm, {50, 3000}, "mount to the arm plane");
-  v.Number("tool_length_mm", &tool_length, Unit::kMm, {10, 1000},
-           "arm plane to the finger tips, quill fully up");
-  v.Number("z_stroke_mm", &z_stroke, Unit::kMm, {10, 1000}, "quill travel (YK400XG: 150)");
-  v.Number("j1_limit_deg", &j1_limit, Unit::kDeg, {10, 180}, "J1 range +/- (YK400XG: 132)");
-  v.Number("j2_limit_deg", &j2_limit, Unit::kDeg, {10, 170}, "J2 range +/- (YK400XG: 150)");
-  v.Number("j4_limit_deg", &j4_limit, Unit::kDeg, {90, 720}, "wrist range +/- (YK400XG: 360)");
+  ScaraModel::Fields(v);
   v.Number("park_j1_deg", &park_j1, Unit::kDeg, {-180, 180}, "J1 when parked");
   v.Number("park_j2_deg", &park_j2, Unit::kDeg, {-170, 170}, "J2 when parked");
   v.Number("park_j4_deg", &park_j4, Unit::kDeg, {-720, 720}, "J4 when parked");
-  static const std::string speed_keys[4] = {"j1_speed_deg_s", "j2_speed_deg_s", "j3_speed_mm_s",
-                                            "j4_speed_deg_s"};
-  static const std::string accel_keys[4] = {"j1_accel_deg_s2", "j2_accel_deg_s2",
-                                            "j3_accel_mm_s2", "j4_accel_deg_s2"};
-  static const std::string speed_docs[4] = {
-      "J1 rated speed", "J2 rated speed", "J3 (quill) rated speed", "J4 (wrist) rated speed"};
-  static const std::string accel_docs[4] = {"J1 acceleration", "J2 acceleration",
-                                            "J3 acceleration", "J4 acceleration"};
-  for (int j = 0; j < 4; ++j) {
-    const bool linear = j == 2;
-    v.Number(speed_keys[j].c_str(), &limits.speed[j], linear ? Unit::kMmPerS : Unit::kDegPerS,
-             Range{1, 10000}, speed_docs[j].c_str());
-  }
-  for (int j = 0; j < 4; ++j) {
-    const bool linear = j == 2;
-    v.Number(accel_keys[j].c_str(), &limits.accel[j], linear ? Unit::kMmPerS2 : Unit::kDegPerS2,
-             Range{10, 1e6}, accel_docs[j].c_str());
-  }
+  limits.Fields(v);
 }
 
 void GripperConfig::Fields(FieldVisitor& v) {
-  v.Number("opening_mm", &opening, Unit::kMm, {2, 200}, "distance between the pads fully open");
-  v.Number("pad_thickness_mm", &pad_thickness, Unit::kMm, {0.5, 50}, "pad size across the jaw");
-  v.Number("pad_width_mm", &pad_width, Unit::kMm, {1, 100}, "pad size along the jaw face");
-  v.Number("pad_height_mm", &pad_height, Unit::kMm, {1, 100}, "pad size along z");
+  GripperShape::Fields(v);
   v.Number("force_n", &force, Unit::kNone, {0.1, 1000},
            "largest closing force per finger, N (at most what the part's mass allows, see docs)");
   v.Number("friction", &friction, Unit::kNone, {0.05, 3}, "pad friction coefficient");
@@ -326,25 +295,9 @@ perception::PerceptionOptions PerceptionOptionsOf(const Scene& scene) {
   return o;
 }
 
-perception::GripperShape GripperShapeOf(const Scene& scene) {
-  const GripperConfig& g = scene.gripper;
-  return {g.opening, g.pad_height, g.pad_thickness, g.pad_width};
-}
+GripperShape GripperShapeOf(const Scene& scene) { return scene.gripper; }
 
-control::ScaraModel ScaraModelOf(const Scene& s) {
-  control::ScaraModel m;
-  m.base_position = s.robot.base_position;
-  m.base_yaw = s.robot.base_yaw;
-  m.link1 = s.robot.link1;
-  m.link2 = s.robot.link2;
-  m.column_height = s.robot.column_height;
-  m.tool_length = s.robot.tool_length;
-  m.z_stroke = s.robot.z_stroke;
-  m.j1_limit = s.robot.j1_limit;
-  m.j2_limit = s.robot.j2_limit;
-  m.j4_limit = s.robot.j4_limit;
-  return m;
-}
+control::ScaraModel ScaraModelOf(const Scene& s) { return s.robot; }
 
 namespace {
 
@@ -444,9 +397,7 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   const PartDims& part = geometry.dims;
   const double d = 2 * part.radius;
 
-  if (const std::string why = perception::ValidateOptions(s.perception.tray.localisation); !why.empty()) {
-    Refuse(src, "perception.tray.localisation", why);
-  }
+  if (const yaml::FieldError e = s.perception.Validate()) Refuse(src, "perception." + e.key, e.why);
   struct OddKey {
     const char* key;
     int side;
@@ -459,11 +410,6 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
     if (k.side % 2 == 0) {
       Refuse(src, k.key, std::to_string(k.side) + " has no centre pixel; allowed: odd values in " + k.range);
     }
-  }
-  if (const std::optional<double>& w = s.perception.sensor.window_px;
-      w && (*w != std::floor(*w) || static_cast<int>(*w) % 2 == 0)) {
-    Refuse(src, "perception.sensor.window_px",
-           yaml::FormatNumber(*w) + " has no centre pixel; allowed: odd whole numbers in [1, 31], or auto");
   }
   if (t.hole_diameter < d + 2e-4 - kLengthTolerance) {
     Refuse(src, "tray.hole_diameter_mm",

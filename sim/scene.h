@@ -15,13 +15,14 @@
 
 #include <Eigen/Core>
 
+#include "common/gripper_shape.h"
+#include "common/units.h"
 #include "common/yaml_fields.h"
 #include "control/pick_plan.h"
 #include "control/scara_model.h"
 #include "control/trajectory.h"
 #include "perception/grasp.h"
 #include "perception/options.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 
@@ -200,21 +201,11 @@ struct CameraConfig {
 
 /// A 4-DOF SCARA arm like a Yamaha YK400XG: J1 and J2 revolute about z, J3 prismatic along
 /// z, J4 the wrist.
-struct RobotConfig {
-  /// Mount point of the base on the table, in W.
-  Eigen::Vector3d base_position{-0.25, 0.0, -0.022};
-  /// Yaw of the base; J1 = 0 points the arm along this direction.
-  double base_yaw = 0.0;
-  double link1 = 0.225;
-  double link2 = 0.175;
-  /// Height of the arm plane above the mount.
-  double column_height = 0.26;
-  /// From the arm plane down to the finger tips with the Z axis fully up.
-  double tool_length = 0.095;
-  double z_stroke = 0.150;
-  double j1_limit = 132.0 * kPi / 180.0;
-  double j2_limit = 150.0 * kPi / 180.0;
-  double j4_limit = 360.0 * kPi / 180.0;
+/// The arm's geometry and limits are control::ScaraModel's (its defaults a YK400XG's); the
+/// scene adds where it is mounted, its parked pose and its rated joint speeds.
+struct RobotConfig : control::ScaraModel {
+  /// Mounted on the table beside the tray (base_position, in W).
+  RobotConfig() { base_position = {-0.25, 0.0, -0.022}; }
   /// Parked pose, out of the camera's way over the tray.
   double park_j1 = 120.0 * kPi / 180.0;
   double park_j2 = 150.0 * kPi / 180.0;
@@ -225,13 +216,9 @@ struct RobotConfig {
   void Fields(yaml::FieldVisitor& v);
 };
 
-/// Parallel two-finger gripper with box pads.
-struct GripperConfig {
-  /// Distance between the pads fully open (the paper's gripper: 17 mm).
-  double opening = 0.017;
-  double pad_thickness = 0.003;
-  double pad_width = 0.008;
-  double pad_height = 0.012;
+/// Parallel two-finger gripper with box pads: their shape (common/gripper_shape.h, which
+/// perception and the pick plan take from here) and how they close.
+struct GripperConfig : GripperShape {
   double force = 15.0;
   double friction = 1.0;
   /// Speed of each pad while closing and opening.
@@ -334,7 +321,7 @@ control::ScaraModel ScaraModelOf(const Scene& scene);
 perception::PerceptionOptions PerceptionOptionsOf(const Scene& scene);
 
 /// The gripper's pads as perception plans grasps with them.
-perception::GripperShape GripperShapeOf(const Scene& scene);
+GripperShape GripperShapeOf(const Scene& scene);
 
 /// The checks that need several fields together; `source` gives lines for the messages.
 void ValidateScene(const Scene& scene, const yaml::SourceMap& source);

@@ -65,12 +65,18 @@ void TakePerception(const perception::PartResult& r, const perception::Evaluatio
 
 const char* ScorerName(Scorer scorer) { return scorer == Scorer::kPhysics ? "physics" : "geometric"; }
 
+std::optional<Scorer> ScorerNamed(const std::string& name) {
+  for (Scorer s : {Scorer::kPhysics, Scorer::kGeometric}) {
+    if (name == ScorerName(s)) return s;
+  }
+  return std::nullopt;
+}
+
 control::PickCell PickCellOf(const Scene& scene, const Layout& layout) {
   control::PickCell c;
   c.tray_top_z = layout.X_WT.translation().z();
   c.highest_top_z = c.tray_top_z - layout.hole.depth + layout.part.length;
-  c.pad_height = scene.gripper.pad_height;
-  c.opening = scene.gripper.opening;
+  c.gripper = scene.gripper;
   c.closing_speed = scene.gripper.closing_speed;
   return c;
 }
@@ -117,7 +123,7 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
   perception::PartModel part_model;
   part_model.shape = {geometry.dims.radius, geometry.dims.length};
   part_model.mesh = geometry.mesh;
-  const perception::GripperShape gripper = GripperShapeOf(scene);
+  const GripperShape gripper = GripperShapeOf(scene);
   const uint64_t seed = static_cast<uint64_t>(scene.seed);
   const perception::Pipeline pipeline(PerceptionOptionsOf(scene), part_model, gripper, seed);
   const auto detector = perception::MakeDetector(scene.perception.detector, part_model.shape,

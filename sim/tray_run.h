@@ -21,6 +21,8 @@ namespace traytwin::sim {
 
 enum class Scorer { kPhysics, kGeometric };
 const char* ScorerName(Scorer scorer);
+/// The scorer `name` names ("physics", "geometric"); none for any other text.
+std::optional<Scorer> ScorerNamed(const std::string& name);
 
 struct RunOptions {
   Scorer scorer = Scorer::kPhysics;

@@ -20,13 +20,15 @@ function(traytwin_test name)
   endif()
 endfunction()
 
-traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/rng_test.cc common/mesh_test.cc
+traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/field_check_test.cc common/rng_test.cc
+                          common/mesh_test.cc
               LABELS unit)
 traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajectory_test.cc
                            control/pick_plan_test.cc LABELS unit)
 traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
               perception/grasp_evaluation_test.cc perception/grasp_candidates_test.cc perception/datasets_test.cc
-              perception/cell_thresholds_test.cc perception/window_blend_test.cc LABELS unit)
+              perception/cell_thresholds_test.cc perception/window_blend_test.cc perception/options_test.cc
+              LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc

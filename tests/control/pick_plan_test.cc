@@ -1,6 +1,7 @@
 #include "control/pick_plan.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -13,8 +14,6 @@ PickCell Cell() {
   PickCell c;
   c.tray_top_z = 0.0;
   c.highest_top_z = 0.010;
-  c.pad_height = 0.012;
-  c.opening = 0.017;
   c.closing_speed = 0.1;
   return c;
 }
@@ -28,6 +27,26 @@ PickTarget Target(double x, double y, double z, double yaw) {
 }
 
 const JointPosition kPark{120 * kRadPerDeg, 150 * kRadPerDeg, 0, 0};
+
+TEST(PickPlan, APlanIsRefusedForAnArmAGripperOrOptionsOutsideTheirRanges) {
+  const PickTarget target = Target(0.01, 0.03, 0.009, 0.4);
+  ScaraModel flat = Yk400xg();
+  flat.z_stroke = 0;
+  EXPECT_THROW(PlanPick(flat, JointLimits{}, PickOptions{}, Cell(), target, kPark), std::invalid_argument);
+  JointLimits still;
+  still.speed[0] = 0;
+  EXPECT_THROW(PlanPick(Yk400xg(), still, PickOptions{}, Cell(), target, kPark), std::invalid_argument);
+  PickOptions rushed;
+  rushed.transit_speed_scale = 2;  // past the joints' rated speeds
+  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, rushed, Cell(), target, kPark), std::invalid_argument);
+  PickCell stuck = Cell();
+  stuck.closing_speed = 0;
+  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, stuck, target, kPark), std::invalid_argument);
+  PickCell shut = Cell();
+  shut.gripper.opening = 0;
+  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, shut, target, kPark), std::invalid_argument);
+  EXPECT_TRUE(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, Cell(), target, kPark).ok);
+}
 
 TEST(PickPlan, SegmentsAreContinuousWithinLimitsAndGraspWhereAsked) {
   const ScaraModel model = Yk400xg();
@@ -65,13 +84,13 @@ TEST(PickPlan, SegmentsAreContinuousWithinLimitsAndGraspWhereAsked) {
 
   // at the grasp the pads' centre is on the grasp point, closing along the yaw (either sense)
   const ToolPose at = ForwardKinematics(model, plan.grasp_q);
-  EXPECT_LT((at.p_W - (target.grasp_W - Eigen::Vector3d(0, 0, 0.5 * cell.pad_height))).norm(), 1e-9);
+  EXPECT_LT((at.p_W - (target.grasp_W - Eigen::Vector3d(0, 0, 0.5 * cell.gripper.pad_height))).norm(), 1e-9);
   EXPECT_LT(std::fabs(std::sin(at.yaw - target.yaw)), 1e-9);
   EXPECT_EQ(plan.raised_by, 0.0);
 
   // carried, the part's lowest point clears the highest part top by the travel clearance
   const ToolPose lifted = ForwardKinematics(model, plan.segments[4].move.to);
-  const double part_bottom = lifted.p_W.z() + 0.5 * cell.pad_height - target.part_below_grasp;
+  const double part_bottom = lifted.p_W.z() + 0.5 * cell.gripper.pad_height - target.part_below_grasp;
   EXPECT_GE(part_bottom, cell.highest_top_z + options.travel_clearance - 1e-9);
   // released over the drop-off
   const ToolPose release = ForwardKinematics(model, plan.End());

@@ -78,5 +78,27 @@ TEST(Scara, RefusesTargetsOutOfReachWithAReason) {
   EXPECT_FALSE(InverseKinematics(m, nan).ok);
 }
 
+// A default-constructed arm is a usable one: a point in the middle of its workspace is reached
+// within the limits, and the limits the field list allows hold for it.
+TEST(Scara, TheDefaultArmIsValidAndReachesItsWorkspace) {
+  const ScaraModel m;
+  EXPECT_FALSE(m.Validate()) << m.Validate().Message();
+  ToolPose mid;
+  mid.p_W = Eigen::Vector3d(0.3, 0.1, m.ToolTopZ() - 0.5 * m.z_stroke);
+  mid.yaw = 0.5;
+  const IkResult ik = InverseKinematics(m, mid);
+  ASSERT_TRUE(ik.ok) << ik.reason;
+  EXPECT_LT((ForwardKinematics(m, ik.q).p_W - mid.p_W).norm(), 1e-9);
+}
+
+TEST(Scara, AnArmBuiltInCodeIsCheckedAgainstTheSceneKeysRanges) {
+  ScaraModel m;
+  m.link1 = 0;
+  EXPECT_EQ(m.Validate().Message(), "link1_mm: 0 is out of range; allowed [50, 2000] mm");
+  m.link1 = 0.225;
+  m.j4_limit = 0;
+  EXPECT_EQ(m.Validate().key, "j4_limit_deg");
+}
+
 }  // namespace
 }  // namespace traytwin::control

@@ -64,20 +64,23 @@ PoseError ErrorOf(const Rendered& r, const Eigen::Isometry3d& X_WT) {
   return {E.translation().norm(), Eigen::AngleAxisd(E.linear()).angle()};
 }
 
-TEST(TrayLocalisation, DefaultOptionsAreValid) {
-  EXPECT_EQ(ValidateOptions({}), "");
+TEST(TrayLocalisation, OptionsAreCheckedAgainstTheSchemaRangesAndTheBandsShare) {
+  EXPECT_FALSE(TrayLocalisationOptions{}.Validate());
   TrayLocalisationOptions bad;
   bad.min_plane_fraction = 1.5;
-  EXPECT_EQ(ValidateOptions(bad), "min_plane_fraction = 1.5: must be in [0, 1]");
+  EXPECT_EQ(bad.Validate().Message(), "min_plane_fraction: 1.5 is out of range; allowed [0, 1]");
   // the band of 3 sigma holds erf(3 / sqrt 2) = 99.73 % of the face's points, no more
   bad.min_plane_fraction = 0.998;
-  EXPECT_EQ(ValidateOptions(bad),
-            "min_plane_fraction = 0.998: must be below erf(inlier_sigmas / sqrt 2), the share of the top face's "
+  EXPECT_EQ(bad.Validate().Message(),
+            "min_plane_fraction: 0.998 must be below erf(inlier_sigmas / sqrt 2), the share of the top face's "
             "points its band holds under Gaussian noise, 0.9973; allowed [0, 0.9973)");
   bad.min_plane_fraction = 0.997;
-  EXPECT_EQ(ValidateOptions(bad), "");
+  EXPECT_FALSE(bad.Validate());
   bad.iterations = 1;
-  EXPECT_EQ(ValidateOptions(bad).rfind("iterations = 1: must be >= 2", 0), 0u) << ValidateOptions(bad);
+  EXPECT_EQ(bad.Validate().Message(), "iterations: 1 is out of range; allowed [2, 100]");
+  bad.iterations = 8;
+  bad.max_rotation_error = 30 * kRadPerDeg;  // past the search's small-angle bounds
+  EXPECT_EQ(bad.Validate().Message(), "max_rotation_error_deg: 30 is out of range; allowed [0, 28] deg");
 }
 
 // A 1 x 1 tray, the hole's circle clear of the outline's band: the face clear of both by `reach`
