@@ -26,6 +26,7 @@
 
 #include "apps/run_results.h"
 #include "common/errors.h"
+#include "common/input_checks.h"
 #include "common/output_file.h"
 #include "common/rng.h"
 #include "perception/json_io.h"
@@ -95,7 +96,7 @@ nlohmann::json RunWith(const Campaign& c, int config) {
     sim::Renderer renderer(cell.model());
     const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     sim::RunOptions options;
-    options.scorer = c.scorer == "physics" ? sim::Scorer::kPhysics : sim::Scorer::kGeometric;
+    options.scorer = c.scorer;
     options.record_failures = false;
     const sim::RunReport rep = sim::RunTray(cell, renderer, options);
     record["summary"] = SummaryJson(rep);
@@ -273,6 +274,8 @@ sim::Scene Campaign::SceneOf(int config) const {
   return scene;
 }
 
+const char* CampaignKindName(CampaignKind kind) { return kind == CampaignKind::kStress ? "stress" : "sweep"; }
+
 nlohmann::json Campaign::ToJson() const {
   nlohmann::json j_cells = nlohmann::json::array();
   for (const CampaignCell& c : cells) {
@@ -280,9 +283,9 @@ nlohmann::json Campaign::ToJson() const {
     if (c.twin_of >= 0) j_cell["twin_of"] = c.twin_of;
     j_cells.push_back(j_cell);
   }
-  nlohmann::json j = {{"kind", kind},
+  nlohmann::json j = {{"kind", CampaignKindName(kind)},
                       {"source", source},
-                      {"scorer", scorer},
+                      {"scorer", sim::ScorerName(scorer)},
                       {"base_seed", base_seed},
                       {"configs_per_cell", configs_per_cell},
                       {"configs", size()},
@@ -297,9 +300,16 @@ nlohmann::json Campaign::ToJson() const {
 Campaign Campaign::FromJson(const nlohmann::json& j, const std::string& file) {
   try {
     Campaign c;
-    c.kind = j.at("kind");
+    const std::string kind = j.at("kind");
+    if (kind != CampaignKindName(CampaignKind::kStress) && kind != CampaignKindName(CampaignKind::kSweep)) {
+      throw InputError(file, 0, "kind", "'" + Excerpt(kind) + "' is not one of: stress, sweep");
+    }
+    c.kind = kind == CampaignKindName(CampaignKind::kStress) ? CampaignKind::kStress : CampaignKind::kSweep;
     c.source = j.at("source");
-    c.scorer = j.at("scorer");
+    const std::string scorer = j.at("scorer");
+    const std::optional<sim::Scorer> named = sim::ScorerNamed(scorer);
+    if (!named) throw InputError(file, 0, "scorer", "'" + Excerpt(scorer) + "' is not one of: physics, geometric");
+    c.scorer = *named;
     c.base_seed = j.at("base_seed");
     c.configs_per_cell = j.at("configs_per_cell");
     c.swept_keys = j.at("swept_keys").get<std::vector<std::string>>();
@@ -466,7 +476,7 @@ nlohmann::json RunConfiguration(const Campaign& c, int config, sim::GlBackend gl
 
 std::string ReplayCommand(const Campaign& c, const std::string& dir, int config) {
   return "traytwin run --scene " + CellFile(dir, c.CellOf(config)) + " --seed " + std::to_string(c.SeedOf(config)) +
-         " --scorer " + c.scorer + " --out " + (fs::path(dir) / "replay" / ("config_" + std::to_string(config))).string();
+         " --scorer " + sim::ScorerName(c.scorer) + " --out " + (fs::path(dir) / "replay" / ("config_" + std::to_string(config))).string();
 }
 
 CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOptions& options) {
@@ -509,7 +519,7 @@ CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const 
     std::string list;
     for (size_t i = 0; i < retry.size() && i < 20; ++i) list += (i ? ", " : "") + std::to_string(retry[i]);
     std::fprintf(stderr, "traytwin %s: retrying %zu configuration(s) recorded as worker deaths or environment errors: %s%s\n",
-                 c.kind.c_str(), retry.size(), list.c_str(), retry.size() > 20 ? ", ..." : "");
+                 CampaignKindName(c.kind), retry.size(), list.c_str(), retry.size() > 20 ? ", ..." : "");
   }
   Progress progress(in_shard, in_shard - static_cast<int>(pending.size()), options.progress);
   for (const auto& [config, r] : old.records()) {

@@ -19,6 +19,7 @@
 #include "apps/campaign_records.h"
 #include "sim/gl_context.h"
 #include "sim/scene.h"
+#include "sim/tray_run.h"
 
 namespace traytwin::apps {
 
@@ -31,10 +32,15 @@ struct CampaignCell {
   int twin_of = -1;
 };
 
+/// A stress run (one scene, many seeds) or a sweep (a grid of scene overrides).
+enum class CampaignKind { kStress, kSweep };
+/// "stress" or "sweep", as campaign.json and the report write it.
+const char* CampaignKindName(CampaignKind kind);
+
 struct Campaign {
-  std::string kind;    ///< "stress" or "sweep"
+  CampaignKind kind = CampaignKind::kStress;
   std::string source;  ///< the scene or sweep file it was made from
-  std::string scorer = "geometric";
+  sim::Scorer scorer = sim::Scorer::kGeometric;
   int base_seed = 0;
   int configs_per_cell = 1;
   std::vector<std::string> swept_keys;  ///< in the order of the grid's axes

@@ -27,12 +27,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void CheckScorer(const std::string& scorer) {
-  if (scorer != "physics" && scorer != "geometric") {
-    throw InputError("", 0, "--scorer", "'" + Excerpt(scorer) + "' is not one of: physics, geometric");
-  }
-}
-
 Shard ShardOf(const std::string& flag) {
   if (!flag.empty()) return ParseShard(flag);
   if (const auto env = ShardFromEnvironment()) return *env;
@@ -55,7 +49,7 @@ int RunAndReport(const Campaign& c, const CampaignArgs& args) {
   options.gl = GlBackendFlag(args.gl);
   ProbeGl(options.gl);
   PrepareCampaignDir(c, args.out);
-  std::fprintf(stderr, "traytwin %s: %d configurations%s into %s\n", c.kind.c_str(), c.size(),
+  std::fprintf(stderr, "traytwin %s: %d configurations%s into %s\n", CampaignKindName(c.kind), c.size(),
                options.shard.whole() ? "" : (", shard " + std::to_string(options.shard.index) + "/" +
                                              std::to_string(options.shard.count)).c_str(),
                args.out.c_str());
@@ -107,15 +101,14 @@ std::string FlowYaml(const YAML::Node& node) {
 }  // namespace
 
 int Stress(const StressArgs& args) {
-  const std::string scorer = args.campaign.scorer.empty() ? "geometric" : args.campaign.scorer;
-  CheckScorer(scorer);
+  const sim::Scorer scorer = args.campaign.scorer.empty() ? sim::Scorer::kGeometric : ScorerFlag(args.campaign.scorer);
   if (args.configs < 1 || args.configs > 10000000) {
     throw InputError("", 0, "--configs", std::to_string(args.configs) + " is out of range; allowed [1, 10000000]");
   }
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
   Campaign c;
-  c.kind = "stress";
+  c.kind = CampaignKind::kStress;
   c.source = args.scene;
   c.scorer = scorer;
   c.base_seed = scene.seed;
@@ -139,10 +132,13 @@ Campaign LoadSweep(const std::string& file, const std::string& scorer_flag) {
   if (!root["base"]) throw InputError(file, 0, "base", "missing: the scene the sweep starts from");
   const std::string base = (fs::path(file).parent_path() / root["base"].as<std::string>()).lexically_normal().string();
   Campaign c;
-  c.kind = "sweep";
+  c.kind = CampaignKind::kSweep;
   c.source = file;
-  c.scorer = scorer_flag.empty() ? (root["scorer"] ? root["scorer"].as<std::string>() : "geometric") : scorer_flag;
-  CheckScorer(c.scorer);
+  if (!scorer_flag.empty()) {
+    c.scorer = ScorerFlag(scorer_flag);
+  } else if (const YAML::Node s = root["scorer"]) {
+    c.scorer = ScorerFlag(s.IsScalar() ? s.Scalar() : "(not a name)", file, Line(s), "scorer");
+  }
   c.configs_per_cell = root["configs_per_cell"] ? root["configs_per_cell"].as<int>() : 10;
   if (c.configs_per_cell < 1 || c.configs_per_cell > 1000000) {
     throw InputError(file, Line(root["configs_per_cell"]), "configs_per_cell",

@@ -9,6 +9,7 @@
 #include "perception/options.h"
 #include "sim/gl_context.h"
 #include "sim/scene.h"
+#include "sim/tray_run.h"
 
 namespace traytwin::apps {
 
@@ -23,6 +24,11 @@ void ApplySeed(const std::optional<int>& seed, sim::Scene* scene);
 /// The OpenGL backend that --gl names (auto, egl or osmesa); for auto, TRAYTWIN_GL's when it is
 /// set. Throws InputError naming --gl or TRAYTWIN_GL otherwise.
 sim::GlBackend GlBackendFlag(const std::string& value);
+
+/// The scorer `name` names; throws InputError naming `file`, `line` and `key` (the --scorer flag
+/// where there is no file) for any other name.
+sim::Scorer ScorerFlag(const std::string& name, const std::string& file = "", int line = 0,
+                       const std::string& key = "--scorer");
 
 /// Throws InputError naming `flag` when `path` is no place to write an output to (a FIFO, a
 /// directory, ...: CheckOutputPath), so that it is refused before the work.

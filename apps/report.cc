@@ -283,10 +283,10 @@ int WriteReport(const std::string& dir, bool plots) {
     return outcome[a].first != outcome[b].first ? outcome[a].first < outcome[b].first : a < b;
   });
   std::ostringstream md;
-  md << "# traytwin " << c.kind << ": " << c.source << "\n\n"
+  md << "# traytwin " << CampaignKindName(c.kind) << ": " << c.source << "\n\n"
      << records.size() << " of " << c.size() << " configurations (" << own.size() << " cell(s) x "
      << c.configs_per_cell << (compare ? ", each cell also " + twin_label + " on the same trays" : "") << "), "
-     << c.scorer << " scorer, base seed " << c.base_seed << ".\n\n"
+     << sim::ScorerName(c.scorer) << " scorer, base seed " << c.base_seed << ".\n\n"
      << table.str() << "\nPer cell: `summary.csv`; per part: `parts.csv`.\n\n" << plot_note;
   for (const auto& png : images) md << "![" << png << "](" << png << ")\n\n";
   if (c.target) md << TargetMarkdown(c, own, cells);

@@ -40,9 +40,7 @@ int RunCell(const RunArgs& args_in) {
   ApplySeed(args.seed, &scene);
   ApplyDetector(args.detector, &scene.perception.detector);
   sim::RunOptions options;
-  if (args.scorer == "physics") options.scorer = sim::Scorer::kPhysics;
-  else if (args.scorer == "geometric") options.scorer = sim::Scorer::kGeometric;
-  else throw InputError("", 0, "--scorer", "'" + Excerpt(args.scorer) + "' is not one of: physics, geometric");
+  options.scorer = ScorerFlag(args.scorer);
   options.record_failures = !args.no_video;
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 

@@ -210,6 +210,8 @@ TEST(Campaign, SweepRunsEveryCellAndRefusesBadKeysBeforeRunning) {
   EXPECT_TRUE(std::regex_search(bad, std::regex(R"(bad_key\.yaml:3: tray\.hole_size_mm: is not a scene key)"))) << bad;
   const std::string impossible = RefusedSweep(dir, "bad_value.yaml", "base: small.yaml\ngrid:\n  tilt.max_deg: [5, 40]\n");
   EXPECT_TRUE(std::regex_search(impossible, std::regex(R"(cell 1 \(tilt\.max_deg = 40\): .*tilt\.max_deg: 40 is impossible)"))) << impossible;
+  const std::string scorer = RefusedSweep(dir, "bad_scorer.yaml", "base: small.yaml\nscorer: fancy\ngrid:\n  tilt.max_deg: [5]\n");
+  EXPECT_TRUE(std::regex_search(scorer, std::regex(R"(bad_scorer\.yaml:2: scorer: 'fancy' is not one of: physics, geometric)"))) << scorer;
 }
 
 // A sweep with compare: every cell also runs as a twin with ideal depth, on the same trays: the
