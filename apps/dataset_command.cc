@@ -185,7 +185,7 @@ int DetectEval(const DetectEvalArgs& args) {
   const sim::GlBackend backend = GlBackendFlag(args.gl);
   if (!args.out.empty()) CheckOutputFlag("--out", args.out);
   const sim::PartGeometry geometry = sim::ResolvePartGeometry(base.part, base.base_dir);
-  const perception::PartShape part{geometry.dims.radius, geometry.dims.length};
+  const PartDims part{geometry.dims.radius, geometry.dims.length};
 
   // the learned detector's average precision needs its whole score range: it runs with a low
   // threshold here, and recall and precision are read at its configured one

@@ -100,7 +100,7 @@ int Evaluate(const EvalArgs& args) {
   } else {
     // the mesh as perception used it: centred on its bounding box, like the simulator's
     sim::PartConfig config;
-    config.shape = sim::PartShape::kMesh;
+    config.shape = sim::PartKind::kMesh;
     config.mesh = poses.mesh_path;
     const sim::PartGeometry g = sim::ResolvePartGeometry(config, "");
     model = perception::SampleMesh(*g.mesh, 2000, 1);

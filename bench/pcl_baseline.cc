@@ -29,7 +29,7 @@ PclBaseline::~PclBaseline() = default;
 
 BaselinePose PclBaseline::Estimate(const std::vector<Eigen::Vector3d>& segment_W,
                                    const Eigen::Vector3d& up_W, const Eigen::Vector3d& camera_W,
-                                   const perception::PartShape& part) const {
+                                   const PartDims& part) const {
   BaselinePose out;
   Cloud::Ptr scene(new Cloud);
   for (const auto& p : segment_W) scene->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));

@@ -31,7 +31,7 @@ class PclBaseline {
   ~PclBaseline();
 
   BaselinePose Estimate(const std::vector<Eigen::Vector3d>& segment_W, const Eigen::Vector3d& up_W,
-                        const Eigen::Vector3d& camera_W, const perception::PartShape& part) const;
+                        const Eigen::Vector3d& camera_W, const PartDims& part) const;
 
  private:
   struct Impl;

@@ -33,7 +33,7 @@ T Pick(const std::optional<T>& given, bool paper, T paper_value, T derived) {
 
 HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const Eigen::Vector3d& hole_W) {
   const bool paper = o.thresholds == ThresholdPreset::kPaper;
-  const PartShape& part = cell.part;
+  const PartDims& part = cell.part;
   const TrayPrior& tray = cell.tray;
   const double fx = cell.camera.intrinsics.fx;
   const Eigen::Vector3d up = tray.X_WT.linear().col(2);

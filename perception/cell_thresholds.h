@@ -35,7 +35,7 @@ inline constexpr int kPoseUnknowns = 5;
 struct CellModel {
   CameraInfo camera;
   TrayPrior tray;
-  PartShape part;
+  PartDims part;
   double max_lean = 0;
   DepthNoise noise;
   /// Mean distance between neighbouring model cloud points, metres.

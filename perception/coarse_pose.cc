@@ -19,7 +19,7 @@ Eigen::Isometry3d PaperFrame(const Eigen::Vector3d& axis, const Eigen::Vector3d&
 }
 
 void CentreOnPart(const std::vector<Eigen::Vector3d>& segment_W, const Eigen::Vector3d& up_W,
-                  const Eigen::Vector3d& normal, const PartShape& part, bool fit_cylinder,
+                  const Eigen::Vector3d& normal, const PartDims& part, bool fit_cylinder,
                   Eigen::Vector3d* axis_io, Eigen::Vector3d* origin_io) {
   Eigen::Vector3d& axis = *axis_io;
   const Eigen::Vector3d centroid = *origin_io;
@@ -55,7 +55,7 @@ void CentreOnPart(const std::vector<Eigen::Vector3d>& segment_W, const Eigen::Ve
 
 CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
                               const Eigen::Vector3d& up_W, const Eigen::Vector3d& camera_W,
-                              const PartShape& part, const CoarsePoseOptions& options,
+                              const PartDims& part, const CoarsePoseOptions& options,
                               double line_inlier, double plane_inlier, Rng& rng,
                               const Eigen::Vector3d* axis_W) {
   CoarsePose out;

@@ -13,16 +13,12 @@
 
 #include <Eigen/Geometry>
 
+#include "common/part_dims.h"
 #include "common/rng.h"
 #include "perception/options.h"
 #include "perception/shape_fit.h"
 
 namespace traytwin::perception {
-
-struct PartShape {
-  double radius = 0.005;
-  double length = 0.030;
-};
 
 struct CoarsePose {
   bool ok = false;
@@ -38,7 +34,7 @@ struct CoarsePose {
 /// `axis_W` given, it replaces the line fit as the axis direction (the plane is still fitted).
 CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
                               const Eigen::Vector3d& up_W, const Eigen::Vector3d& camera_W,
-                              const PartShape& part, const CoarsePoseOptions& options,
+                              const PartDims& part, const CoarsePoseOptions& options,
                               double line_inlier, double plane_inlier, Rng& rng,
                               const Eigen::Vector3d* axis_W = nullptr);
 
@@ -47,7 +43,7 @@ CoarsePose EstimateCoarsePose(const std::vector<Eigen::Vector3d>& segment_W,
 /// the part's length below its top; with `fit_cylinder` the axis direction (`*axis_io`) is
 /// refined by that fit too.
 void CentreOnPart(const std::vector<Eigen::Vector3d>& segment_W, const Eigen::Vector3d& up_W,
-                  const Eigen::Vector3d& normal, const PartShape& part, bool fit_cylinder,
+                  const Eigen::Vector3d& normal, const PartDims& part, bool fit_cylinder,
                   Eigen::Vector3d* axis_io, Eigen::Vector3d* origin_io);
 
 /// The paper's frame as a part pose: z along `axis`, y along the plane normal, origin `origin`.

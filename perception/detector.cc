@@ -13,7 +13,7 @@ namespace {
 
 class ClassicalDetector : public Detector {
  public:
-  ClassicalDetector(const ClassicalDetectorOptions& options, const PartShape& part, double hole_depth)
+  ClassicalDetector(const ClassicalDetectorOptions& options, const PartDims& part, double hole_depth)
       : options_(options), part_(part), stand_out_(std::max(0.0, part.length - hole_depth)) {}
   const char* name() const override { return "classical"; }
 
@@ -138,7 +138,7 @@ class ClassicalDetector : public Detector {
   }
 
   ClassicalDetectorOptions options_;
-  PartShape part_;
+  PartDims part_;
   double stand_out_;
 };
 
@@ -233,7 +233,7 @@ cv::Mat TrayImageRegion(const Frame& frame, const TrayPrior& tray, double height
   return region;
 }
 
-double ExpectedPartArea(const Frame& frame, const TrayPrior& tray, const PartShape& part) {
+double ExpectedPartArea(const Frame& frame, const TrayPrior& tray, const PartDims& part) {
   const Eigen::Isometry3d X_CT = frame.camera.X_WC.inverse() * tray.X_WT;
   const double z = std::max(1e-3, X_CT.translation().z());
   const double f = frame.camera.intrinsics.fx;
@@ -248,7 +248,7 @@ double ExpectedPartArea(const Frame& frame, const TrayPrior& tray, const PartSha
 }
 
 std::unique_ptr<Detector> MakeClassicalDetector(const ClassicalDetectorOptions& options,
-                                                const PartShape& part, double hole_depth) {
+                                                const PartDims& part, double hole_depth) {
   yaml::ThrowIfInvalid(options.Validate(), "ClassicalDetectorOptions");
   return std::make_unique<ClassicalDetector>(options, part, hole_depth);
 }

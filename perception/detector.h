@@ -35,10 +35,10 @@ class Detector {
 cv::Mat TrayImageRegion(const Frame& frame, const TrayPrior& tray, double height);
 
 /// Expected image area (pixels) of one upright part seen at the tray's centre.
-double ExpectedPartArea(const Frame& frame, const TrayPrior& tray, const PartShape& part);
+double ExpectedPartArea(const Frame& frame, const TrayPrior& tray, const PartDims& part);
 
 std::unique_ptr<Detector> MakeClassicalDetector(const ClassicalDetectorOptions& options,
-                                                const PartShape& part, double hole_depth);
+                                                const PartDims& part, double hole_depth);
 
 /// Needs the frame's ground truth (gt.json) and instance mask (mask.png).
 std::unique_ptr<Detector> MakeOracleDetector(const OracleDetectorOptions& options,

@@ -20,7 +20,7 @@ constexpr double kAxisStep = 2.5e-4;
 constexpr double kNear = 0.010;
 
 // The grasp on the axis `depth` below the top, closing along horizontal unit c.
-Grasp GraspAlong(const Eigen::Isometry3d& X_WP, const PartShape& part, const GripperShape& gripper,
+Grasp GraspAlong(const Eigen::Isometry3d& X_WP, const PartDims& part, const GripperShape& gripper,
                  const Eigen::Vector3d& up_W, Eigen::Vector3d c, double depth) {
   Grasp g;
   const Eigen::Vector3d a = X_WP.linear().col(2);
@@ -106,7 +106,7 @@ struct Candidate {
 // The candidates of one part at one height.
 struct Search {
   const Eigen::Isometry3d& X_WP;
-  const PartShape& part;
+  const PartDims& part;
   const GripperShape& gripper;
   const Eigen::Vector3d& up_W;
   const JawNeed& jaw_need;
@@ -169,11 +169,11 @@ struct Search {
 
 }  // namespace
 
-Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartShape& part, double depth_below_top) {
+Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part, double depth_below_top) {
   return X_WP * Eigen::Vector3d(0, 0, 0.5 * part.length - depth_below_top);
 }
 
-Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartShape& part, const GraspOptions& options) {
+Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part, const GraspOptions& options) {
   return GraspPoint(X_WP, part, options.depth_below_top);
 }
 
@@ -196,7 +196,7 @@ double ObstacleReach(const GripperShape& gripper, double sigma, double widest_ob
   return PadReach(gripper) + PadNeed(sigma, widest_obstacle_sigma) + kNear;
 }
 
-Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const GripperShape& gripper,
+Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, const GripperShape& gripper,
                 const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
                 const GraspOptions& options, double clearance) {
   Grasp g = GraspAlong(X_WP, part, gripper, up_W, RuleClosing(X_WP, up_W, tray_diagonal_W), options.depth_below_top);
@@ -226,7 +226,7 @@ double PadClearance(const Grasp& g, const GripperShape& gripper, const Eigen::Ve
   return best - r;
 }
 
-GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const GripperShape& gripper,
+GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, const GripperShape& gripper,
                         const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
                         const GraspOptions& options, const JawNeed& jaw_need, const GraspSigma& sigma,
                         const GraspObstacles& obstacles, const YawReach& reach) {

@@ -38,7 +38,7 @@ struct Grasp {
 /// `up_W`: the tray's normal; `tray_diagonal_W`: a horizontal direction between neighbouring
 /// holes, used to close on an upright part where the neighbours are farthest; `clearance`: the
 /// room each jaw needs beyond the part (the options', or derived from the pose's uncertainty).
-Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const GripperShape& gripper,
+Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, const GripperShape& gripper,
                 const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
                 const GraspOptions& options, double clearance);
 
@@ -92,8 +92,8 @@ using GraspSigma = std::function<double(const Eigen::Vector3d& grasp_W)>;
 using YawReach = std::function<std::string(const Eigen::Vector3d& grasp_W, double yaw)>;
 
 /// The grasp point: on the axis, `depth_below_top` below the part's top (the options', or given).
-Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartShape& part, const GraspOptions& options);
-Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartShape& part, double depth_below_top);
+Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part, const GraspOptions& options);
+Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part, double depth_below_top);
 
 /// The grasp depths ChooseGrasp tries, deepest first.
 std::vector<double> GraspDepths(const GraspOptions& options);
@@ -109,7 +109,7 @@ double ObstacleReach(const GripperShape& gripper, double sigma, double widest_ob
 /// Searches `yaw_candidates` closing directions evenly over the half circle, and the rule's
 /// (PlanGrasp's) as well, at each of GraspDepths in turn until one has a feasible direction;
 /// yaw_candidates 0 takes the rule's alone at depth_below_top, unchecked against the obstacles.
-GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartShape& part, const GripperShape& gripper,
+GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, const GripperShape& gripper,
                         const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
                         const GraspOptions& options, const JawNeed& jaw_need, const GraspSigma& sigma,
                         const GraspObstacles& obstacles, const YawReach& reach);

@@ -82,7 +82,7 @@ double VolumeDepth(const Eigen::Vector3d& p_T, const Eigen::Vector3d& ray_T,
 }
 
 std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& tray,
-                                          const PartShape& part, double max_lean,
+                                          const PartDims& part, double max_lean,
                                           const TrayPointImage& points,
                                           const std::vector<Detection>& detections,
                                           const std::vector<int>& detection_hole,

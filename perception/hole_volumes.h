@@ -20,7 +20,7 @@ namespace traytwin::perception {
 /// One segment per hole of `tray` (row-major), from the crop's samples in `points`; each
 /// hole's clearance and noise from `thresholds` (one per hole).
 std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& tray,
-                                          const PartShape& part, double max_lean,
+                                          const PartDims& part, double max_lean,
                                           const TrayPointImage& points,
                                           const std::vector<Detection>& detections,
                                           const std::vector<int>& detection_hole,

@@ -34,11 +34,11 @@ struct SurfacePoint {
 /// given as a cylinder its exact surface (`cylinder`), which matching then uses instead of the
 /// cloud (no sampling gaps, and a closed form instead of a tree search).
 struct ModelIndex {
-  explicit ModelIndex(ModelCloud cloud, std::optional<PartShape> exact = std::nullopt)
+  explicit ModelIndex(ModelCloud cloud, std::optional<PartDims> exact = std::nullopt)
       : model(std::move(cloud)), tree(model.points), cylinder(exact) {}
   ModelCloud model;
   KdTree3 tree;
-  std::optional<PartShape> cylinder;
+  std::optional<PartDims> cylinder;
 
   /// The surface point nearest `q_P` (part frame) no farther than sqrt(max_dist2): false when
   /// none. `hint` (may be null) is the cloud point the query last found, and is updated.

@@ -49,14 +49,14 @@ Pipeline::Pipeline(PerceptionOptions options, PartModel part, GripperShape gripp
                                                  options_.icp.model_points, cloud_seed);
   model_ = std::make_unique<ModelIndex>(std::move(cloud), part_.mesh || !options_.icp.exact_surface
                                                               ? std::nullopt
-                                                              : std::optional<PartShape>(part_.shape));
+                                                              : std::optional<PartDims>(part_.shape));
   // uniform samples over the surface: each stands for area / count
   const double area = part_.mesh ? part_.mesh->Area()
                                  : 2 * M_PI * part_.shape.radius * (part_.shape.length + part_.shape.radius);
   model_spacing_ = std::sqrt(area / std::max(1, options_.icp.model_points));
 }
 
-std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const PartShape& part,
+std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const PartDims& part,
                                        const TrayPrior& tray, const GroundTruth* truth,
                                        uint64_t seed) {
   if (options.kind == DetectorKind::kClassical) {
@@ -71,7 +71,7 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
                                          const std::vector<Detection>& detections,
                                          double tray_plane_sigma) const {
   const SegmentationOptions& so = options_.segmentation;
-  const PartShape& part = part_.shape;
+  const PartDims& part = part_.shape;
   Segmentation seg;
   seg.cell.camera = frame.camera;
   seg.cell.tray = tray;
@@ -106,7 +106,7 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
 
 double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const TrayPrior& tray,
                               const ReachCheck& reach, std::vector<PartResult>* parts) const {
-  const PartShape& part = part_.shape;
+  const PartDims& part = part_.shape;
   const Eigen::Vector3d up = tray.X_WT.linear().col(2);
   const Eigen::Vector3d diagonal = tray.X_WT.linear() * Eigen::Vector3d(1, 1, 0).normalized();
   const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - up * up.transpose();

@@ -125,7 +125,7 @@ struct FrameScope {
 };
 
 struct PartModel {
-  PartShape shape;
+  PartDims shape;
   std::optional<TriangleMesh> mesh;  ///< in the part frame; the model cloud samples it if set
 };
 
@@ -194,7 +194,7 @@ class Pipeline {
 
 /// The detector the options name: classical, onnx, or the oracle on the frame's ground truth
 /// (`truth` must then be given).
-std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const PartShape& part,
+std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const PartDims& part,
                                        const TrayPrior& tray, const GroundTruth* truth,
                                        uint64_t seed);
 

@@ -94,7 +94,7 @@ UnderMask DepthUnder(const Frame& frame, const Detection& d, const Eigen::Vector
 // sensor points at the blend.
 struct Pipeline::HoleModel {
   HoleModel(size_t h, const Frame& frame, const TrayPrior& tray, const CellModel& cell, const HoleThresholds& th,
-            const PartShape& part, const ModelIndex& model, const PerceptionOptions& options)
+            const PartDims& part, const ModelIndex& model, const PerceptionOptions& options)
       : blend(Around(h, frame, tray, cell, part, model)) {
     const Eigen::Vector3d up = tray.X_WT.linear().col(2);
     // the bottom of the axis lies over the hole's floor, within the play of part in hole
@@ -135,7 +135,7 @@ struct Pipeline::HoleModel {
   HoleModel& operator=(const HoleModel&) = delete;
 
   static BlendScene Around(size_t h, const Frame& frame, const TrayPrior& tray, const CellModel& cell,
-                           const PartShape& part, const ModelIndex& model) {
+                           const PartDims& part, const ModelIndex& model) {
     BlendScene around;
     around.camera = &frame.camera;
     around.X_WT = tray.X_WT;
@@ -174,7 +174,7 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
                              const TrayPrior& tray, const std::vector<Detection>& detections,
                              const CellModel& cell, const HoleThresholds& th,
                              const TrayLocalisation* world_from_tray, StageTimes* times) const {
-  const PartShape& part = part_.shape;
+  const PartDims& part = part_.shape;
   // a part's top stays within this horizontal distance of its hole's centre
   const double reach_out = 0.5 * tray.hole_diameter +
                            std::max(0.0, part.length - tray.hole_depth) * std::tan(cell.max_lean) + 2e-3 +
@@ -398,7 +398,7 @@ PartResult Pipeline::FitOutlineOnly(size_t h, const HoleSegment& seg, const Fram
 bool Pipeline::Accept(const TrayPrior& tray, const CellModel& cell, const HoleThresholds& th, const HoleModel& hm,
                       const Eigen::Isometry3d& X, const TrayLocalisation* world_from_tray,
                       bool no_correspondences, const std::string& too_poor, PartResult* res) const {
-  const PartShape& part = part_.shape;
+  const PartDims& part = part_.shape;
   const Eigen::Vector3d& up = hm.anchor.up_W;
   // a converged fit leaves the part standing in its hole: its bottom over the floor
   const double tilt = std::acos(std::clamp(X.linear().col(2).dot(up), -1.0, 1.0));

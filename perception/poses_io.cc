@@ -54,7 +54,7 @@ nlohmann::json TrayJson(const FrameResult& result) {
 }  // namespace
 
 void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
-                const std::string& detector, const PartShape& part, const std::string& mesh_path) {
+                const std::string& detector, const PartDims& part, const std::string& mesh_path) {
   nlohmann::json j;
   j["detector"] = detector;
   j["model"] = {{"radius", part.radius}, {"length", part.length}, {"mesh", mesh_path}};
@@ -135,7 +135,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
   WriteJsonFile(path, j);
 }
 
-PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartShape& part,
+PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartDims& part,
                   const std::string& mesh_path) {
   PosesFile f;
   f.detector = detector;

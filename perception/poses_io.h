@@ -27,12 +27,12 @@
 namespace traytwin::perception {
 
 void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
-                const std::string& detector, const PartShape& part, const std::string& mesh_path);
+                const std::string& detector, const PartDims& part, const std::string& mesh_path);
 
 /// What evaluation needs back from a poses.json.
 struct PosesFile {
   std::string detector;
-  PartShape part;
+  PartDims part;
   std::string mesh_path;  ///< empty for a cylinder
   std::vector<PartResult> parts;
   std::vector<Detection> detections;  ///< boxes and scores only
@@ -48,7 +48,7 @@ struct PosesFile {
 PosesFile ReadPoses(const std::string& path, const TrayPrior* tray = nullptr);
 
 /// The same content as writing `result` and reading it back, without the file.
-PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartShape& part,
+PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartDims& part,
                   const std::string& mesh_path = "");
 
 }  // namespace traytwin::perception

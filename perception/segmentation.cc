@@ -6,7 +6,7 @@
 
 namespace traytwin::perception {
 
-double TopLimit(const TrayPrior& tray, const PartShape& part, double max_lean) {
+double TopLimit(const TrayPrior& tray, const PartDims& part, double max_lean) {
   return std::max(0.0, part.length - tray.hole_depth) + 2 * part.radius * std::sin(max_lean);
 }
 
@@ -42,7 +42,7 @@ struct VirtualBox {
   cv::Rect footprint;
 };
 
-VirtualBox VirtualBoxOf(const Frame& frame, const TrayPrior& tray, int h, const PartShape& part,
+VirtualBox VirtualBoxOf(const Frame& frame, const TrayPrior& tray, int h, const PartDims& part,
                         const SegmentationOptions& options, double max_lean) {
   const Eigen::Vector3d c = tray.X_WT.inverse() * tray.holes[h].p_W;
   const double half = 0.5 * options.virtual_box_size;
@@ -89,7 +89,7 @@ Eigen::Vector3d TrayPointImage::At(int u, int v) const {
   return {p[0], p[1], p[2]};
 }
 
-cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const PartShape& part,
+cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const PartDims& part,
                                const SegmentationOptions& options, double max_lean) {
   cv::Rect all;
   for (size_t h = 0; h < tray.holes.size(); ++h) {
@@ -166,7 +166,7 @@ bool CropsByMask(const std::vector<int>& mine, const std::vector<Detection>& det
          std::all_of(mine.begin(), mine.end(), [&](int i) { return !detections[i].mask.empty(); });
 }
 
-HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartShape& part,
+HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartDims& part,
                         double max_lean, const TrayPointImage& points,
                         const std::vector<Detection>& detections,
                         const std::vector<int>& detection_hole, const SegmentationOptions& options,

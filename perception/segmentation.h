@@ -56,12 +56,12 @@ std::vector<int> AssociateDetections(const std::vector<Detection>& detections,
                                      const TrayPrior& tray, double lift, double clearance);
 
 /// Image rectangle covering every hole's virtual box (the pixels worth back-projecting).
-cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const PartShape& part,
+cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const PartDims& part,
                                const SegmentationOptions& options, double max_lean);
 
 /// The segment of hole `h` by the paper's region growing (grouping: region_growing), with the
 /// hole's clearance and growing distance.
-HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartShape& part,
+HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartDims& part,
                         double max_lean, const TrayPointImage& points,
                         const std::vector<Detection>& detections,
                         const std::vector<int>& detection_hole, const SegmentationOptions& options,
@@ -74,6 +74,6 @@ bool CropsByMask(const std::vector<int>& mine, const std::vector<Detection>& det
                  const SegmentationOptions& options);
 
 /// Height above the tray's top that no part of `part` in `tray`'s holes can exceed.
-double TopLimit(const TrayPrior& tray, const PartShape& part, double max_lean);
+double TopLimit(const TrayPrior& tray, const PartDims& part, double max_lean);
 
 }  // namespace traytwin::perception

@@ -71,7 +71,7 @@ namespace {
 // hides it. Above the tray surface the whole side shows; below it, a point shows when the line
 // of sight to it passes through the hole's opening (the play between part and hole lets the
 // camera see a few millimetres down the near side).
-void PredictOutline(const Eigen::Isometry3d& X_WP, const PartShape& part, const CameraInfo& camera,
+void PredictOutline(const Eigen::Isometry3d& X_WP, const PartDims& part, const CameraInfo& camera,
                     const Eigen::Isometry3d& X_WT, const Eigen::Vector3d& hole_W, double hole_radius,
                     std::vector<cv::Point2f>* hull) {
   const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
@@ -140,7 +140,7 @@ double SignedDistance(const cv::Point2f& p, const std::vector<cv::Point2f>& hull
 
 }  // namespace
 
-std::vector<cv::Point2f> PredictSilhouette(const Eigen::Isometry3d& X_WP, const PartShape& part,
+std::vector<cv::Point2f> PredictSilhouette(const Eigen::Isometry3d& X_WP, const PartDims& part,
                                            const CameraInfo& camera, const Eigen::Isometry3d& X_WT,
                                            const Eigen::Vector3d& hole_W, double hole_radius) {
   std::vector<cv::Point2f> hull;

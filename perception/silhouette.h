@@ -41,7 +41,7 @@ bool OutlineFitsWorse(size_t contour_px, double rms_px, double rms_best_px, doub
 /// The predicted outline (image coordinates, convex hull) of the part at X_WP in the hole
 /// centred at `hole_W` (on the tray's top surface through X_WT, z up): what of the part shows
 /// above the tray and, through the play, below its surface.
-std::vector<cv::Point2f> PredictSilhouette(const Eigen::Isometry3d& X_WP, const PartShape& part,
+std::vector<cv::Point2f> PredictSilhouette(const Eigen::Isometry3d& X_WP, const PartDims& part,
                                            const CameraInfo& camera, const Eigen::Isometry3d& X_WT,
                                            const Eigen::Vector3d& hole_W, double hole_radius);
 
@@ -59,7 +59,7 @@ struct SilhouetteRefinement {
 };
 
 struct SilhouetteInputs {
-  const PartShape& part;
+  const PartDims& part;
   const CameraInfo& camera;
   const Eigen::Isometry3d& X_WT;
   Eigen::Vector3d hole_W;  ///< centre of the hole's top edge

@@ -21,7 +21,7 @@ WindowBlend::WindowBlend(const BlendScene& scene) : scene_(scene) {
   hole_T_ = X_TW_ * scene_.hole_W;
   if (scene_.cloud && !scene_.cloud->points.empty()) {
     // each sample stands for an even share of the part's surface (its bounding cylinder's)
-    const PartShape& p = scene_.part;
+    const PartDims& p = scene_.part;
     const double area = 2 * M_PI * p.radius * (p.length + p.radius);
     splat_ = std::sqrt(area / (M_PI * scene_.cloud->points.size()));
   }

@@ -40,7 +40,7 @@ struct BlendScene {
   Eigen::Vector3d hole_W = Eigen::Vector3d::Zero();         ///< centre of the hole's top edge
   double hole_radius = 0;
   double hole_depth = 0;
-  PartShape part;
+  PartDims part;
   /// The part's surface samples (part frame) for a part that is not a cylinder; null: the
   /// closed cylinder of `part`.
   const ModelCloud* cloud = nullptr;

@@ -35,7 +35,7 @@ std::string FindMeshFile(const std::string& name, const std::string& base_dir) {
 PartGeometry ResolvePartGeometry(const PartConfig& part, const std::string& base_dir,
                                  const std::string& scene_file, int mesh_line) {
   PartGeometry g;
-  if (part.shape == PartShape::kCylinder) {
+  if (part.shape == PartKind::kCylinder) {
     g.dims = {part.diameter / 2, part.length};
     return g;
   }

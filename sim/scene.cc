@@ -432,7 +432,7 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
                Mm(part.radius) + ", " + Mm(t.thickness - 2e-3) + "]");
   }
   if (part.length < t.hole_depth + kMinGripLength - kLengthTolerance) {
-    Refuse(src, s.part.shape == PartShape::kMesh ? "part.mesh" : "part.length_mm",
+    Refuse(src, s.part.shape == PartKind::kMesh ? "part.mesh" : "part.length_mm",
            "a part " + Mm(part.length) + " mm long stands less than 3 mm out of a " +
                Mm(t.hole_depth) + " mm deep hole, too little to grip; allowed length >= " +
                Mm(t.hole_depth + kMinGripLength) + " mm");

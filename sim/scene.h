@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "common/gripper_shape.h"
+#include "common/part_dims.h"
 #include "common/units.h"
 #include "common/yaml_fields.h"
 #include "control/pick_plan.h"
@@ -45,14 +46,14 @@ struct TrayConfig {
   void Fields(yaml::FieldVisitor& v);
 };
 
-enum class PartShape { kCylinder, kMesh };
+enum class PartKind { kCylinder, kMesh };
 
 /// The part: a plain cylinder or a mesh from a file. Part frame P: origin at the middle of
 /// the central axis, z along the axis toward the top (out of the hole).
 struct PartConfig {
-  PartShape shape = PartShape::kCylinder;
-  double diameter = 0.010;
-  double length = 0.030;
+  PartKind shape = PartKind::kCylinder;
+  double diameter = 2 * PartDims{}.radius;
+  double length = PartDims{}.length;
   /// STL or OBJ; the file's z axis is the part's central axis. Relative paths are tried
   /// against the scene file's folder, then the project's assets/ folder.
   std::string mesh;

@@ -14,16 +14,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/part_dims.h"
+
 namespace traytwin::sim {
 
 struct HoleGeometry {
   double radius = 0;  ///< radius of the hole (inscribed in the collision walls)
   double depth = 0;   ///< from the top surface to the floor
-};
-
-struct PartDims {
-  double radius = 0;  ///< radius of the part's bounding cylinder
-  double length = 0;  ///< along the central axis
 };
 
 /// World height of the lowest point of a part's bounding cylinder at pose X_WP.

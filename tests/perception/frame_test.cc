@@ -328,7 +328,7 @@ TEST(Frame, VirtualBoxFootprintOfAHugeFocalLengthIsClampedToTheImage) {
     tray.hole_depth = 0.015;
     tray.X_WT.translation() = Eigen::Vector3d(0, 0, 0.5);
     tray.holes = {{{0, 0}, {0.001, 0.001, 0.5}}};
-    const cv::Rect box = VirtualBoxesFootprint(frame, tray, PartShape{}, SegmentationOptions{}, 0);
+    const cv::Rect box = VirtualBoxesFootprint(frame, tray, PartDims{}, SegmentationOptions{}, 0);
     EXPECT_EQ(box, cv::Rect(0, 0, 64, 48)) << f;
   }
 }

@@ -13,7 +13,7 @@ namespace traytwin::perception {
 namespace {
 
 constexpr double kMm = 1e-3;
-const PartShape kPart{0.005, 0.030};
+const PartDims kPart{0.005, 0.030};
 const GripperShape kGripper{0.017, 0.012, 0.003, 0.008};
 const Eigen::Vector3d kUp = Eigen::Vector3d::UnitZ();
 const Eigen::Vector3d kDiagonal = Eigen::Vector3d(1, 1, 0).normalized();

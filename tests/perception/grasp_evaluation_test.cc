@@ -21,7 +21,7 @@
 namespace traytwin::perception {
 namespace {
 
-const PartShape kPart{0.005, 0.030};
+const PartDims kPart{0.005, 0.030};
 const GripperShape kGripper{0.017, 0.012};
 const Eigen::Vector3d kUp = Eigen::Vector3d::UnitZ();
 const Eigen::Vector3d kDiagonal = Eigen::Vector3d(1, 1, 0).normalized();

@@ -53,7 +53,7 @@ TEST(PerceptionOptions, ThePipelineAndTheDetectorsRefuseInvalidOptions) {
   }
   ClassicalDetectorOptions dark;
   dark.dark_threshold = 1.5;  // a grey level above white
-  EXPECT_THROW(MakeClassicalDetector(dark, PartShape{}, 0.01), std::invalid_argument);
+  EXPECT_THROW(MakeClassicalDetector(dark, PartDims{}, 0.01), std::invalid_argument);
   OracleDetectorOptions oracle;
   oracle.miss_rate = -0.1;
   EXPECT_THROW(MakeOracleDetector(oracle, GroundTruth{}, 1), std::invalid_argument);

@@ -21,7 +21,7 @@ inline control::PickTarget TrueGrasp(const Cell& cell, const PickSimulator& pick
                                      double yaw_offset = 0) {
   const Scene& scene = cell.scene();
   const GripperShape gripper = GripperShapeOf(scene);
-  const perception::PartShape shape{cell.layout().part.radius, cell.layout().part.length};
+  const PartDims shape{cell.layout().part.radius, cell.layout().part.length};
   const perception::Grasp g = perception::PlanGrasp(cell.PartPose(k), shape, gripper, Eigen::Vector3d::UnitZ(),
                                                     Eigen::Vector3d(1, 1, 0).normalized(), scene.perception.grasp, 0.001);
   control::PickTarget t;
