@@ -47,6 +47,11 @@ add_subdirectory(perception)
 add_subdirectory(sim)
 add_subdirectory(apps)
 
+include(cmake/layering.cmake)
+foreach(core traytwin_common traytwin_control traytwin_perception)
+  traytwin_forbid_simulator(${core})
+endforeach()
+
 if(TRAYTWIN_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

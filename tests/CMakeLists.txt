@@ -1,11 +1,17 @@
 # One line per test program; every TEST in it becomes a ctest test (gtest_discover_tests).
+# LINKS names the project's libraries it tests (default: all of them, the simulator included);
+# the unit tests of common, control and perception link theirs alone, so that they build and
+# run without MuJoCo or OpenGL.
 function(traytwin_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LABELS;ENV_VARIANTS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LABELS;ENV_VARIANTS;LINKS" ${ARGN})
+  if(NOT T_LINKS)
+    set(T_LINKS traytwin_sim traytwin_perception traytwin_control)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TRAYTWIN_BINARY="$<TARGET_FILE:traytwin>")
-  target_link_libraries(${name} PRIVATE traytwin_sim traytwin_perception traytwin_control
+  target_link_libraries(${name} PRIVATE ${T_LINKS}
                                         GTest::gtest GTest::gmock GTest::gtest_main opencv_imgproc opencv_imgcodecs)
   if(T_ENV_VARIANTS)
     # the same tests once per environment, e.g. once per OpenGL backend
@@ -22,13 +28,13 @@ endfunction()
 
 traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/field_check_test.cc common/rng_test.cc
                           common/mesh_test.cc
-              LABELS unit)
+              LINKS traytwin_common LABELS unit)
 traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajectory_test.cc
-                           control/pick_plan_test.cc LABELS unit)
+                           control/pick_plan_test.cc LINKS traytwin_control LABELS unit)
 traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
               perception/grasp_evaluation_test.cc perception/grasp_candidates_test.cc perception/datasets_test.cc
               perception/cell_thresholds_test.cc perception/window_blend_test.cc perception/options_test.cc
-              LABELS unit)
+              LINKS traytwin_perception LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
@@ -52,3 +58,10 @@ traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
 target_link_libraries(grasp_test PRIVATE opencv_videoio)
 traytwin_test(robustness_test SOURCES sim/robustness_test.cc LABELS robustness)
 traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc LABELS corners)
+
+# The core's unit tests load nothing of the simulator (their ELF NEEDED entries); render_test,
+# which does, shows that the check can tell (cmake/layering.cmake checks the link lines).
+add_test(NAME Layering.CoreUnitTestsLoadNoSimulatorLibrary
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/link_check.sh $<TARGET_FILE:common_test> $<TARGET_FILE:control_test>
+                 $<TARGET_FILE:perception_test> --simulator $<TARGET_FILE:render_test>)
+set_tests_properties(Layering.CoreUnitTestsLoadNoSimulatorLibrary PROPERTIES LABELS unit)
