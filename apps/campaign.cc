@@ -56,7 +56,9 @@ nlohmann::json OverridesJson(const std::vector<sim::SceneOverride>& overrides) {
 // The record's identity: which configuration, its seed and cell.
 nlohmann::json RecordHead(const Campaign& c, int config) {
   const int cell = c.CellOf(config);
-  nlohmann::json head = {{"config", config}, {"seed", c.SeedOf(config)}, {"cell", cell},
+  nlohmann::json head = {{"config", config},
+                         {"seed", c.SeedOf(config)},
+                         {"cell", cell},
                          {"overrides", OverridesJson(c.cells[cell].overrides)}};
   if (c.cells[cell].twin_of >= 0) head["twin_of"] = c.cells[cell].twin_of;
   return head;
@@ -94,7 +96,8 @@ nlohmann::json RunWith(const Campaign& c, int config) {
     const sim::Scene scene = c.SceneOf(config);
     sim::Cell cell(scene);
     sim::Renderer renderer(cell.model());
-    const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double build =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     sim::RunOptions options;
     options.scorer = c.scorer;
     options.record_failures = false;
@@ -113,13 +116,15 @@ nlohmann::json RunWith(const Campaign& c, int config) {
 // "worker died: signal 9 (Killed)": how the process `who` ended
 std::string SignalText(int status, const std::string& who = "worker") {
   if (WIFSIGNALED(status)) {
-    return who + " died: signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+    return who + " died: signal " + std::to_string(WTERMSIG(status)) + " (" +
+           strsignal(WTERMSIG(status)) + ")";
   }
   if (WIFEXITED(status)) return who + " exited with status " + std::to_string(WEXITSTATUS(status));
   return who + " vanished";
 }
 
-nlohmann::json ErrorRecord(const Campaign& c, int config, RecordClass error_class, const std::string& message) {
+nlohmann::json ErrorRecord(const Campaign& c, int config, RecordClass error_class,
+                           const std::string& message) {
   nlohmann::json record = RecordHead(c, config);
   record["error"] = message;
   record["error_kind"] = ErrorKindName(error_class);
@@ -150,7 +155,8 @@ bool WriteFully(int fd, const std::string& text) {
 }
 
 // Configuration `config` in a worker, as a record: its result, or its error with its class.
-nlohmann::json RunInWorker(const Campaign& c, int config, sim::GlBackend gl, std::unique_ptr<sim::GlContext>* context) {
+nlohmann::json RunInWorker(const Campaign& c, int config, sim::GlBackend gl,
+                           std::unique_ptr<sim::GlContext>* context) {
   try {
     if (!*context) *context = sim::GlContext::Create(gl);
   } catch (const std::exception& e) {
@@ -170,7 +176,8 @@ nlohmann::json RunInWorker(const Campaign& c, int config, sim::GlBackend gl, std
 // A worker process: reads configuration indices from `in`, runs each, leaves the record in
 // `work`/<i>.json and answers "<i>\n" on `out`, or "<i> <why>\n" when it could not write the
 // record (the parent records that as an environment error).
-[[noreturn]] void WorkerMain(const Campaign& c, const std::string& work, sim::GlBackend gl, int in, int out) {
+[[noreturn]] void WorkerMain(const Campaign& c, const std::string& work, sim::GlBackend gl, int in,
+                             int out) {
   try {
     std::unique_ptr<sim::GlContext> context;
     FILE* from_parent = fdopen(in, "r");
@@ -178,11 +185,14 @@ nlohmann::json RunInWorker(const Campaign& c, int config, sim::GlBackend gl, std
     while (from_parent && std::fgets(line, sizeof line, from_parent)) {
       const int config = std::atoi(line);
       // fault injection for the tests: this configuration kills its worker as a crash would
-      if (const char* crash = std::getenv("TRAYTWIN_CRASH_CONFIG"); crash && std::atoi(crash) == config) std::abort();
+      if (const char* crash = std::getenv("TRAYTWIN_CRASH_CONFIG");
+          crash && std::atoi(crash) == config)
+        std::abort();
       const nlohmann::json record = RunInWorker(c, config, gl, &context);
       std::string answer = std::to_string(config);
       try {
-        WriteOutputFile((fs::path(work) / (std::to_string(config) + ".json")).string(), Dump(record));
+        WriteOutputFile((fs::path(work) / (std::to_string(config) + ".json")).string(),
+                        Dump(record));
       } catch (const std::exception& e) {
         answer += " " + OneLine(e.what());
       }
@@ -205,8 +215,12 @@ struct Worker {
 
 class Progress {
  public:
-  Progress(int total, int done, bool enabled) : total_(total), done_(done), start_done_(done), enabled_(enabled),
-                                                 tty_(isatty(STDERR_FILENO)) {}
+  Progress(int total, int done, bool enabled)
+      : total_(total),
+        done_(done),
+        start_done_(done),
+        enabled_(enabled),
+        tty_(isatty(STDERR_FILENO)) {}
   // a configuration finished now
   void Count(const nlohmann::json& record) {
     ++done_;
@@ -221,8 +235,9 @@ class Progress {
     const double rate = elapsed > 0 ? (done_ - start_done_) / elapsed : 0;
     const double eta = rate > 0 ? (total_ - done_) / rate : 0;
     char buf[200];
-    std::snprintf(buf, sizeof buf, "%d/%d configurations, %.2f/s, ETA %.0f s, success %.2f %% of %ld parts%s",
-                  done_, total_, rate, eta, parts_ ? 100.0 * succeeded_ / parts_ : 0.0, parts_,
+    std::snprintf(buf, sizeof buf,
+                  "%d/%d configurations, %.2f/s, ETA %.0f s, success %.2f %% of %ld parts%s", done_,
+                  total_, rate, eta, parts_ ? 100.0 * succeeded_ / parts_ : 0.0, parts_,
                   errors_ ? (", " + std::to_string(errors_) + " errors").c_str() : "");
     std::fprintf(stderr, tty_ ? "\r%s\033[K%s" : "%s%s", buf, tty_ && !final ? "" : "\n");
     std::fflush(stderr);
@@ -260,7 +275,8 @@ int Campaign::SeedConfigOf(int config) const {
 }
 
 int Campaign::SeedOf(int config) const {
-  return static_cast<int>(DeriveSeed(static_cast<uint64_t>(base_seed), static_cast<uint64_t>(RngStream::kCampaign),
+  return static_cast<int>(DeriveSeed(static_cast<uint64_t>(base_seed),
+                                     static_cast<uint64_t>(RngStream::kCampaign),
                                      static_cast<uint64_t>(SeedConfigOf(config))) &
                           0x7fffffffu);
 }
@@ -274,12 +290,15 @@ sim::Scene Campaign::SceneOf(int config) const {
   return scene;
 }
 
-const char* CampaignKindName(CampaignKind kind) { return kind == CampaignKind::kStress ? "stress" : "sweep"; }
+const char* CampaignKindName(CampaignKind kind) {
+  return kind == CampaignKind::kStress ? "stress" : "sweep";
+}
 
 nlohmann::json Campaign::ToJson() const {
   nlohmann::json j_cells = nlohmann::json::array();
   for (const CampaignCell& c : cells) {
-    nlohmann::json j_cell = {{"overrides", PairsJson(c.overrides)}, {"scene", c.scene_yaml}, {"base_dir", c.base_dir}};
+    nlohmann::json j_cell = {
+        {"overrides", PairsJson(c.overrides)}, {"scene", c.scene_yaml}, {"base_dir", c.base_dir}};
     if (c.twin_of >= 0) j_cell["twin_of"] = c.twin_of;
     j_cells.push_back(j_cell);
   }
@@ -301,14 +320,18 @@ Campaign Campaign::FromJson(const nlohmann::json& j, const std::string& file) {
   try {
     Campaign c;
     const std::string kind = j.at("kind");
-    if (kind != CampaignKindName(CampaignKind::kStress) && kind != CampaignKindName(CampaignKind::kSweep)) {
+    if (kind != CampaignKindName(CampaignKind::kStress) &&
+        kind != CampaignKindName(CampaignKind::kSweep)) {
       throw InputError(file, 0, "kind", "'" + Excerpt(kind) + "' is not one of: stress, sweep");
     }
-    c.kind = kind == CampaignKindName(CampaignKind::kStress) ? CampaignKind::kStress : CampaignKind::kSweep;
+    c.kind = kind == CampaignKindName(CampaignKind::kStress) ? CampaignKind::kStress
+                                                             : CampaignKind::kSweep;
     c.source = j.at("source");
     const std::string scorer = j.at("scorer");
     const std::optional<sim::Scorer> named = sim::ScorerNamed(scorer);
-    if (!named) throw InputError(file, 0, "scorer", "'" + Excerpt(scorer) + "' is not one of: physics, geometric");
+    if (!named)
+      throw InputError(file, 0, "scorer",
+                       "'" + Excerpt(scorer) + "' is not one of: physics, geometric");
     c.scorer = *named;
     c.base_seed = j.at("base_seed");
     c.configs_per_cell = j.at("configs_per_cell");
@@ -341,9 +364,10 @@ Shard ParseShard(const std::string& text) {
   Shard s;
   char slash = 0;
   std::istringstream in(text);
-  if (!(in >> s.index >> slash >> s.count) || slash != '/' || !in.eof() || s.count < 1 || s.index < 0 ||
-      s.index >= s.count) {
-    throw InputError("", 0, "--shard", "'" + text + "' is not K/M with 0 <= K < M (for example 2/8)");
+  if (!(in >> s.index >> slash >> s.count) || slash != '/' || !in.eof() || s.count < 1 ||
+      s.index < 0 || s.index >= s.count) {
+    throw InputError("", 0, "--shard",
+                     "'" + text + "' is not K/M with 0 <= K < M (for example 2/8)");
   }
   return s;
 }
@@ -356,7 +380,8 @@ long EnvironmentNumber(const char* name, const char* value) {
   char* end = nullptr;
   errno = 0;
   const long x = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || errno == ERANGE || std::isspace(static_cast<unsigned char>(text[0]))) {
+  if (text.empty() || *end != '\0' || errno == ERANGE ||
+      std::isspace(static_cast<unsigned char>(text[0]))) {
     throw InputError("", 0, name, "'" + text.substr(0, 40) + "' is not a whole number");
   }
   return x;
@@ -369,8 +394,9 @@ std::optional<Shard> ShardFromEnvironment() {
   if (!id) return std::nullopt;
   const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
   if (!count) {
-    throw InputError("", 0, "SLURM_ARRAY_TASK_COUNT",
-                     "missing while SLURM_ARRAY_TASK_ID is set; give --shard K/M to say which part to run");
+    throw InputError(
+        "", 0, "SLURM_ARRAY_TASK_COUNT",
+        "missing while SLURM_ARRAY_TASK_ID is set; give --shard K/M to say which part to run");
   }
   const long task = EnvironmentNumber("SLURM_ARRAY_TASK_ID", id);
   const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
@@ -378,12 +404,16 @@ std::optional<Shard> ShardFromEnvironment() {
   const long first = min ? EnvironmentNumber("SLURM_ARRAY_TASK_MIN", min) : 0;
   const long stride = step ? EnvironmentNumber("SLURM_ARRAY_TASK_STEP", step) : 1;
   const long tasks = EnvironmentNumber("SLURM_ARRAY_TASK_COUNT", count);
-  if (stride < 1) throw InputError("", 0, "SLURM_ARRAY_TASK_STEP", std::to_string(stride) + " is not a positive step");
+  if (stride < 1)
+    throw InputError("", 0, "SLURM_ARRAY_TASK_STEP",
+                     std::to_string(stride) + " is not a positive step");
   const long offset = task - first;
-  if (tasks < 1 || tasks > INT_MAX || offset < 0 || offset % stride != 0 || offset / stride >= tasks) {
+  if (tasks < 1 || tasks > INT_MAX || offset < 0 || offset % stride != 0 ||
+      offset / stride >= tasks) {
     throw InputError("", 0, "SLURM_ARRAY_TASK_ID",
-                     std::string(id) + " is not a task of the array (SLURM_ARRAY_TASK_MIN " + std::to_string(first) +
-                         ", SLURM_ARRAY_TASK_STEP " + std::to_string(stride) + ", SLURM_ARRAY_TASK_COUNT " +
+                     std::string(id) + " is not a task of the array (SLURM_ARRAY_TASK_MIN " +
+                         std::to_string(first) + ", SLURM_ARRAY_TASK_STEP " +
+                         std::to_string(stride) + ", SLURM_ARRAY_TASK_COUNT " +
                          std::to_string(tasks) + ")");
   }
   Shard s;
@@ -395,12 +425,15 @@ std::optional<Shard> ShardFromEnvironment() {
 void CheckRecordOf(const Campaign& c, const nlohmann::json& record) {
   const int config = record["config"].get<int>();
   if (config >= c.size()) {
-    throw InputError("", 0, "config", std::to_string(config) + " is out of range; the campaign has configurations [0, " +
-                                          std::to_string(c.size() - 1) + "]");
+    throw InputError("", 0, "config",
+                     std::to_string(config) +
+                         " is out of range; the campaign has configurations [0, " +
+                         std::to_string(c.size() - 1) + "]");
   }
   if (record["cell"].get<int>() != c.CellOf(config)) {
-    throw InputError("", 0, "cell", record["cell"].dump() + " is not configuration " + std::to_string(config) +
-                                        "'s cell " + std::to_string(c.CellOf(config)));
+    throw InputError("", 0, "cell",
+                     record["cell"].dump() + " is not configuration " + std::to_string(config) +
+                         "'s cell " + std::to_string(c.CellOf(config)));
   }
 }
 
@@ -410,7 +443,8 @@ CampaignRecords RecordsOf(const Campaign& c) {
 
 void ProbeGl(sim::GlBackend backend) {
   int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  if (pipe2(fds, O_CLOEXEC) != 0)
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   std::fflush(nullptr);
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
@@ -449,9 +483,10 @@ void PrepareCampaignDir(const Campaign& c, const std::string& dir) {
   if (fs::exists(manifest)) {
     const nlohmann::json old = perception::ReadJsonFile(manifest.string());
     if (old != j) {
-      throw InputError(manifest.string(), 0, "",
-                       "holds a different campaign (scene, sweep, configuration count or scorer differ); "
-                       "give another --out, or remove the directory to start again");
+      throw InputError(
+          manifest.string(), 0, "",
+          "holds a different campaign (scene, sweep, configuration count or scorer differ); "
+          "give another --out, or remove the directory to start again");
     }
   } else {
     fs::create_directories(dir);
@@ -475,11 +510,13 @@ nlohmann::json RunConfiguration(const Campaign& c, int config, sim::GlBackend gl
 }
 
 std::string ReplayCommand(const Campaign& c, const std::string& dir, int config) {
-  return "traytwin run --scene " + CellFile(dir, c.CellOf(config)) + " --seed " + std::to_string(c.SeedOf(config)) +
-         " --scorer " + sim::ScorerName(c.scorer) + " --out " + (fs::path(dir) / "replay" / ("config_" + std::to_string(config))).string();
+  return "traytwin run --scene " + CellFile(dir, c.CellOf(config)) + " --seed " +
+         std::to_string(c.SeedOf(config)) + " --scorer " + sim::ScorerName(c.scorer) + " --out " +
+         (fs::path(dir) / "replay" / ("config_" + std::to_string(config))).string();
 }
 
-CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const CampaignRunOptions& options) {
+CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir,
+                               const CampaignRunOptions& options) {
   const std::string results = (fs::path(dir) / options.shard.ResultsFile()).string();
   // one run per results file: a second one at the same time would record configurations twice
   const std::string lock_file = results + ".lock";
@@ -487,8 +524,9 @@ CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const 
   if (lock < 0) throw IoError(lock_file, "cannot open the lock file", errno);
   if (flock(lock, LOCK_EX | LOCK_NB) != 0) {
     close(lock);
-    throw InputError(results, 0, "", "another traytwin is running these configurations now (" + lock_file +
-                                         " is locked); wait for it or give another --out or --shard");
+    throw InputError(results, 0, "",
+                     "another traytwin is running these configurations now (" + lock_file +
+                         " is locked); wait for it or give another --out or --shard");
   }
   // the lock is released on every way out: closing its descriptor does it
   struct Unlock {
@@ -517,9 +555,13 @@ CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const 
   summary.retried = static_cast<int>(retry.size());
   if (!retry.empty()) {
     std::string list;
-    for (size_t i = 0; i < retry.size() && i < 20; ++i) list += (i ? ", " : "") + std::to_string(retry[i]);
-    std::fprintf(stderr, "traytwin %s: retrying %zu configuration(s) recorded as worker deaths or environment errors: %s%s\n",
-                 CampaignKindName(c.kind), retry.size(), list.c_str(), retry.size() > 20 ? ", ..." : "");
+    for (size_t i = 0; i < retry.size() && i < 20; ++i)
+      list += (i ? ", " : "") + std::to_string(retry[i]);
+    std::fprintf(stderr,
+                 "traytwin %s: retrying %zu configuration(s) recorded as worker deaths or "
+                 "environment errors: %s%s\n",
+                 CampaignKindName(c.kind), retry.size(), list.c_str(),
+                 retry.size() > 20 ? ", ..." : "");
   }
   Progress progress(in_shard, in_shard - static_cast<int>(pending.size()), options.progress);
   for (const auto& [config, r] : old.records()) {
@@ -581,10 +623,12 @@ CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const 
     try {
       log.Append(Dump(record) + "\n");
     } catch (const IoError& e) {
-      throw IoError(results, "cannot append the record of configuration " + record["config"].dump() + ": " +
-                                 std::strerror(e.error_number()) + "; the run stopped with " + std::to_string(on_disk) +
-                                 " of " + std::to_string(in_shard) +
-                                 " configurations on disk: run the same command again to resume once that is fixed");
+      throw IoError(
+          results,
+          "cannot append the record of configuration " + record["config"].dump() + ": " +
+              std::strerror(e.error_number()) + "; the run stopped with " +
+              std::to_string(on_disk) + " of " + std::to_string(in_shard) +
+              " configurations on disk: run the same command again to resume once that is fixed");
     }
     ++on_disk;
     progress.Count(record);
@@ -640,11 +684,13 @@ CampaignRunSummary RunCampaign(const Campaign& c, const std::string& dir, const 
           const fs::path file = work / (std::to_string(config) + ".json");
           nlohmann::json record;
           if (space != std::string::npos) {
-            record = ErrorRecord(c, config, RecordClass::kEnvironmentError,
-                                 "the worker could not write its record: " + answer.substr(space + 1));
+            record =
+                ErrorRecord(c, config, RecordClass::kEnvironmentError,
+                            "the worker could not write its record: " + answer.substr(space + 1));
           } else {
             record = nlohmann::json::parse(std::ifstream(file), nullptr, false);
-            if (record.is_discarded() || !record.is_object() || record.value("config", -1) != config) {
+            if (record.is_discarded() || !record.is_object() ||
+                record.value("config", -1) != config) {
               record = ErrorRecord(c, config, RecordClass::kEnvironmentError,
                                    "the worker's record " + file.string() + " could not be read");
             }

@@ -10,11 +10,10 @@
 /// JSON line per configuration, appended and synced to disk as each finishes, in `results.jsonl`
 /// or, for shard K of M, `results.K-of-M.jsonl` (campaign_records.h reads them).
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "apps/campaign_records.h"
 #include "sim/gl_context.h"
@@ -123,7 +122,8 @@ struct CampaignRunSummary {
 /// exception: those are recorded by the worker) has its configuration recorded as a worker
 /// death, and a new worker takes over. A record that cannot be appended stops the run: the
 /// workers are killed and IoError says what failed, where, and how many records are on disk.
-CampaignRunSummary RunCampaign(const Campaign& campaign, const std::string& dir, const CampaignRunOptions& options);
+CampaignRunSummary RunCampaign(const Campaign& campaign, const std::string& dir,
+                               const CampaignRunOptions& options);
 
 /// Writes `dir`/campaign.json and the cells' scenes, or checks that `dir` already holds the
 /// same campaign (throws InputError otherwise: resuming must not mix two campaigns).

@@ -31,22 +31,27 @@ class RecordChecker {
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const {
     throw InputError(file_, line_, key, message);
   }
-  const nlohmann::json& Need(const nlohmann::json& j, const std::string& key, const std::string& name) const {
+  const nlohmann::json& Need(const nlohmann::json& j, const std::string& key,
+                             const std::string& name) const {
     if (!j.contains(key)) Fail(name, "missing");
     return j[key];
   }
-  long long Integer(const nlohmann::json& v, const std::string& name, long long min, long long max) const {
-    const bool integer = v.is_number_integer() && (v.is_number_unsigned() ? v.get<unsigned long long>() <= LLONG_MAX : true);
+  long long Integer(const nlohmann::json& v, const std::string& name, long long min,
+                    long long max) const {
+    const bool integer = v.is_number_integer() &&
+                         (v.is_number_unsigned() ? v.get<unsigned long long>() <= LLONG_MAX : true);
     if (!integer) Fail(name, "expected a whole number, got " + Excerpt(v));
     const long long x = v.get<long long>();
     if (x < min || x > max) {
-      Fail(name, std::to_string(x) + " is out of range; allowed [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+      Fail(name, std::to_string(x) + " is out of range; allowed [" + std::to_string(min) + ", " +
+                     std::to_string(max) + "]");
     }
     return x;
   }
   void Number(const nlohmann::json& v, const std::string& name, bool or_null) const {
     if (!v.is_number() && !(or_null && v.is_null())) {
-      Fail(name, std::string("expected a number") + (or_null ? " or null" : "") + ", got " + Excerpt(v));
+      Fail(name,
+           std::string("expected a number") + (or_null ? " or null" : "") + ", got " + Excerpt(v));
     }
   }
   void Type(const nlohmann::json& v, const std::string& name, bool ok, const char* what) const {
@@ -66,12 +71,14 @@ class RecordChecker {
 void ValidateSummary(const nlohmann::json& r, const RecordChecker& c) {
   const nlohmann::json& s = c.Need(r, "summary", "summary");
   c.Type(s, "summary", s.is_object(), "an object");
-  const long long parts = c.Integer(c.Need(s, "parts", "summary.parts"), "summary.parts", 0, INT_MAX);
+  const long long parts =
+      c.Integer(c.Need(s, "parts", "summary.parts"), "summary.parts", 0, INT_MAX);
   c.Integer(c.Need(s, "succeeded", "summary.succeeded"), "summary.succeeded", 0, parts);
   c.Number(c.Need(s, "success_rate", "summary.success_rate"), "summary.success_rate", false);
   const nlohmann::json& failures = c.Need(s, "failures", "summary.failures");
   c.Type(failures, "summary.failures", failures.is_object(), "an object of reason: count");
-  for (const auto& [reason, n] : failures.items()) c.Integer(n, "summary.failures." + reason, 0, INT_MAX);
+  for (const auto& [reason, n] : failures.items())
+    c.Integer(n, "summary.failures." + reason, 0, INT_MAX);
 
   const nlohmann::json& list = c.Need(r, "parts", "parts");
   c.Type(list, "parts", list.is_array(), "an array");
@@ -101,10 +108,14 @@ void ValidateSummary(const nlohmann::json& r, const RecordChecker& c) {
 
 const char* ErrorKindName(RecordClass error_class) {
   switch (error_class) {
-    case RecordClass::kConfigurationError: return "configuration";
-    case RecordClass::kWorkerDeath: return "worker";
-    case RecordClass::kEnvironmentError: return "environment";
-    case RecordClass::kResult: break;
+    case RecordClass::kConfigurationError:
+      return "configuration";
+    case RecordClass::kWorkerDeath:
+      return "worker";
+    case RecordClass::kEnvironmentError:
+      return "environment";
+    case RecordClass::kResult:
+      break;
   }
   return "";
 }
@@ -112,7 +123,8 @@ const char* ErrorKindName(RecordClass error_class) {
 RecordClass ClassOf(const nlohmann::json& record) {
   if (!record.contains("error")) return RecordClass::kResult;
   if (record.contains("error_kind")) {
-    for (RecordClass k : {RecordClass::kConfigurationError, RecordClass::kWorkerDeath, RecordClass::kEnvironmentError}) {
+    for (RecordClass k : {RecordClass::kConfigurationError, RecordClass::kWorkerDeath,
+                          RecordClass::kEnvironmentError}) {
       if (record["error_kind"] == ErrorKindName(k)) return k;
     }
   }
@@ -121,8 +133,9 @@ RecordClass ClassOf(const nlohmann::json& record) {
   for (const char* head : {"worker died", "worker exited", "worker vanished"}) {
     if (text.rfind(head, 0) == 0) return RecordClass::kWorkerDeath;
   }
-  for (const char* sign : {"OpenGL", "TRAYTWIN_GL", "EGL", "OSMesa", "bad_alloc", "out of memory",
-                           "Cannot allocate memory", "No space left on device", "the worker's record"}) {
+  for (const char* sign :
+       {"OpenGL", "TRAYTWIN_GL", "EGL", "OSMesa", "bad_alloc", "out of memory",
+        "Cannot allocate memory", "No space left on device", "the worker's record"}) {
     if (text.find(sign) != std::string::npos) return RecordClass::kEnvironmentError;
   }
   return RecordClass::kConfigurationError;
@@ -141,7 +154,8 @@ void ValidateRecord(const nlohmann::json& r, const std::string& file, int line) 
   c.Integer(c.Need(r, "seed", "seed"), "seed", LLONG_MIN, LLONG_MAX);
   const nlohmann::json& overrides = c.Need(r, "overrides", "overrides");
   c.Type(overrides, "overrides", overrides.is_object(), "an object of scene key: value");
-  for (const auto& [key, value] : overrides.items()) c.Type(value, "overrides." + key, value.is_string(), "a text");
+  for (const auto& [key, value] : overrides.items())
+    c.Type(value, "overrides." + key, value.is_string(), "a text");
   if (r.contains("twin_of")) c.Integer(r["twin_of"], "twin_of", 0, INT_MAX);
   if (!r.contains("error")) {
     if (r.contains("error_kind")) c.Fail("error_kind", "given without an error");
@@ -157,7 +171,8 @@ void ValidateRecord(const nlohmann::json& r, const std::string& file, int line) 
   }
 }
 
-CampaignRecords::CampaignRecords(std::function<void(const nlohmann::json&)> check) : check_(std::move(check)) {}
+CampaignRecords::CampaignRecords(std::function<void(const nlohmann::json&)> check)
+    : check_(std::move(check)) {}
 
 std::string CampaignRecords::Read(const std::string& path, bool repair) {
   struct stat st;
@@ -165,7 +180,8 @@ std::string CampaignRecords::Read(const std::string& path, bool repair) {
     if (errno == ENOENT) return "";
     throw IoError(path, "cannot examine the results file", errno);
   }
-  if (!S_ISREG(st.st_mode)) throw InputError(path, 0, "", "is not a regular file; results are kept in one");
+  if (!S_ISREG(st.st_mode))
+    throw InputError(path, 0, "", "is not a regular file; results are kept in one");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open the results file", errno);
   std::stringstream ss;
@@ -206,15 +222,16 @@ std::string CampaignRecords::Read(const std::string& path, bool repair) {
   }
   const size_t doubled = doubled_.size() - doubled_before;
   if (!torn && !doubled) return "";
-  return path + ": " + std::to_string(torn) + " torn or unreadable line(s) dropped, " + std::to_string(doubled) +
-         " repeated configuration(s) ignored";
+  return path + ": " + std::to_string(torn) + " torn or unreadable line(s) dropped, " +
+         std::to_string(doubled) + " repeated configuration(s) ignored";
 }
 
 std::vector<std::string> CampaignRecords::ReadDirectory(const std::string& dir) {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
-    if (name.rfind("results", 0) == 0 && e.path().extension() == ".jsonl") files.push_back(e.path());
+    if (name.rfind("results", 0) == 0 && e.path().extension() == ".jsonl")
+      files.push_back(e.path());
   }
   std::sort(files.begin(), files.end());
   std::vector<std::string> warnings;
@@ -252,7 +269,8 @@ std::vector<int> CampaignRecords::Retryable() const {
   return out;
 }
 
-std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, std::string* warning) {
+std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair,
+                                        std::string* warning) {
   CampaignRecords set;
   const std::string w = set.Read(path, repair);
   if (warning && !w.empty()) *warning = w;

@@ -18,10 +18,9 @@
 
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace traytwin::apps {
 
@@ -78,6 +77,7 @@ class CampaignRecords {
 
 /// The records of one results file under the rule, in configuration order (CampaignRecords::
 /// Read); `warning` gets what was dropped or doubled, when there was something.
-std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair, std::string* warning = nullptr);
+std::vector<nlohmann::json> ReadResults(const std::string& path, bool repair,
+                                        std::string* warning = nullptr);
 
 }  // namespace traytwin::apps

@@ -6,15 +6,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "apps/commands.h"
 #include "common/errors.h"
-#include "common/timing.h"
 #include "common/input_checks.h"
 #include "common/rng.h"
+#include "common/timing.h"
+#include "common/units.h"
 #include "perception/datasets.h"
 #include "perception/detection_metrics.h"
 #include "perception/json_io.h"
@@ -25,7 +25,6 @@
 #include "sim/gl_context.h"
 #include "sim/layout.h"
 #include "sim/scene.h"
-#include "common/units.h"
 
 namespace traytwin::apps {
 
@@ -48,7 +47,9 @@ sim::Scene FrameScene(const std::string& file, const sim::Scene& base, int seed,
     return s;
   }
   Rng rng(DeriveSeed(static_cast<uint64_t>(seed), static_cast<uint64_t>(RngStream::kDataset)));
-  auto scaled = [&](double v, double lo, double hi) { return std::clamp(v * rng.Uniform(lo, hi), 0.0, 1.0); };
+  auto scaled = [&](double v, double lo, double hi) {
+    return std::clamp(v * rng.Uniform(lo, hi), 0.0, 1.0);
+  };
   std::vector<sim::SceneOverride> o;
   o.push_back({"lighting.ambient", Format("%.6g", scaled(base.lighting.ambient, 0.6, 1.4))});
   o.push_back({"lighting.diffuse", Format("%.6g", scaled(base.lighting.diffuse, 0.6, 1.4))});
@@ -56,10 +57,15 @@ sim::Scene FrameScene(const std::string& file, const sim::Scene& base, int seed,
   o.push_back({"tilt.fraction", Format("%.6g", rng.Uniform(0.2, 0.9))});
   const double max_deg = base.tilt.max * 180 / kPi, min_deg = base.tilt.min * 180 / kPi;
   o.push_back({"tilt.max_deg", Format("%.6g", std::max(min_deg, rng.Uniform(0.5, 1.0) * max_deg))});
-  if (base.occupancy.filled.empty()) o.push_back({"occupancy.fill_fraction", Format("%.6g", rng.Uniform(0.6, 1.0))});
-  o.push_back({"camera.distance_mm", Format("%.6g", 1e3 * base.camera.distance * rng.Uniform(0.85, 1.2))});
-  o.push_back({"camera.tilt_deg", Format("%.6g", std::clamp(base.camera.tilt * 180 / kPi + rng.Uniform(-10, 10), 0.0, 40.0))});
-  sim::Scene s = sim::LoadSceneWithOverrides(file, o, file + ", randomised frame of seed " + std::to_string(seed));
+  if (base.occupancy.filled.empty())
+    o.push_back({"occupancy.fill_fraction", Format("%.6g", rng.Uniform(0.6, 1.0))});
+  o.push_back(
+      {"camera.distance_mm", Format("%.6g", 1e3 * base.camera.distance * rng.Uniform(0.85, 1.2))});
+  o.push_back(
+      {"camera.tilt_deg",
+       Format("%.6g", std::clamp(base.camera.tilt * 180 / kPi + rng.Uniform(-10, 10), 0.0, 40.0))});
+  sim::Scene s = sim::LoadSceneWithOverrides(
+      file, o, file + ", randomised frame of seed " + std::to_string(seed));
   s.seed = seed;
   return s;
 }
@@ -104,8 +110,9 @@ perception::LabelledImage Labelled(const Rendered& r) {
 
 void CheckCount(int n, const char* key, int lo, int hi) {
   if (n < lo || n > hi) {
-    throw InputError("", 0, key, std::to_string(n) + " is out of range; allowed [" + std::to_string(lo) + ", " +
-                                     std::to_string(hi) + "]");
+    throw InputError("", 0, key,
+                     std::to_string(n) + " is out of range; allowed [" + std::to_string(lo) + ", " +
+                         std::to_string(hi) + "]");
   }
 }
 
@@ -138,7 +145,8 @@ int Dataset(const DatasetArgs& args) {
     for (const auto& p : image.parts) boxes += !p.box_visib.empty();
     Rng rng(DeriveSeed(static_cast<uint64_t>(seed), static_cast<uint64_t>(RngStream::kAugment)));
     for (int a = 0; a < args.augment; ++a) {
-      const perception::LabelledImage copy = perception::Augment(image, perception::AugmentOptions{}, rng);
+      const perception::LabelledImage copy =
+          perception::Augment(image, perception::AugmentOptions{}, rng);
       writer->Add(copy);
       ++written;
       for (const auto& p : copy.parts) boxes += !p.box_visib.empty();
@@ -159,10 +167,11 @@ int Dataset(const DatasetArgs& args) {
                    {"images", written},
                    {"boxes", boxes}};
   perception::WriteJsonFile((fs::path(args.out) / "dataset.json").string(), manifest);
-  std::printf("traytwin dataset: %d images (%d rendered, seeds %d-%d, %d augmented copies each), %d boxes, "
-              "%s format, %.1f s\n  wrote %s/\n",
-              written, args.images, args.first_seed, args.first_seed + args.images - 1, args.augment, boxes,
-              perception::DatasetFormatName(format), SecondsSince(t0), args.out.c_str());
+  std::printf(
+      "traytwin dataset: %d images (%d rendered, seeds %d-%d, %d augmented copies each), %d boxes, "
+      "%s format, %.1f s\n  wrote %s/\n",
+      written, args.images, args.first_seed, args.first_seed + args.images - 1, args.augment, boxes,
+      perception::DatasetFormatName(format), SecondsSince(t0), args.out.c_str());
   return kOk;
 }
 
@@ -180,7 +189,9 @@ int DetectEval(const DetectEvalArgs& args) {
   } else if (by_name.count(args.detector)) {
     kinds.push_back(by_name.at(args.detector));
   } else {
-    throw InputError("", 0, "--detector", "'" + Excerpt(args.detector) + "' is not one of: classical, oracle, onnx, all");
+    throw InputError(
+        "", 0, "--detector",
+        "'" + Excerpt(args.detector) + "' is not one of: classical, oracle, onnx, all");
   }
   const sim::GlBackend backend = GlBackendFlag(args.gl);
   if (!args.out.empty()) CheckOutputFlag("--out", args.out);
@@ -191,16 +202,21 @@ int DetectEval(const DetectEvalArgs& args) {
   // threshold here, and recall and precision are read at its configured one
   constexpr double kRankingThreshold = 0.05;
   std::map<perception::DetectorKind, double> operating;
-  for (auto kind : kinds) operating[kind] = kind == perception::DetectorKind::kOnnx ? base.perception.detector.onnx.score_threshold : 0.0;
+  for (auto kind : kinds)
+    operating[kind] = kind == perception::DetectorKind::kOnnx
+                          ? base.perception.detector.onnx.score_threshold
+                          : 0.0;
   std::optional<std::array<int, 2>> training_seeds;
   if (std::count(kinds.begin(), kinds.end(), perception::DetectorKind::kOnnx)) {
-    training_seeds =
-        perception::ReadOnnxModelInfo(perception::FindModelFile(base.perception.detector.onnx.model)).training_seeds;
+    training_seeds = perception::ReadOnnxModelInfo(
+                         perception::FindModelFile(base.perception.detector.onnx.model))
+                         .training_seeds;
   }
   if (training_seeds && args.first_seed <= (*training_seeds)[1] &&
       args.first_seed + args.images - 1 >= (*training_seeds)[0]) {
-    std::printf("  warning: seeds %d-%d overlap the model's training seeds %d-%d\n", args.first_seed,
-                args.first_seed + args.images - 1, (*training_seeds)[0], (*training_seeds)[1]);
+    std::printf("  warning: seeds %d-%d overlap the model's training seeds %d-%d\n",
+                args.first_seed, args.first_seed + args.images - 1, (*training_seeds)[0],
+                (*training_seeds)[1]);
   }
 
   auto gl = sim::GlContext::Create(backend);
@@ -223,10 +239,12 @@ int DetectEval(const DetectEvalArgs& args) {
         perception::DetectorOptions options = base.perception.detector;
         options.kind = kind;
         options.onnx.score_threshold = std::min(options.onnx.score_threshold, kRankingThreshold);
-        detector = perception::MakeDetector(options, part, r.capture.tray, &r.capture.truth, static_cast<uint64_t>(seed));
+        detector = perception::MakeDetector(options, part, r.capture.tray, &r.capture.truth,
+                                            static_cast<uint64_t>(seed));
       }
       const auto t0 = std::chrono::steady_clock::now();
-      const std::vector<perception::Detection> found = detector->Detect(r.capture.frame, r.capture.tray);
+      const std::vector<perception::Detection> found =
+          detector->Detect(r.capture.frame, r.capture.tray);
       seconds[kind] += SecondsSince(t0);
       metrics.at(kind).Add(found, truth, difficult);
     }
@@ -235,22 +253,31 @@ int DetectEval(const DetectEvalArgs& args) {
       std::fflush(stdout);
     }
   }
-  std::printf("traytwin detect-eval: %s, %d frames, seeds %d-%d%s\n", args.scene.c_str(), args.images,
-              args.first_seed, args.first_seed + args.images - 1, args.randomize ? " (randomised)" : "");
-  std::printf("  %-10s %7s %7s %9s %6s %10s %9s\n", "detector", "map50", "recall", "precision", "boxes", "threshold",
-              "ms/frame");
-  json out = {{"scene", args.scene}, {"images", args.images}, {"first_seed", args.first_seed},
-              {"randomized", args.randomize}, {"iou", 0.5}, {"detectors", json::object()}};
+  std::printf("traytwin detect-eval: %s, %d frames, seeds %d-%d%s\n", args.scene.c_str(),
+              args.images, args.first_seed, args.first_seed + args.images - 1,
+              args.randomize ? " (randomised)" : "");
+  std::printf("  %-10s %7s %7s %9s %6s %10s %9s\n", "detector", "map50", "recall", "precision",
+              "boxes", "threshold", "ms/frame");
+  json out = {{"scene", args.scene},
+              {"images", args.images},
+              {"first_seed", args.first_seed},
+              {"randomized", args.randomize},
+              {"iou", 0.5},
+              {"detectors", json::object()}};
   if (training_seeds) out["model_training_seeds"] = *training_seeds;
   for (auto kind : kinds) {
     const perception::DetectionScores s = metrics.at(kind).Scores();
     const double ms = 1e3 * seconds[kind] / args.images;
-    std::printf("  %-10s %7.4f %7.4f %9.4f %6d %10.2f %9.1f\n", detectors.at(kind)->name(), s.ap50, s.recall, s.precision,
-                s.truths, operating[kind], ms);
-    out["detectors"][detectors.at(kind)->name()] = {{"map50", s.ap50}, {"recall", s.recall}, {"precision", s.precision},
-                                     {"truths", s.truths}, {"detections", s.detections},
-                                     {"true_positives", s.true_positives}, {"score_threshold", operating[kind]},
-                                     {"ms_per_frame", ms}};
+    std::printf("  %-10s %7.4f %7.4f %9.4f %6d %10.2f %9.1f\n", detectors.at(kind)->name(), s.ap50,
+                s.recall, s.precision, s.truths, operating[kind], ms);
+    out["detectors"][detectors.at(kind)->name()] = {{"map50", s.ap50},
+                                                    {"recall", s.recall},
+                                                    {"precision", s.precision},
+                                                    {"truths", s.truths},
+                                                    {"detections", s.detections},
+                                                    {"true_positives", s.true_positives},
+                                                    {"score_threshold", operating[kind]},
+                                                    {"ms_per_frame", ms}};
   }
   if (!args.out.empty()) {
     perception::WriteJsonFile(args.out, out);

@@ -22,7 +22,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string InFrame(const std::string& dir, const char* name) { return (fs::path(dir) / name).string(); }
+std::string InFrame(const std::string& dir, const char* name) {
+  return (fs::path(dir) / name).string();
+}
 
 }  // namespace
 
@@ -37,7 +39,8 @@ int Perceive(const PerceiveArgs& args) {
   std::optional<perception::GroundTruth> truth;
   if (options.detector.kind == perception::DetectorKind::kOracle) {
     truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"));
-    if (frame.mask.empty()) throw InputError(InFrame(args.frame, "mask.png"), 0, "", "the oracle detector needs it");
+    if (frame.mask.empty())
+      throw InputError(InFrame(args.frame, "mask.png"), 0, "", "the oracle detector needs it");
   }
   const sim::PartGeometry geometry = sim::ResolvePartGeometry(scene.part, scene.base_dir);
   perception::PartModel part;
@@ -45,8 +48,9 @@ int Perceive(const PerceiveArgs& args) {
   part.mesh = geometry.mesh;
   const GripperShape gripper = sim::GripperShapeOf(scene);
   const perception::Pipeline pipeline(options, part, gripper, static_cast<uint64_t>(scene.seed));
-  const auto detector = perception::MakeDetector(options.detector, part.shape, tray,
-                                                 truth ? &*truth : nullptr, static_cast<uint64_t>(scene.seed));
+  const auto detector =
+      perception::MakeDetector(options.detector, part.shape, tray, truth ? &*truth : nullptr,
+                               static_cast<uint64_t>(scene.seed));
   const control::ScaraModel scara = sim::ScaraModelOf(scene);
   const perception::ReachCheck reach = [&](const Eigen::Vector3d& grasp_W, double yaw) {
     return control::GraspReachProblem(scara, grasp_W, yaw, scene.gripper.pad_height);
@@ -64,21 +68,28 @@ int Perceive(const PerceiveArgs& args) {
     std::printf("    the tray was not found in the frame: %s\n", result.tray_found.reason.c_str());
   } else {
     for (const auto& r : result.parts) {
-      if (r.status != perception::PartStatus::kOk && r.status != perception::PartStatus::kNotFound) {
-        std::printf("    [%d, %d] %s: %s\n", r.hole[0], r.hole[1], perception::StatusName(r.status), r.reason.c_str());
+      if (r.status != perception::PartStatus::kOk &&
+          r.status != perception::PartStatus::kNotFound) {
+        std::printf("    [%d, %d] %s: %s\n", r.hole[0], r.hole[1], perception::StatusName(r.status),
+                    r.reason.c_str());
       }
     }
   }
   if (result.localised && result.tray_found.ok) {
     const perception::TrayLocalisation& f = result.tray_found;
-    std::printf("  tray found %.2f mm, %.3f deg from its calibration (1-sigma %.3f mm, %.4f deg); %s's pose kept\n",
-                f.correction_translation.norm() * 1e3, f.correction_angle * 180 / M_PI, f.position_sigma * 1e3,
-                f.rotation_sigma * 180 / M_PI, result.reference == perception::TrayReference::kTray ? "the tray" : "the camera");
+    std::printf(
+        "  tray found %.2f mm, %.3f deg from its calibration (1-sigma %.3f mm, %.4f deg); %s's "
+        "pose kept\n",
+        f.correction_translation.norm() * 1e3, f.correction_angle * 180 / M_PI,
+        f.position_sigma * 1e3, f.rotation_sigma * 180 / M_PI,
+        result.reference == perception::TrayReference::kTray ? "the tray" : "the camera");
   }
   const auto& t = result.timing_ms;
-  std::printf("  %.1f ms (tray %.1f, detection %.1f, segmentation %.1f, coarse %.1f, icp %.1f, outline %.1f, grasp %.1f)\n",
-              t.at("total"), t.at("tray"), t.at("detection"), t.at("segmentation"), t.at("coarse"), t.at("icp"),
-              t.at("silhouette"), t.at("grasp"));
+  std::printf(
+      "  %.1f ms (tray %.1f, detection %.1f, segmentation %.1f, coarse %.1f, icp %.1f, outline "
+      "%.1f, grasp %.1f)\n",
+      t.at("total"), t.at("tray"), t.at("detection"), t.at("segmentation"), t.at("coarse"),
+      t.at("icp"), t.at("silhouette"), t.at("grasp"));
   std::printf("  wrote %s\n", out.c_str());
   return kOk;
 }
@@ -90,10 +101,12 @@ int Evaluate(const EvalArgs& args) {
   // the frame's tray, when it has one, bounds the holes of the poses and the truth
   std::optional<perception::TrayPrior> tray;
   std::error_code ec;
-  if (fs::exists(InFrame(args.frame, "tray.json"), ec)) tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
+  if (fs::exists(InFrame(args.frame, "tray.json"), ec))
+    tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
   const perception::TrayPrior* bounds = tray ? &*tray : nullptr;
   const perception::PosesFile poses = perception::ReadPoses(args.poses, bounds);
-  const perception::GroundTruth truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
+  const perception::GroundTruth truth =
+      perception::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
   perception::ModelCloud model;
   if (poses.mesh_path.empty()) {
     model = perception::SampleCylinder(poses.part.radius, poses.part.length, 2000, 1);

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
@@ -44,7 +43,8 @@ int Render(const RenderArgs& args) {
   if (args.depth_model) {
     const std::optional<sim::DepthModel> model = sim::DepthModelNamed(*args.depth_model);
     if (!model) {
-      throw InputError("", 0, "--depth-model", "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415, stereo");
+      throw InputError("", 0, "--depth-model",
+                       "'" + Excerpt(*args.depth_model) + "' is not one of: ideal, d415, stereo");
     }
     scene.camera.depth_model = *model;
   }
@@ -77,11 +77,13 @@ int Render(const RenderArgs& args) {
                        {"ground_truth", Ms(cap.timing.truth)},
                        {"settle_wall", Ms(settle.wall_time)}};
   if (stereo) {
-    info["stereo_ms"] = {{"render", Ms(cap.stereo.render_s)},
-                         {"image_formation", Ms(cap.stereo.form_s)},
-                         {"matching", Ms(cap.stereo.match_s)},
-                         {"registration", Ms(cap.stereo.register_s)},
-                         {"disparities", {cap.stereo.min_disparity, cap.stereo.min_disparity + cap.stereo.num_disparities}}};
+    info["stereo_ms"] = {
+        {"render", Ms(cap.stereo.render_s)},
+        {"image_formation", Ms(cap.stereo.form_s)},
+        {"matching", Ms(cap.stereo.match_s)},
+        {"registration", Ms(cap.stereo.register_s)},
+        {"disparities",
+         {cap.stereo.min_disparity, cap.stereo.min_disparity + cap.stereo.num_disparities}}};
   }
   info["peak_rss_mb"] = PeakRssMb();
   info["settle"] = {{"sim_time_s", settle.sim_time},
@@ -109,33 +111,37 @@ int Render(const RenderArgs& args) {
   std::printf("traytwin render: %s, seed %d\n", args.scene.c_str(), scene.seed);
   std::printf("  %zu parts in %d holes; %d tilted", cap.truth.parts.size(),
               scene.tray.rows * scene.tray.cols, tilted);
-  if (tilted) std::printf(" (drawn %.1f-%.1f deg, settled %.1f-%.1f deg)", req_lo, req_hi, got_lo, got_hi);
+  if (tilted)
+    std::printf(" (drawn %.1f-%.1f deg, settled %.1f-%.1f deg)", req_lo, req_hi, got_lo, got_hi);
   std::printf(", upright within %.2f deg\n", upright_max);
-  std::printf("  settled in %.2f s simulated (%.2f s wall): %s\n", settle.sim_time, settle.wall_time,
+  std::printf("  settled in %.2f s simulated (%.2f s wall): %s\n", settle.sim_time,
+              settle.wall_time,
               settle.all_at_rest && settle.all_in_hole ? "all parts at rest in their holes"
-                                                      : "SOME PARTS DID NOT SETTLE");
+                                                       : "SOME PARTS DID NOT SETTLE");
   for (size_t k = 0; k < settle.parts.size(); ++k) {
     if (!settle.parts[k].problem.empty()) {
-      std::printf("    part at [%d, %d]: %s\n", cell.layout().parts[k].row, cell.layout().parts[k].col,
-                  settle.parts[k].problem.c_str());
+      std::printf("    part at [%d, %d]: %s\n", cell.layout().parts[k].row,
+                  cell.layout().parts[k].col, settle.parts[k].problem.c_str());
     }
   }
   for (const std::string& w : settle.warnings) std::printf("    MuJoCo: %s\n", w.c_str());
   std::printf("  %dx%d frame via %s (%s): rgb %.0f ms, depth+mask %.0f ms, %s sensor %.0f ms\n",
               cap.frame.rgb.cols, cap.frame.rgb.rows, gl->description().c_str(),
               gl->Renderer().c_str(), Ms(cap.timing.rgb), Ms(cap.timing.depth_mask),
-              sim::DepthModelName(scene.camera.depth_model),
-              Ms(cap.timing.sensor));
+              sim::DepthModelName(scene.camera.depth_model), Ms(cap.timing.sensor));
   std::printf("  peak memory %.0f MB\n", PeakRssMb());
   if (stereo) {
-    std::printf("  stereo: renders %.0f ms, IR images %.0f ms, matching %.0f ms over disparities [%d, %d), "
-                "registration %.0f ms\n",
-                Ms(cap.stereo.render_s), Ms(cap.stereo.form_s), Ms(cap.stereo.match_s), cap.stereo.min_disparity,
-                cap.stereo.min_disparity + cap.stereo.num_disparities, Ms(cap.stereo.register_s));
+    std::printf(
+        "  stereo: renders %.0f ms, IR images %.0f ms, matching %.0f ms over disparities [%d, %d), "
+        "registration %.0f ms\n",
+        Ms(cap.stereo.render_s), Ms(cap.stereo.form_s), Ms(cap.stereo.match_s),
+        cap.stereo.min_disparity, cap.stereo.min_disparity + cap.stereo.num_disparities,
+        Ms(cap.stereo.register_s));
   }
-  std::printf("  wrote %s/: rgb.png depth.png mask.png camera.json gt.json tray.json scene.yaml "
-              "render_info.json%s\n",
-              args.out.c_str(), stereo ? " ir_left.png ir_right.png" : "");
+  std::printf(
+      "  wrote %s/: rgb.png depth.png mask.png camera.json gt.json tray.json scene.yaml "
+      "render_info.json%s\n",
+      args.out.c_str(), stereo ? " ir_left.png ir_right.png" : "");
   const bool settled = settle.all_at_rest && settle.all_in_hole;
   return settled || !args.strict ? kOk : kNotSettled;
 }

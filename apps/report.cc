@@ -38,15 +38,19 @@ std::string OverridesText(const std::vector<sim::SceneOverride>& overrides) {
 }
 
 // summary.csv's figures of one cell, name and value; a twin's under the same names, prefixed
-std::vector<std::pair<std::string, std::string>> CsvFigures(const CellStats& s, const std::vector<std::string>& reasons) {
+std::vector<std::pair<std::string, std::string>> CsvFigures(
+    const CellStats& s, const std::vector<std::string>& reasons) {
   double lo, hi;
   s.Interval(&lo, &hi);
-  std::vector<std::pair<std::string, std::string>> f = {
-      {"configs", std::to_string(s.configs)},     {"errors", std::to_string(s.errors)},
-      {"parts", std::to_string(s.parts)},         {"succeeded", std::to_string(s.succeeded)},
-      {"success_rate", Num(s.rate(), 6)},         {"ci95_lo", Num(lo, 6)},
-      {"ci95_hi", Num(hi, 6)}};
-  for (const auto& r : reasons) f.push_back({r, std::to_string(s.failures.count(r) ? s.failures.at(r) : 0)});
+  std::vector<std::pair<std::string, std::string>> f = {{"configs", std::to_string(s.configs)},
+                                                        {"errors", std::to_string(s.errors)},
+                                                        {"parts", std::to_string(s.parts)},
+                                                        {"succeeded", std::to_string(s.succeeded)},
+                                                        {"success_rate", Num(s.rate(), 6)},
+                                                        {"ci95_lo", Num(lo, 6)},
+                                                        {"ci95_hi", Num(hi, 6)}};
+  for (const auto& r : reasons)
+    f.push_back({r, std::to_string(s.failures.count(r) ? s.failures.at(r) : 0)});
   const double cycle_mean =
       s.cycle.empty() ? NAN : std::accumulate(s.cycle.begin(), s.cycle.end(), 0.0) / s.cycle.size();
   f.insert(f.end(), {{"grasp_error_mm_p50", Num(Percentile(s.grasp_error, 0.5))},
@@ -59,13 +63,16 @@ std::vector<std::pair<std::string, std::string>> CsvFigures(const CellStats& s, 
 
 std::string NotPickedText(const CellStats& s) {
   if (s.parts == s.succeeded) return s.parts ? "every part picked" : "no parts";
-  return std::to_string(s.parts - s.succeeded) + " of " + std::to_string(s.parts) + " parts not picked";
+  return std::to_string(s.parts - s.succeeded) + " of " + std::to_string(s.parts) +
+         " parts not picked";
 }
 
 std::string RateText(const CellStats& s) {
   double lo, hi;
   s.Interval(&lo, &hi);
-  return s.parts ? Num(100 * s.rate(), 4) + " % (" + Num(100 * lo, 4) + "-" + Num(100 * hi, 4) + " %)" : "";
+  return s.parts
+             ? Num(100 * s.rate(), 4) + " % (" + Num(100 * lo, 4) + "-" + Num(100 * hi, 4) + " %)"
+             : "";
 }
 
 }  // namespace
@@ -85,7 +92,8 @@ void WilsonInterval(long s, long n, double* lo, double* hi) {
 
 // The sweep's target: per combination of the other swept keys, the smallest value of the
 // target's key from which on every cell reaches the success rate.
-std::string TargetMarkdown(const Campaign& c, const std::vector<int>& own, const std::vector<CellStats>& cells) {
+std::string TargetMarkdown(const Campaign& c, const std::vector<int>& own,
+                           const std::vector<CellStats>& cells) {
   const Campaign::Target& t = *c.target;
   auto ValueOf = [&](int cell, const std::string& key) {
     for (const auto& o : c.cells[cell].overrides) {
@@ -93,7 +101,8 @@ std::string TargetMarkdown(const Campaign& c, const std::vector<int>& own, const
     }
     return std::string();
   };
-  std::map<std::string, std::vector<std::pair<double, int>>> groups;  // the others' values -> (value, cell)
+  std::map<std::string, std::vector<std::pair<double, int>>>
+      groups;  // the others' values -> (value, cell)
   std::ostringstream md;
   const std::string rate = Num(100 * t.success, 4) + " %";
   md << "## Smallest " << t.key << " reaching " << rate << "\n\n";
@@ -106,7 +115,8 @@ std::string TargetMarkdown(const Campaign& c, const std::vector<int>& own, const
     const std::string v = ValueOf(i, t.key);
     const double x = std::strtod(v.c_str(), &end);
     if (v.empty() || *end != 0) {
-      md << "Cell " << i << "'s " << t.key << " (" << v << ") is not a number: no smallest value.\n\n";
+      md << "Cell " << i << "'s " << t.key << " (" << v
+         << ") is not a number: no smallest value.\n\n";
       return md.str();
     }
     groups[others].push_back({x, i});
@@ -125,18 +135,20 @@ std::string TargetMarkdown(const Campaign& c, const std::vector<int>& own, const
       from = m;
     }
     if (from < 0) {
-      return "none (" + Num(members.back().first, 6) + ": " + Num(100 * Of(members.size() - 1).rate(), 4) + " %)";
+      return "none (" + Num(members.back().first, 6) + ": " +
+             Num(100 * Of(members.size() - 1).rate(), 4) + " %)";
     }
     double lo, hi;
     Of(from).Interval(&lo, &hi);
-    return Num(members[from].first, 6) + " (" + Num(100 * Of(from).rate(), 4) + " %, 95 % interval " + Num(100 * lo, 4) +
-           "-" + Num(100 * hi, 4) + " %)";
+    return Num(members[from].first, 6) + " (" + Num(100 * Of(from).rate(), 4) +
+           " %, 95 % interval " + Num(100 * lo, 4) + "-" + Num(100 * hi, 4) + " %)";
   };
   const bool compare = !c.compare.empty();
   md << "The smallest value from which on every larger one picks at least " << rate
-     << " of the parts, its success rate and 95 % interval" << (compare ? ", for the cells and for their twins" : "")
-     << ":\n\n| other keys | " << t.key << " |" << (compare ? " with " + OverridesText(c.compare) + " |" : "")
-     << "\n|---|---|" << (compare ? "---|" : "") << "\n";
+     << " of the parts, its success rate and 95 % interval"
+     << (compare ? ", for the cells and for their twins" : "") << ":\n\n| other keys | " << t.key
+     << " |" << (compare ? " with " + OverridesText(c.compare) + " |" : "") << "\n|---|---|"
+     << (compare ? "---|" : "") << "\n";
   for (auto& [others, members] : groups) {
     std::sort(members.begin(), members.end());
     md << "| " << (others.empty() ? "-" : others) << " | " << Smallest(members, false) << " |"
@@ -149,7 +161,8 @@ std::string TargetMarkdown(const Campaign& c, const std::vector<int>& own, const
 int WriteReport(const std::string& dir, bool plots) {
   const Campaign c = ReadCampaign(dir);
   CampaignRecords read = RecordsOf(c);
-  for (const std::string& w : read.ReadDirectory(dir)) std::fprintf(stderr, "traytwin: warning: %s\n", w.c_str());
+  for (const std::string& w : read.ReadDirectory(dir))
+    std::fprintf(stderr, "traytwin: warning: %s\n", w.c_str());
   const std::map<int, nlohmann::json>& records = read.records();
   const bool compare = !c.compare.empty();
   const std::string twin_label = "with " + OverridesText(c.compare);
@@ -160,12 +173,14 @@ int WriteReport(const std::string& dir, bool plots) {
   }
   std::vector<CellStats> cells(c.cells.size());
   std::vector<std::string> reasons;
-  for (int f = 1; f < sim::kNumPickFailures; ++f) reasons.push_back(sim::FailureName(static_cast<sim::PickFailure>(f)));
+  for (int f = 1; f < sim::kNumPickFailures; ++f)
+    reasons.push_back(sim::FailureName(static_cast<sim::PickFailure>(f)));
 
   std::ostringstream parts_csv;
   parts_csv << "config,seed,cell" << (compare ? ",twin_of" : "");
   for (const auto& k : c.swept_keys) parts_csv << "," << k;
-  parts_csv << ",row,col,tilt_deg,success,reason,grasp_error_mm,axis_error_deg,cycle_time_s,perception_status,points\n";
+  parts_csv << ",row,col,tilt_deg,success,reason,grasp_error_mm,axis_error_deg,cycle_time_s,"
+               "perception_status,points\n";
   std::map<int, std::pair<double, std::string>> outcome;  // config -> rate (-1: error), what
   for (const auto& [config, r] : records) {
     const int cell = r["cell"];
@@ -178,12 +193,17 @@ int WriteReport(const std::string& dir, bool plots) {
     for (const auto& p : r["parts"]) {
       if (!p["success"].get<bool>()) ++why[p["reason"].get<std::string>()];
       parts_csv << config << "," << r["seed"] << "," << cell;
-      if (compare) parts_csv << "," << (c.cells[cell].twin_of < 0 ? "" : std::to_string(c.cells[cell].twin_of));
+      if (compare)
+        parts_csv << ","
+                  << (c.cells[cell].twin_of < 0 ? "" : std::to_string(c.cells[cell].twin_of));
       for (const auto& k : c.swept_keys) parts_csv << "," << CsvField(r["overrides"].value(k, ""));
-      auto Opt = [&p](const char* key) { return p[key].is_null() ? "" : Num(p[key].get<double>(), 5); };
-      parts_csv << "," << p["hole"][0] << "," << p["hole"][1] << "," << Num(p["tilt_deg"].get<double>(), 5) << ","
-                << (p["success"].get<bool>() ? 1 : 0) << "," << p["reason"].get<std::string>() << ","
-                << Opt("grasp_error_mm") << "," << Opt("axis_error_deg") << "," << Opt("cycle_time_s") << ","
+      auto Opt = [&p](const char* key) {
+        return p[key].is_null() ? "" : Num(p[key].get<double>(), 5);
+      };
+      parts_csv << "," << p["hole"][0] << "," << p["hole"][1] << ","
+                << Num(p["tilt_deg"].get<double>(), 5) << "," << (p["success"].get<bool>() ? 1 : 0)
+                << "," << p["reason"].get<std::string>() << "," << Opt("grasp_error_mm") << ","
+                << Opt("axis_error_deg") << "," << Opt("cycle_time_s") << ","
                 << CsvField(p.value("perception_status", "")) << ","
                 << (p.contains("points") ? std::to_string(p["points"].get<int>()) : "") << "\n";
     }
@@ -202,15 +222,18 @@ int WriteReport(const std::string& dir, bool plots) {
   for (const auto& [name, value] : CsvFigures(CellStats(), reasons)) summary << "," << name;
   if (compare) {
     summary << ",compare_cell";
-    for (const auto& [name, value] : CsvFigures(CellStats(), reasons)) summary << ",compare_" << name;
+    for (const auto& [name, value] : CsvFigures(CellStats(), reasons))
+      summary << ",compare_" << name;
     summary << ",compare_difference_points,picked_by_twin_only,picked_by_cell_only";
   }
-  for (const auto& k : fact_keys) summary << ",perception_" << k << (compare ? ",compare_perception_" + k : "");
+  for (const auto& k : fact_keys)
+    summary << ",perception_" << k << (compare ? ",compare_perception_" + k : "");
   summary << "\n";
   std::ostringstream table;
   table << "| cell |";
   for (const auto& k : c.swept_keys) table << " " << k << " |";
-  table << " configs | success | 95 % interval |" << (compare ? " " + twin_label + " | twin - cell (points) |" : "")
+  table << " configs | success | 95 % interval |"
+        << (compare ? " " + twin_label + " | twin - cell (points) |" : "")
         << " failures | grasp error p50 / p95 mm | axis p50 / p95 deg |\n|---|";
   for (size_t k = 0; k < c.swept_keys.size() + (compare ? 2 : 0); ++k) table << "---|";
   table << "---|---|---|---|---|---|\n";
@@ -231,9 +254,11 @@ int WriteReport(const std::string& dir, bool plots) {
       table << " " << value << " |";
     }
     for (const auto& [name, value] : CsvFigures(s, reasons)) summary << "," << value;
-    const std::string label = "cell " + std::to_string(i) +
-                              (c.cells[i].overrides.empty() ? "" : " (" + OverridesText(c.cells[i].overrides) + ")");
-    why << "**" << label << "**: " << NotPickedText(s) << "\n\n" << WhyMarkdown(s) << (s.parts > s.succeeded ? "\n" : "");
+    const std::string label =
+        "cell " + std::to_string(i) +
+        (c.cells[i].overrides.empty() ? "" : " (" + OverridesText(c.cells[i].overrides) + ")");
+    why << "**" << label << "**: " << NotPickedText(s) << "\n\n"
+        << WhyMarkdown(s) << (s.parts > s.succeeded ? "\n" : "");
     std::string twin_rate, difference;
     if (twin >= 0) {
       const CellStats& t = cells[twin];
@@ -243,20 +268,27 @@ int WriteReport(const std::string& dir, bool plots) {
       summary << "," << twin;
       for (const auto& [name, value] : CsvFigures(t, reasons)) summary << "," << value;
       summary << "," << Num(diff, 6) << "," << PickedOnlyBy(t, s) << "," << PickedOnlyBy(s, t);
-      why << "*" << twin_label << "* (cell " << twin << "): " << NotPickedText(t) << "; on the same trays it picked "
-          << PickedOnlyBy(t, s) << " part(s) the cell did not, and missed " << PickedOnlyBy(s, t)
-          << " the cell picked\n\n" << WhyMarkdown(t) << (t.parts > t.succeeded ? "\n" : "");
+      why << "*" << twin_label << "* (cell " << twin << "): " << NotPickedText(t)
+          << "; on the same trays it picked " << PickedOnlyBy(t, s)
+          << " part(s) the cell did not, and missed " << PickedOnlyBy(s, t)
+          << " the cell picked\n\n"
+          << WhyMarkdown(t) << (t.parts > t.succeeded ? "\n" : "");
     }
     for (const auto& k : fact_keys) {
       summary << "," << CsvField(s.facts.count(k) ? FactText(s.facts.at(k)) : "");
-      if (twin >= 0) summary << "," << CsvField(cells[twin].facts.count(k) ? FactText(cells[twin].facts.at(k)) : "");
+      if (twin >= 0)
+        summary << ","
+                << CsvField(cells[twin].facts.count(k) ? FactText(cells[twin].facts.at(k)) : "");
     }
     summary << "\n";
-    table << " " << s.configs << (s.errors ? " (" + std::to_string(s.errors) + " errors)" : "") << " | "
-          << Num(100 * s.rate(), 4) << " % | " << Num(100 * lo, 4) << "-" << Num(100 * hi, 4) << " % |"
-          << (compare ? " " + twin_rate + " | " + difference + " |" : "") << " " << FailuresText(s) << " | "
-          << Num(Percentile(s.grasp_error, 0.5), 3) << " / " << Num(Percentile(s.grasp_error, 0.95), 3) << " | "
-          << Num(Percentile(s.axis_error, 0.5), 3) << " / " << Num(Percentile(s.axis_error, 0.95), 3) << " |\n";
+    table << " " << s.configs << (s.errors ? " (" + std::to_string(s.errors) + " errors)" : "")
+          << " | " << Num(100 * s.rate(), 4) << " % | " << Num(100 * lo, 4) << "-"
+          << Num(100 * hi, 4) << " % |"
+          << (compare ? " " + twin_rate + " | " + difference + " |" : "") << " " << FailuresText(s)
+          << " | " << Num(Percentile(s.grasp_error, 0.5), 3) << " / "
+          << Num(Percentile(s.grasp_error, 0.95), 3) << " | "
+          << Num(Percentile(s.axis_error, 0.5), 3) << " / "
+          << Num(Percentile(s.axis_error, 0.95), 3) << " |\n";
   }
   WriteOutputFile((fs::path(dir) / "summary.csv").string(), summary.str());
   WriteOutputFile((fs::path(dir) / "parts.csv").string(), parts_csv.str());
@@ -269,8 +301,11 @@ int WriteReport(const std::string& dir, bool plots) {
     const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
     const std::string cmd = python + " '" + script + "' '" + dir + "'";
     const int rc = std::system(cmd.c_str());
-    if (rc != 0) plot_note = "The plots were not drawn (`" + cmd + "` failed; it needs python3-matplotlib).\n\n";
-    for (const char* png : {"success_by_cell.png", "success_vs_target.png", "success_vs_tilt.png", "errors.png", "heatmap.png"}) {
+    if (rc != 0)
+      plot_note =
+          "The plots were not drawn (`" + cmd + "` failed; it needs python3-matplotlib).\n\n";
+    for (const char* png : {"success_by_cell.png", "success_vs_target.png", "success_vs_tilt.png",
+                            "errors.png", "heatmap.png"}) {
       if (fs::exists(fs::path(dir) / png)) images.push_back(png);
     }
   }
@@ -285,14 +320,18 @@ int WriteReport(const std::string& dir, bool plots) {
   std::ostringstream md;
   md << "# traytwin " << CampaignKindName(c.kind) << ": " << c.source << "\n\n"
      << records.size() << " of " << c.size() << " configurations (" << own.size() << " cell(s) x "
-     << c.configs_per_cell << (compare ? ", each cell also " + twin_label + " on the same trays" : "") << "), "
+     << c.configs_per_cell
+     << (compare ? ", each cell also " + twin_label + " on the same trays" : "") << "), "
      << sim::ScorerName(c.scorer) << " scorer, base seed " << c.base_seed << ".\n\n"
-     << table.str() << "\nPer cell: `summary.csv`; per part: `parts.csv`.\n\n" << plot_note;
+     << table.str() << "\nPer cell: `summary.csv`; per part: `parts.csv`.\n\n"
+     << plot_note;
   for (const auto& png : images) md << "![" << png << "](" << png << ")\n\n";
   if (c.target) md << TargetMarkdown(c, own, cells);
   md << "## Why parts were not picked\n\n" << why.str();
   if (!fact_keys.empty()) {
-    md << "## Perception per cell\n\nWhat the records give in `summary.perception.cell`: per cell, the mean over its configurations of each number, the most common value of anything else.\n\n| cell |";
+    md << "## Perception per cell\n\nWhat the records give in `summary.perception.cell`: per cell, "
+          "the mean over its configurations of each number, the most common value of anything "
+          "else.\n\n| cell |";
     for (const auto& k : fact_keys) md << " " << k << " |";
     md << "\n|---|";
     for (size_t k = 0; k < fact_keys.size(); ++k) md << "---|";
@@ -301,7 +340,9 @@ int WriteReport(const std::string& dir, bool plots) {
       for (const int cell : {i, c.TwinOf(i)}) {
         if (cell < 0) continue;
         md << "| " << i << (cell == i ? "" : " " + twin_label) << " |";
-        for (const auto& k : fact_keys) md << " " << (cells[cell].facts.count(k) ? FactText(cells[cell].facts.at(k)) : "") << " |";
+        for (const auto& k : fact_keys)
+          md << " " << (cells[cell].facts.count(k) ? FactText(cells[cell].facts.at(k)) : "")
+             << " |";
         md << "\n";
       }
     }
@@ -313,13 +354,16 @@ int WriteReport(const std::string& dir, bool plots) {
     if (outcome[config].first >= 1) break;
     const int twin = c.TwinOf(c.CellOf(config));
     const int twin_config = twin * c.configs_per_cell + config % c.configs_per_cell;
-    md << "- configuration " << config << " (cell " << c.CellOf(config) << "): " << outcome[config].second;
+    md << "- configuration " << config << " (cell " << c.CellOf(config)
+       << "): " << outcome[config].second;
     if (twin >= 0 && outcome.count(twin_config)) {
-      md << "; " << twin_label << " (configuration " << twin_config << "): " << outcome[twin_config].second;
+      md << "; " << twin_label << " (configuration " << twin_config
+         << "): " << outcome[twin_config].second;
     }
     md << "\n  `" << ReplayCommand(c, dir, config) << "`\n";
   }
-  if (worst.empty() || outcome[worst.front()].first >= 1) md << "Every part of every configuration was picked.\n";
+  if (worst.empty() || outcome[worst.front()].first >= 1)
+    md << "Every part of every configuration was picked.\n";
   WriteOutputFile((fs::path(dir) / "report.md").string(), md.str());
   std::printf("%s", table.str().c_str());
   std::printf("wrote %s/: summary.csv parts.csv report.md%s\n", dir.c_str(),

@@ -17,7 +17,9 @@ std::string Shape(const std::string& text) {
   std::string out;
   for (size_t i = 0; i < text.size();) {
     if (std::isdigit(static_cast<unsigned char>(text[i]))) {
-      while (i < text.size() && (std::isdigit(static_cast<unsigned char>(text[i])) || text[i] == '.')) ++i;
+      while (i < text.size() &&
+             (std::isdigit(static_cast<unsigned char>(text[i])) || text[i] == '.'))
+        ++i;
       out += '#';
     } else {
       out += text[i++];
@@ -36,7 +38,8 @@ std::string PerceptionReason(const nlohmann::json& part, const std::string& stat
 }
 
 // every number, text or flag under `j`, nested objects' keys joined with '.'
-void AddFacts(const nlohmann::json& j, const std::string& prefix, std::map<std::string, CellFact>* facts) {
+void AddFacts(const nlohmann::json& j, const std::string& prefix,
+              std::map<std::string, CellFact>* facts) {
   for (const auto& [key, value] : j.items()) {
     const std::string name = prefix + key;
     if (value.is_object()) {
@@ -63,7 +66,8 @@ template <typename Map, typename Count>
 std::vector<typename Map::const_iterator> ByCount(const Map& map, Count count) {
   std::vector<typename Map::const_iterator> out;
   for (auto it = map.begin(); it != map.end(); ++it) out.push_back(it);
-  std::stable_sort(out.begin(), out.end(), [&](const auto& a, const auto& b) { return count(*a) > count(*b); });
+  std::stable_sort(out.begin(), out.end(),
+                   [&](const auto& a, const auto& b) { return count(*a) > count(*b); });
   return out;
 }
 
@@ -92,14 +96,17 @@ void CellStats::Add(const nlohmann::json& r, int seed_config, bool keep_picked) 
   parts += sum["parts"].get<long>();
   succeeded += sum["succeeded"].get<long>();
   for (const auto& [reason, n] : sum["failures"].items()) failures[reason] += n.get<long>();
-  if (sum.contains("perception") && sum["perception"].contains("cell") && sum["perception"]["cell"].is_object()) {
+  if (sum.contains("perception") && sum["perception"].contains("cell") &&
+      sum["perception"]["cell"].is_object()) {
     AddFacts(sum["perception"]["cell"], "", &facts);
   }
   for (const auto& p : r["parts"]) {
     if (!p["grasp_error_mm"].is_null()) grasp_error.push_back(p["grasp_error_mm"]);
     if (!p["axis_error_deg"].is_null()) axis_error.push_back(p["axis_error_deg"]);
     if (!p["cycle_time_s"].is_null()) cycle.push_back(p["cycle_time_s"]);
-    if (keep_picked) picked[{seed_config, p["hole"][0].get<int>(), p["hole"][1].get<int>()}] = p["success"].get<bool>();
+    if (keep_picked)
+      picked[{seed_config, p["hole"][0].get<int>(), p["hole"][1].get<int>()}] =
+          p["success"].get<bool>();
     if (p["reason"] != "no_grasp") continue;
     const std::string status = p.value("perception_status", "");
     NoGraspStatus& g = no_grasp[status];
@@ -118,7 +125,8 @@ void CellStats::Interval(double* lo, double* hi) const { WilsonInterval(succeede
 std::string FailuresText(const CellStats& s) {
   std::string text;
   for (const auto& it : ByCount(s.failures, [](const auto& kv) { return kv.second; })) {
-    if (it->second) text += (text.empty() ? "" : ", ") + it->first + " " + std::to_string(it->second);
+    if (it->second)
+      text += (text.empty() ? "" : ", ") + it->first + " " + std::to_string(it->second);
   }
   return text.empty() ? "-" : text;
 }
@@ -137,8 +145,7 @@ std::string WhyMarkdown(const CellStats& s) {
       const auto common = ByCount(st.reasons, [](const auto& kv) { return kv.second.first; });
       if (!common.empty() && !common.front()->second.second.empty()) {
         md += "; most common reason (" + std::to_string(common.front()->second.first) + " of " +
-              std::to_string(st.count) + "), for example \"" +
-              common.front()->second.second + "\"";
+              std::to_string(st.count) + "), for example \"" + common.front()->second.second + "\"";
       }
       md += "\n";
     }

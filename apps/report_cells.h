@@ -8,11 +8,10 @@
 
 #include <array>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <tuple>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace traytwin::apps {
 
@@ -27,7 +26,7 @@ struct NoGraspStatus {
 /// One `summary.perception.cell` key over a cell's configurations.
 struct CellFact {
   double sum = 0;
-  long numbers = 0;                  ///< configurations that gave a number
+  long numbers = 0;                   ///< configurations that gave a number
   std::map<std::string, long> texts;  ///< other values (as JSON text) and how often
 };
 

@@ -6,15 +6,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
-#include <numeric>
-
 #include <nlohmann/json.hpp>
+#include <numeric>
 
 #include "apps/commands.h"
 #include "apps/run_results.h"
 #include "common/errors.h"
 #include "common/input_checks.h"
 #include "common/output_file.h"
+#include "common/units.h"
 #include "perception/json_io.h"
 #include "perception/poses_io.h"
 #include "sim/cell.h"
@@ -22,16 +22,12 @@
 #include "sim/pick_video.h"
 #include "sim/scene.h"
 #include "sim/tray_run.h"
-#include "common/units.h"
 
 namespace traytwin::apps {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-
-}  // namespace
+namespace {}  // namespace
 
 int RunCell(const RunArgs& args_in) {
   RunArgs args = args_in;
@@ -57,34 +53,42 @@ int RunCell(const RunArgs& args_in) {
   WriteOutputFile((out / "scene.yaml").string(), sim::SaveScene(scene));
   const sim::PartGeometry& geometry = cell.part_geometry();
   perception::WritePoses((out / "poses.json").string(), rep.perception, rep.capture.tray,
-                         rep.detector,
-                         {geometry.dims.radius, geometry.dims.length}, geometry.mesh_path);
+                         rep.detector, {geometry.dims.radius, geometry.dims.length},
+                         geometry.mesh_path);
 
   std::map<int, std::string> videos;
   for (const sim::PartRun& p : rep.parts) {
     if (!p.recording) continue;
-    const std::string stem = (out / "videos" / ("pick_" + std::to_string(p.hole[0]) + "_" + std::to_string(p.hole[1]))).string();
-    const std::string caption = "[" + std::to_string(p.hole[0]) + ", " + std::to_string(p.hole[1]) + "] " +
-                                sim::FailureName(p.failure);
+    const std::string stem =
+        (out / "videos" / ("pick_" + std::to_string(p.hole[0]) + "_" + std::to_string(p.hole[1])))
+            .string();
+    const std::string caption = "[" + std::to_string(p.hole[0]) + ", " + std::to_string(p.hole[1]) +
+                                "] " + sim::FailureName(p.failure);
     const sim::PickVideo v = sim::WritePickVideo(cell, *p.recording, p.tool_yaw, stem, caption);
     videos[p.part] = fs::relative(v.path, out).string();
   }
-  perception::WriteJsonFile((out / "results.json").string(), RunResultsJson(rep, scene, args.scene, videos));
+  perception::WriteJsonFile((out / "results.json").string(),
+                            RunResultsJson(rep, scene, args.scene, videos));
 
   // the summary for the person at the terminal
   const int n = static_cast<int>(rep.parts.size());
-  std::printf("traytwin run: %s, seed %d, %s scorer\n", args.scene.c_str(), scene.seed, sim::ScorerName(rep.scorer));
-  std::printf("  %d parts, %d picked: %d succeeded (%.1f %%)%s\n", n, rep.attempted, rep.succeeded,
-              n ? 100.0 * rep.succeeded / n : 0.0,
-              rep.settle.all_at_rest && rep.settle.all_in_hole ? "" : "; SOME PARTS DID NOT SETTLE");
+  std::printf("traytwin run: %s, seed %d, %s scorer\n", args.scene.c_str(), scene.seed,
+              sim::ScorerName(rep.scorer));
+  std::printf(
+      "  %d parts, %d picked: %d succeeded (%.1f %%)%s\n", n, rep.attempted, rep.succeeded,
+      n ? 100.0 * rep.succeeded / n : 0.0,
+      rep.settle.all_at_rest && rep.settle.all_in_hole ? "" : "; SOME PARTS DID NOT SETTLE");
   std::map<std::string, int> counts;
-  for (const sim::PartRun& p : rep.parts) ++counts[p.success ? "success" : sim::FailureName(p.failure)];
+  for (const sim::PartRun& p : rep.parts)
+    ++counts[p.success ? "success" : sim::FailureName(p.failure)];
   std::printf("  %-24s %5s\n", "outcome", "parts");
   for (const auto& [reason, count] : counts) std::printf("  %-24s %5d\n", reason.c_str(), count);
   if (counts.count("jaw_on_neighbour")) {
-    std::printf("  of the pads on a neighbour, %d where a closing direction would have kept clear with the true "
-                "poses (the others: the layout leaves none)\n",
-                rep.jaw_on_neighbour_with_a_clear_yaw);
+    std::printf(
+        "  of the pads on a neighbour, %d where a closing direction would have kept clear with the "
+        "true "
+        "poses (the others: the layout leaves none)\n",
+        rep.jaw_on_neighbour_with_a_clear_yaw);
   }
   int posed = 0;
   std::vector<double> grasp_err;
@@ -112,12 +116,13 @@ int RunCell(const RunArgs& args_in) {
   }
   std::sort(cycle.begin(), cycle.end());
   if (!cycle.empty()) {
-    std::printf("  motion %.1f s planned; cycle time a pick: median %.2f s, max %.2f s\n", rep.motion_time,
-                cycle[cycle.size() / 2], cycle.back());
+    std::printf("  motion %.1f s planned; cycle time a pick: median %.2f s, max %.2f s\n",
+                rep.motion_time, cycle[cycle.size() / 2], cycle.back());
   }
-  std::printf("  wall %.2f s: settle %.2f, capture %.2f, perception %.2f, picks %.2f (%.1f ms a pick)\n",
-              rep.total_wall, rep.settle_wall, rep.capture_wall, rep.perception_wall, rep.picks_wall,
-              rep.attempted > 0 ? 1e3 * rep.picks_wall / rep.attempted : 0.0);
+  std::printf(
+      "  wall %.2f s: settle %.2f, capture %.2f, perception %.2f, picks %.2f (%.1f ms a pick)\n",
+      rep.total_wall, rep.settle_wall, rep.capture_wall, rep.perception_wall, rep.picks_wall,
+      rep.attempted > 0 ? 1e3 * rep.picks_wall / rep.attempted : 0.0);
   if (rep.reperceptions > 0) {
     std::printf("  perceived again (%s): %d frames, %.2f s of the picks' wall (%.1f ms a frame)\n",
                 control::ReperceiveName(rep.reperceive), rep.reperceptions, rep.reperceive_wall,
@@ -133,8 +138,10 @@ int RunCell(const RunArgs& args_in) {
   for (const sim::PhantomPick& p : rep.phantoms) {
     std::printf("    [%d, %d]: perception gave a grasp for an empty hole\n", p.hole[0], p.hole[1]);
   }
-  std::printf("  wrote %s/: results.json poses.json rgb.png depth.png mask.png camera.json gt.json tray.json scene.yaml%s\n",
-              args.out.c_str(), videos.empty() ? "" : " videos/");
+  std::printf(
+      "  wrote %s/: results.json poses.json rgb.png depth.png mask.png camera.json gt.json "
+      "tray.json scene.yaml%s\n",
+      args.out.c_str(), videos.empty() ? "" : " videos/");
   return kOk;
 }
 

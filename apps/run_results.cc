@@ -1,13 +1,13 @@
 #include "apps/run_results.h"
-#include "common/units.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
+#include "common/units.h"
+
 namespace traytwin::apps {
 namespace {
-
 
 nlohmann::json OrNull(bool present, double value) {
   return present ? nlohmann::json(value) : nlohmann::json(nullptr);
@@ -20,13 +20,16 @@ nlohmann::json HoleJson(const std::array<int, 2>& h) { return nlohmann::json::ar
 nlohmann::json SpreadJson(std::vector<double> v, double scale) {
   if (v.empty()) return nullptr;
   std::sort(v.begin(), v.end());
-  auto At = [&](double q) { return v[static_cast<size_t>(std::lround(q * (v.size() - 1)))] * scale; };
+  auto At = [&](double q) {
+    return v[static_cast<size_t>(std::lround(q * (v.size() - 1)))] * scale;
+  };
   return {{"median", At(0.5)}, {"p95", At(0.95)}, {"max", v.back() * scale}};
 }
 
 nlohmann::json SummaryJson(const sim::RunReport& rep) {
   std::map<std::string, int> failures;
-  for (int f = 1; f < sim::kNumPickFailures; ++f) failures[sim::FailureName(static_cast<sim::PickFailure>(f))] = 0;
+  for (int f = 1; f < sim::kNumPickFailures; ++f)
+    failures[sim::FailureName(static_cast<sim::PickFailure>(f))] = 0;
   std::vector<double> cycle, grasp_err, axis_err;
   for (const sim::PartRun& p : rep.parts) {
     if (!p.success) ++failures[sim::FailureName(p.failure)];
@@ -47,13 +50,15 @@ nlohmann::json SummaryJson(const sim::RunReport& rep) {
       {"jaw_on_neighbour_with_a_clear_yaw", rep.jaw_on_neighbour_with_a_clear_yaw},
       {"motion_time_s", rep.motion_time},
       {"cycle_time_s", SpreadJson(cycle, 1.0)},
-      {"cycle_time_mean_s", OrNull(!cycle.empty(), std::accumulate(cycle.begin(), cycle.end(), 0.0) /
-                                                       std::max<size_t>(1, cycle.size()))},
-      {"perception", {{"posed", grasp_err.size()},
-                      {"empty_holes_reported", rep.evaluation.false_found},
-                      {"grasp_error_mm", SpreadJson(grasp_err, 1e3)},
-                      {"axis_error_deg", SpreadJson(axis_err, kDegPerRad)},
-                      {"cell", CellFacts(rep)}}},
+      {"cycle_time_mean_s",
+       OrNull(!cycle.empty(), std::accumulate(cycle.begin(), cycle.end(), 0.0) /
+                                  std::max<size_t>(1, cycle.size()))},
+      {"perception",
+       {{"posed", grasp_err.size()},
+        {"empty_holes_reported", rep.evaluation.false_found},
+        {"grasp_error_mm", SpreadJson(grasp_err, 1e3)},
+        {"axis_error_deg", SpreadJson(axis_err, kDegPerRad)},
+        {"cell", CellFacts(rep)}}},
       {"settled", rep.settle.all_at_rest && rep.settle.all_in_hole},
   };
 }
@@ -63,8 +68,8 @@ nlohmann::json CellFacts(const sim::RunReport& rep) {
   const perception::FrameResult& result = rep.perception;
   const nlohmann::json t = perception::ThresholdsToJson(result.thresholds);
   nlohmann::json facts;
-  for (const char* key : {"depth_mm", "sigma_z_mm", "footprint_mm", "expected_points", "surface_clearance_mm",
-                          "max_correspondence_mm", "min_points"}) {
+  for (const char* key : {"depth_mm", "sigma_z_mm", "footprint_mm", "expected_points",
+                          "surface_clearance_mm", "max_correspondence_mm", "min_points"}) {
     facts[key] = t.at(key);
   }
   // how far the frame moved the calibration, and how far the world perception placed the tray
@@ -84,20 +89,23 @@ nlohmann::json CellFacts(const sim::RunReport& rep) {
 
 nlohmann::json TimingJson(const sim::RunReport& rep) {
   const auto total = rep.perception.timing_ms.find("total");
-  return {{"perception_time_s", total == rep.perception.timing_ms.end() ? 0.0 : total->second * 1e-3},
-          {"pick_sim_time_s", rep.pick_sim_time},
-          {"reperceive", control::ReperceiveName(rep.reperceive)},
-          {"pick_order", control::PickOrderName(rep.order)},
-          {"reperceptions", rep.reperceptions},
-          {"wall_time_s", {{"settle", rep.settle_wall},
-                           {"capture", rep.capture_wall},
-                           {"perception", rep.perception_wall},
-                           {"picks", rep.picks_wall},
-                           {"reperceive", rep.reperceive_wall},
-                           {"total", rep.total_wall}}}};
+  return {
+      {"perception_time_s", total == rep.perception.timing_ms.end() ? 0.0 : total->second * 1e-3},
+      {"pick_sim_time_s", rep.pick_sim_time},
+      {"reperceive", control::ReperceiveName(rep.reperceive)},
+      {"pick_order", control::PickOrderName(rep.order)},
+      {"reperceptions", rep.reperceptions},
+      {"wall_time_s",
+       {{"settle", rep.settle_wall},
+        {"capture", rep.capture_wall},
+        {"perception", rep.perception_wall},
+        {"picks", rep.picks_wall},
+        {"reperceive", rep.reperceive_wall},
+        {"total", rep.total_wall}}}};
 }
 
-nlohmann::json PartsJson(const sim::RunReport& rep, bool compact, const std::map<int, std::string>& videos) {
+nlohmann::json PartsJson(const sim::RunReport& rep, bool compact,
+                         const std::map<int, std::string>& videos) {
   nlohmann::json parts = nlohmann::json::array();
   for (const sim::PartRun& p : rep.parts) {
     nlohmann::json j = {
@@ -145,15 +153,20 @@ nlohmann::json PartsJson(const sim::RunReport& rep, bool compact, const std::map
 }
 
 nlohmann::json RunResultsJson(const sim::RunReport& rep, const sim::Scene& scene,
-                              const std::string& scene_file, const std::map<int, std::string>& videos) {
+                              const std::string& scene_file,
+                              const std::map<int, std::string>& videos) {
   nlohmann::json summary = SummaryJson(rep);
   summary.update(TimingJson(rep));
   nlohmann::json phantoms = nlohmann::json::array();
   for (const sim::PhantomPick& p : rep.phantoms) {
     phantoms.push_back({{"hole", HoleJson(p.hole)}, {"cycle_time_s", p.cycle_time}});
   }
-  return {{"scene", scene_file}, {"seed", scene.seed},         {"scorer", sim::ScorerName(rep.scorer)},
-          {"summary", summary},  {"parts", PartsJson(rep, false, videos)}, {"phantoms", phantoms}};
+  return {{"scene", scene_file},
+          {"seed", scene.seed},
+          {"scorer", sim::ScorerName(rep.scorer)},
+          {"summary", summary},
+          {"parts", PartsJson(rep, false, videos)},
+          {"phantoms", phantoms}};
 }
 
 }  // namespace traytwin::apps

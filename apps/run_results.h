@@ -5,10 +5,9 @@
 
 #include <array>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "sim/scene.h"
 #include "sim/tray_run.h"
@@ -44,6 +43,7 @@ nlohmann::json PartsJson(const sim::RunReport& rep, bool compact,
 
 /// The whole results.json of `traytwin run`.
 nlohmann::json RunResultsJson(const sim::RunReport& rep, const sim::Scene& scene,
-                              const std::string& scene_file, const std::map<int, std::string>& videos);
+                              const std::string& scene_file,
+                              const std::map<int, std::string>& videos);
 
 }  // namespace traytwin::apps

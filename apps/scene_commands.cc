@@ -14,11 +14,14 @@ namespace traytwin::apps {
 
 void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
   if (!seed) return;
-  if (*seed < 0) throw InputError("", 0, "--seed", std::to_string(*seed) + " is out of range; allowed [0, 2147483647]");
+  if (*seed < 0)
+    throw InputError("", 0, "--seed",
+                     std::to_string(*seed) + " is out of range; allowed [0, 2147483647]");
   scene->seed = *seed;
 }
 
-sim::Scorer ScorerFlag(const std::string& name, const std::string& file, int line, const std::string& key) {
+sim::Scorer ScorerFlag(const std::string& name, const std::string& file, int line,
+                       const std::string& key) {
   if (const std::optional<sim::Scorer> scorer = sim::ScorerNamed(name)) return *scorer;
   throw InputError(file, line, key, "'" + Excerpt(name) + "' is not one of: physics, geometric");
 }
@@ -44,10 +47,15 @@ void CheckOutputFlag(const std::string& flag, const std::string& path) {
 
 void ApplyDetector(const std::optional<std::string>& name, perception::DetectorOptions* options) {
   if (!name) return;
-  if (*name == "classical") options->kind = perception::DetectorKind::kClassical;
-  else if (*name == "oracle") options->kind = perception::DetectorKind::kOracle;
-  else if (*name == "onnx") options->kind = perception::DetectorKind::kOnnx;
-  else throw InputError("", 0, "--detector", "'" + Excerpt(*name) + "' is not one of: classical, oracle, onnx");
+  if (*name == "classical")
+    options->kind = perception::DetectorKind::kClassical;
+  else if (*name == "oracle")
+    options->kind = perception::DetectorKind::kOracle;
+  else if (*name == "onnx")
+    options->kind = perception::DetectorKind::kOnnx;
+  else
+    throw InputError("", 0, "--detector",
+                     "'" + Excerpt(*name) + "' is not one of: classical, oracle, onnx");
 }
 
 int ExportMjcf(const ExportMjcfArgs& args) {

@@ -96,7 +96,8 @@ BaselinePose PclBaseline::Estimate(const std::vector<Eigen::Vector3d>& segment_W
   if (!std::isfinite(best_fitness)) return out;
   // the symmetric model may come out upside down
   if (out.X_WP.linear().col(2).dot(up_W) < 0) {
-    out.X_WP.linear() = out.X_WP.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    out.X_WP.linear() =
+        out.X_WP.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
   }
   out.ok = out.X_WP.matrix().allFinite();
   return out;

@@ -8,10 +8,9 @@
 // that includes PCL; it is compiled with PCL_NO_PRECOMPILE and without OpenMP, PCL's fastest
 // honest configuration for clouds this small.
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "perception/coarse_pose.h"
 #include "perception/model_cloud.h"

@@ -13,10 +13,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <opencv2/core/utility.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/utility.hpp>
 
 #include "bench/pcl_baseline.h"
 #include "perception/evaluation.h"
@@ -59,11 +58,14 @@ void Print(const char* name, const Tally& t, double per_frame_parts) {
   std::vector<double> g = t.grasp, a = t.axis;
   std::sort(g.begin(), g.end());
   std::sort(a.begin(), a.end());
-  auto q = [](const std::vector<double>& v, double f) { return v.empty() ? 0 : v[std::min(v.size() - 1, size_t(f * v.size()))]; };
+  auto q = [](const std::vector<double>& v, double f) {
+    return v.empty() ? 0 : v[std::min(v.size() - 1, size_t(f * v.size()))];
+  };
   std::printf("%-13s %9.1f %9.2f %10.2f | %3d/%-3d %6.2f %6.2f %6.2f | %6.2f %6.2f %6.2f\n", name,
-              Median(t.frame_ms), Median(t.frame_ms) / per_frame_parts, Median(t.pose_ms) / per_frame_parts,
-              t.posed, t.parts, q(g, 0.5) * 1e3, q(g, 0.95) * 1e3, g.empty() ? 0 : g.back() * 1e3,
-              q(a, 0.5) * 180 / M_PI, q(a, 0.95) * 180 / M_PI, a.empty() ? 0 : a.back() * 180 / M_PI);
+              Median(t.frame_ms), Median(t.frame_ms) / per_frame_parts,
+              Median(t.pose_ms) / per_frame_parts, t.posed, t.parts, q(g, 0.5) * 1e3,
+              q(g, 0.95) * 1e3, g.empty() ? 0 : g.back() * 1e3, q(a, 0.5) * 180 / M_PI,
+              q(a, 0.95) * 180 / M_PI, a.empty() ? 0 : a.back() * 180 / M_PI);
 }
 
 }  // namespace
@@ -87,13 +89,18 @@ int main(int argc, char** argv) {
     const sim::Capture cap = sim::CaptureFrame(cell, renderer, &settle);
     perception::PartModel part;
     part.shape = {cell.layout().part.radius, cell.layout().part.length};
-    const perception::Pipeline pipeline(sim::PerceptionOptionsOf(scene), part, {scene.gripper.opening, scene.gripper.pad_height},
+    const perception::Pipeline pipeline(sim::PerceptionOptionsOf(scene), part,
+                                        {scene.gripper.opening, scene.gripper.pad_height},
                                         static_cast<uint64_t>(scene.seed));
-    if (detector_name == "classical") scene.perception.detector.kind = perception::DetectorKind::kClassical;
-    if (detector_name == "oracle") scene.perception.detector.kind = perception::DetectorKind::kOracle;
+    if (detector_name == "classical")
+      scene.perception.detector.kind = perception::DetectorKind::kClassical;
+    if (detector_name == "oracle")
+      scene.perception.detector.kind = perception::DetectorKind::kOracle;
     if (detector_name == "onnx") scene.perception.detector.kind = perception::DetectorKind::kOnnx;
-    const auto detector = perception::MakeDetector(scene.perception.detector, part.shape, cap.tray, &cap.truth, 1);
-    const perception::ModelCloud eval_model = perception::SampleCylinder(part.shape.radius, part.shape.length, 2000, 1);
+    const auto detector =
+        perception::MakeDetector(scene.perception.detector, part.shape, cap.tray, &cap.truth, 1);
+    const perception::ModelCloud eval_model =
+        perception::SampleCylinder(part.shape.radius, part.shape.length, 2000, 1);
 
     // traytwin
     perception::FrameResult result;
@@ -111,7 +118,8 @@ int main(int argc, char** argv) {
         }
       }
     }
-    ours.Add(perception::Evaluate(perception::PosesOf(result, detector->name(), part.shape), cap.truth, eval_model));
+    ours.Add(perception::Evaluate(perception::PosesOf(result, detector->name(), part.shape),
+                                  cap.truth, eval_model));
 
     // PCL, on the same detections and segments, for the parts traytwin fitted or tried to
     const bench::PclBaseline baseline(pipeline.model().model);
@@ -122,7 +130,8 @@ int main(int argc, char** argv) {
       const auto start = Clock::now();
       base = perception::FrameResult();
       base.detections = detector->Detect(cap.frame, cap.tray);
-      const perception::Pipeline::Segmentation seg = pipeline.Segment(cap.frame, cap.tray, base.detections);
+      const perception::Pipeline::Segmentation seg =
+          pipeline.Segment(cap.frame, cap.tray, base.detections);
       base.detection_hole = seg.detection_hole;
       const auto pose_start = Clock::now();
       for (size_t h = 0; h < cap.tray.holes.size(); ++h) {
@@ -131,22 +140,27 @@ int main(int argc, char** argv) {
         const perception::PartStatus ours_status = result.parts[h].status;
         p.found = result.parts[h].found;
         p.status = perception::PartStatus::kNotFound;
-        if (ours_status != perception::PartStatus::kNotFound && ours_status != perception::PartStatus::kTooFewPoints) {
-          const bench::BaselinePose b = baseline.Estimate(seg.holes[h].points_W, up, cap.frame.camera.X_WC.translation(), part.shape);
+        if (ours_status != perception::PartStatus::kNotFound &&
+            ours_status != perception::PartStatus::kTooFewPoints) {
+          const bench::BaselinePose b = baseline.Estimate(
+              seg.holes[h].points_W, up, cap.frame.camera.X_WC.translation(), part.shape);
           if (std::getenv("TRAYTWIN_BENCH_DEBUG") && r == 0) {
             const auto& t = cap.truth.parts;
             for (const auto& tp : t) {
               if (tp.hole != p.hole) continue;
-              std::fprintf(stderr, "hole [%d,%d] start axis err %.1f deg, final %.1f deg, ok %d\n", p.hole[0], p.hole[1],
+              std::fprintf(stderr, "hole [%d,%d] start axis err %.1f deg, final %.1f deg, ok %d\n",
+                           p.hole[0], p.hole[1],
                            std::acos(std::min(1.0, b.start.linear().col(2).dot(tp.axis_W))) * 57.3,
-                           std::acos(std::min(1.0, b.X_WP.linear().col(2).dot(tp.axis_W))) * 57.3, b.ok);
+                           std::acos(std::min(1.0, b.X_WP.linear().col(2).dot(tp.axis_W))) * 57.3,
+                           b.ok);
             }
           }
           if (b.ok) {
             p.status = perception::PartStatus::kOk;
             p.X_WP = b.X_WP;
             p.axis_W = b.X_WP.linear().col(2);
-            p.grasp = perception::PlanGrasp(b.X_WP, part.shape, {scene.gripper.opening, scene.gripper.pad_height}, up,
+            p.grasp = perception::PlanGrasp(b.X_WP, part.shape,
+                                            {scene.gripper.opening, scene.gripper.pad_height}, up,
                                             diagonal, scene.perception.grasp, 0.001);
           } else {
             p.status = perception::PartStatus::kIcpDiverged;
@@ -157,19 +171,25 @@ int main(int argc, char** argv) {
       pcl.pose_ms.push_back(Ms(pose_start));
       pcl.frame_ms.push_back(Ms(start));
     }
-    pcl.Add(perception::Evaluate(perception::PosesOf(base, "classical", part.shape), cap.truth, eval_model));
+    pcl.Add(perception::Evaluate(perception::PosesOf(base, "classical", part.shape), cap.truth,
+                                 eval_model));
   }
 
   const double parts_per_frame = 64;
-  std::printf("perception on %d rendered frames of scenes/default.yaml (d415 depth), one core, median of %d runs\n",
-              frames, repeats);
+  std::printf(
+      "perception on %d rendered frames of scenes/default.yaml (d415 depth), one core, median of "
+      "%d runs\n",
+      frames, repeats);
   std::printf("%-13s %9s %9s %10s | %7s %6s %6s %6s | %6s %6s %6s\n", "", "frame ms", "ms/part",
               "pose/part", "posed", "grasp", "p95", "max", "axis", "p95", "max");
-  std::printf("%-13s %9s %9s %10s | %7s %20s | %20s\n", "", "", "", "", "", "(mm to true axis)", "(deg)");
+  std::printf("%-13s %9s %9s %10s | %7s %20s | %20s\n", "", "", "", "", "", "(mm to true axis)",
+              "(deg)");
   Print("traytwin", ours, parts_per_frame);
   Print("PCL baseline", pcl, parts_per_frame);
   std::printf("PCL / traytwin time: %.2fx per frame, %.2fx for the pose stages alone\n",
-              Median(pcl.frame_ms) / Median(ours.frame_ms), Median(pcl.pose_ms) / Median(ours.pose_ms));
-  std::printf("(the paper: 0.38 s per part, 0.20 s segmentation + 0.18 s pose, on a 3.3 GHz CPU)\n");
+              Median(pcl.frame_ms) / Median(ours.frame_ms),
+              Median(pcl.pose_ms) / Median(ours.pose_ms));
+  std::printf(
+      "(the paper: 0.38 s per part, 0.20 s segmentation + 0.18 s pose, on a 3.3 GHz CPU)\n");
   return 0;
 }

@@ -4,13 +4,11 @@
 // TRAYTWIN_GL selects (scripts/bench.sh runs both). Every benchmark reports the process's peak
 // resident memory so far as peak_rss_MB.
 
+#include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
 #include <chrono>
 #include <memory>
-
-#include <benchmark/benchmark.h>
-
 #include <opencv2/core.hpp>
 
 #include "perception/detection_metrics.h"
@@ -104,8 +102,9 @@ BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 void BM_DepthModel(benchmark::State& state) {
   static std::unique_ptr<GlContext> gl = GlContext::Create();
   // 0: d415 with its defaults, 1: stereo, 2: d415 fitted to the stereo model
-  Scene scene = state.range(0) == 2 ? LoadScene(std::string(TRAYTWIN_SOURCE_DIR) + "/scenes/fitted_d415.yaml")
-                                    : DefaultScene();
+  Scene scene = state.range(0) == 2
+                    ? LoadScene(std::string(TRAYTWIN_SOURCE_DIR) + "/scenes/fitted_d415.yaml")
+                    : DefaultScene();
   if (state.range(0) == 1) scene.camera.depth_model = DepthModel::kStereo;
   Cell cell(scene);
   cell.Settle();
@@ -154,9 +153,10 @@ void BM_Detect(benchmark::State& state) {
   Renderer renderer(cell.model());
   const Capture cap = CaptureFrame(cell, renderer, &settle, true);
   perception::DetectorOptions options = DefaultScene().perception.detector;
-  options.kind = state.range(0) ? perception::DetectorKind::kOnnx : perception::DetectorKind::kClassical;
-  const auto detector = perception::MakeDetector(options, {cell.layout().part.radius, cell.layout().part.length},
-                                                 cap.tray, &cap.truth, 1);
+  options.kind =
+      state.range(0) ? perception::DetectorKind::kOnnx : perception::DetectorKind::kClassical;
+  const auto detector = perception::MakeDetector(
+      options, {cell.layout().part.radius, cell.layout().part.length}, cap.tray, &cap.truth, 1);
   const int threads = cv::getNumThreads();
   cv::setNumThreads(1);
   std::vector<perception::Detection> found = detector->Detect(cap.frame, cap.tray);  // warm-up
@@ -179,7 +179,8 @@ void BM_TrayLocalisation(benchmark::State& state) {
   static std::unique_ptr<GlContext> gl = GlContext::Create();
   Scene scene = DefaultScene();
   scene.calibration.camera_position_error = scene.calibration.tray_position_error = 0.003;
-  scene.calibration.camera_rotation_error = scene.calibration.tray_rotation_error = 0.5 * M_PI / 180;
+  scene.calibration.camera_rotation_error = scene.calibration.tray_rotation_error =
+      0.5 * M_PI / 180;
   Cell cell(scene);
   const SettleReport settle = cell.Settle();
   Renderer renderer(cell.model());
@@ -213,7 +214,8 @@ void BM_PhysicsPick(benchmark::State& state) {
     state.PauseTiming();
     settled.Restore(cell);
     PickSimulator picker(&cell);
-    const control::PickPlan plan = test_picks::PlanFromPark(cell, test_picks::TrueGrasp(cell, picker, k));
+    const control::PickPlan plan =
+        test_picks::PlanFromPark(cell, test_picks::TrueGrasp(cell, picker, k));
     state.ResumeTiming();
     const PickOutcome out = picker.Execute(k, plan);
     picked += out.success;
@@ -247,7 +249,8 @@ void BM_GraspSearch(benchmark::State& state) {
   perception::PartModel part;
   part.shape = {cell.layout().part.radius, cell.layout().part.length};
   const perception::Pipeline pipeline(PerceptionOptionsOf(scene), part, GripperShapeOf(scene), 1);
-  const auto detector = perception::MakeDetector(scene.perception.detector, part.shape, cap.tray, &cap.truth, 1);
+  const auto detector =
+      perception::MakeDetector(scene.perception.detector, part.shape, cap.tray, &cap.truth, 1);
   const int threads = cv::getNumThreads();
   cv::setNumThreads(1);
   double grasp_ms = 0, posed = 0, heights = 0;
@@ -267,7 +270,12 @@ void BM_GraspSearch(benchmark::State& state) {
   state.counters["heights_per_part"] = heights / std::max(1.0, posed);
   state.SetLabel("one core");
 }
-BENCHMARK(BM_GraspSearch)->Args({36, 4})->Args({36, 1})->Args({0, 1})->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_GraspSearch)
+    ->Args({36, 4})
+    ->Args({36, 1})
+    ->Args({0, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 
 // The whole tray as traytwin run does it: build the model, settle, render, perceive, and pick
 // all 64 parts one after another (arg 0: physics scorer, 1: geometric; 2: geometric, the cell
@@ -279,7 +287,8 @@ void BM_FullTray(benchmark::State& state) {
   options.record_failures = false;
   Scene scene = DefaultScene();
   if (state.range(0) == 2) scene.pick.reperceive = control::Reperceive::kEveryPick;
-  double build = 0, settle = 0, capture = 0, perceive = 0, picks = 0, succeeded = 0, again = 0, frames = 0;
+  double build = 0, settle = 0, capture = 0, perceive = 0, picks = 0, succeeded = 0, again = 0,
+         frames = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     Cell cell(scene);
@@ -303,7 +312,8 @@ void BM_FullTray(benchmark::State& state) {
   state.counters["succeeded"] = succeeded / n;
   if (frames > 0) state.counters["reperceive_ms"] = 1e3 * again / frames;
   state.counters["peak_rss_MB"] = PeakRssMb();
-  state.SetLabel(std::string(ScorerName(options.scorer)) + ", " + control::ReperceiveName(scene.pick.reperceive));
+  state.SetLabel(std::string(ScorerName(options.scorer)) + ", " +
+                 control::ReperceiveName(scene.pick.reperceive));
 }
 BENCHMARK(BM_FullTray)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->MinTime(5.0);
 

@@ -14,10 +14,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <opencv2/core/utility.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/utility.hpp>
 
 #include "perception/tray_localisation.h"
 #include "sim/capture.h"

@@ -63,7 +63,7 @@ std::string FormatLocation(const std::string& file, int line, const std::string&
 
 }  // namespace traytwin
 
-#define TT_DEMAND(condition)                                           \
-  do {                                                                 \
+#define TT_DEMAND(condition)                                                    \
+  do {                                                                          \
     if (!(condition)) ::traytwin::DemandFailed(#condition, __FILE__, __LINE__); \
   } while (0)

@@ -48,17 +48,21 @@ class RangeChecker : public FieldVisitor {
   }
   void Flag(const char*, bool*, const char*) override {}
   void Text(const char*, std::string*, const char*) override {}
-  void Choice(const char* key, int* value, const std::vector<const char*>& names, const char*) override {
+  void Choice(const char* key, int* value, const std::vector<const char*>& names,
+              const char*) override {
     if (error_ || (*value >= 0 && *value < static_cast<int>(names.size()))) return;
     std::string allowed;
     for (const char* name : names) allowed += (allowed.empty() ? "" : ", ") + std::string(name);
-    error_ = {Join(key), "value " + std::to_string(*value) + " names no choice; allowed: " + allowed};
+    error_ = {Join(key),
+              "value " + std::to_string(*value) + " names no choice; allowed: " + allowed};
   }
-  void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range, const char*) override {
+  void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range,
+               const char*) override {
     for (int i = 0; i < 3; ++i) Check(key, (*value)[i], unit, range, "[" + std::to_string(i) + "]");
   }
   void CellList(const char*, std::vector<Cell>*, const char*) override {}
-  void Section(const char* key, const std::function<void(FieldVisitor&)>& fields, const char*) override {
+  void Section(const char* key, const std::function<void(FieldVisitor&)>& fields,
+               const char*) override {
     if (error_) return;
     RangeChecker child(Join(key));
     fields(child);
@@ -66,7 +70,9 @@ class RangeChecker : public FieldVisitor {
   }
 
  private:
-  std::string Join(const char* key) const { return prefix_.empty() ? std::string(key) : prefix_ + "." + key; }
+  std::string Join(const char* key) const {
+    return prefix_.empty() ? std::string(key) : prefix_ + "." + key;
+  }
 
   void Check(const char* key, double si, Unit unit, Range range, const std::string& index = "") {
     if (error_) return;
@@ -74,7 +80,8 @@ class RangeChecker : public FieldVisitor {
     if (!std::isfinite(v)) {
       error_ = {Join(key) + index, "expected a finite number, got " + Shown(v)};
     } else if (!Within(v, range)) {
-      error_ = {Join(key) + index, Shown(v) + " is out of range; allowed " + RangeText(range, unit)};
+      error_ = {Join(key) + index,
+                Shown(v) + " is out of range; allowed " + RangeText(range, unit)};
     }
   }
 

@@ -13,7 +13,8 @@ struct GripperShape {
   double pad_width = 0.008;      ///< across the closing direction
 
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 

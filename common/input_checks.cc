@@ -1,12 +1,12 @@
 #include "common/input_checks.h"
 
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 
 #include "common/errors.h"
 
@@ -42,17 +42,20 @@ std::string ReadRegularFile(const std::string& path) {
   RequireRegularFile(path);
   // non-blocking, and checked again once open, in case the path changed in between
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw InputError(path, 0, "", std::string("cannot open the file: ") + std::strerror(errno));
+  if (fd < 0)
+    throw InputError(path, 0, "", std::string("cannot open the file: ") + std::strerror(errno));
   std::string text;
   try {
     struct stat st {};
-    if (::fstat(fd, &st) != 0) throw InputError(path, 0, "", std::string("cannot read the file: ") + std::strerror(errno));
+    if (::fstat(fd, &st) != 0)
+      throw InputError(path, 0, "", std::string("cannot read the file: ") + std::strerror(errno));
     RequireRegular(path, st);
     char buf[65536];
     for (;;) {
       const ssize_t n = ::read(fd, buf, sizeof buf);
       if (n < 0 && errno == EINTR) continue;
-      if (n < 0) throw InputError(path, 0, "", std::string("cannot read the file: ") + std::strerror(errno));
+      if (n < 0)
+        throw InputError(path, 0, "", std::string("cannot read the file: ") + std::strerror(errno));
       if (n == 0) break;
       text.append(buf, static_cast<size_t>(n));
     }

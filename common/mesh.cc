@@ -1,5 +1,6 @@
 #include "common/mesh.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -8,8 +9,6 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
-
-#include <Eigen/Geometry>
 
 #include "common/errors.h"
 #include "common/input_checks.h"
@@ -24,7 +23,8 @@ std::string Lower(std::string s) {
 }
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // Every vertex index must fit an int.
@@ -40,14 +40,16 @@ TriangleMesh ParseBinaryStl(const std::string& data, const std::string& path) {
   // the count is checked against the size before anything is allocated for it
   const uint64_t expected = 84 + 50ull * count;
   if (data.size() < expected) {
-    throw InputError(path, 0, "", "binary STL is truncated: its header announces " +
-                                      std::to_string(count) + " triangles (" + std::to_string(expected) +
-                                      " bytes), the file holds " + std::to_string(data.size()) + " bytes");
+    throw InputError(path, 0, "",
+                     "binary STL is truncated: its header announces " + std::to_string(count) +
+                         " triangles (" + std::to_string(expected) + " bytes), the file holds " +
+                         std::to_string(data.size()) + " bytes");
   }
   if (data.size() > expected) {
-    throw InputError(path, 0, "", "binary STL holds " + std::to_string(data.size() - expected) +
-                                      " bytes after the " + std::to_string(count) +
-                                      " triangles its header announces");
+    throw InputError(path, 0, "",
+                     "binary STL holds " + std::to_string(data.size() - expected) +
+                         " bytes after the " + std::to_string(count) +
+                         " triangles its header announces");
   }
   TriangleMesh mesh;
   mesh.vertices.reserve(3ull * count);
@@ -60,7 +62,8 @@ TriangleMesh ParseBinaryStl(const std::string& data, const std::string& path) {
       std::memcpy(xyz, rec + 12 * k, 12);
       const Eigen::Vector3d v(xyz[0], xyz[1], xyz[2]);
       if (!v.allFinite()) {
-        throw InputError(path, 0, "", "triangle " + std::to_string(t) + " has a non-finite vertex (NaN or inf)");
+        throw InputError(path, 0, "",
+                         "triangle " + std::to_string(t) + " has a non-finite vertex (NaN or inf)");
       }
       face[k] = static_cast<int>(mesh.vertices.size());
       mesh.vertices.push_back(v);
@@ -90,8 +93,10 @@ TriangleMesh ParseAsciiStl(const std::string& data, const std::string& path) {
     ls >> word;
     if (word == "vertex") {
       Eigen::Vector3d v;
-      if (!ReadPoint(ls, &v)) throw InputError(path, line_no, "", "expected 'vertex x y z' with finite numbers");
-      if (pending.size() == 3) throw InputError(path, line_no, "", "a facet must have exactly 3 vertices");
+      if (!ReadPoint(ls, &v))
+        throw InputError(path, line_no, "", "expected 'vertex x y z' with finite numbers");
+      if (pending.size() == 3)
+        throw InputError(path, line_no, "", "a facet must have exactly 3 vertices");
       pending.push_back(static_cast<int>(mesh.vertices.size()));
       mesh.vertices.push_back(v);
       CheckVertexCount(mesh, path, line_no);
@@ -124,9 +129,9 @@ int ObjIndex(const std::string& token, int vertex_count, const std::string& path
   }
   const int zero_based = index > 0 ? index - 1 : vertex_count + index;
   if (index == 0 || zero_based < 0 || zero_based >= vertex_count) {
-    throw InputError(path, line_no, "", "face index " + std::to_string(index) +
-                                            " refers to no vertex (the file has " +
-                                            std::to_string(vertex_count) + " so far)");
+    throw InputError(path, line_no, "",
+                     "face index " + std::to_string(index) + " refers to no vertex (the file has " +
+                         std::to_string(vertex_count) + " so far)");
   }
   return zero_based;
 }
@@ -143,7 +148,8 @@ TriangleMesh ParseObj(const std::string& data, const std::string& path) {
     ls >> word;
     if (word == "v") {
       Eigen::Vector3d v;
-      if (!ReadPoint(ls, &v)) throw InputError(path, line_no, "", "expected 'v x y z' with finite numbers");
+      if (!ReadPoint(ls, &v))
+        throw InputError(path, line_no, "", "expected 'v x y z' with finite numbers");
       mesh.vertices.push_back(v);
       CheckVertexCount(mesh, path, line_no);
     } else if (word == "f") {
@@ -151,7 +157,8 @@ TriangleMesh ParseObj(const std::string& data, const std::string& path) {
       std::string token;
       const int n = static_cast<int>(mesh.vertices.size());
       while (ls >> token) polygon.push_back(ObjIndex(token, n, path, line_no));
-      if (polygon.size() < 3) throw InputError(path, line_no, "", "a face needs 3 or more vertices");
+      if (polygon.size() < 3)
+        throw InputError(path, line_no, "", "a face needs 3 or more vertices");
       for (size_t k = 1; k + 1 < polygon.size(); ++k) {
         mesh.faces.push_back({polygon[0], polygon[k], polygon[k + 1]});
       }
@@ -206,8 +213,9 @@ TriangleMesh ParseMesh(const std::string& data, const std::string& name, double 
                std::memchr(data.data(), '\0', data.size()) != nullptr;
     }
     if (!binary && data.compare(0, 5, "solid") != 0) {
-      throw InputError(name, 0, "", "not an STL file: " + std::to_string(data.size()) +
-                                        " bytes, too short for a binary STL and not starting with 'solid'");
+      throw InputError(name, 0, "",
+                       "not an STL file: " + std::to_string(data.size()) +
+                           " bytes, too short for a binary STL and not starting with 'solid'");
     }
     mesh = binary ? ParseBinaryStl(data, name) : ParseAsciiStl(data, name);
   } else if (EndsWith(lower, ".obj")) {
@@ -216,10 +224,12 @@ TriangleMesh ParseMesh(const std::string& data, const std::string& name, double 
     throw InputError(name, 0, "", "unknown mesh format (use .stl or .obj)");
   }
   if (mesh.faces.empty()) throw InputError(name, 0, "", "the mesh holds no triangle");
-  if (!std::isfinite(scale) || scale <= 0) throw InputError(name, 0, "", "the mesh scale must be a positive number");
+  if (!std::isfinite(scale) || scale <= 0)
+    throw InputError(name, 0, "", "the mesh scale must be a positive number");
   for (auto& v : mesh.vertices) {
     v *= scale;
-    if (!v.allFinite()) throw InputError(name, 0, "", "a coordinate times the scale is not a finite number");
+    if (!v.allFinite())
+      throw InputError(name, 0, "", "a coordinate times the scale is not a finite number");
   }
   return mesh;
 }
@@ -236,7 +246,8 @@ void SaveObj(const TriangleMesh& mesh, const std::string& path) {
   std::ostringstream out;
   out.precision(9);
   for (const auto& v : mesh.vertices) out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
-  for (const auto& f : mesh.faces) out << "f " << f[0] + 1 << " " << f[1] + 1 << " " << f[2] + 1 << "\n";
+  for (const auto& f : mesh.faces)
+    out << "f " << f[0] + 1 << " " << f[1] + 1 << " " << f[2] + 1 << "\n";
   WriteOutputFile(path, out.str());
 }
 

@@ -1,11 +1,10 @@
 #pragma once
 /// Triangle meshes from STL (binary or ASCII) and Wavefront OBJ files.
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace traytwin {
 

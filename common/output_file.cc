@@ -31,10 +31,11 @@ const char* KindName(mode_t mode) {
 }
 
 [[noreturn]] void Refuse(const std::string& path, mode_t mode) {
-  throw InputError(path, 0, "",
-                   std::string("is ") + KindName(mode) +
-                       "; an output is written to a regular file, a symbolic link to one, or a character "
-                       "device such as /dev/null");
+  throw InputError(
+      path, 0, "",
+      std::string("is ") + KindName(mode) +
+          "; an output is written to a regular file, a symbolic link to one, or a character "
+          "device such as /dev/null");
 }
 
 // The file a chain of symbolic links ends at, when that file does not exist yet.
@@ -85,9 +86,11 @@ void WriteAll(int fd, const std::string& bytes, const std::string& path, const c
   while (done < bytes.size()) {
     const ssize_t n = write(fd, bytes.data() + done, bytes.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw IoError(path, std::string(what) + " (" + std::to_string(done) + " of " +
-                                       std::to_string(bytes.size()) + " bytes written)",
-                             errno);
+    if (n < 0)
+      throw IoError(path,
+                    std::string(what) + " (" + std::to_string(done) + " of " +
+                        std::to_string(bytes.size()) + " bytes written)",
+                    errno);
     done += static_cast<size_t>(n);
   }
 }
@@ -117,7 +120,8 @@ int OpenChecked(const std::string& file, int flags, const std::string& path, boo
   const int fd = open(file.c_str(), flags | O_NONBLOCK | O_NOCTTY | O_CLOEXEC, 0666);
   if (fd < 0) {
     if (errno == ENXIO) {
-      throw InputError(path, 0, "", "is a FIFO; an output is written to a regular file or a character device");
+      throw InputError(path, 0, "",
+                       "is a FIFO; an output is written to a regular file or a character device");
     }
     throw IoError(path, "cannot open for writing", errno);
   }
@@ -162,12 +166,15 @@ void WriteReplacing(const Target& t, const std::string& path, const std::string&
               .string();
     fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0 && (errno != EEXIST || attempt > 100)) {
-      throw IoError(path, "cannot create a file in " + (dir.empty() ? std::string(".") : dir.string()), errno);
+      throw IoError(path,
+                    "cannot create a file in " + (dir.empty() ? std::string(".") : dir.string()),
+                    errno);
     }
   }
   try {
     WriteAll(fd, bytes, path, "cannot write");
-    if (t.kind == Kind::kRegular && fchmod(fd, t.mode) != 0) throw IoError(path, "cannot keep its permissions", errno);
+    if (t.kind == Kind::kRegular && fchmod(fd, t.mode) != 0)
+      throw IoError(path, "cannot keep its permissions", errno);
     if (fsync(fd) != 0) throw IoError(path, "fsync failed", errno);
     const int closing = fd;
     fd = -1;
@@ -200,7 +207,9 @@ AppendFile::AppendFile(const std::string& path) : path_(path) {
   struct stat st;
   const bool existed = stat(path.c_str(), &st) == 0;
   if (existed && !S_ISREG(st.st_mode)) {
-    throw InputError(path, 0, "", std::string("is ") + KindName(st.st_mode) + "; records are appended to a regular file only");
+    throw InputError(path, 0, "",
+                     std::string("is ") + KindName(st.st_mode) +
+                         "; records are appended to a regular file only");
   }
   fd_ = OpenChecked(path, O_WRONLY | O_APPEND | O_CREAT, path, true);
   if (!existed) {

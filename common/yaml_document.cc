@@ -1,11 +1,11 @@
 #include "common/yaml_document.h"
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/yaml.h>
+
 #include <map>
 #include <sstream>
 #include <vector>
-
-#include <yaml-cpp/eventhandler.h>
-#include <yaml-cpp/yaml.h>
 
 #include "common/errors.h"
 #include "common/input_checks.h"
@@ -48,7 +48,7 @@ class StrictEvents : public YAML::EventHandler {
     bool expect_key = true;  // maps: the next node is a key
     int index = -1;          // sequences: the current item
     bool has_key = false;
-    std::string key;         // maps: the current key, or the one whose value is being read
+    std::string key;  // maps: the current key, or the one whose value is being read
     std::map<std::string, int> key_lines;
   };
 
@@ -78,7 +78,9 @@ class StrictEvents : public YAML::EventHandler {
       return;
     }
     const int line = mark.line + 1;
-    if (!scalar) throw InputError(name_, line, Path(), "a key must be plain text, not a list, map, alias or null");
+    if (!scalar)
+      throw InputError(name_, line, Path(),
+                       "a key must be plain text, not a list, map, alias or null");
     top.key = *scalar;
     top.has_key = true;
     top.expect_key = false;
@@ -101,7 +103,8 @@ class DocumentCounter : public YAML::EventHandler {
   void OnDocumentEnd() override {}
   void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
   void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
   void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
                        YAML::EmitterStyle::value) override {}
   void OnSequenceEnd() override {}
@@ -121,8 +124,9 @@ YAML::Node ParseDocument(const std::string& text, const std::string& name) {
     if (!parser.HandleNextDocument(strict)) return YAML::Node();
     DocumentCounter second;
     if (parser.HandleNextDocument(second)) {
-      throw InputError(name, second.line, "",
-                       "a second YAML document starts here (after '---' or '...'); a file holds one");
+      throw InputError(
+          name, second.line, "",
+          "a second YAML document starts here (after '---' or '...'); a file holds one");
     }
     return YAML::Load(text);
   } catch (const YAML::Exception& e) {
@@ -130,6 +134,8 @@ YAML::Node ParseDocument(const std::string& text, const std::string& name) {
   }
 }
 
-YAML::Node ReadDocument(const std::string& file) { return ParseDocument(ReadRegularFile(file), file); }
+YAML::Node ReadDocument(const std::string& file) {
+  return ParseDocument(ReadRegularFile(file), file);
+}
 
 }  // namespace traytwin::yaml

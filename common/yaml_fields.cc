@@ -1,20 +1,19 @@
 #include "common/yaml_fields.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <set>
 
-#include <yaml-cpp/yaml.h>
-
 #include "common/errors.h"
 #include "common/input_checks.h"
-#include "common/yaml_document.h"
 #include "common/units.h"
+#include "common/yaml_document.h"
 
 namespace traytwin::yaml {
 namespace {
-
 
 std::string Join(const std::string& prefix, const char* key) {
   return prefix.empty() ? std::string(key) : prefix + "." + key;
@@ -44,7 +43,8 @@ class Loader : public FieldVisitor {
       if (used_.count(key)) continue;
       std::string known;
       for (const std::string& k : declared_) known += (known.empty() ? "" : ", ") + k;
-      Fail(item.first, Join(prefix_, Excerpt(key).c_str()), "unknown key (known keys here: " + known + ")");
+      Fail(item.first, Join(prefix_, Excerpt(key).c_str()),
+           "unknown key (known keys here: " + known + ")");
     }
   }
 
@@ -74,12 +74,14 @@ class Loader : public FieldVisitor {
     if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) {
       Fail(n, Join(prefix_, key), "expected a number or auto, got " + Quote(n));
     }
-    if (!std::isfinite(v)) Fail(n, Join(prefix_, key), "expected a finite number or auto, got " + Quote(n));
+    if (!std::isfinite(v))
+      Fail(n, Join(prefix_, key), "expected a finite number or auto, got " + Quote(n));
     CheckRange(n, key, v, range, unit);
     *value = v / PerSi(unit);
   }
 
-  void AutoInteger(const char* key, std::optional<int>* value, Range range, const char* doc) override {
+  void AutoInteger(const char* key, std::optional<int>* value, Range range,
+                   const char* doc) override {
     const YAML::Node n = Find(key);
     if (!n) return;
     if (IsAuto(n)) {
@@ -153,12 +155,13 @@ class Loader : public FieldVisitor {
     std::vector<Cell> cells;
     for (const YAML::Node& item : n) {
       // each item's line, for messages about holes that conflict
-      source_->Record(Join(prefix_, key) + "[" + std::to_string(cells.size()) + "]", item.Mark().line + 1);
+      source_->Record(Join(prefix_, key) + "[" + std::to_string(cells.size()) + "]",
+                      item.Mark().line + 1);
       Cell cell{};
-      if (!item.IsSequence() || item.size() != 2 ||
-          !YAML::convert<int>::decode(item[0], cell[0]) ||
+      if (!item.IsSequence() || item.size() != 2 || !YAML::convert<int>::decode(item[0], cell[0]) ||
           !YAML::convert<int>::decode(item[1], cell[1])) {
-        Fail(item, Join(prefix_, key), "expected [row, col] with whole numbers, got " + Quote(item));
+        Fail(item, Join(prefix_, key),
+             "expected [row, col] with whole numbers, got " + Quote(item));
       }
       cells.push_back(cell);
     }
@@ -189,10 +192,12 @@ class Loader : public FieldVisitor {
 
   static bool IsAuto(const YAML::Node& n) { return n.IsScalar() && n.Scalar() == "auto"; }
 
-  int ReadInteger(const YAML::Node& n, const char* key, Range range, const char* alternative = "") const {
+  int ReadInteger(const YAML::Node& n, const char* key, Range range,
+                  const char* alternative = "") const {
     int v = 0;
     if (!n.IsScalar() || !YAML::convert<int>::decode(n, v)) {
-      Fail(n, Join(prefix_, key), std::string("expected a whole number") + alternative + ", got " + Quote(n));
+      Fail(n, Join(prefix_, key),
+           std::string("expected a whole number") + alternative + ", got " + Quote(n));
     }
     CheckRange(n, key, v, range, Unit::kNone);
     return v;
@@ -260,7 +265,8 @@ class Saver : public FieldVisitor {
     *out_ << YAML::Key << key << YAML::Value << (*value ? Raw(FormatInUnit(**value, unit)) : "auto")
           << YAML::Comment(Comment(doc, unit, range));
   }
-  void AutoInteger(const char* key, std::optional<int>* value, Range range, const char* doc) override {
+  void AutoInteger(const char* key, std::optional<int>* value, Range range,
+                   const char* doc) override {
     *out_ << YAML::Key << key << YAML::Value << (*value ? std::to_string(**value) : "auto")
           << YAML::Comment(Comment(doc, Unit::kNone, range));
   }
@@ -285,7 +291,8 @@ class Saver : public FieldVisitor {
   }
   void CellList(const char* key, std::vector<Cell>* value, const char* doc) override {
     *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
-    for (const Cell& c : *value) *out_ << YAML::Flow << YAML::BeginSeq << c[0] << c[1] << YAML::EndSeq;
+    for (const Cell& c : *value)
+      *out_ << YAML::Flow << YAML::BeginSeq << c[0] << c[1] << YAML::EndSeq;
     *out_ << YAML::EndSeq << YAML::Comment(doc);
   }
   void Section(const char* key, const FieldList& fields, const char* doc) override {
@@ -300,8 +307,10 @@ class Saver : public FieldVisitor {
 
   static std::string Comment(const char* doc, Unit unit, Range range) {
     std::string c = doc;
-    if (std::isfinite(range.lo) || std::isfinite(range.hi)) c += " " + RangeText(range, unit);
-    else if (unit != Unit::kNone) c += std::string(" (") + UnitName(unit) + ")";
+    if (std::isfinite(range.lo) || std::isfinite(range.hi))
+      c += " " + RangeText(range, unit);
+    else if (unit != Unit::kNone)
+      c += std::string(" (") + UnitName(unit) + ")";
     return c;
   }
 
@@ -311,7 +320,8 @@ class Saver : public FieldVisitor {
 // Markdown rows: key, default, unit, range, meaning.
 class Describer : public FieldVisitor {
  public:
-  explicit Describer(std::string prefix, std::string* out) : prefix_(std::move(prefix)), out_(out) {}
+  explicit Describer(std::string prefix, std::string* out)
+      : prefix_(std::move(prefix)), out_(out) {}
 
   void Number(const char* key, double* value, Unit unit, Range range, const char* doc) override {
     Row(key, FormatInUnit(*value, unit), unit, RangeOrDash(range), doc);
@@ -321,10 +331,13 @@ class Describer : public FieldVisitor {
   }
   void AutoNumber(const char* key, std::optional<double>* value, Unit unit, Range range,
                   const char* doc) override {
-    Row(key, *value ? FormatInUnit(**value, unit) : "auto", unit, RangeOrDash(range) + ", auto", doc);
+    Row(key, *value ? FormatInUnit(**value, unit) : "auto", unit, RangeOrDash(range) + ", auto",
+        doc);
   }
-  void AutoInteger(const char* key, std::optional<int>* value, Range range, const char* doc) override {
-    Row(key, *value ? std::to_string(**value) : "auto", Unit::kNone, RangeOrDash(range) + ", auto", doc);
+  void AutoInteger(const char* key, std::optional<int>* value, Range range,
+                   const char* doc) override {
+    Row(key, *value ? std::to_string(**value) : "auto", Unit::kNone, RangeOrDash(range) + ", auto",
+        doc);
   }
   void Flag(const char* key, bool* value, const char* doc) override {
     Row(key, *value ? "true" : "false", Unit::kNone, "true, false", doc);
@@ -335,7 +348,8 @@ class Describer : public FieldVisitor {
   void Choice(const char* key, int* value, const std::vector<const char*>& names,
               const char* doc) override {
     std::string allowed;
-    for (const char* n : names) allowed += (allowed.empty() ? "" : ", ") + std::string("`") + n + "`";
+    for (const char* n : names)
+      allowed += (allowed.empty() ? "" : ", ") + std::string("`") + n + "`";
     Row(key, std::string("`") + names.at(*value) + "`", Unit::kNone, allowed, doc);
   }
   void Vector3(const char* key, Eigen::Vector3d* value, Unit unit, Range range,
@@ -403,18 +417,30 @@ double PerSi(Unit unit) {
 
 const char* UnitName(Unit unit) {
   switch (unit) {
-    case Unit::kNone: return "";
-    case Unit::kMm: return "mm";
-    case Unit::kMm2: return "mm^2";
-    case Unit::kDeg: return "deg";
-    case Unit::kGram: return "g";
-    case Unit::kMs: return "ms";
-    case Unit::kSecond: return "s";
-    case Unit::kPixel: return "px";
-    case Unit::kMmPerS: return "mm/s";
-    case Unit::kDegPerS: return "deg/s";
-    case Unit::kMmPerS2: return "mm/s^2";
-    case Unit::kDegPerS2: return "deg/s^2";
+    case Unit::kNone:
+      return "";
+    case Unit::kMm:
+      return "mm";
+    case Unit::kMm2:
+      return "mm^2";
+    case Unit::kDeg:
+      return "deg";
+    case Unit::kGram:
+      return "g";
+    case Unit::kMs:
+      return "ms";
+    case Unit::kSecond:
+      return "s";
+    case Unit::kPixel:
+      return "px";
+    case Unit::kMmPerS:
+      return "mm/s";
+    case Unit::kDegPerS:
+      return "deg/s";
+    case Unit::kMmPerS2:
+      return "mm/s^2";
+    case Unit::kDegPerS2:
+      return "deg/s^2";
   }
   return "";
 }
@@ -429,17 +455,23 @@ namespace {
 // Collects the dotted keys of a field list.
 class KeyCollector : public FieldVisitor {
  public:
-  KeyCollector(std::string prefix, std::vector<std::string>* keys) : prefix_(std::move(prefix)), keys_(keys) {}
+  KeyCollector(std::string prefix, std::vector<std::string>* keys)
+      : prefix_(std::move(prefix)), keys_(keys) {}
   void Number(const char* key, double*, Unit, Range, const char*) override { Add(key); }
   void Integer(const char* key, int*, Range, const char*) override { Add(key); }
-  void AutoNumber(const char* key, std::optional<double>*, Unit, Range, const char*) override { Add(key); }
+  void AutoNumber(const char* key, std::optional<double>*, Unit, Range, const char*) override {
+    Add(key);
+  }
   void AutoInteger(const char* key, std::optional<int>*, Range, const char*) override { Add(key); }
   void Flag(const char* key, bool*, const char*) override { Add(key); }
   void Text(const char* key, std::string*, const char*) override { Add(key); }
-  void Choice(const char* key, int*, const std::vector<const char*>&, const char*) override { Add(key); }
+  void Choice(const char* key, int*, const std::vector<const char*>&, const char*) override {
+    Add(key);
+  }
   void Vector3(const char* key, Eigen::Vector3d*, Unit, Range, const char*) override { Add(key); }
   void CellList(const char* key, std::vector<Cell>*, const char*) override { Add(key); }
-  void Section(const char* key, const std::function<void(FieldVisitor&)>& fields, const char*) override {
+  void Section(const char* key, const std::function<void(FieldVisitor&)>& fields,
+               const char*) override {
     KeyCollector inner(prefix_ + key + ".", keys_);
     fields(inner);
   }

@@ -10,6 +10,7 @@
 /// comments; `Describe` renders it as a Markdown table. Keys that are absent keep the default
 /// the struct was constructed with.
 
+#include <Eigen/Core>
 #include <array>
 #include <functional>
 #include <limits>
@@ -18,13 +19,23 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
 namespace traytwin::yaml {
 
 /// The unit a value is written in, in files. Values in memory are SI.
-enum class Unit { kNone, kMm, kMm2, kDeg, kGram, kMs, kSecond, kPixel, kMmPerS, kDegPerS,
-                  kMmPerS2, kDegPerS2 };
+enum class Unit {
+  kNone,
+  kMm,
+  kMm2,
+  kDeg,
+  kGram,
+  kMs,
+  kSecond,
+  kPixel,
+  kMmPerS,
+  kDegPerS,
+  kMmPerS2,
+  kDegPerS2
+};
 
 /// How many file units make one SI unit (1000 for millimetres).
 double PerSi(Unit unit);
@@ -45,8 +56,7 @@ using Cell = std::array<int, 2>;  // [row, col]
 class FieldVisitor {
  public:
   virtual ~FieldVisitor() = default;
-  virtual void Number(const char* key, double* value, Unit unit, Range range,
-                      const char* doc) = 0;
+  virtual void Number(const char* key, double* value, Unit unit, Range range, const char* doc) = 0;
   virtual void Integer(const char* key, int* value, Range range, const char* doc) = 0;
   /// A number that may also be written `auto`: empty means the value is derived at run time
   /// (the doc says from what); a number given overrides the derivation.

@@ -6,13 +6,12 @@
 /// is returned, so an unreachable pick is refused as a whole with the reason of the first
 /// waypoint that fails.
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
-#include "common/yaml_fields.h"
 #include "common/gripper_shape.h"
+#include "common/yaml_fields.h"
 #include "control/scara_model.h"
 #include "control/trajectory.h"
 
@@ -61,14 +60,15 @@ struct PickOptions {
   double video_fps = 60;
 
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
 /// What the plan needs to know about the cell and the gripper.
 struct PickCell {
-  double tray_top_z = 0;       ///< the tray's top surface
-  double highest_top_z = 0;    ///< the highest point of any part standing in the tray
+  double tray_top_z = 0;     ///< the tray's top surface
+  double highest_top_z = 0;  ///< the highest point of any part standing in the tray
   GripperShape gripper;
   /// Of each pad, m/s: the scene's `gripper.closing_speed_mm_s`; no default of its own (0 is
   /// refused).
@@ -103,13 +103,13 @@ struct Segment {
 
 struct PickPlan {
   bool ok = false;
-  std::string reason;            ///< why not, when !ok
+  std::string reason;  ///< why not, when !ok
   std::vector<Segment> segments;
-  JointPosition grasp_q;         ///< at the grasp, pads open
-  double tool_grasp_z = 0;       ///< tool point (finger tips) at the grasp
+  JointPosition grasp_q;    ///< at the grasp, pads open
+  double tool_grasp_z = 0;  ///< tool point (finger tips) at the grasp
   /// The grasp was raised to keep the pads above the tray.
   double raised_by = 0;
-  double cycle_time = 0;         ///< sum of all segments
+  double cycle_time = 0;  ///< sum of all segments
 
   /// The position at the end of the plan (the release pose), where the next pick starts.
   JointPosition End() const;
@@ -118,8 +118,8 @@ struct PickPlan {
 };
 
 /// A segment in which the arm stands still at q for `duration` (a wait, or the gripper moving).
-Segment StillSegment(const std::string& name, SegmentKind kind, const JointPosition& q, double duration,
-                     bool contact_phase);
+Segment StillSegment(const std::string& name, SegmentKind kind, const JointPosition& q,
+                     double duration, bool contact_phase);
 /// A joint move from `from` to `to` as fast as `limits` (speeds scaled by `speed_scale`) allow.
 Segment MoveSegment(const std::string& name, const JointPosition& from, const JointPosition& to,
                     const JointLimits& limits, double speed_scale, bool contact_phase);

@@ -1,13 +1,13 @@
 #include "control/scara_model.h"
-#include "common/units.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
+#include "common/units.h"
+
 namespace traytwin::control {
 namespace {
-
 
 std::string Mm(double metres) {
   char buf[32];
@@ -69,8 +69,8 @@ IkResult InverseKinematics(const ScaraModel& m, const ToolPose& target, const Jo
                     Mm(m.ToolBottomZ()) + " to " + Mm(m.ToolTopZ());
     return result;
   }
-  const double cos_j2 = std::clamp((r2 - m.link1 * m.link1 - m.link2 * m.link2) /
-                                       (2 * m.link1 * m.link2), -1.0, 1.0);
+  const double cos_j2 =
+      std::clamp((r2 - m.link1 * m.link1 - m.link2 * m.link2) / (2 * m.link1 * m.link2), -1.0, 1.0);
   std::string limit_reason;
   bool found = false;
   for (double sign : {1.0, -1.0}) {

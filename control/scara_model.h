@@ -8,9 +8,8 @@
 /// base yaw + j1 + j2 + j4. Pinocchio-style: `ScaraModel` holds constants only; the functions
 /// keep no state.
 
-#include <string>
-
 #include <Eigen/Geometry>
+#include <string>
 
 #include "common/units.h"
 #include "common/yaml_fields.h"
@@ -22,11 +21,11 @@ namespace traytwin::control {
 struct ScaraModel {
   Eigen::Vector3d base_position = Eigen::Vector3d::Zero();  ///< mount point, world
   double base_yaw = 0;
-  double link1 = 0.225;          ///< J1 axis to J2 axis
-  double link2 = 0.175;          ///< J2 axis to the quill
-  double column_height = 0.26;   ///< mount to the arm plane
-  double tool_length = 0.095;    ///< arm plane to tool point, quill fully up
-  double z_stroke = 0.150;       ///< quill travel down from fully up
+  double link1 = 0.225;         ///< J1 axis to J2 axis
+  double link2 = 0.175;         ///< J2 axis to the quill
+  double column_height = 0.26;  ///< mount to the arm plane
+  double tool_length = 0.095;   ///< arm plane to tool point, quill fully up
+  double z_stroke = 0.150;      ///< quill travel down from fully up
   /// Symmetric joint limits, radians.
   double j1_limit = 132.0 * kPi / 180.0;
   double j2_limit = 150.0 * kPi / 180.0;
@@ -34,7 +33,8 @@ struct ScaraModel {
 
   /// The keys of a scene's `robot:` section that describe the arm (sim/scene.h).
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 
   /// World height of the tool point with the quill fully up (J3 = 0) and fully down.

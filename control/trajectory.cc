@@ -111,12 +111,12 @@ void JointLimits::Fields(yaml::FieldVisitor& v) {
   using yaml::Unit;
   static const std::string speed_keys[4] = {"j1_speed_deg_s", "j2_speed_deg_s", "j3_speed_mm_s",
                                             "j4_speed_deg_s"};
-  static const std::string accel_keys[4] = {"j1_accel_deg_s2", "j2_accel_deg_s2",
-                                            "j3_accel_mm_s2", "j4_accel_deg_s2"};
-  static const std::string speed_docs[4] = {
-      "J1 rated speed", "J2 rated speed", "J3 (quill) rated speed", "J4 (wrist) rated speed"};
-  static const std::string accel_docs[4] = {"J1 acceleration", "J2 acceleration",
-                                            "J3 acceleration", "J4 acceleration"};
+  static const std::string accel_keys[4] = {"j1_accel_deg_s2", "j2_accel_deg_s2", "j3_accel_mm_s2",
+                                            "j4_accel_deg_s2"};
+  static const std::string speed_docs[4] = {"J1 rated speed", "J2 rated speed",
+                                            "J3 (quill) rated speed", "J4 (wrist) rated speed"};
+  static const std::string accel_docs[4] = {"J1 acceleration", "J2 acceleration", "J3 acceleration",
+                                            "J4 acceleration"};
   for (int j = 0; j < 4; ++j) {
     const bool linear = j == 2;
     v.Number(speed_keys[j].c_str(), &speed[j], linear ? Unit::kMmPerS : Unit::kDegPerS,

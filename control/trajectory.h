@@ -6,9 +6,9 @@
 
 #include <array>
 
-#include "control/scara_model.h"
 #include "common/units.h"
 #include "common/yaml_fields.h"
+#include "control/scara_model.h"
 
 namespace traytwin::control {
 
@@ -21,7 +21,8 @@ struct JointLimits {
 
   /// The rated speed and acceleration keys of a scene's `robot:` section.
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 

@@ -4,9 +4,8 @@
 
 #include <array>
 #include <cstdint>
-#include <vector>
-
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 #include "fuzz/fuzz_input.h"
 #include "perception/frame.h"
@@ -34,7 +33,8 @@ void FixChunkCrcs(std::vector<uint8_t>* png) {
   std::vector<uint8_t>& b = *png;
   size_t at = 8;
   while (at + 12 <= b.size()) {
-    const size_t length = (size_t{b[at]} << 24) | (size_t{b[at + 1]} << 16) | (size_t{b[at + 2]} << 8) | b[at + 3];
+    const size_t length =
+        (size_t{b[at]} << 24) | (size_t{b[at + 1]} << 16) | (size_t{b[at + 2]} << 8) | b[at + 3];
     if (length > b.size() - at - 12) break;
     const uint32_t crc = Crc32(&b[at + 4], length + 4);
     for (int k = 0; k < 4; ++k) b[at + 8 + length + k] = static_cast<uint8_t>(crc >> (24 - 8 * k));

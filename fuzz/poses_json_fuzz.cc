@@ -6,7 +6,8 @@
 #include "perception/poses_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  traytwin::fuzz::ReadAsFile(data, size, "poses.json",
-                             [](const std::string& path) { traytwin::perception::ReadPoses(path); });
+  traytwin::fuzz::ReadAsFile(data, size, "poses.json", [](const std::string& path) {
+    traytwin::perception::ReadPoses(path);
+  });
   return 0;
 }

@@ -31,7 +31,8 @@ T Pick(const std::optional<T>& given, bool paper, T paper_value, T derived) {
   return paper ? paper_value : derived;
 }
 
-HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const Eigen::Vector3d& hole_W) {
+HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell,
+                       const Eigen::Vector3d& hole_W) {
   const bool paper = o.thresholds == ThresholdPreset::kPaper;
   const PartDims& part = cell.part;
   const TrayPrior& tray = cell.tray;
@@ -62,8 +63,9 @@ HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const 
   const double k = kNoiseSigmas;
   const double s = cell.model_spacing;
 
-  t.surface_clearance = Pick(o.segmentation.surface_clearance, paper, PaperPreset::surface_clearance,
-                             std::max(k * t.sigma_height, 2 * cell.noise.depth_unit));
+  t.surface_clearance =
+      Pick(o.segmentation.surface_clearance, paper, PaperPreset::surface_clearance,
+           std::max(k * t.sigma_height, 2 * cell.noise.depth_unit));
   // two samples grow_radius_px apart on a surface seen at the view angle, each with its noise
   // along the line of sight
   const double span = o.segmentation.grow_radius_px * t.footprint / std::max(0.3, t.view_cos);
@@ -76,21 +78,25 @@ HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const 
   // a sample within three standard deviations of its surface, whichever way the surface
   // faces, and no nearer than the paper's 2 mm (0.4 of its part's radius) that ICP's start
   // needs to close
-  const double noise_reach = std::sqrt(std::pow(k * t.sigma_ray, 2) + std::pow(k * t.sigma_lateral, 2) + s * s);
+  const double noise_reach =
+      std::sqrt(std::pow(k * t.sigma_ray, 2) + std::pow(k * t.sigma_lateral, 2) + s * s);
   t.max_correspondence = Pick(o.icp.max_correspondence, paper, PaperPreset::max_correspondence,
                               std::max(0.4 * part.radius, noise_reach));
   // the mean squared distance is mostly noise: it changes by the square of a step, so a tenth
   // of a pixel's footprint is the step below which it stops
-  t.mse_change = Pick(o.icp.mse_change, paper, PaperPreset::mse_change, std::pow(0.1 * t.footprint, 2));
-  t.transformation_epsilon = Pick(o.icp.transformation_epsilon, paper, PaperPreset::transformation_epsilon,
-                                  1e-3 * t.footprint);
+  t.mse_change =
+      Pick(o.icp.mse_change, paper, PaperPreset::mse_change, std::pow(0.1 * t.footprint, 2));
+  t.transformation_epsilon = Pick(o.icp.transformation_epsilon, paper,
+                                  PaperPreset::transformation_epsilon, 1e-3 * t.footprint);
   // the RMS distance of a sample to the model: its noise along the normal (a cylinder's side
   // faces the line of sight with cos^2 2/3 on average), the model's point spacing; twice
   // that, and no less than 0.1 mm of model tolerance
-  const double rms = std::sqrt(2.0 / 3 * t.sigma_ray * t.sigma_ray + 1.0 / 3 * t.sigma_lateral * t.sigma_lateral + s * s / 6);
+  const double rms = std::sqrt(2.0 / 3 * t.sigma_ray * t.sigma_ray +
+                               1.0 / 3 * t.sigma_lateral * t.sigma_lateral + s * s / 6);
   t.max_rmse = Pick(o.acceptance.max_rmse, paper, PaperPreset::max_rmse, std::max(1e-4, 2 * rms));
-  t.max_bottom_offset = Pick(o.acceptance.max_bottom_offset, paper, PaperPreset::max_bottom_offset,
-                             k * std::hypot(std::max(t.prior_sigma, t.prior_vertical_sigma), t.sigma_lateral));
+  t.max_bottom_offset =
+      Pick(o.acceptance.max_bottom_offset, paper, PaperPreset::max_bottom_offset,
+           k * std::hypot(std::max(t.prior_sigma, t.prior_vertical_sigma), t.sigma_lateral));
   t.min_points = Pick(o.segmentation.min_points, paper, PaperPreset::min_points, kPoseUnknowns + 3);
 
   // an empty hole: the tray's samples in the ring around its rim that its volume reaches
@@ -106,15 +112,17 @@ HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell, const 
                             PoissonThreshold(t.false_points, kEmptyHoleFalseRate, 3));
   // the part above the clearance: its side (2r wide, foreshortened by the view) and its top
   const double shown = std::max(0.0, exposed - t.surface_clearance);
-  t.expected_points = (2 * part.radius * shown * view_sin + M_PI * part.radius * part.radius * t.view_cos) * per_area;
+  t.expected_points =
+      (2 * part.radius * shown * view_sin + M_PI * part.radius * part.radius * t.view_cos) *
+      per_area;
   return t;
 }
 
 }  // namespace
 
 double JawClearance(const PerceptionOptions& options, double sigma_closing) {
-  return Pick(options.grasp.clearance, options.thresholds == ThresholdPreset::kPaper, PaperPreset::jaw_clearance,
-              kNoiseSigmas * sigma_closing + kPadLandingTolerance);
+  return Pick(options.grasp.clearance, options.thresholds == ThresholdPreset::kPaper,
+              PaperPreset::jaw_clearance, kNoiseSigmas * sigma_closing + kPadLandingTolerance);
 }
 
 bool JawClearanceIsDerived(const PerceptionOptions& options) {
@@ -135,15 +143,18 @@ int PoissonThreshold(double lambda, double rate, int floor) {
   return std::max(floor, n);
 }
 
-HoleThresholds ResolveHoleThresholds(const PerceptionOptions& options, const CellModel& cell, size_t h) {
+HoleThresholds ResolveHoleThresholds(const PerceptionOptions& options, const CellModel& cell,
+                                     size_t h) {
   return Resolve(options, cell, cell.tray.holes.at(h).p_W);
 }
 
-HoleThresholds ResolveTrayCentreThresholds(const PerceptionOptions& options, const CellModel& cell) {
+HoleThresholds ResolveTrayCentreThresholds(const PerceptionOptions& options,
+                                           const CellModel& cell) {
   return Resolve(options, cell, cell.tray.X_WT.translation());
 }
 
-DepthNoise ResolveSensor(const SensorOptions& options, const DepthNoise& fallback, double depth_unit) {
+DepthNoise ResolveSensor(const SensorOptions& options, const DepthNoise& fallback,
+                         double depth_unit) {
   DepthNoise n = fallback;
   if (options.baseline) n.baseline = *options.baseline;
   if (options.subpixel_px) n.subpixel_px = *options.subpixel_px;

@@ -8,9 +8,8 @@
 /// every `auto` the paper's fixed number. Each rule is documented on its field and in the
 /// README ("Thresholds from the cell").
 
-#include <vector>
-
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "perception/camera.h"
 #include "perception/coarse_pose.h"
@@ -48,17 +47,17 @@ struct CellModel {
 /// The cell as seen at one hole, and the thresholds in force there.
 struct HoleThresholds {
   // the cell at the hole
-  double depth = 0;            ///< planar depth of the middle of the part's exposed length, m
-  double range = 0;            ///< distance from the camera to it, m
-  double view_cos = 1;         ///< cosine of the angle between the line of sight and the tray's normal
-  double sigma_z = 0;          ///< the sensor's planar depth noise there (standard deviation)
-  double sigma_ray = 0;        ///< the same along the line of sight
-  double sigma_lateral = 0;    ///< a sample's position noise across the line of sight
-  double sigma_height = 0;     ///< height noise of a sample of the tray's top surface
-  double sigma_horizontal = 0; ///< a sample's position noise along the tray's top surface
-  double footprint = 0;        ///< what one pixel spans there, m
-  double expected_points = 0;  ///< pixels the part covers above the clearance (before dropout)
-  double prior_sigma = 0;      ///< spread of the part's bottom about the hole's centre (half the play)
+  double depth = 0;      ///< planar depth of the middle of the part's exposed length, m
+  double range = 0;      ///< distance from the camera to it, m
+  double view_cos = 1;   ///< cosine of the angle between the line of sight and the tray's normal
+  double sigma_z = 0;    ///< the sensor's planar depth noise there (standard deviation)
+  double sigma_ray = 0;  ///< the same along the line of sight
+  double sigma_lateral = 0;     ///< a sample's position noise across the line of sight
+  double sigma_height = 0;      ///< height noise of a sample of the tray's top surface
+  double sigma_horizontal = 0;  ///< a sample's position noise along the tray's top surface
+  double footprint = 0;         ///< what one pixel spans there, m
+  double expected_points = 0;   ///< pixels the part covers above the clearance (before dropout)
+  double prior_sigma = 0;  ///< spread of the part's bottom about the hole's centre (half the play)
   double prior_vertical_sigma = 0;  ///< ... and up and down: a leaning part's bottom centre lifts
   // the thresholds (each an option's value, or derived)
   double surface_clearance = 0;
@@ -88,7 +87,8 @@ double JawClearance(const PerceptionOptions& options, double sigma_closing);
 bool JawClearanceIsDerived(const PerceptionOptions& options);
 
 /// The thresholds of hole `h` (index into cell.tray.holes).
-HoleThresholds ResolveHoleThresholds(const PerceptionOptions& options, const CellModel& cell, size_t h);
+HoleThresholds ResolveHoleThresholds(const PerceptionOptions& options, const CellModel& cell,
+                                     size_t h);
 
 /// The thresholds at the centre of the tray (poses.json's frame-level `thresholds`).
 HoleThresholds ResolveTrayCentreThresholds(const PerceptionOptions& options, const CellModel& cell);
@@ -98,7 +98,8 @@ int PoissonThreshold(double lambda, double rate, int floor);
 
 /// The sensor's noise: the options' values, the `fallback` (the scene's camera) where auto,
 /// and the frame's depth unit.
-DepthNoise ResolveSensor(const SensorOptions& options, const DepthNoise& fallback, double depth_unit);
+DepthNoise ResolveSensor(const SensorOptions& options, const DepthNoise& fallback,
+                         double depth_unit);
 
 /// Lengths in millimetres, keys named with their unit (`surface_clearance_mm`).
 nlohmann::json ThresholdsToJson(const HoleThresholds& t);

@@ -8,10 +8,9 @@
 /// With `centre_origin`, the origin moves onto the axis of a cylinder of the part's radius
 /// fitted to the side points, at half the part's length below its top.
 
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "common/part_dims.h"
 #include "common/rng.h"

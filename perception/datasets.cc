@@ -6,17 +6,16 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include "common/errors.h"
 #include "common/output_file.h"
+#include "common/units.h"
 #include "perception/frame.h"
 #include "perception/json_io.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 
@@ -49,8 +48,8 @@ void WriteRgb(const fs::path& path, const cv::Mat& rgb) {
 
 cv::Mat ReadRgb(const fs::path& path) {
   cv::Mat rgb;
-  cv::cvtColor(ReadImageFile(path.string(), cv::IMREAD_COLOR, CV_8UC3, "an 8-bit colour image"), rgb,
-               cv::COLOR_BGR2RGB);
+  cv::cvtColor(ReadImageFile(path.string(), cv::IMREAD_COLOR, CV_8UC3, "an 8-bit colour image"),
+               rgb, cv::COLOR_BGR2RGB);
   return rgb;
 }
 
@@ -76,7 +75,8 @@ std::array<double, 4> Xywh(const cv::Rect& r) {
 }
 
 cv::Rect RectOf(const json& xywh, const std::string& where) {
-  if (!xywh.is_array() || xywh.size() != 4) throw InputError(where, 0, "bbox", "expected [x, y, w, h]");
+  if (!xywh.is_array() || xywh.size() != 4)
+    throw InputError(where, 0, "bbox", "expected [x, y, w, h]");
   const double x = xywh[0], y = xywh[1], w = xywh[2], h = xywh[3];
   if (w <= 0 || h <= 0) return {};
   return cv::Rect(std::lround(x), std::lround(y), std::lround(w), std::lround(h));
@@ -84,14 +84,17 @@ cv::Rect RectOf(const json& xywh, const std::string& where) {
 
 std::vector<double> RowMajor(const Eigen::Matrix3d& R) {
   std::vector<double> v;
-  for (int r = 0; r < 3; ++r) for (int c = 0; c < 3; ++c) v.push_back(R(r, c));
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) v.push_back(R(r, c));
   return v;
 }
 
 Eigen::Matrix3d Matrix3(const json& v, const std::string& where) {
-  if (!v.is_array() || v.size() != 9) throw InputError(where, 0, "", "expected 9 numbers (row-major 3x3)");
+  if (!v.is_array() || v.size() != 9)
+    throw InputError(where, 0, "", "expected 9 numbers (row-major 3x3)");
   Eigen::Matrix3d R;
-  for (int r = 0; r < 3; ++r) for (int c = 0; c < 3; ++c) R(r, c) = v[3 * r + c].get<double>();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = v[3 * r + c].get<double>();
   return R;
 }
 
@@ -145,7 +148,8 @@ class VocWriter : public DatasetWriter {
     for (const LabelledPart& p : image.parts) {
       if (p.box_visib.empty()) continue;
       const cv::Rect& b = p.box_visib;
-      const bool truncated = b.x == 0 || b.y == 0 || b.br().x == image.rgb.cols || b.br().y == image.rgb.rows;
+      const bool truncated =
+          b.x == 0 || b.y == 0 || b.br().x == image.rgb.cols || b.br().y == image.rgb.rows;
       // VOC's corners are 1-based and inclusive
       x << "\t<object>\n\t\t<name>" << kClassName << "</name>\n\t\t<pose>Unspecified</pose>\n"
         << "\t\t<truncated>" << truncated << "</truncated>\n"
@@ -192,8 +196,10 @@ std::vector<LabelledImage> ReadVoc(const fs::path& dir) {
     }
     for (const std::string& object : Elements(xml, "object")) {
       LabelledPart p;
-      const int x0 = IntElement(object, "xmin", file.string()), y0 = IntElement(object, "ymin", file.string());
-      const int x1 = IntElement(object, "xmax", file.string()), y1 = IntElement(object, "ymax", file.string());
+      const int x0 = IntElement(object, "xmin", file.string()),
+                y0 = IntElement(object, "ymin", file.string());
+      const int x1 = IntElement(object, "xmax", file.string()),
+                y1 = IntElement(object, "ymax", file.string());
       p.box_visib = cv::Rect(x0 - 1, y0 - 1, x1 - x0 + 1, y1 - y0 + 1);
       image.parts.push_back(p);
     }
@@ -215,17 +221,22 @@ class CocoWriter : public DatasetWriter {
     const std::string file = "images/" + Numbered(count_, ".png");
     WriteRgb(dir_ / file, image.rgb);
     const int image_id = count_ + 1;
-    images_.push_back({{"id", image_id}, {"file_name", file}, {"width", image.rgb.cols}, {"height", image.rgb.rows}});
+    images_.push_back({{"id", image_id},
+                       {"file_name", file},
+                       {"width", image.rgb.cols},
+                       {"height", image.rgb.rows}});
     for (const LabelledPart& p : image.parts) {
       if (p.box_visib.empty()) continue;
       const cv::Mat full = FullMask(p.box_visib, p.mask_visib, image.rgb.size());
-      annotations_.push_back({{"id", ++annotation_id_},
-                              {"image_id", image_id},
-                              {"category_id", p.obj_id},
-                              {"bbox", Xywh(p.box_visib)},
-                              {"area", p.PixelsVisible()},
-                              {"iscrowd", 0},
-                              {"segmentation", {{"size", {image.rgb.rows, image.rgb.cols}}, {"counts", EncodeRle(full)}}}});
+      annotations_.push_back(
+          {{"id", ++annotation_id_},
+           {"image_id", image_id},
+           {"category_id", p.obj_id},
+           {"bbox", Xywh(p.box_visib)},
+           {"area", p.PixelsVisible()},
+           {"iscrowd", 0},
+           {"segmentation",
+            {{"size", {image.rgb.rows, image.rgb.cols}}, {"counts", EncodeRle(full)}}}});
     }
     ++count_;
   }
@@ -235,7 +246,8 @@ class CocoWriter : public DatasetWriter {
     j["licenses"] = json::array();
     j["images"] = images_;
     j["annotations"] = annotations_;
-    j["categories"] = json::array({{{"id", 1}, {"name", kClassName}, {"supercategory", kClassName}}});
+    j["categories"] =
+        json::array({{{"id", 1}, {"name", kClassName}, {"supercategory", kClassName}}});
     WriteOutputFile((dir_ / "annotations.json").string(), j.dump());
   }
 
@@ -254,26 +266,30 @@ std::vector<LabelledImage> ReadCoco(const fs::path& dir) {
     for (const json& im : j.at("images")) {
       LabelledImage image;
       image.rgb = ReadRgb(dir / im.at("file_name").get<std::string>());
-      if (image.rgb.cols != im.at("width").get<int>() || image.rgb.rows != im.at("height").get<int>()) {
-        throw InputError(file.string(), 0, "images.width", "disagrees with " + im.at("file_name").get<std::string>());
+      if (image.rgb.cols != im.at("width").get<int>() ||
+          image.rgb.rows != im.at("height").get<int>()) {
+        throw InputError(file.string(), 0, "images.width",
+                         "disagrees with " + im.at("file_name").get<std::string>());
       }
       index[im.at("id").get<int>()] = out.size();
       out.push_back(std::move(image));
     }
     for (const json& a : j.at("annotations")) {
       const auto it = index.find(a.at("image_id").get<int>());
-      if (it == index.end()) throw InputError(file.string(), 0, "annotations.image_id", "names no image");
+      if (it == index.end())
+        throw InputError(file.string(), 0, "annotations.image_id", "names no image");
       LabelledImage& image = out[it->second];
       LabelledPart p;
       p.obj_id = a.at("category_id").get<int>();
       p.box_visib = RectOf(a.at("bbox"), file.string());
       const json& seg = a.at("segmentation");
       if (seg.is_object()) {
-        const cv::Mat full = DecodeRle(seg.at("counts").get<std::vector<int>>(), seg.at("size")[0].get<int>(),
-                                       seg.at("size")[1].get<int>());
+        const cv::Mat full = DecodeRle(seg.at("counts").get<std::vector<int>>(),
+                                       seg.at("size")[0].get<int>(), seg.at("size")[1].get<int>());
         cv::Rect box;
         CropMask(full, &box, &p.mask_visib);
-        if (box != p.box_visib) throw InputError(file.string(), 0, "annotations.bbox", "disagrees with the mask");
+        if (box != p.box_visib)
+          throw InputError(file.string(), 0, "annotations.bbox", "disagrees with the mask");
       }
       image.parts.push_back(p);
     }
@@ -288,8 +304,10 @@ std::vector<LabelledImage> ReadCoco(const fs::path& dir) {
 void WritePly(const TriangleMesh& mesh, const fs::path& path) {
   std::ostringstream o;
   o << "ply\nformat ascii 1.0\ncomment traytwin part model, millimetres\n"
-    << "element vertex " << mesh.vertices.size() << "\nproperty float x\nproperty float y\nproperty float z\n"
-    << "element face " << mesh.faces.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+    << "element vertex " << mesh.vertices.size()
+    << "\nproperty float x\nproperty float y\nproperty float z\n"
+    << "element face " << mesh.faces.size()
+    << "\nproperty list uchar int vertex_indices\nend_header\n";
   char buf[96];
   for (const Eigen::Vector3d& v : mesh.vertices) {
     std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f\n", 1e3 * v.x(), 1e3 * v.y(), 1e3 * v.z());
@@ -307,8 +325,12 @@ json ModelInfo(const DatasetModel& model) {
     for (size_t k = i + 1; k < v.size(); ++k) diameter = std::max(diameter, (v[i] - v[k]).norm());
   }
   json info = {{"diameter", diameter * 1e3},
-               {"min_x", lo.x()}, {"min_y", lo.y()}, {"min_z", lo.z()},
-               {"size_x", hi.x() - lo.x()}, {"size_y", hi.y() - lo.y()}, {"size_z", hi.z() - lo.z()}};
+               {"min_x", lo.x()},
+               {"min_y", lo.y()},
+               {"min_z", lo.z()},
+               {"size_x", hi.x() - lo.x()},
+               {"size_y", hi.y() - lo.y()},
+               {"size_z", hi.z() - lo.z()}};
   if (model.symmetric_about_axis) {
     info["symmetries_continuous"] = json::array({{{"axis", {0, 0, 1}}, {"offset", {0, 0, 0}}}});
   }
@@ -317,7 +339,8 @@ json ModelInfo(const DatasetModel& model) {
 
 class BopWriter : public DatasetWriter {
  public:
-  BopWriter(const fs::path& dir, const DatasetModel& model) : dir_(dir), scene_(dir / "train" / "000000") {
+  BopWriter(const fs::path& dir, const DatasetModel& model)
+      : dir_(dir), scene_(dir / "train" / "000000") {
     for (const char* sub : {"rgb", "depth", "mask", "mask_visib"}) MakeDirs(scene_ / sub);
     MakeDirs(dir_ / "models");
     WritePly(model.mesh, dir_ / "models" / "obj_000001.ply");
@@ -334,8 +357,9 @@ class BopWriter : public DatasetWriter {
     cameras_[id] = {{"cam_K", {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0}},
                     {"depth_scale", image.camera.depth_scale * 1e3},
                     {"cam_R_w2c", RowMajor(X_CW.linear())},
-                    {"cam_t_w2c", std::vector<double>{1e3 * X_CW.translation().x(), 1e3 * X_CW.translation().y(),
-                                                      1e3 * X_CW.translation().z()}}};
+                    {"cam_t_w2c",
+                     std::vector<double>{1e3 * X_CW.translation().x(), 1e3 * X_CW.translation().y(),
+                                         1e3 * X_CW.translation().z()}}};
     json gt = json::array(), info = json::array();
     for (size_t i = 0; i < image.parts.size(); ++i) {
       const LabelledPart& p = image.parts[i];
@@ -351,7 +375,8 @@ class BopWriter : public DatasetWriter {
                       {"px_count_visib", p.PixelsVisible()},
                       {"visib_fract", p.VisibleFraction()}});
       const std::string mask_name = stem + "_" + Numbered(static_cast<int>(i), ".png");
-      WriteImageFile((scene_ / "mask" / mask_name).string(), FullMask(p.box_obj, p.mask_obj, image.rgb.size()));
+      WriteImageFile((scene_ / "mask" / mask_name).string(),
+                     FullMask(p.box_obj, p.mask_obj, image.rgb.size()));
       WriteImageFile((scene_ / "mask_visib" / mask_name).string(),
                      FullMask(p.box_visib, p.mask_visib, image.rgb.size()));
     }
@@ -361,8 +386,13 @@ class BopWriter : public DatasetWriter {
   }
   void Finish() override {
     const CameraIntrinsics& k = camera_.intrinsics;
-    WriteJsonFile((dir_ / "camera.json").string(), {{"cx", k.cx}, {"cy", k.cy}, {"depth_scale", camera_.depth_scale * 1e3},
-                                                    {"fx", k.fx}, {"fy", k.fy}, {"height", k.height}, {"width", k.width}});
+    WriteJsonFile((dir_ / "camera.json").string(), {{"cx", k.cx},
+                                                    {"cy", k.cy},
+                                                    {"depth_scale", camera_.depth_scale * 1e3},
+                                                    {"fx", k.fx},
+                                                    {"fy", k.fy},
+                                                    {"height", k.height},
+                                                    {"width", k.width}});
     WriteJsonFile((scene_ / "scene_camera.json").string(), cameras_);
     WriteJsonFile((scene_ / "scene_gt.json").string(), gts_);
     WriteJsonFile((scene_ / "scene_gt_info.json").string(), infos_);
@@ -387,10 +417,12 @@ std::vector<LabelledImage> ReadBop(const fs::path& dir) {
       const json& c = cameras.at(id);
       LabelledImage image;
       image.rgb = ReadRgb(scene / "rgb" / (stem + ".png"));
-      image.depth = ReadImageFile((scene / "depth" / (stem + ".png")).string(), cv::IMREAD_ANYDEPTH, CV_16UC1,
-                                  "a 16-bit single-channel image");
+      image.depth = ReadImageFile((scene / "depth" / (stem + ".png")).string(), cv::IMREAD_ANYDEPTH,
+                                  CV_16UC1, "a 16-bit single-channel image");
       const std::vector<double> K = c.at("cam_K").get<std::vector<double>>();
-      if (K.size() != 9) throw InputError((scene / "scene_camera.json").string(), 0, id + ".cam_K", "expected 9 numbers");
+      if (K.size() != 9)
+        throw InputError((scene / "scene_camera.json").string(), 0, id + ".cam_K",
+                         "expected 9 numbers");
       image.camera.intrinsics = {image.rgb.cols, image.rgb.rows, K[0], K[4], K[2], K[5]};
       image.camera.depth_scale = c.at("depth_scale").get<double>() * 1e-3;
       Eigen::Isometry3d X_CW = Eigen::Isometry3d::Identity();
@@ -399,7 +431,9 @@ std::vector<LabelledImage> ReadBop(const fs::path& dir) {
       image.camera.X_WC = X_CW.inverse();
       const json& gt = gts.at(id);
       const json& info = infos.at(id);
-      if (gt.size() != info.size()) throw InputError((scene / "scene_gt_info.json").string(), 0, id, "disagrees with scene_gt.json");
+      if (gt.size() != info.size())
+        throw InputError((scene / "scene_gt_info.json").string(), 0, id,
+                         "disagrees with scene_gt.json");
       for (size_t k = 0; k < gt.size(); ++k) {
         LabelledPart p;
         p.obj_id = gt[k].at("obj_id").get<int>();
@@ -411,7 +445,8 @@ std::vector<LabelledImage> ReadBop(const fs::path& dir) {
         CropMask(ReadMask(scene / "mask_visib" / mask_name), &p.box_visib, &p.mask_visib);
         if (p.box_obj != RectOf(info[k].at("bbox_obj"), "scene_gt_info.json") ||
             p.box_visib != RectOf(info[k].at("bbox_visib"), "scene_gt_info.json")) {
-          throw InputError((scene / "scene_gt_info.json").string(), 0, id + ".bbox", "disagrees with the masks");
+          throw InputError((scene / "scene_gt_info.json").string(), 0, id + ".bbox",
+                           "disagrees with the masks");
         }
         image.parts.push_back(p);
       }
@@ -431,8 +466,10 @@ void WarpMask(const cv::Rect& box, const cv::Mat& mask, const cv::Matx23d& M, cv
   *out_box = {};
   *out_mask = cv::Mat();
   if (box.empty()) return;
-  std::vector<cv::Point2f> corners{{float(box.x), float(box.y)}, {float(box.br().x), float(box.y)},
-                                   {float(box.x), float(box.br().y)}, {float(box.br().x), float(box.br().y)}};
+  std::vector<cv::Point2f> corners{{float(box.x), float(box.y)},
+                                   {float(box.br().x), float(box.y)},
+                                   {float(box.x), float(box.br().y)},
+                                   {float(box.br().x), float(box.br().y)}};
   cv::transform(corners, corners, M);
   cv::Rect dst = cv::boundingRect(corners);
   dst.x -= 1;
@@ -444,7 +481,8 @@ void WarpMask(const cv::Rect& box, const cv::Mat& mask, const cv::Matx23d& M, cv
   Mc(0, 2) = M(0, 0) * box.x + M(0, 1) * box.y + M(0, 2) - dst.x;
   Mc(1, 2) = M(1, 0) * box.x + M(1, 1) * box.y + M(1, 2) - dst.y;
   cv::Mat warped;
-  cv::warpAffine(mask, warped, Mc, dst.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::warpAffine(mask, warped, Mc, dst.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT,
+                 cv::Scalar(0));
   const cv::Rect inside = dst & cv::Rect(0, 0, size.width, size.height);
   if (inside.empty()) return;
   cv::Mat full_crop = warped(inside - dst.tl());
@@ -489,15 +527,20 @@ DatasetFormat ParseDatasetFormat(const std::string& name, const std::string& key
 
 const char* DatasetFormatName(DatasetFormat format) {
   switch (format) {
-    case DatasetFormat::kVoc: return "voc";
-    case DatasetFormat::kCoco: return "coco";
-    case DatasetFormat::kBop: return "bop";
+    case DatasetFormat::kVoc:
+      return "voc";
+    case DatasetFormat::kCoco:
+      return "coco";
+    case DatasetFormat::kBop:
+      return "bop";
   }
   return "?";
 }
 
 int LabelledPart::PixelsAll() const { return mask_obj.empty() ? 0 : cv::countNonZero(mask_obj); }
-int LabelledPart::PixelsVisible() const { return mask_visib.empty() ? 0 : cv::countNonZero(mask_visib); }
+int LabelledPart::PixelsVisible() const {
+  return mask_visib.empty() ? 0 : cv::countNonZero(mask_visib);
+}
 double LabelledPart::VisibleFraction() const {
   const int all = PixelsAll();
   return all > 0 ? std::min(1.0, double(PixelsVisible()) / all) : 0.0;
@@ -526,18 +569,24 @@ TriangleMesh CylinderMesh(double radius, double length, int segments) {
 std::unique_ptr<DatasetWriter> MakeDatasetWriter(DatasetFormat format, const std::string& dir,
                                                  const DatasetModel& model) {
   switch (format) {
-    case DatasetFormat::kVoc: return std::make_unique<VocWriter>(dir);
-    case DatasetFormat::kCoco: return std::make_unique<CocoWriter>(dir);
-    case DatasetFormat::kBop: return std::make_unique<BopWriter>(dir, model);
+    case DatasetFormat::kVoc:
+      return std::make_unique<VocWriter>(dir);
+    case DatasetFormat::kCoco:
+      return std::make_unique<CocoWriter>(dir);
+    case DatasetFormat::kBop:
+      return std::make_unique<BopWriter>(dir, model);
   }
   return nullptr;
 }
 
 std::vector<LabelledImage> ReadDataset(DatasetFormat format, const std::string& dir) {
   switch (format) {
-    case DatasetFormat::kVoc: return ReadVoc(dir);
-    case DatasetFormat::kCoco: return ReadCoco(dir);
-    case DatasetFormat::kBop: return ReadBop(dir);
+    case DatasetFormat::kVoc:
+      return ReadVoc(dir);
+    case DatasetFormat::kCoco:
+      return ReadCoco(dir);
+    case DatasetFormat::kBop:
+      return ReadBop(dir);
   }
   return {};
 }
@@ -549,7 +598,8 @@ LabelledImage Augment(const LabelledImage& image, const AugmentOptions& options,
   }
   const double angle = rng.Uniform(-options.max_rotation, options.max_rotation);
   // p' = c + R (p - c): the camera turned about its optical axis by -angle
-  const cv::Matx23d M = cv::getRotationMatrix2D(cv::Point2f(float(k.cx), float(k.cy)), angle * 180 / kPi, 1.0);
+  const cv::Matx23d M =
+      cv::getRotationMatrix2D(cv::Point2f(float(k.cx), float(k.cy)), angle * 180 / kPi, 1.0);
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   R << M(0, 0), M(0, 1), 0, M(1, 0), M(1, 1), 0, 0, 0, 1;
   LabelledImage out;
@@ -559,7 +609,8 @@ LabelledImage Augment(const LabelledImage& image, const AugmentOptions& options,
   out.camera.X_WC = image.camera.X_WC * X_CnewC.inverse();
   cv::warpAffine(image.rgb, out.rgb, M, image.rgb.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   if (!image.depth.empty()) {
-    cv::warpAffine(image.depth, out.depth, M, image.depth.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::warpAffine(image.depth, out.depth, M, image.depth.size(), cv::INTER_NEAREST,
+                   cv::BORDER_CONSTANT, cv::Scalar(0));
   }
   for (const LabelledPart& p : image.parts) {
     LabelledPart q;
@@ -605,7 +656,8 @@ cv::Mat DecodeRle(const std::vector<int>& counts, int height, int width) {
   size_t at = 0;
   const size_t total = t.total();
   for (size_t i = 0; i < counts.size(); ++i) {
-    if (counts[i] < 0 || at + counts[i] > total) throw InputError("", 0, "segmentation.counts", "runs exceed the image");
+    if (counts[i] < 0 || at + counts[i] > total)
+      throw InputError("", 0, "segmentation.counts", "runs exceed the image");
     if (i % 2 == 1) std::fill_n(t.data + at, counts[i], uint8_t(255));
     at += counts[i];
   }

@@ -14,12 +14,11 @@
 /// Every format is read back by the same module, for the round-trip tests and for tools that
 /// want the labels in memory.
 
+#include <Eigen/Geometry>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <opencv2/core.hpp>
 
 #include "common/mesh.h"
 #include "common/rng.h"
@@ -37,10 +36,10 @@ struct LabelledPart {
   int obj_id = 1;  ///< the model (one part type: 1)
   /// Model (part) frame in the camera: origin at the middle of the axis, z along it.
   Eigen::Isometry3d X_CP = Eigen::Isometry3d::Identity();
-  cv::Rect box_visib;  ///< visible pixels' box; empty when none shows
-  cv::Mat mask_visib;  ///< CV_8UC1 over box_visib
-  cv::Rect box_obj;    ///< whole silhouette's box, as if nothing hid the part
-  cv::Mat mask_obj;    ///< CV_8UC1 over box_obj
+  cv::Rect box_visib;      ///< visible pixels' box; empty when none shows
+  cv::Mat mask_visib;      ///< CV_8UC1 over box_visib
+  cv::Rect box_obj;        ///< whole silhouette's box, as if nothing hid the part
+  cv::Mat mask_obj;        ///< CV_8UC1 over box_obj
   int px_count_valid = 0;  ///< silhouette pixels with a depth reading
   int PixelsAll() const;
   int PixelsVisible() const;

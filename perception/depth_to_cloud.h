@@ -3,10 +3,9 @@
 /// 16-bit frames of frame.h). Pixels without depth (0) produce no point: the output never
 /// holds NaN.
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "perception/frame.h"
 

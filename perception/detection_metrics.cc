@@ -24,8 +24,8 @@ std::vector<cv::Rect> VisibleBoxes(const GroundTruth& truth) {
   return out;
 }
 
-std::vector<int> MatchDetections(const std::vector<Detection>& detections, const std::vector<cv::Rect>& truth,
-                                 double min_iou) {
+std::vector<int> MatchDetections(const std::vector<Detection>& detections,
+                                 const std::vector<cv::Rect>& truth, double min_iou) {
   std::vector<size_t> order(detections.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
@@ -46,8 +46,8 @@ std::vector<int> MatchDetections(const std::vector<Detection>& detections, const
   return match;
 }
 
-void DetectionMetrics::Add(const std::vector<Detection>& detections, const std::vector<cv::Rect>& truth,
-                           const std::vector<bool>& difficult) {
+void DetectionMetrics::Add(const std::vector<Detection>& detections,
+                           const std::vector<cv::Rect>& truth, const std::vector<bool>& difficult) {
   ++frames_;
   for (size_t i = 0; i < truth.size(); ++i) truths_ += i < difficult.size() && difficult[i] ? 0 : 1;
   const std::vector<int> match = MatchDetections(detections, truth);
@@ -63,7 +63,8 @@ DetectionScores DetectionMetrics::Scores() const {
   s.frames = frames_;
   s.truths = truths_;
   std::vector<std::pair<double, bool>> ranked = ranked_;
-  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
   // precision and recall after each detection, then the area under the curve whose precision
   // at each recall is the best precision at that recall or beyond
   std::vector<double> precision, recall;
@@ -77,7 +78,8 @@ DetectionScores DetectionMetrics::Scores() const {
       s.true_positives = tp;
     }
   }
-  for (int i = static_cast<int>(precision.size()) - 2; i >= 0; --i) precision[i] = std::max(precision[i], precision[i + 1]);
+  for (int i = static_cast<int>(precision.size()) - 2; i >= 0; --i)
+    precision[i] = std::max(precision[i], precision[i + 1]);
   double previous_recall = 0;
   for (size_t i = 0; i < precision.size(); ++i) {
     s.ap50 += (recall[i] - previous_recall) * precision[i];

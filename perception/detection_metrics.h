@@ -4,9 +4,8 @@
 /// average precision (all-point interpolation of the precision-recall curve) over every frame
 /// added, and recall and precision at an operating score threshold.
 
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "perception/detector.h"
 
@@ -21,8 +20,8 @@ cv::Rect VisibleBox(const PartTruth& part);
 std::vector<cv::Rect> VisibleBoxes(const GroundTruth& truth);
 
 /// For each detection, the index of the true box it matched, or -1.
-std::vector<int> MatchDetections(const std::vector<Detection>& detections, const std::vector<cv::Rect>& truth,
-                                 double min_iou = 0.5);
+std::vector<int> MatchDetections(const std::vector<Detection>& detections,
+                                 const std::vector<cv::Rect>& truth, double min_iou = 0.5);
 
 struct DetectionScores {
   int frames = 0;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <opencv2/imgproc.hpp>
 
 #include "common/errors.h"
@@ -13,7 +12,8 @@ namespace {
 
 class ClassicalDetector : public Detector {
  public:
-  ClassicalDetector(const ClassicalDetectorOptions& options, const PartDims& part, double hole_depth)
+  ClassicalDetector(const ClassicalDetectorOptions& options, const PartDims& part,
+                    double hole_depth)
       : options_(options), part_(part), stand_out_(std::max(0.0, part.length - hole_depth)) {}
   const char* name() const override { return "classical"; }
 
@@ -28,7 +28,8 @@ class ClassicalDetector : public Detector {
     dark &= region(roi);
     if (options_.open_radius_px > 0) {
       const int k = 2 * options_.open_radius_px + 1;
-      cv::morphologyEx(dark, dark, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+      cv::morphologyEx(dark, dark, cv::MORPH_OPEN,
+                       cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
     }
     cv::Mat labels, stats, centroids;
     const int n = cv::connectedComponentsWithStats(dark, labels, stats, centroids, 8, CV_32S);
@@ -41,7 +42,8 @@ class ClassicalDetector : public Detector {
                          stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
       // the size bound holds for each piece: a column of touching parts (a whole tray row seen
       // from its end) is larger than any one part and splits into parts each within it
-      for (const cv::Mat& piece : Split(labels(box) == i, box, axes, options_.min_area_ratio * expected)) {
+      for (const cv::Mat& piece :
+           Split(labels(box) == i, box, axes, options_.min_area_ratio * expected)) {
         if (cv::countNonZero(piece) > options_.max_area_ratio * expected) continue;
         Detection d;
         d.box = cv::boundingRect(piece);
@@ -75,14 +77,16 @@ class ClassicalDetector : public Detector {
     }
   };
 
-  std::vector<AxisImage> ProjectAxes(const Frame& frame, const TrayPrior& tray, const cv::Rect& roi) const {
+  std::vector<AxisImage> ProjectAxes(const Frame& frame, const TrayPrior& tray,
+                                     const cv::Rect& roi) const {
     const Eigen::Isometry3d X_CW = frame.camera.X_WC.inverse();
     const Eigen::Vector3d up = tray.X_WT.linear().col(2);
     std::vector<AxisImage> axes;
     for (const TrayHole& hole : tray.holes) {
       const Eigen::Vector3d a_C = X_CW * hole.p_W, b_C = X_CW * (hole.p_W + stand_out_ * up);
       if (a_C.z() <= 0 || b_C.z() <= 0) continue;
-      const Eigen::Vector2d a = frame.camera.intrinsics.Project(a_C), b = frame.camera.intrinsics.Project(b_C);
+      const Eigen::Vector2d a = frame.camera.intrinsics.Project(a_C),
+                            b = frame.camera.intrinsics.Project(b_C);
       axes.push_back({{a.x() - roi.x, a.y() - roi.y}, {b.x() - roi.x, b.y() - roi.y}});
     }
     return axes;
@@ -94,8 +98,8 @@ class ClassicalDetector : public Detector {
   // least a part's smallest area each; the pixels of the others go to the nearest of those. A
   // component that no two holes share stays whole (a leaning part reaches toward its
   // neighbour's axis with a sliver, never a part's area).
-  static std::vector<cv::Mat> Split(const cv::Mat& mask, const cv::Rect& box, const std::vector<AxisImage>& axes,
-                                    double min_area) {
+  static std::vector<cv::Mat> Split(const cv::Mat& mask, const cv::Rect& box,
+                                    const std::vector<AxisImage>& axes, double min_area) {
     // the holes whose axes come near the component
     const double reach = std::max(box.width, box.height);
     const cv::Point2d centre(box.x + 0.5 * box.width, box.y + 0.5 * box.height);
@@ -132,7 +136,8 @@ class ClassicalDetector : public Detector {
     }
     if (kept.size() < 2) return {mask.clone()};
     std::vector<cv::Mat> pieces;
-    for (size_t k = 0; k < kept.size(); ++k) pieces.emplace_back(mask.size(), CV_8UC1, cv::Scalar(0));
+    for (size_t k = 0; k < kept.size(); ++k)
+      pieces.emplace_back(mask.size(), CV_8UC1, cv::Scalar(0));
     assign(kept, [&](int r, int c, size_t k) { pieces[k].at<uchar>(r, c) = 255; });
     return pieces;
   }
@@ -181,7 +186,8 @@ class OracleDetector : public Detector {
     // false positives: boxes of a typical part's size anywhere over the tray
     const cv::Rect tray_box = cv::boundingRect(TrayImageRegion(frame, tray, 0.0));
     const int n_false = Poisson(options_.false_positives, rng);
-    const int w = boxes ? std::lround(width_sum / boxes) : 10, h = boxes ? std::lround(height_sum / boxes) : 15;
+    const int w = boxes ? std::lround(width_sum / boxes) : 10,
+              h = boxes ? std::lround(height_sum / boxes) : 15;
     for (int i = 0; i < n_false && tray_box.area() > 0; ++i) {
       Detection d;
       // drawn one by one: the order of a call's arguments is the compiler's choice

@@ -4,10 +4,9 @@
 /// truth into detections through an error model, to study how detector quality moves the rest.
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "perception/coarse_pose.h"
 #include "perception/frame.h"
@@ -18,9 +17,9 @@
 namespace traytwin::perception {
 
 struct Detection {
-  cv::Rect box;       ///< pixels
-  double score = 0;   ///< 0-1
-  cv::Mat mask;       ///< CV_8UC1 over `box` (non-zero: part), or empty
+  cv::Rect box;      ///< pixels
+  double score = 0;  ///< 0-1
+  cv::Mat mask;      ///< CV_8UC1 over `box` (non-zero: part), or empty
 };
 
 class Detector {

@@ -7,15 +7,13 @@
 #include <set>
 
 #include "common/errors.h"
-
+#include "common/units.h"
 #include "perception/detection_metrics.h"
 #include "perception/json_reader.h"
 #include "perception/kd_tree.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
-
 
 Summary3 Summarise(std::vector<double> v) {
   Summary3 s;
@@ -40,7 +38,10 @@ nlohmann::json JsonOf(const Rate& r) { return r ? nlohmann::json(*r) : nlohmann:
 // A summary in a unit (`scale` per SI unit); null values for an empty set.
 nlohmann::json JsonOf(const Summary3& s, double scale) {
   auto value = [&](double v) { return s.count ? nlohmann::json(v * scale) : nlohmann::json(); };
-  return {{"count", s.count}, {"median", value(s.median)}, {"p95", value(s.p95)}, {"max", value(s.max)}};
+  return {{"count", s.count},
+          {"median", value(s.median)},
+          {"p95", value(s.p95)},
+          {"max", value(s.max)}};
 }
 
 // printf text of a value, "n/a" when there is none.
@@ -55,12 +56,13 @@ std::string Text(const char* fmt, const Rate& r) {
 std::string Text(const Summary3& s, double scale, const char* unit) {
   if (!s.count) return "n/a (no part posed)";
   char buf[160];
-  std::snprintf(buf, sizeof buf, "median %.2f %s, p95 %.2f %s, max %.2f %s", s.median * scale, unit, s.p95 * scale,
-                unit, s.max * scale, unit);
+  std::snprintf(buf, sizeof buf, "median %.2f %s, p95 %.2f %s, max %.2f %s", s.median * scale, unit,
+                s.p95 * scale, unit, s.max * scale, unit);
   return buf;
 }
 
-double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                      const Eigen::Vector3d& b) {
   const Eigen::Vector3d d = (b - a).normalized();
   const Eigen::Vector3d r = p - a;
   return (r - r.dot(d) * d).norm();
@@ -123,13 +125,15 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
 
   std::map<std::array<int, 2>, const PartTruth*> by_hole;
   for (const PartTruth& t : truth.parts) {
-    if (!by_hole.emplace(t.hole, &t).second) throw InputError("", 0, "parts", HoleName(t.hole) + " holds two true parts");
+    if (!by_hole.emplace(t.hole, &t).second)
+      throw InputError("", 0, "parts", HoleName(t.hole) + " holds two true parts");
   }
   std::set<std::array<int, 2>> listed;
   std::vector<double> grasp, axis, add_s, mssd;
   int posed_any = 0;
   for (const PartResult& r : poses.parts) {
-    if (!listed.insert(r.hole).second) throw InputError("", 0, "parts", HoleName(r.hole) + " is listed twice in the poses");
+    if (!listed.insert(r.hole).second)
+      throw InputError("", 0, "parts", HoleName(r.hole) + " is listed twice in the poses");
     PartError pe;
     pe.hole = r.hole;
     pe.status = StatusName(r.status);
@@ -148,7 +152,8 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
       const PartTruth& t = *it->second;
       ++e.posed;
       pe.grasp_error = DistanceToLine(r.grasp.p_W, t.bottom_W, t.top_W);
-      pe.axis_error = std::acos(std::clamp(r.axis_W.normalized().dot(t.axis_W.normalized()), -1.0, 1.0));
+      pe.axis_error =
+          std::acos(std::clamp(r.axis_W.normalized().dot(t.axis_W.normalized()), -1.0, 1.0));
       pe.add_s = AddS(model, r.X_WP, t.X_WP);
       pe.mssd = Mssd(model, r.X_WP, t.X_WP);
       grasp.push_back(pe.grasp_error);
@@ -208,25 +213,31 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
   j["empty_holes_reported_as_parts"] = e.false_found;
   j["recall"] = JsonOf(e.recall);
   j["precision"] = JsonOf(e.precision);
-  j["detection"] = {{"boxes", e.detections}, {"true_positives", e.detection_tp},
-                    {"recall", JsonOf(e.detection_recall)}, {"precision", JsonOf(e.detection_precision)}, {"iou", 0.5}};
+  j["detection"] = {{"boxes", e.detections},
+                    {"true_positives", e.detection_tp},
+                    {"recall", JsonOf(e.detection_recall)},
+                    {"precision", JsonOf(e.detection_precision)},
+                    {"iou", 0.5}};
   j["grasp_error_mm"] = JsonOf(e.grasp_error, 1e3);
   j["axis_error_deg"] = JsonOf(e.axis_error, kDegPerRad);
   j["diameter_mm"] = e.diameter * 1e3;
   nlohmann::json add_s = nlohmann::json::array(), mssd = nlohmann::json::array();
   for (size_t i = 0; i < e.thresholds.size(); ++i) {
-    add_s.push_back({{"threshold_mm", e.thresholds[i] * 1e3}, {"recall", JsonOf(e.add_s_recall[i])}});
+    add_s.push_back(
+        {{"threshold_mm", e.thresholds[i] * 1e3}, {"recall", JsonOf(e.add_s_recall[i])}});
     mssd.push_back({{"threshold_mm", e.thresholds[i] * 1e3}, {"recall", JsonOf(e.mssd_recall[i])}});
   }
   j["add_s"] = add_s;
   j["mssd"] = mssd;
   j["bop_mssd_recall"] = JsonOf(e.bop_mssd_recall);
-  j["tray_pose_error"] = e.tray_scored ? nlohmann::json({{"position_mm", e.tray_position_error * 1e3},
-                                                         {"rotation_deg", e.tray_rotation_error * kDegPerRad}})
-                                       : nlohmann::json();
+  j["tray_pose_error"] =
+      e.tray_scored ? nlohmann::json({{"position_mm", e.tray_position_error * 1e3},
+                                      {"rotation_deg", e.tray_rotation_error * kDegPerRad}})
+                    : nlohmann::json();
   nlohmann::json parts = nlohmann::json::array();
   for (const PartError& p : e.parts) {
-    nlohmann::json pj = {{"hole", {p.hole[0], p.hole[1]}}, {"present", p.present}, {"status", p.status}};
+    nlohmann::json pj = {
+        {"hole", {p.hole[0], p.hole[1]}}, {"present", p.present}, {"status", p.status}};
     if (p.posed && p.present) {
       pj["grasp_error_mm"] = p.grasp_error * 1e3;
       pj["axis_error_deg"] = p.axis_error * kDegPerRad;
@@ -243,19 +254,26 @@ std::string EvaluationSummary(const Evaluation& e) {
   auto rate = [](const Rate& r) { return Text("%.3f", r); };
   std::string out;
   char buf[400];
-  std::snprintf(buf, sizeof buf, "  parts: %d present, %d found, %d posed (recall %s, precision %s); %d empty holes reported as parts\n",
-                e.present, e.found, e.posed, rate(e.recall).c_str(), rate(e.precision).c_str(), e.false_found);
+  std::snprintf(buf, sizeof buf,
+                "  parts: %d present, %d found, %d posed (recall %s, precision %s); %d empty holes "
+                "reported as parts\n",
+                e.present, e.found, e.posed, rate(e.recall).c_str(), rate(e.precision).c_str(),
+                e.false_found);
   out += buf;
-  std::snprintf(buf, sizeof buf, "  detector: %d boxes, %d true (recall %s, precision %s at IoU 0.5)\n", e.detections,
-                e.detection_tp, rate(e.detection_recall).c_str(), rate(e.detection_precision).c_str());
+  std::snprintf(buf, sizeof buf,
+                "  detector: %d boxes, %d true (recall %s, precision %s at IoU 0.5)\n",
+                e.detections, e.detection_tp, rate(e.detection_recall).c_str(),
+                rate(e.detection_precision).c_str());
   out += buf;
   out += "  grasp point to true axis: " + Text(e.grasp_error, 1e3, "mm") + "\n";
   out += "  axis angle: " + Text(e.axis_error, kDegPerRad, "deg") + "\n";
   std::snprintf(buf, sizeof buf,
-                "  ADD-S recall at 1/2/3 mm: %s %s %s; MSSD recall at 1/2/3 mm: %s %s %s; BOP AR_MSSD (0.05-0.5 x %.1f mm): %s\n",
-                rate(e.add_s_recall[0]).c_str(), rate(e.add_s_recall[1]).c_str(), rate(e.add_s_recall[2]).c_str(),
-                rate(e.mssd_recall[0]).c_str(), rate(e.mssd_recall[1]).c_str(), rate(e.mssd_recall[2]).c_str(),
-                e.diameter * 1e3, rate(e.bop_mssd_recall).c_str());
+                "  ADD-S recall at 1/2/3 mm: %s %s %s; MSSD recall at 1/2/3 mm: %s %s %s; BOP "
+                "AR_MSSD (0.05-0.5 x %.1f mm): %s\n",
+                rate(e.add_s_recall[0]).c_str(), rate(e.add_s_recall[1]).c_str(),
+                rate(e.add_s_recall[2]).c_str(), rate(e.mssd_recall[0]).c_str(),
+                rate(e.mssd_recall[1]).c_str(), rate(e.mssd_recall[2]).c_str(), e.diameter * 1e3,
+                rate(e.bop_mssd_recall).c_str());
   out += buf;
   if (e.tray_scored) {
     std::snprintf(buf, sizeof buf, "  tray found relative to the camera: %.3f mm, %.3f deg off\n",

@@ -11,11 +11,10 @@
 /// 3 mm. Detection: the detector's boxes against the visible ground-truth boxes at IoU 0.5.
 
 #include <array>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "perception/ground_truth.h"
 #include "perception/poses_io.h"
@@ -49,12 +48,12 @@ struct Evaluation {
   /// One per hole of the poses, then one per true part the poses do not list (status
   /// "not_listed": present, not found).
   std::vector<PartError> parts;
-  int present = 0;        ///< parts in the tray: every part of the ground truth
-  int posed = 0;          ///< present parts given a pose
-  int found = 0;          ///< present parts perception found (any status)
-  int false_found = 0;    ///< empty holes reported as holding a part
-  Rate recall;            ///< posed / present
-  Rate precision;         ///< posed present parts / all holes given a pose
+  int present = 0;      ///< parts in the tray: every part of the ground truth
+  int posed = 0;        ///< present parts given a pose
+  int found = 0;        ///< present parts perception found (any status)
+  int false_found = 0;  ///< empty holes reported as holding a part
+  Rate recall;          ///< posed / present
+  Rate precision;       ///< posed present parts / all holes given a pose
   int detections = 0, detection_tp = 0;
   Rate detection_recall, detection_precision;
   Summary3 grasp_error, axis_error;  ///< metres, radians

@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -64,13 +63,15 @@ namespace {
 // and height (4 bytes each, big-endian), bit depth, colour type.
 struct PngHeader {
   int64_t width = 0, height = 0;
-  int bit_depth = 0, colour_type = 0;  ///< colour type 0: grey, 2: RGB, 3: palette, 4: grey + alpha, 6: RGBA
+  int bit_depth = 0,
+      colour_type = 0;  ///< colour type 0: grey, 2: RGB, 3: palette, 4: grey + alpha, 6: RGBA
 };
 
 PngHeader ReadPngHeader(const std::string& path) {
   unsigned char b[26] = {};
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) throw InputError(path, 0, "", std::string("cannot be opened: ") + std::strerror(errno));
+  if (f == nullptr)
+    throw InputError(path, 0, "", std::string("cannot be opened: ") + std::strerror(errno));
   const size_t got = std::fread(b, 1, sizeof b, f);
   std::fclose(f);
   static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
@@ -78,7 +79,8 @@ PngHeader ReadPngHeader(const std::string& path) {
     throw InputError(path, 0, "", "is not a PNG image");
   }
   const auto be32 = [&](int at) {
-    return int64_t{b[at]} << 24 | int64_t{b[at + 1]} << 16 | int64_t{b[at + 2]} << 8 | int64_t{b[at + 3]};
+    return int64_t{b[at]} << 24 | int64_t{b[at + 1]} << 16 | int64_t{b[at + 2]} << 8 |
+           int64_t{b[at + 3]};
   };
   return {be32(16), be32(20), b[24], b[25]};
 }
@@ -96,21 +98,24 @@ cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* 
   const std::string claimed = std::to_string(h.width) + "x" + std::to_string(h.height);
   if (size && (h.width != size->width || h.height != size->height)) {
     throw InputError(path, 0, "",
-                     "is " + claimed + " but camera.json says " + std::to_string(size->width) + "x" +
-                         std::to_string(size->height));
+                     "is " + claimed + " but camera.json says " + std::to_string(size->width) +
+                         "x" + std::to_string(size->height));
   }
   if (h.width < 1 || h.height < 1 || h.width > kMaxImageSide || h.height > kMaxImageSide) {
-    throw InputError(path, 0, "",
-                     "is " + claimed + "; each side must be in [1, " + std::to_string(kMaxImageSide) + "] px");
+    throw InputError(
+        path, 0, "",
+        "is " + claimed + "; each side must be in [1, " + std::to_string(kMaxImageSide) + "] px");
   }
   // read unchanged, a single 16-bit channel must be a 16-bit grey PNG
-  if (flags == cv::IMREAD_UNCHANGED && type == CV_16UC1 && (h.bit_depth != 16 || h.colour_type != 0)) {
+  if (flags == cv::IMREAD_UNCHANGED && type == CV_16UC1 &&
+      (h.bit_depth != 16 || h.colour_type != 0)) {
     throw InputError(path, 0, "", std::string("must be ") + what);
   }
   cv::Mat img = cv::imread(path, flags);
   if (img.empty()) throw InputError(path, 0, "", "cannot be read as an image");
   if (img.type() != type) throw InputError(path, 0, "", std::string("must be ") + what);
-  if (img.cols != h.width || img.rows != h.height) throw InputError(path, 0, "", "cannot be read as an image");
+  if (img.cols != h.width || img.rows != h.height)
+    throw InputError(path, 0, "", "cannot be read as an image");
   return img;
 }
 

@@ -9,10 +9,9 @@
 ///    x right, y down, z forward).
 /// In memory, rgb is CV_8UC3 in RGB order (not OpenCV's BGR), depth and mask CV_16UC1.
 
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
-
-#include <opencv2/core.hpp>
 
 #include "perception/camera.h"
 

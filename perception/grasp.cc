@@ -116,7 +116,8 @@ struct Search {
   // Every closing direction at `depth` below the top, the grasp point's standard deviation
   // across the vertical `sigma`; `reach_out`: how far from the grasp axis obstacles were
   // looked for.
-  std::vector<Candidate> At(double depth, double sigma, const std::vector<Eigen::Vector3d>& directions,
+  std::vector<Candidate> At(double depth, double sigma,
+                            const std::vector<Eigen::Vector3d>& directions,
                             double* reach_out) const {
     double widest = obstacles.point_sigma;
     for (const GraspObstacles::Part& n : obstacles.parts) widest = std::max(widest, n.sigma);
@@ -160,7 +161,8 @@ struct Search {
       for (const GraspObstacles::Part* n : parts) {
         Consider(PadClearance(k.grasp, gripper, up_W, n->bottom_W, n->top_W, n->radius), n->sigma);
       }
-      for (const Eigen::Vector3d* p : points) Consider(PadClearance(k.grasp, gripper, up_W, *p), obstacles.point_sigma);
+      for (const Eigen::Vector3d* p : points)
+        Consider(PadClearance(k.grasp, gripper, up_W, *p), obstacles.point_sigma);
       all.push_back(k);
     }
     return all;
@@ -169,11 +171,13 @@ struct Search {
 
 }  // namespace
 
-Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part, double depth_below_top) {
+Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part,
+                           double depth_below_top) {
   return X_WP * Eigen::Vector3d(0, 0, 0.5 * part.length - depth_below_top);
 }
 
-Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part, const GraspOptions& options) {
+Eigen::Vector3d GraspPoint(const Eigen::Isometry3d& X_WP, const PartDims& part,
+                           const GraspOptions& options) {
   return GraspPoint(X_WP, part, options.depth_below_top);
 }
 
@@ -184,7 +188,8 @@ std::vector<double> GraspDepths(const GraspOptions& options) {
   // one height where the range is none
   const int last = highest < deepest ? options.height_candidates - 1 : 0;
   std::vector<double> depths{deepest};
-  for (int k = 1; k <= last; ++k) depths.push_back(k == last ? highest : deepest - (deepest - highest) * k / last);
+  for (int k = 1; k <= last; ++k)
+    depths.push_back(k == last ? highest : deepest - (deepest - highest) * k / last);
   return depths;
 }
 
@@ -199,7 +204,8 @@ double ObstacleReach(const GripperShape& gripper, double sigma, double widest_ob
 Grasp PlanGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, const GripperShape& gripper,
                 const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
                 const GraspOptions& options, double clearance) {
-  Grasp g = GraspAlong(X_WP, part, gripper, up_W, RuleClosing(X_WP, up_W, tray_diagonal_W), options.depth_below_top);
+  Grasp g = GraspAlong(X_WP, part, gripper, up_W, RuleClosing(X_WP, up_W, tray_diagonal_W),
+                       options.depth_below_top);
   CheckOpening(gripper, clearance, &g);
   return g;
 }
@@ -226,9 +232,10 @@ double PadClearance(const Grasp& g, const GripperShape& gripper, const Eigen::Ve
   return best - r;
 }
 
-GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, const GripperShape& gripper,
-                        const Eigen::Vector3d& up_W, const Eigen::Vector3d& tray_diagonal_W,
-                        const GraspOptions& options, const JawNeed& jaw_need, const GraspSigma& sigma,
+GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part,
+                        const GripperShape& gripper, const Eigen::Vector3d& up_W,
+                        const Eigen::Vector3d& tray_diagonal_W, const GraspOptions& options,
+                        const JawNeed& jaw_need, const GraspSigma& sigma,
                         const GraspObstacles& obstacles, const YawReach& reach) {
   TT_DEMAND(options.yaw_candidates >= 0 && options.height_candidates >= 1);
   std::vector<Eigen::Vector3d> directions{RuleClosing(X_WP, up_W, tray_diagonal_W)};
@@ -253,10 +260,12 @@ GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, con
     out.clearance_needed = k.clearance_needed;
     out.jaw_clearance = k.jaw_need;
   };
-  for (const double depth : check ? GraspDepths(options) : std::vector<double>{options.depth_below_top}) {
+  for (const double depth :
+       check ? GraspDepths(options) : std::vector<double>{options.depth_below_top}) {
     ++out.heights;
     double reach_out = 0;
-    const std::vector<Candidate> all = search.At(depth, sigma(GraspPoint(X_WP, part, depth)), directions, &reach_out);
+    const std::vector<Candidate> all =
+        search.At(depth, sigma(GraspPoint(X_WP, part, depth)), directions, &reach_out);
     out.obstacle_reach = std::max(out.obstacle_reach, reach_out);
     // the most slack first; between equals, the most room from the obstacles
     std::vector<int> order(all.size());
@@ -289,11 +298,14 @@ GraspChoice ChooseGrasp(const Eigen::Isometry3d& X_WP, const PartDims& part, con
     out.reason = best.grasp.reason;
   } else {
     out.reason = Format("of %.0f closing directions", static_cast<double>(directions.size())) +
-                 (out.heights > 1 ? Format(" at %.0f heights", static_cast<double>(out.heights)) : std::string()) +
+                 (out.heights > 1 ? Format(" at %.0f heights", static_cast<double>(out.heights))
+                                  : std::string()) +
                  ", none keeps the pads clear of the neighbours: the best passes " +
                  Format("%.2f mm from one", best.clearance * 1e3) +
-                 Format(", %.2f mm needed (three standard deviations of both poses and the pads' landing tolerance)",
-                        best.clearance_needed * 1e3);
+                 Format(
+                     ", %.2f mm needed (three standard deviations of both poses and the pads' "
+                     "landing tolerance)",
+                     best.clearance_needed * 1e3);
   }
   return out;
 }
@@ -303,11 +315,12 @@ void CheckOpening(const GripperShape& gripper, double clearance, Grasp* g) {
   g->reason.clear();
   if (g->fits) return;
   char buf[200];
-  std::snprintf(buf, sizeof buf,
-                "the part is %.1f mm across at the grasp; the %.1f mm opening leaves %.2f mm per jaw, "
-                "less than the %.2f mm each needs",
-                g->width * 1e3, gripper.opening * 1e3, std::max(0.0, 0.5 * (gripper.opening - g->width)) * 1e3,
-                clearance * 1e3);
+  std::snprintf(
+      buf, sizeof buf,
+      "the part is %.1f mm across at the grasp; the %.1f mm opening leaves %.2f mm per jaw, "
+      "less than the %.2f mm each needs",
+      g->width * 1e3, gripper.opening * 1e3,
+      std::max(0.0, 0.5 * (gripper.opening - g->width)) * 1e3, clearance * 1e3);
   g->reason = buf;
 }
 

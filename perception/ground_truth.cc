@@ -28,7 +28,8 @@ GroundTruth ReadGroundTruth(const std::string& path, const TrayPrior* tray) {
     t.hole = holes.Read(p, "hole");
     t.mask_id = p.Int("mask_id", 1, 65535);
     if (const auto [it, first] = mask_ids.emplace(t.mask_id, p.Key("mask_id")); !first) {
-      p.Fail("mask_id", std::to_string(t.mask_id) + " is given twice (first at " + it->second + ")");
+      p.Fail("mask_id",
+             std::to_string(t.mask_id) + " is given twice (first at " + it->second + ")");
     }
     t.X_WP = p.Pose("X_WP");
     t.axis_W = p.Vector("axis_W");
@@ -41,13 +42,16 @@ GroundTruth ReadGroundTruth(const std::string& path, const TrayPrior* tray) {
     const nlohmann::json& box = p.At("bbox");
     bool box_ok = box.is_array() && box.size() == 4;
     for (int i = 0; box_ok && i < 4; ++i) {
-      box_ok = box[i].is_number_integer() && box[i].get<int64_t>() >= -1 && box[i].get<int64_t>() < kMaxImageSide;
+      box_ok = box[i].is_number_integer() && box[i].get<int64_t>() >= -1 &&
+               box[i].get<int64_t>() < kMaxImageSide;
       if (box_ok) t.bbox[i] = box[i].get<int>();
     }
     const bool unseen = t.bbox == std::array<int, 4>{-1, -1, -1, -1};
-    if (!box_ok || (!unseen && (t.bbox[0] < 0 || t.bbox[1] < 0 || t.bbox[0] > t.bbox[2] || t.bbox[1] > t.bbox[3]))) {
-      p.Fail("bbox", "expected [x0, y0, x1, y1], whole pixels with 0 <= x0 <= x1 and 0 <= y0 <= y1 below " +
-                         std::to_string(kMaxImageSide) + ", or all -1 (not visible)");
+    if (!box_ok || (!unseen && (t.bbox[0] < 0 || t.bbox[1] < 0 || t.bbox[0] > t.bbox[2] ||
+                                t.bbox[1] > t.bbox[3]))) {
+      p.Fail("bbox",
+             "expected [x0, y0, x1, y1], whole pixels with 0 <= x0 <= x1 and 0 <= y0 <= y1 below " +
+                 std::to_string(kMaxImageSide) + ", or all -1 (not visible)");
     }
     t.visible_fraction = p.Number("visible_fraction", {0, 1});
     t.settled = p.Has("settled") ? p.Flag("settled") : true;

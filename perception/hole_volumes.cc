@@ -23,7 +23,8 @@ struct Sample {
 class HoleGrid {
  public:
   HoleGrid(const std::vector<Eigen::Vector2d>& centres, double cell) : cell_(cell) {
-    for (size_t h = 0; h < centres.size(); ++h) buckets_[Key(centres[h])].push_back(static_cast<int>(h));
+    for (size_t h = 0; h < centres.size(); ++h)
+      buckets_[Key(centres[h])].push_back(static_cast<int>(h));
   }
   template <typename F>
   void ForNear(const Eigen::Vector2d& p, double reach, F&& f) const {
@@ -40,7 +41,8 @@ class HoleGrid {
 
  private:
   std::pair<int, int> Key(const Eigen::Vector2d& p) const {
-    return {static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_))};
+    return {static_cast<int>(std::floor(p.x() / cell_)),
+            static_cast<int>(std::floor(p.y() / cell_))};
   }
   double cell_;
   std::map<std::pair<int, int>, std::vector<int>> buckets_;
@@ -122,9 +124,11 @@ std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& t
       double best = -INFINITY;
       grid.ForNear(s.p_T.head<2>(), widest, [&](int h) {
         const HoleThresholds& t = thresholds[h];
-        if (s.p_T.z() < t.surface_clearance || s.p_T.z() > top + kNoiseSigmas * t.sigma_height) return;
-        const double depth = VolumeDepth(s.p_T, ray, centres[h], radius, lean_tan, kNoiseSigmas * t.sigma_ray,
-                                         kNoiseSigmas * t.sigma_lateral);
+        if (s.p_T.z() < t.surface_clearance || s.p_T.z() > top + kNoiseSigmas * t.sigma_height)
+          return;
+        const double depth =
+            VolumeDepth(s.p_T, ray, centres[h], radius, lean_tan, kNoiseSigmas * t.sigma_ray,
+                        kNoiseSigmas * t.sigma_lateral);
         if (depth < 0 || !InCrop(u, v, mine[h], detections, by_mask[h], options)) return;
         if (s.count < kMaxCandidates) s.holes[s.count++] = h;
         // where it was measured, how deep in the volume relative to its width at that height
@@ -175,8 +179,9 @@ std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& t
         const HoleThresholds& t = thresholds[h];
         for (double k = -kNoiseSigmas; k <= kNoiseSigmas; k += 1) {
           const double along = k * t.sigma_ray;
-          const double off = std::hypot(OutsideCylinder(p_W + along * ray_W, fits[h], part.radius) / t.sigma_lateral,
-                                        along / t.sigma_ray);
+          const double off = std::hypot(
+              OutsideCylinder(p_W + along * ray_W, fits[h], part.radius) / t.sigma_lateral,
+              along / t.sigma_ray);
           if (off < nearest) {
             nearest = off;
             hole = h;

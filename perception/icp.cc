@@ -1,11 +1,10 @@
 #include "perception/icp.h"
 
-#include <algorithm>
-#include <cmath>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
 
 #include "perception/skew.h"
 
@@ -16,7 +15,8 @@ struct Pair {
   Eigen::Vector3d q;  // scene point in the model frame
   SurfacePoint m;     // its model point
   double w;           // weight of its point-to-plane residual (1 / variance, or 1)
-  Eigen::Vector3d u = Eigen::Vector3d::Zero();  // its line of sight (model frame), with a shared shift
+  Eigen::Vector3d u =
+      Eigen::Vector3d::Zero();  // its line of sight (model frame), with a shared shift
 };
 
 struct Context {
@@ -42,7 +42,8 @@ struct ShiftTerms {
 bool EstimatesShift(const Context& ctx) { return ctx.shift && ctx.rays; }
 
 // Unit lines of sight from the camera to each sample.
-std::vector<Eigen::Vector3d> Rays(const std::vector<Eigen::Vector3d>& scene_W, const Eigen::Vector3d& camera_W) {
+std::vector<Eigen::Vector3d> Rays(const std::vector<Eigen::Vector3d>& scene_W,
+                                  const Eigen::Vector3d& camera_W) {
   std::vector<Eigen::Vector3d> rays(scene_W.size());
   for (size_t i = 0; i < scene_W.size(); ++i) rays[i] = (scene_W[i] - camera_W).normalized();
   return rays;
@@ -61,7 +62,8 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
   std::vector<Eigen::Vector3d> moved, blended;
   if (shifted) {
     moved.resize(ctx.scene_W.size());
-    for (size_t i = 0; i < moved.size(); ++i) moved[i] = ctx.scene_W[i] + *ctx.shift * (*ctx.rays)[i];
+    for (size_t i = 0; i < moved.size(); ++i)
+      moved[i] = ctx.scene_W[i] + *ctx.shift * (*ctx.rays)[i];
   }
   const std::vector<Eigen::Vector3d>& samples = shifted ? moved : ctx.scene_W;
   if (blend) blend->Offsets(X_WP, samples, &blended);
@@ -86,7 +88,8 @@ void Match(const Context& ctx, const Eigen::Isometry3d& X_WP, std::vector<Pair>*
 }
 
 // RMS distance of the correspondences and the share of the scene's points that found one.
-void Score(const std::vector<Pair>& pairs, double sum2, size_t scene_points, double* rmse, double* inlier_fraction) {
+void Score(const std::vector<Pair>& pairs, double sum2, size_t scene_points, double* rmse,
+           double* inlier_fraction) {
   *rmse = pairs.empty() ? INFINITY : std::sqrt(sum2 / pairs.size());
   *inlier_fraction = scene_points == 0 ? 0.0 : double(pairs.size()) / scene_points;
 }
@@ -125,8 +128,9 @@ Eigen::Isometry3d StepPointToPoint(const std::vector<Pair>& pairs) {
 // The normal equations of the point-to-plane step (model frame).
 // With a shared shift estimated (EstimatesShift), the shift is eliminated: A and b are the
 // pose's system with it marginalised (Schur complement), and `shift` its terms.
-void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs, const Eigen::Isometry3d& X_WP,
-                        double mse, Eigen::Matrix<double, 6, 6>* A_out, Eigen::Matrix<double, 6, 1>* b_out,
+void PointToPlaneSystem(const Context& ctx, const std::vector<Pair>& pairs,
+                        const Eigen::Isometry3d& X_WP, double mse,
+                        Eigen::Matrix<double, 6, 6>* A_out, Eigen::Matrix<double, 6, 1>* b_out,
                         double* chi2, ShiftTerms* shift = nullptr) {
   ShiftTerms local;
   ShiftTerms& st = shift ? *shift : local;
@@ -221,8 +225,8 @@ Eigen::Isometry3d StepPointToPlane(const Context& ctx, const std::vector<Pair>& 
 // The pose's covariance from the point-to-plane system at the end, as a motion about the part's
 // origin in the world. The step x moves the scene's points in the model frame, so the model
 // moves by -x: in the world, rotation -R x_w, translation -R x_t.
-PoseCovariance Covariance(const Context& ctx, const std::vector<Pair>& pairs, const Eigen::Isometry3d& X_WP,
-                          double mse) {
+PoseCovariance Covariance(const Context& ctx, const std::vector<Pair>& pairs,
+                          const Eigen::Isometry3d& X_WP, double mse) {
   Eigen::Matrix<double, 6, 6> A;
   Eigen::Matrix<double, 6, 1> b;
   double chi2 = 0;
@@ -260,10 +264,14 @@ IcpRules RulesOf(const IcpOptions& options, const HoleThresholds& thresholds) {
 
 const char* IcpStopName(IcpStop stop) {
   switch (stop) {
-    case IcpStop::kIterations: return "iterations";
-    case IcpStop::kTransformation: return "transformation";
-    case IcpStop::kMse: return "mse";
-    case IcpStop::kNoCorrespondences: return "no correspondences";
+    case IcpStop::kIterations:
+      return "iterations";
+    case IcpStop::kTransformation:
+      return "transformation";
+    case IcpStop::kMse:
+      return "mse";
+    case IcpStop::kNoCorrespondences:
+      return "no correspondences";
   }
   return "?";
 }
@@ -274,7 +282,8 @@ double IcpSensor::RaySigma(const Eigen::Vector3d& p_W) const {
   return noise.AxialSigma(z, fx) * ray.norm() / z;
 }
 
-Eigen::Vector3d IcpSensor::SelectionShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& m_W) const {
+Eigen::Vector3d IcpSensor::SelectionShift(const Eigen::Vector3d& p_W,
+                                          const Eigen::Vector3d& m_W) const {
   if (!(clearance > 0)) return Eigen::Vector3d::Zero();
   const Eigen::Vector3d toward = (camera_W - p_W).normalized();
   const double sigma = RaySigma(p_W);
@@ -288,7 +297,8 @@ Eigen::Vector3d IcpSensor::SelectionShift(const Eigen::Vector3d& p_W, const Eige
   return sigma * lambda * toward;
 }
 
-Eigen::Vector3d IcpSensor::CurvatureShift(const Eigen::Vector3d& p_W, const Eigen::Vector3d& normal_W,
+Eigen::Vector3d IcpSensor::CurvatureShift(const Eigen::Vector3d& p_W,
+                                          const Eigen::Vector3d& normal_W,
                                           const Eigen::Vector3d& bend_W) const {
   const double curvature = bend_W.norm();
   if (!(curvature > 0)) return Eigen::Vector3d::Zero();
@@ -304,7 +314,8 @@ Eigen::Vector3d IcpSensor::CurvatureShift(const Eigen::Vector3d& p_W, const Eige
 }
 
 IcpSensor::Expectation IcpSensor::Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m,
-                                         const Eigen::Isometry3d& X_WP, const Eigen::Vector3d& blend_W) const {
+                                         const Eigen::Isometry3d& X_WP,
+                                         const Eigen::Vector3d& blend_W) const {
   const Eigen::Vector3d n_W = X_WP.linear() * m.normal;
   const Eigen::Vector3d bent = CurvatureShift(p_W, n_W, X_WP.linear() * m.bend);
   const Eigen::Vector3d ray = p_W - camera_W;
@@ -318,8 +329,9 @@ IcpSensor::Expectation IcpSensor::Expect(const Eigen::Vector3d& p_W, const Surfa
   // anywhere from none to twice the even weighting's, a spread of blend / sqrt(3), and the
   // samples whose windows share those dots share that error (blend_share)
   const double blend = blend_W.squaredNorm() / 3 * blend_share;
-  e.normal_variance =
-      lateral * lateral + (depth * depth * noise_share - lateral * lateral + blend) * c * c + bent.squaredNorm();
+  e.normal_variance = lateral * lateral +
+                      (depth * depth * noise_share - lateral * lateral + blend) * c * c +
+                      bent.squaredNorm();
   e.blend_variance = blend * c * c;
   return e;
 }
@@ -339,7 +351,8 @@ bool ModelIndex::Nearest(const Eigen::Vector3d& q, double max_dist2, int* hint, 
   // the cap on its side (the point's position held within the rim)
   const double r = cylinder->radius, h = 0.5 * cylinder->length;
   const double rho = q.head<2>().norm();
-  const Eigen::Vector2d dir = rho > 1e-12 ? Eigen::Vector2d(q.head<2>() / rho) : Eigen::Vector2d(1, 0);
+  const Eigen::Vector2d dir =
+      rho > 1e-12 ? Eigen::Vector2d(q.head<2>() / rho) : Eigen::Vector2d(1, 0);
   const Eigen::Vector3d side(r * dir.x(), r * dir.y(), std::clamp(q.z(), -h, h));
   const double end = q.z() >= 0 ? 1.0 : -1.0;
   const double in = std::min(rho, r);
@@ -374,13 +387,15 @@ double RobustSpread(std::vector<double> z) {
 }
 
 Eigen::Matrix<double, 6, 6> InvertInformation(const Eigen::Matrix<double, 6, 6>& information) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(0.5 * (information + information.transpose()));
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(
+      0.5 * (information + information.transpose()));
   const double largest = eig.eigenvalues().maxCoeff();
   Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
   if (!(largest > 0)) return cov;
   for (int i = 0; i < 6; ++i) {
     const double l = eig.eigenvalues()[i];
-    if (l > 1e-10 * largest) cov += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / l;
+    if (l > 1e-10 * largest)
+      cov += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / l;
   }
   return cov;
 }
@@ -399,7 +414,8 @@ GraspUncertainty UncertaintyAt(const PoseCovariance& covariance, const Eigen::Is
   GraspUncertainty u;
   u.point_covariance = Jp * covariance * Jp.transpose();
   const Eigen::Matrix3d axis = Ja * covariance * Ja.transpose();
-  u.axis_sigma = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(axis).eigenvalues().maxCoeff()));
+  u.axis_sigma = std::sqrt(
+      std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(axis).eigenvalues().maxCoeff()));
   return u;
 }
 
@@ -432,8 +448,10 @@ IcpResult AlignModel(const ModelIndex& model, const std::vector<Eigen::Vector3d>
   std::vector<int> hints(scene_W.size(), -1);
   double shift = 0;
   const bool shared = sensor && sensor->shared_sigma > 0;
-  const std::vector<Eigen::Vector3d> rays = shared ? Rays(scene_W, sensor->camera_W) : std::vector<Eigen::Vector3d>{};
-  const Context ctx{model, scene_W, rules, anchor, sensor, &hints, &shift, shared ? &rays : nullptr};
+  const std::vector<Eigen::Vector3d> rays =
+      shared ? Rays(scene_W, sensor->camera_W) : std::vector<Eigen::Vector3d>{};
+  const Context ctx{model,  scene_W, rules,  anchor,
+                    sensor, &hints,  &shift, shared ? &rays : nullptr};
   IcpResult result;
   result.X_WP = X_WP_start;
   std::vector<Pair> pairs;

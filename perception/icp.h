@@ -7,18 +7,17 @@
 /// serves every part of a frame. For a symmetric part the rotation about its axis is not
 /// observable; point-to-plane damps that direction instead of letting it drift.
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 #include "perception/cell_thresholds.h"
 #include "perception/kd_tree.h"
 #include "perception/model_cloud.h"
-#include "perception/window_blend.h"
 #include "perception/options.h"
 #include "perception/sensor_noise.h"
+#include "perception/window_blend.h"
 
 namespace traytwin::perception {
 
@@ -170,7 +169,8 @@ struct IcpSensor {
   };
   /// `blend_W`: the window's offset of the sample (WindowBlend::Offsets), which moves its
   /// height against the clearance as well.
-  Expectation Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m, const Eigen::Isometry3d& X_WP,
+  Expectation Expect(const Eigen::Vector3d& p_W, const SurfacePoint& m,
+                     const Eigen::Isometry3d& X_WP,
                      const Eigen::Vector3d& blend_W = Eigen::Vector3d::Zero()) const;
 };
 

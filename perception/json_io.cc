@@ -31,7 +31,9 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   }
 }
 
-void WriteJsonFile(const std::string& path, const nlohmann::json& j) { WriteOutputFile(path, j.dump(2) + "\n"); }
+void WriteJsonFile(const std::string& path, const nlohmann::json& j) {
+  WriteOutputFile(path, j.dump(2) + "\n");
+}
 
 namespace {
 
@@ -53,11 +55,13 @@ double GetNumber(const nlohmann::json& j, const std::string& key, const std::str
 
 int GetInt(const nlohmann::json& j, const std::string& key, const std::string& file) {
   const auto& v = Require(j, key, file);
-  if (!v.is_number_integer()) throw InputError(file, 0, key, "expected a whole number, got " + v.dump());
+  if (!v.is_number_integer())
+    throw InputError(file, 0, key, "expected a whole number, got " + v.dump());
   return v.get<int>();
 }
 
-Eigen::Isometry3d GetPose(const nlohmann::json& j, const std::string& key, const std::string& file) {
+Eigen::Isometry3d GetPose(const nlohmann::json& j, const std::string& key,
+                          const std::string& file) {
   const auto& v = Require(j, key, file);
   Eigen::Matrix4d M;
   bool ok = v.is_array() && v.size() == 4;
@@ -68,18 +72,22 @@ Eigen::Isometry3d GetPose(const nlohmann::json& j, const std::string& key, const
       if (ok) M(r, c) = v[r][c].get<double>();
     }
   }
-  if (!ok || !M.allFinite()) throw InputError(file, 0, key, "expected a 4x4 array of numbers (row-major)");
+  if (!ok || !M.allFinite())
+    throw InputError(file, 0, key, "expected a 4x4 array of numbers (row-major)");
   const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
   if ((R * R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0 ||
       M.row(3) != Eigen::RowVector4d(0, 0, 0, 1)) {
-    throw InputError(file, 0, key, "is not a rigid transform (rotation not orthonormal, or last row not 0 0 0 1)");
+    throw InputError(
+        file, 0, key,
+        "is not a rigid transform (rotation not orthonormal, or last row not 0 0 0 1)");
   }
   Eigen::Isometry3d X;
   X.matrix() = M;
   return X;
 }
 
-Eigen::Vector3d GetVector(const nlohmann::json& j, const std::string& key, const std::string& file) {
+Eigen::Vector3d GetVector(const nlohmann::json& j, const std::string& key,
+                          const std::string& file) {
   const auto& v = Require(j, key, file);
   Eigen::Vector3d out;
   bool ok = v.is_array() && v.size() == 3;

@@ -2,10 +2,9 @@
 /// JSON helpers shared by the file formats: poses as 4x4 row-major arrays, vectors as arrays,
 /// file writes (common/output_file.h), and reads that name the file and key on error.
 
-#include <string>
-
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace traytwin::perception {
 

@@ -64,8 +64,10 @@ class DuplicateKeys {
   std::string Path() const {
     std::string path;
     for (const Level& l : levels_) {
-      if (l.object) path += (path.empty() ? "" : ".") + Excerpt(l.key);
-      else path += "[" + std::to_string(l.index) + "]";
+      if (l.object)
+        path += (path.empty() ? "" : ".") + Excerpt(l.key);
+      else
+        path += "[" + std::to_string(l.index) + "]";
     }
     return path;
   }
@@ -98,7 +100,8 @@ json ReadJsonDocument(const std::string& path) {
     // the parser's message ends with the text it read last, which may be long
     std::string what = e.what();
     const size_t last = what.find("; last read: ");
-    if (last != std::string::npos) what = what.substr(0, last) + "; last read: " + Excerpt(what.substr(last + 13));
+    if (last != std::string::npos)
+      what = what.substr(0, last) + "; last read: " + Excerpt(what.substr(last + 13));
     throw InputError(path, 0, "", "not valid JSON: " + what);
   } catch (const json::exception& e) {
     throw InputError(path, 0, "", "not valid JSON: " + Excerpt(e.what(), 120));
@@ -110,8 +113,8 @@ bool Bounds::Contains(double v) const {
 }
 
 std::string Bounds::Text() const {
-  std::string t = std::string(open_lo ? "(" : "[") + yaml::FormatNumber(lo) + ", " + yaml::FormatNumber(hi) +
-                  (open_hi ? ")" : "]");
+  std::string t = std::string(open_lo ? "(" : "[") + yaml::FormatNumber(lo) + ", " +
+                  yaml::FormatNumber(hi) + (open_hi ? ")" : "]");
   return unit[0] ? t + " " + unit : t;
 }
 
@@ -122,7 +125,9 @@ JsonReader::JsonReader(const json& object, std::string file, std::string prefix)
   }
 }
 
-bool JsonReader::Has(const char* key) const { return object_->contains(key) && !object_->at(key).is_null(); }
+bool JsonReader::Has(const char* key) const {
+  return object_->contains(key) && !object_->at(key).is_null();
+}
 
 std::string JsonReader::Key(const std::string& key) const {
   if (key.empty()) return prefix_;
@@ -141,14 +146,16 @@ const json& JsonReader::At(const char* key) const {
 int JsonReader::Int(const char* key, int lo, int hi) const {
   const json& v = At(key);
   const std::string allowed = "allowed [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-  if (!v.is_number_integer()) Fail(key, "expected a whole number, got " + Shown(v) + "; " + allowed);
+  if (!v.is_number_integer())
+    Fail(key, "expected a whole number, got " + Shown(v) + "; " + allowed);
   if (!IntegerIn(v, lo, hi)) Fail(key, Shown(v) + " is out of range; " + allowed);
   return static_cast<int>(v.get<int64_t>());
 }
 
 double JsonReader::Number(const char* key, const Bounds& bounds) const {
   const json& v = At(key);
-  if (!v.is_number()) Fail(key, "expected a number, got " + Shown(v) + "; allowed " + bounds.Text());
+  if (!v.is_number())
+    Fail(key, "expected a number, got " + Shown(v) + "; allowed " + bounds.Text());
   const double x = v.get<double>();
   if (!std::isfinite(x) || !bounds.Contains(x)) {
     Fail(key, Shown(v) + " is out of range; allowed " + bounds.Text());
@@ -188,7 +195,8 @@ std::array<int, 2> JsonReader::Cell(const char* key) const {
   const json& v = At(key);
   constexpr int64_t kLargest = std::numeric_limits<int>::max();
   bool ok = v.is_array() && v.size() == 2;
-  for (int i = 0; ok && i < 2; ++i) ok = v[i].is_number_integer() && IntegerIn(v[i], -kLargest, kLargest);
+  for (int i = 0; ok && i < 2; ++i)
+    ok = v[i].is_number_integer() && IntegerIn(v[i], -kLargest, kLargest);
   if (!ok) Fail(key, "expected [row, col], two whole numbers, got " + Shown(v));
   return {v[0].get<int>(), v[1].get<int>()};
 }
@@ -197,7 +205,8 @@ std::vector<JsonReader> JsonReader::Items(const char* key) const {
   const json& v = At(key);
   if (!v.is_array()) Fail(key, "expected a list [...], got " + Shown(v));
   std::vector<JsonReader> items;
-  for (size_t i = 0; i < v.size(); ++i) items.emplace_back(v[i], file_, Key(key) + "[" + std::to_string(i) + "]");
+  for (size_t i = 0; i < v.size(); ++i)
+    items.emplace_back(v[i], file_, Key(key) + "[" + std::to_string(i) + "]");
   return items;
 }
 
@@ -210,8 +219,9 @@ std::string HoleName(const std::array<int, 2>& hole) {
 std::array<int, 2> HoleList::Read(const JsonReader& item, const char* key) {
   const std::array<int, 2> hole = item.Cell(key);
   if (hole[0] < 0 || hole[0] >= rows_ || hole[1] < 0 || hole[1] >= cols_) {
-    item.Fail(key, HoleName(hole) + " is outside the " + std::to_string(rows_) + " x " + std::to_string(cols_) +
-                       " tray; rows 0-" + std::to_string(rows_ - 1) + ", cols 0-" + std::to_string(cols_ - 1));
+    item.Fail(key, HoleName(hole) + " is outside the " + std::to_string(rows_) + " x " +
+                       std::to_string(cols_) + " tray; rows 0-" + std::to_string(rows_ - 1) +
+                       ", cols 0-" + std::to_string(cols_ - 1));
   }
   Add(item, key, hole);
   return hole;

@@ -3,13 +3,12 @@
 /// value is looked up by key, checked for its type and its allowed range, and every message
 /// names the file and the dotted key (`holes[3].row`) with what is allowed.
 
+#include <Eigen/Geometry>
 #include <array>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <nlohmann/json.hpp>
 
 namespace traytwin::perception {
 

@@ -7,7 +7,8 @@ namespace {
 constexpr int kLeafSize = 8;
 }
 
-KdTree3::KdTree3(const std::vector<Eigen::Vector3d>& points) : points_(points), order_(points.size()) {
+KdTree3::KdTree3(const std::vector<Eigen::Vector3d>& points)
+    : points_(points), order_(points.size()) {
   for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
   nodes_.reserve(2 * points.size() / kLeafSize + 2);
   if (!points_.empty()) Build(0, static_cast<int>(points_.size()));
@@ -43,7 +44,8 @@ int KdTree3::Nearest(const Eigen::Vector3d& q, double* dist2, double max_dist2) 
   return NearestFrom(-1, q, dist2, max_dist2);
 }
 
-int KdTree3::NearestFrom(int hint, const Eigen::Vector3d& q, double* dist2, double max_dist2) const {
+int KdTree3::NearestFrom(int hint, const Eigen::Vector3d& q, double* dist2,
+                         double max_dist2) const {
   int best = -1;
   double best_d2 = max_dist2;
   if (hint >= 0) {

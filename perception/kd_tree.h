@@ -2,10 +2,9 @@
 /// A static 3D k-d tree for nearest-neighbour queries (ICP correspondences against a model
 /// cloud built once per frame).
 
+#include <Eigen/Core>
 #include <limits>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace traytwin::perception {
 

@@ -1,9 +1,8 @@
 #include "perception/model_cloud.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Geometry>
 
 #include "common/errors.h"
 #include "common/rng.h"
@@ -57,11 +56,12 @@ ModelCloud SampleMesh(const TriangleMesh& mesh, int count, uint64_t seed) {
   m.normals.reserve(count);
   for (int i = 0; i < count; ++i) {
     const double pick = rng.Uniform() * total;
-    const size_t k = std::min(cumulative.size() - 1,
-                              size_t(std::lower_bound(cumulative.begin(), cumulative.end(), pick) -
-                                     cumulative.begin()));
+    const size_t k = std::min(
+        cumulative.size() - 1,
+        size_t(std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin()));
     const auto& f = mesh.faces[k];
-    const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]], &c = mesh.vertices[f[2]];
+    const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]],
+                          &c = mesh.vertices[f[2]];
     double s = rng.Uniform(), t = rng.Uniform();
     if (s + t > 1) {
       s = 1 - s;

@@ -2,10 +2,9 @@
 /// The part model as a point cloud with normals, sampled uniformly over its surface, in the
 /// part frame (origin at the middle of the axis, z along the axis).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "common/mesh.h"
 

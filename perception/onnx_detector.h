@@ -22,10 +22,10 @@ namespace traytwin::perception {
 /// What the model's JSON says about decoding it.
 struct OnnxModelInfo {
   std::string model_path, info_path;
-  double input_scale = 1.0 / 127.5;      ///< the network sees (pixel - mean) * scale
-  double input_mean = 127.5;             ///< per channel, RGB, 0-255
-  int stride = 4;                        ///< pixels per output cell
-  std::vector<cv::Size2d> anchors;       ///< pixels (width, height), one per anchor channel
+  double input_scale = 1.0 / 127.5;  ///< the network sees (pixel - mean) * scale
+  double input_mean = 127.5;         ///< per channel, RGB, 0-255
+  int stride = 4;                    ///< pixels per output cell
+  std::vector<cv::Size2d> anchors;   ///< pixels (width, height), one per anchor channel
   double centre_variance = 0.1, size_variance = 0.2;
   /// The first and last seed of the frames it was trained on, where the JSON says.
   std::optional<std::array<int, 2>> training_seeds;

@@ -31,7 +31,8 @@ void OnnxDetectorOptions::Fields(FieldVisitor& v) {
   v.Integer("input_width", &input_width, {16, 8192}, "network input width, pixels");
   v.Integer("input_height", &input_height, {16, 8192}, "network input height, pixels");
   v.Number("score_threshold", &score_threshold, Unit::kNone, {0, 1}, "lowest score of a box kept");
-  v.Number("nms_threshold", &nms_threshold, Unit::kNone, {0, 1}, "IoU above which the weaker box goes");
+  v.Number("nms_threshold", &nms_threshold, Unit::kNone, {0, 1},
+           "IoU above which the weaker box goes");
   v.Integer("max_detections", &max_detections, {1, 100000}, "most boxes per frame");
   v.Number("mask_dark_threshold", &mask_dark_threshold, Unit::kNone, {0, 1},
            "mask of each box: its dark pixels below this grey level (0: no masks)");
@@ -39,9 +40,12 @@ void OnnxDetectorOptions::Fields(FieldVisitor& v) {
 
 void DetectorOptions::Fields(FieldVisitor& v) {
   v.Enum("kind", &kind, {"classical", "oracle", "onnx"}, "2D detector");
-  v.Section("classical", [this](FieldVisitor& f) { classical.Fields(f); }, "threshold detector");
-  v.Section("oracle", [this](FieldVisitor& f) { oracle.Fields(f); }, "ground truth with errors");
-  v.Section("onnx", [this](FieldVisitor& f) { onnx.Fields(f); }, "learned SSD-style detector");
+  v.Section(
+      "classical", [this](FieldVisitor& f) { classical.Fields(f); }, "threshold detector");
+  v.Section(
+      "oracle", [this](FieldVisitor& f) { oracle.Fields(f); }, "ground truth with errors");
+  v.Section(
+      "onnx", [this](FieldVisitor& f) { onnx.Fields(f); }, "learned SSD-style detector");
 }
 
 void SegmentationOptions::Fields(FieldVisitor& v) {
@@ -54,15 +58,17 @@ void SegmentationOptions::Fields(FieldVisitor& v) {
   v.Enum("crop", &crop, {"boxes", "mask"}, "box union, or the detector's masks");
   v.Enum("grouping", &grouping, {"volumes", "region_growing"},
          "points to parts by the holes' reachable volumes, or the paper's region growing");
-  v.AutoNumber("surface_clearance_mm", &surface_clearance, Unit::kMm, {0, 100},
-               "points this close above the tray top are the tray (auto: 3 sigma of its height noise)");
+  v.AutoNumber(
+      "surface_clearance_mm", &surface_clearance, Unit::kMm, {0, 100},
+      "points this close above the tray top are the tray (auto: 3 sigma of its height noise)");
   v.AutoNumber("grow_distance_mm", &grow_distance, Unit::kMm, {0.1, 100},
                "region growing distance (auto: from the noise and the pixel footprint)");
   v.Integer("grow_radius_px", &grow_radius_px, {1, 10}, "region growing neighbourhood");
   v.AutoInteger("min_found_points", &min_found_points, {1, 100000},
                 "fewest points that make a part (auto: more than the tray's noise gives)");
-  v.AutoInteger("min_points", &min_points, {3, 100000},
-                "fewest points of a part segment to fit (auto: 8, five unknowns and three to test)");
+  v.AutoInteger(
+      "min_points", &min_points, {3, 100000},
+      "fewest points of a part segment to fit (auto: 8, five unknowns and three to test)");
 }
 
 void CoarsePoseOptions::Fields(FieldVisitor& v) {
@@ -81,14 +87,16 @@ void CoarsePoseOptions::Fields(FieldVisitor& v) {
 void IcpOptions::Fields(FieldVisitor& v) {
   v.Enum("variant", &variant, {"point_to_point", "point_to_plane"}, "ICP error");
   v.Integer("max_iterations", &max_iterations, {1, 1000}, "stop rule 1 (paper: 20)");
-  v.AutoNumber("transformation_epsilon", &transformation_epsilon, Unit::kNone, {0, 1},
-               "stop rule 2: rad + m of one step (paper: 1e-6 in mm; auto: 1/1000 pixel footprint)");
+  v.AutoNumber(
+      "transformation_epsilon", &transformation_epsilon, Unit::kNone, {0, 1},
+      "stop rule 2: rad + m of one step (paper: 1e-6 in mm; auto: 1/1000 pixel footprint)");
   v.AutoNumber("mse_change_mm2", &mse_change, Unit::kMm2, {0, 10000},
                "stop rule 3 (paper: 0.1; auto: 5 % of the depth noise's variance)");
   v.AutoNumber("max_correspondence_mm", &max_correspondence, Unit::kMm, {0.01, 100},
                "stop rule 4: correspondence distance (paper: 2; auto: 3 sigma of the noise)");
   v.Integer("model_points", &model_points, {10, 1000000}, "points of the model cloud");
-  v.Flag("exact_surface", &exact_surface, "match a cylinder part against its exact surface, not its cloud");
+  v.Flag("exact_surface", &exact_surface,
+         "match a cylinder part against its exact surface, not its cloud");
   v.Flag("hole_prior", &hole_prior, "the part's bottom lies within its hole (point_to_plane)");
   v.Flag("sensor_weights", &sensor_weights, "weight residuals by the depth noise (point_to_plane)");
   v.Number("lateral_sigma_px", &lateral_sigma_px, Unit::kPixel, {0.01, 10}, "pixel position noise");
@@ -98,7 +106,8 @@ void RefineOptions::Fields(FieldVisitor& v) {
   v.Flag("silhouette", &silhouette, "refine with the detector's mask outline after ICP");
   v.Number("outline_sigma_px", &outline_sigma_px, Unit::kPixel, {0.05, 20}, "outline noise");
   v.Integer("iterations", &iterations, {1, 100}, "Gauss-Newton steps");
-  v.Flag("upright_start", &upright_start, "refine from upright over the hole as well, the lower cost kept");
+  v.Flag("upright_start", &upright_start,
+         "refine from upright over the hole as well, the lower cost kept");
   v.Flag("outline_only", &outline_only,
          "pose a detected part with too few depth samples by its outline and the hole alone");
 }
@@ -108,12 +117,15 @@ void GraspOptions::Fields(FieldVisitor& v) {
            "grasp point on the axis, below the top");
   v.AutoNumber("clearance_mm", &clearance, Unit::kMm, {0, 100},
                "room each jaw needs beyond the part (auto: 3 sigma of the pose along the closing)");
-  v.Integer("yaw_candidates", &yaw_candidates, {0, 360},
-            "closing directions searched for the one clearest of the neighbours (0: the rule's alone)");
+  v.Integer(
+      "yaw_candidates", &yaw_candidates, {0, 360},
+      "closing directions searched for the one clearest of the neighbours (0: the rule's alone)");
   v.Integer("height_candidates", &height_candidates, {1, 50},
-            "grasp heights tried, deepest first, from depth_below_top up to min_depth_below_top (1: the first alone)");
-  v.Number("min_depth_below_top_mm", &min_depth_below_top, Unit::kMm, {0, 1000},
-           "the highest grasp tried: its point on the axis, below the top (at most depth_below_top)");
+            "grasp heights tried, deepest first, from depth_below_top up to min_depth_below_top "
+            "(1: the first alone)");
+  v.Number(
+      "min_depth_below_top_mm", &min_depth_below_top, Unit::kMm, {0, 1000},
+      "the highest grasp tried: its point on the axis, below the top (at most depth_below_top)");
 }
 
 void AcceptanceOptions::Fields(FieldVisitor& v) {
@@ -132,31 +144,43 @@ void SensorOptions::Fields(FieldVisitor& v) {
                "disparity noise (auto: the scene's camera; 0 under ideal depth)");
   v.AutoNumber("lateral_px", &lateral_px, Unit::kPixel, {0, 5},
                "lateral jitter of depth samples (auto: the scene's camera; 0 under ideal depth)");
-  v.AutoNumber("correlation_px", &correlation_px, Unit::kPixel, {1, 31},
-               "window over which samples share their noise (auto: the scene's camera; 1: independent)");
+  v.AutoNumber(
+      "correlation_px", &correlation_px, Unit::kPixel, {1, 31},
+      "window over which samples share their noise (auto: the scene's camera; 1: independent)");
   v.AutoNumber("window_px", &window_px, Unit::kPixel, {1, 31},
-               "matching window each sample's depth is blended over, odd (auto: the scene's camera; 1: none)");
+               "matching window each sample's depth is blended over, odd (auto: the scene's "
+               "camera; 1: none)");
 }
 
 void TrayOptions::Fields(FieldVisitor& v) {
   v.Flag("localise", &localise, "find the tray in every frame and perceive relative to it");
   v.Enum("reference", &reference, {"tray", "camera"},
          "the calibration trusted for the world: the tray's (camera corrected) or the camera's");
-  v.Section("localisation", [this](FieldVisitor& f) { localisation.Fields(f); }, "finding the tray");
+  v.Section(
+      "localisation", [this](FieldVisitor& f) { localisation.Fields(f); }, "finding the tray");
 }
 
 void PerceptionOptions::Fields(FieldVisitor& v) {
   v.Enum("thresholds", &thresholds, {"auto", "paper"},
          "what the auto thresholds take: derived from the cell, or the paper's fixed numbers");
-  v.Section("sensor", [this](FieldVisitor& f) { sensor.Fields(f); }, "the depth sensor's noise");
-  v.Section("tray", [this](FieldVisitor& f) { tray.Fields(f); }, "the tray's pose from the frame");
-  v.Section("detector", [this](FieldVisitor& f) { detector.Fields(f); }, "2D detection");
-  v.Section("segmentation", [this](FieldVisitor& f) { segmentation.Fields(f); }, "3D crop");
-  v.Section("coarse", [this](FieldVisitor& f) { coarse.Fields(f); }, "axis and plane fit");
-  v.Section("icp", [this](FieldVisitor& f) { icp.Fields(f); }, "model registration");
-  v.Section("refine", [this](FieldVisitor& f) { refine.Fields(f); }, "refinement by the outline");
-  v.Section("grasp", [this](FieldVisitor& f) { grasp.Fields(f); }, "grasp pose");
-  v.Section("acceptance", [this](FieldVisitor& f) { acceptance.Fields(f); }, "trusting a fit");
+  v.Section(
+      "sensor", [this](FieldVisitor& f) { sensor.Fields(f); }, "the depth sensor's noise");
+  v.Section(
+      "tray", [this](FieldVisitor& f) { tray.Fields(f); }, "the tray's pose from the frame");
+  v.Section(
+      "detector", [this](FieldVisitor& f) { detector.Fields(f); }, "2D detection");
+  v.Section(
+      "segmentation", [this](FieldVisitor& f) { segmentation.Fields(f); }, "3D crop");
+  v.Section(
+      "coarse", [this](FieldVisitor& f) { coarse.Fields(f); }, "axis and plane fit");
+  v.Section(
+      "icp", [this](FieldVisitor& f) { icp.Fields(f); }, "model registration");
+  v.Section(
+      "refine", [this](FieldVisitor& f) { refine.Fields(f); }, "refinement by the outline");
+  v.Section(
+      "grasp", [this](FieldVisitor& f) { grasp.Fields(f); }, "grasp pose");
+  v.Section(
+      "acceptance", [this](FieldVisitor& f) { acceptance.Fields(f); }, "trusting a fit");
 }
 
 yaml::FieldError ClassicalDetectorOptions::Validate() const { return yaml::CheckFields(*this); }
@@ -179,9 +203,11 @@ yaml::FieldError TrayOptions::Validate() const {
 
 yaml::FieldError PerceptionOptions::Validate() const {
   if (yaml::FieldError e = yaml::CheckFields(*this)) return e;
-  if (const std::optional<double>& w = sensor.window_px; w && (*w != std::floor(*w) || static_cast<int>(*w) % 2 == 0)) {
+  if (const std::optional<double>& w = sensor.window_px;
+      w && (*w != std::floor(*w) || static_cast<int>(*w) % 2 == 0)) {
     return {"sensor.window_px",
-            yaml::FormatNumber(*w) + " has no centre pixel; allowed: odd whole numbers in [1, 31], or auto"};
+            yaml::FormatNumber(*w) +
+                " has no centre pixel; allowed: odd whole numbers in [1, 31], or auto"};
   }
   if (yaml::FieldError e = tray.Validate()) return {"tray." + e.key, e.why};
   return {};

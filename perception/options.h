@@ -30,19 +30,21 @@ struct ClassicalDetectorOptions {
   double min_area_ratio = 0.2;
   double max_area_ratio = 4.0;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
 /// Boxes (and masks) from the ground truth, passed through a detector error model.
 struct OracleDetectorOptions {
-  double miss_rate = 0.0;            ///< probability that a part is not detected
-  double false_positives = 0.0;      ///< expected false boxes per frame
-  double jitter_px = 1.0;            ///< standard deviation of each box edge
-  double scale_error = 0.05;         ///< standard deviation of the relative box size error
-  bool masks = true;                 ///< hand the ground-truth masks on with the boxes
+  double miss_rate = 0.0;        ///< probability that a part is not detected
+  double false_positives = 0.0;  ///< expected false boxes per frame
+  double jitter_px = 1.0;        ///< standard deviation of each box edge
+  double scale_error = 0.05;     ///< standard deviation of the relative box size error
+  bool masks = true;             ///< hand the ground-truth masks on with the boxes
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -64,7 +66,8 @@ struct OnnxDetectorOptions {
   /// level (0-1), whose outline the silhouette refinement fits; 0: boxes only.
   double mask_dark_threshold = 0.14;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -74,7 +77,8 @@ struct DetectorOptions {
   OracleDetectorOptions oracle;
   OnnxDetectorOptions onnx;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -117,7 +121,8 @@ struct SegmentationOptions {
   std::optional<int> min_found_points;
   std::optional<int> min_points;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -146,7 +151,8 @@ struct CoarsePoseOptions {
   /// Also start ICP with the axis along the tray's normal, and keep the better fit.
   bool tray_normal_start = true;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -184,7 +190,8 @@ struct IcpOptions {
   /// depth edges over its window, so points at a part's outline may carry the next pixel's depth.
   double lateral_sigma_px = 1.0;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -202,7 +209,8 @@ struct RefineOptions {
   /// and the hole alone, when the outline fits within its noise.
   bool outline_only = true;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -226,7 +234,8 @@ struct GraspOptions {
   /// height of it.
   double min_depth_below_top = 0;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -241,7 +250,8 @@ struct AcceptanceOptions {
   /// bottom can be, the hole prior's spread and a sample's lateral noise; paper preset 3 mm).
   std::optional<double> max_bottom_offset;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 
@@ -255,7 +265,8 @@ struct SensorOptions {
   std::optional<double> correlation_px;
   std::optional<double> window_px;
   void Fields(yaml::FieldVisitor& v);
-  /// Empty when every field lies within its range (the schema table's); else the first that does not.
+  /// Empty when every field lies within its range (the schema table's); else the first that does
+  /// not.
   yaml::FieldError Validate() const;
 };
 

@@ -1,9 +1,8 @@
 #include "perception/pipeline.h"
 
+#include <Eigen/Eigenvalues>
 #include <chrono>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 
 #include "common/errors.h"
 #include "common/lean.h"
@@ -16,26 +15,38 @@
 namespace traytwin::perception {
 const char* PosedByName(PosedBy p) {
   switch (p) {
-    case PosedBy::kDepth: return "depth";
-    case PosedBy::kDepthAndOutline: return "depth and outline";
-    case PosedBy::kOutline: return "outline";
+    case PosedBy::kDepth:
+      return "depth";
+    case PosedBy::kDepthAndOutline:
+      return "depth and outline";
+    case PosedBy::kOutline:
+      return "outline";
   }
   return "?";
 }
 
-
 const char* StatusName(PartStatus status) {
   switch (status) {
-    case PartStatus::kOk: return "ok";
-    case PartStatus::kNotFound: return "not found";
-    case PartStatus::kTooFewPoints: return "too few points";
-    case PartStatus::kRansacFailed: return "RANSAC failed";
-    case PartStatus::kIcpDiverged: return "ICP diverged";
-    case PartStatus::kFitTooPoor: return "fit too poor";
-    case PartStatus::kDoesNotFit: return "does not fit the gripper";
-    case PartStatus::kOutOfReach: return "out of reach";
-    case PartStatus::kNoClearGrasp: return "no collision-free grasp";
-    case PartStatus::kTrayNotFound: return "tray not found";
+    case PartStatus::kOk:
+      return "ok";
+    case PartStatus::kNotFound:
+      return "not found";
+    case PartStatus::kTooFewPoints:
+      return "too few points";
+    case PartStatus::kRansacFailed:
+      return "RANSAC failed";
+    case PartStatus::kIcpDiverged:
+      return "ICP diverged";
+    case PartStatus::kFitTooPoor:
+      return "fit too poor";
+    case PartStatus::kDoesNotFit:
+      return "does not fit the gripper";
+    case PartStatus::kOutOfReach:
+      return "out of reach";
+    case PartStatus::kNoClearGrasp:
+      return "no collision-free grasp";
+    case PartStatus::kTrayNotFound:
+      return "tray not found";
   }
   return "?";
 }
@@ -43,16 +54,19 @@ const char* StatusName(PartStatus status) {
 Pipeline::Pipeline(PerceptionOptions options, PartModel part, GripperShape gripper, uint64_t seed)
     : options_(std::move(options)), part_(std::move(part)), gripper_(gripper), seed_(seed) {
   yaml::ThrowIfInvalid(options_.Validate(), "PerceptionOptions");
-  const uint64_t cloud_seed = DeriveSeed(seed_, static_cast<uint64_t>(RngStream::kPerception), 1u << 20);
+  const uint64_t cloud_seed =
+      DeriveSeed(seed_, static_cast<uint64_t>(RngStream::kPerception), 1u << 20);
   ModelCloud cloud = part_.mesh ? SampleMesh(*part_.mesh, options_.icp.model_points, cloud_seed)
                                 : SampleCylinder(part_.shape.radius, part_.shape.length,
                                                  options_.icp.model_points, cloud_seed);
-  model_ = std::make_unique<ModelIndex>(std::move(cloud), part_.mesh || !options_.icp.exact_surface
-                                                              ? std::nullopt
-                                                              : std::optional<PartDims>(part_.shape));
+  model_ =
+      std::make_unique<ModelIndex>(std::move(cloud), part_.mesh || !options_.icp.exact_surface
+                                                         ? std::nullopt
+                                                         : std::optional<PartDims>(part_.shape));
   // uniform samples over the surface: each stands for area / count
-  const double area = part_.mesh ? part_.mesh->Area()
-                                 : 2 * M_PI * part_.shape.radius * (part_.shape.length + part_.shape.radius);
+  const double area =
+      part_.mesh ? part_.mesh->Area()
+                 : 2 * M_PI * part_.shape.radius * (part_.shape.length + part_.shape.radius);
   model_spacing_ = std::sqrt(area / std::max(1, options_.icp.model_points));
 }
 
@@ -63,7 +77,8 @@ std::unique_ptr<Detector> MakeDetector(const DetectorOptions& options, const Par
     return MakeClassicalDetector(options.classical, part, tray.hole_depth);
   }
   if (options.kind == DetectorKind::kOnnx) return MakeOnnxDetector(options.onnx);
-  if (!truth) throw InputError("gt.json", 0, "", "the oracle detector needs the frame's ground truth");
+  if (!truth)
+    throw InputError("gt.json", 0, "", "the oracle detector needs the frame's ground truth");
   return MakeOracleDetector(options.oracle, *truth, seed);
 }
 
@@ -82,7 +97,8 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
   seg.cell.tray_plane_sigma = tray_plane_sigma;
   seg.centre = ResolveTrayCentreThresholds(options_, seg.cell);
   seg.thresholds.reserve(tray.holes.size());
-  for (size_t h = 0; h < tray.holes.size(); ++h) seg.thresholds.push_back(ResolveHoleThresholds(options_, seg.cell, h));
+  for (size_t h = 0; h < tray.holes.size(); ++h)
+    seg.thresholds.push_back(ResolveHoleThresholds(options_, seg.cell, h));
 
   const double max_lean = seg.cell.max_lean;
   cv::Rect roi = VirtualBoxesFootprint(frame, tray, part, so, max_lean);
@@ -92,8 +108,8 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
                                            std::max(0.0, part.length - tray.hole_depth),
                                            seg.centre.surface_clearance);
   if (so.grouping == GroupingKind::kVolumes) {
-    seg.holes = SegmentByVolumes(frame, tray, part, max_lean, points, detections, seg.detection_hole, so,
-                                 seg.thresholds);
+    seg.holes = SegmentByVolumes(frame, tray, part, max_lean, points, detections,
+                                 seg.detection_hole, so, seg.thresholds);
     return seg;
   }
   seg.holes.reserve(tray.holes.size());
@@ -113,9 +129,10 @@ double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const
   // the larger standard deviation of a point's covariance across the vertical
   auto HorizontalSigma = [&](const Eigen::Matrix3d& covariance) {
     const Eigen::Matrix3d c = across * covariance * across;
-    return std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c, Eigen::EigenvaluesOnly)
-                                       .eigenvalues()
-                                       .maxCoeff()));
+    return std::sqrt(
+        std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c, Eigen::EigenvaluesOnly)
+                          .eigenvalues()
+                          .maxCoeff()));
   };
   // every posed part is an obstacle to the others; any other hole's segment that holds as many
   // points as a part must show to be found is one by its points (a part not posed, or whose
@@ -133,8 +150,10 @@ double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const
       n.sigma = HorizontalSigma(UncertaintyAt(r.covariance, r.X_WP, n.top_W).point_covariance);
       obstacle_of[h] = static_cast<int>(around.parts.size());
       around.parts.push_back(n);
-    } else if (static_cast<int>(seg.holes[h].points_W.size()) >= seg.thresholds[h].min_found_points) {
-      around.points_W.insert(around.points_W.end(), seg.holes[h].points_W.begin(), seg.holes[h].points_W.end());
+    } else if (static_cast<int>(seg.holes[h].points_W.size()) >=
+               seg.thresholds[h].min_found_points) {
+      around.points_W.insert(around.points_W.end(), seg.holes[h].points_W.begin(),
+                             seg.holes[h].points_W.end());
     }
   }
   const Eigen::Vector3d camera = frame.camera.X_WC.translation();
@@ -159,14 +178,16 @@ double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const
     const JawNeed jaw_need = [&](const Eigen::Vector3d& p_W, const Eigen::Vector3d& c) {
       return JawClearance(options_, At(p_W).SigmaAlong(c));
     };
-    const GraspSigma sigma = [&](const Eigen::Vector3d& p_W) { return HorizontalSigma(At(p_W).point_covariance); };
+    const GraspSigma sigma = [&](const Eigen::Vector3d& p_W) {
+      return HorizontalSigma(At(p_W).point_covariance);
+    };
     around.self = obstacle_of[h];
     // a sample's noise: along its line of sight (the larger) and across it
     const double z = (g_W - camera).dot(optical_axis);
     around.point_sigma = std::hypot(seg.cell.noise.AxialSigma(z, frame.camera.intrinsics.fx),
                                     seg.cell.noise.LateralSigma(z, frame.camera.intrinsics.fx));
-    const GraspChoice choice = ChooseGrasp(res.X_WP, part, gripper_, up, diagonal, options_.grasp, jaw_need, sigma,
-                                           around, reach);
+    const GraspChoice choice = ChooseGrasp(res.X_WP, part, gripper_, up, diagonal, options_.grasp,
+                                           jaw_need, sigma, around, reach);
     obstacle_reach = std::max(obstacle_reach, choice.obstacle_reach);
     res.grasp = choice.grasp;
     res.uncertainty = At(choice.grasp.p_W);
@@ -181,8 +202,10 @@ double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const
       res.status = PartStatus::kDoesNotFit;
       if (JawClearanceIsDerived(options_)) {
         const double sigma_closing = res.uncertainty.SigmaAlong(choice.grasp.closing_W);
-        res.reason += Format(" (the pose is uncertain by %.2f mm along the closing direction", sigma_closing * 1e3) +
-                      Format(": three of those and the pads' %.2f mm landing tolerance)", kPadLandingTolerance * 1e3);
+        res.reason += Format(" (the pose is uncertain by %.2f mm along the closing direction",
+                             sigma_closing * 1e3) +
+                      Format(": three of those and the pads' %.2f mm landing tolerance)",
+                             kPadLandingTolerance * 1e3);
       }
     } else if (choice.clear > 0) {
       res.status = PartStatus::kOutOfReach;
@@ -198,7 +221,8 @@ FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const
   TT_DEMAND(scope.holes.empty() || scope.holes.size() == given_tray.holes.size());
   const auto start = Clock::now();
   FrameResult out;
-  for (const char* stage : {"tray", "detection", "segmentation", "coarse", "icp", "silhouette", "grasp", "total"}) {
+  for (const char* stage :
+       {"tray", "detection", "segmentation", "coarse", "icp", "silhouette", "grasp", "total"}) {
     out.timing_ms[stage] = 0;
   }
   out.reference = options_.tray.reference;
@@ -210,10 +234,12 @@ FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const
   auto t = Clock::now();
   if (options_.tray.localise) {
     out.localised = true;
-    out.tray_found = scope.tray ? *scope.tray
-                                : LocaliseTray(given, given_tray,
-                                               ResolveSensor(options_.sensor, DepthNoise{}, given.camera.depth_scale),
-                                               options_.tray.localisation);
+    out.tray_found =
+        scope.tray
+            ? *scope.tray
+            : LocaliseTray(given, given_tray,
+                           ResolveSensor(options_.sensor, DepthNoise{}, given.camera.depth_scale),
+                           options_.tray.localisation);
     out.timing_ms["tray"] = Ms(t);
     if (!out.tray_found.ok) {
       for (const TrayHole& h : given_tray.holes) {
@@ -243,7 +269,8 @@ FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const
   out.timing_ms["detection"] = Ms(t);
 
   t = Clock::now();
-  const Segmentation seg = Segment(frame, tray, out.detections, out.localised ? out.tray_found.position_sigma : 0.0);
+  const Segmentation seg =
+      Segment(frame, tray, out.detections, out.localised ? out.tray_found.position_sigma : 0.0);
   out.detection_hole = seg.detection_hole;
   out.timing_ms["segmentation"] = Ms(t);
 
@@ -258,8 +285,8 @@ FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const
       out.parts.push_back(r);
       continue;
     }
-    out.parts.push_back(FitHole(h, seg.holes[h], frame, tray, out.detections, seg.cell, seg.thresholds[h],
-                                world_from_tray, &times));
+    out.parts.push_back(FitHole(h, seg.holes[h], frame, tray, out.detections, seg.cell,
+                                seg.thresholds[h], world_from_tray, &times));
   }
   t = Clock::now();
   out.obstacle_reach = ChooseGrasps(seg, frame, tray, reach, &out.parts);

@@ -4,6 +4,7 @@
 /// against the part's model cloud, and the grasp. One result per hole, each with a status and
 /// a reason; a pose is only given when the status is ok, and never holds NaN.
 
+#include <Eigen/Geometry>
 #include <array>
 #include <functional>
 #include <map>
@@ -11,8 +12,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "common/mesh.h"
 #include "perception/cell_thresholds.h"
@@ -34,7 +33,7 @@ enum class PartStatus {
   kRansacFailed,
   kIcpDiverged,
   kFitTooPoor,
-  kDoesNotFit,    ///< the part's section does not fit the open gripper
+  kDoesNotFit,  ///< the part's section does not fit the open gripper
   kOutOfReach,
   kTrayNotFound,  ///< the frame does not show the tray well enough to find it (every hole)
   kNoClearGrasp,  ///< every closing direction that fits the part brings a pad onto a neighbour
@@ -47,16 +46,16 @@ const char* PosedByName(PosedBy p);
 
 struct PartResult {
   std::array<int, 2> hole{};
-  bool found = false;       ///< a part stands in the hole (whatever the status)
-  bool detected = false;    ///< a 2D detection was associated with the hole
+  bool found = false;     ///< a part stands in the hole (whatever the status)
+  bool detected = false;  ///< a 2D detection was associated with the hole
   PartStatus status = PartStatus::kNotFound;
   std::string reason;
-  int points = 0;           ///< in the segment
+  int points = 0;  ///< in the segment
   // valid when status == kOk
   Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
   Eigen::Vector3d axis_W = Eigen::Vector3d::UnitZ();
   Grasp grasp;
-  double tilt = 0;          ///< radians from the tray normal
+  double tilt = 0;  ///< radians from the tray normal
   /// How uncertain the pose is (from the fit's normal equations) and what that means at the
   /// grasp point; the jaws' clearance used (the option's, or three standard deviations along
   /// the closing direction and the pads' landing tolerance).
@@ -67,9 +66,9 @@ struct PartResult {
   GraspUncertainty uncertainty;
   double grasp_clearance = 0;
   /// Of the chosen grasp: how far its pads, swept down to it, pass from the nearest neighbour
-  /// (INFINITY: none within 10 mm beyond what the most uncertain one would need) and what that neighbour needed (three standard deviations
-  /// of both poses and the pads' landing tolerance); how many closing directions were tried and
-  /// how many of them fit the part and keep clear.
+  /// (INFINITY: none within 10 mm beyond what the most uncertain one would need) and what that
+  /// neighbour needed (three standard deviations of both poses and the pads' landing tolerance);
+  /// how many closing directions were tried and how many of them fit the part and keep clear.
   double neighbour_clearance = INFINITY;
   double neighbour_clearance_needed = 0;
   int grasp_candidates = 0;
@@ -146,7 +145,7 @@ class Pipeline {
     CellModel cell;                   ///< what the thresholds were derived from (max_lean: the
                                       ///< largest lean the tray's holes allow)
     std::vector<HoleThresholds> thresholds;  ///< one per hole
-    HoleThresholds centre;            ///< at the tray's centre
+    HoleThresholds centre;                   ///< at the tray's centre
   };
   /// `tray_plane_sigma`: how well the tray's top is known (its localisation's spread).
   Segmentation Segment(const Frame& frame, const TrayPrior& tray,
@@ -165,18 +164,21 @@ class Pipeline {
                      const HoleThresholds& thresholds, const TrayLocalisation* world_from_tray,
                      StageTimes* times) const;
   struct HoleModel;
-  PartResult FitOutlineOnly(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
-                            const std::vector<Detection>& detections, const CellModel& cell,
-                            const HoleThresholds& thresholds, const TrayLocalisation* world_from_tray,
-                            StageTimes* times, PartResult rejected,
+  PartResult FitOutlineOnly(size_t h, const HoleSegment& seg, const Frame& frame,
+                            const TrayPrior& tray, const std::vector<Detection>& detections,
+                            const CellModel& cell, const HoleThresholds& thresholds,
+                            const TrayLocalisation* world_from_tray, StageTimes* times,
+                            PartResult rejected,
                             const std::vector<Eigen::Vector3d>& points_W) const;
-  double RmseBound(const HoleThresholds& thresholds, const HoleModel& hm, const Eigen::Isometry3d& X,
-                   const std::vector<Eigen::Vector3d>& points_W) const;
+  double RmseBound(const HoleThresholds& thresholds, const HoleModel& hm,
+                   const Eigen::Isometry3d& X, const std::vector<Eigen::Vector3d>& points_W) const;
   bool RefineByOutline(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
                        const std::vector<Detection>& detections, const HoleModel& hm,
-                       const std::vector<Eigen::Vector3d>& points_W, Eigen::Isometry3d* X, PartResult* res) const;
-  bool Accept(const TrayPrior& tray, const CellModel& cell, const HoleThresholds& thresholds, const HoleModel& hm,
-              const Eigen::Isometry3d& X, const TrayLocalisation* world_from_tray, bool no_correspondences,
+                       const std::vector<Eigen::Vector3d>& points_W, Eigen::Isometry3d* X,
+                       PartResult* res) const;
+  bool Accept(const TrayPrior& tray, const CellModel& cell, const HoleThresholds& thresholds,
+              const HoleModel& hm, const Eigen::Isometry3d& X,
+              const TrayLocalisation* world_from_tray, bool no_correspondences,
               const std::string& too_poor, PartResult* res) const;
   /// The grasp of every posed part, against the other parts as the frame shows them. Returns
   /// how far from a grasp axis the search looked for obstacles, the most over the parts (0:

@@ -1,14 +1,12 @@
-#include "perception/pipeline.h"
-
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <optional>
 
-#include <Eigen/Eigenvalues>
-
 #include "common/errors.h"
 #include "common/lean.h"
 #include "common/rng.h"
+#include "perception/pipeline.h"
 #include "perception/pipeline_internal.h"
 #include "perception/segmentation.h"
 #include "perception/silhouette.h"
@@ -61,7 +59,8 @@ struct UnderMask {
   double median_height = -INFINITY;
 };
 
-UnderMask DepthUnder(const Frame& frame, const Detection& d, const Eigen::Vector3d& up, const Eigen::Vector3d& top_W) {
+UnderMask DepthUnder(const Frame& frame, const Detection& d, const Eigen::Vector3d& up,
+                     const Eigen::Vector3d& top_W) {
   UnderMask out;
   const cv::Rect box = d.box & cv::Rect(0, 0, frame.depth.cols, frame.depth.rows);
   if (box.empty() || d.mask.empty()) return out;
@@ -74,7 +73,8 @@ UnderMask DepthUnder(const Frame& frame, const Detection& d, const Eigen::Vector
       if (!m[c - d.box.x]) continue;
       ++pixels;
       if (z[c] == 0) continue;
-      const Eigen::Vector3d p_W = frame.camera.X_WC * frame.camera.intrinsics.BackProject(c, r, z[c] * frame.camera.depth_scale);
+      const Eigen::Vector3d p_W = frame.camera.X_WC * frame.camera.intrinsics.BackProject(
+                                                          c, r, z[c] * frame.camera.depth_scale);
       heights.push_back(up.dot(p_W - top_W));
     }
   }
@@ -93,8 +93,9 @@ UnderMask DepthUnder(const Frame& frame, const Detection& d, const Eigen::Vector
 // sensor's noise (and the matcher's window over the part) and ICP's rules. Built in place: the
 // sensor points at the blend.
 struct Pipeline::HoleModel {
-  HoleModel(size_t h, const Frame& frame, const TrayPrior& tray, const CellModel& cell, const HoleThresholds& th,
-            const PartDims& part, const ModelIndex& model, const PerceptionOptions& options)
+  HoleModel(size_t h, const Frame& frame, const TrayPrior& tray, const CellModel& cell,
+            const HoleThresholds& th, const PartDims& part, const ModelIndex& model,
+            const PerceptionOptions& options)
       : blend(Around(h, frame, tray, cell, part, model)) {
     const Eigen::Vector3d up = tray.X_WT.linear().col(2);
     // the bottom of the axis lies over the hole's floor, within the play of part in hole
@@ -121,7 +122,9 @@ struct Pipeline::HoleModel {
     // samples within one window share their noise and their blend: each counts as many times
     // over as there are samples sharing it (IcpSensor::noise_share, blend_share), so a part no
     // wider than the window weighs like the few independent windows it holds
-    auto sharing = [&](double window) { return std::clamp(window * window, 1.0, std::max(1.0, th.expected_points)); };
+    auto sharing = [&](double window) {
+      return std::clamp(window * window, 1.0, std::max(1.0, th.expected_points));
+    };
     sensor.noise_share = sharing(cell.noise.correlation_px);
     if (blend.window() > 1) {
       sensor.blend = &blend;
@@ -134,8 +137,8 @@ struct Pipeline::HoleModel {
   HoleModel(const HoleModel&) = delete;
   HoleModel& operator=(const HoleModel&) = delete;
 
-  static BlendScene Around(size_t h, const Frame& frame, const TrayPrior& tray, const CellModel& cell,
-                           const PartDims& part, const ModelIndex& model) {
+  static BlendScene Around(size_t h, const Frame& frame, const TrayPrior& tray,
+                           const CellModel& cell, const PartDims& part, const ModelIndex& model) {
     BlendScene around;
     around.camera = &frame.camera;
     around.X_WT = tray.X_WT;
@@ -177,8 +180,8 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   const PartDims& part = part_.shape;
   // a part's top stays within this horizontal distance of its hole's centre
   const double reach_out = 0.5 * tray.hole_diameter +
-                           std::max(0.0, part.length - tray.hole_depth) * std::tan(cell.max_lean) + 2e-3 +
-                           kNoiseSigmas * th.sigma_horizontal;
+                           std::max(0.0, part.length - tray.hole_depth) * std::tan(cell.max_lean) +
+                           2e-3 + kNoiseSigmas * th.sigma_horizontal;
   PartResult res;
   res.hole = tray.holes[h].hole;
   res.thresholds = th;
@@ -188,23 +191,26 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   if (none_near || res.points < th.min_found_points) {
     if (!res.detected) {
       res.status = PartStatus::kNotFound;
-      res.reason = "nothing stands above the tray within " + Format("%.1f mm of the hole's centre", reach_out * 1e3);
+      res.reason = "nothing stands above the tray within " +
+                   Format("%.1f mm of the hole's centre", reach_out * 1e3);
       return res;
     }
     // the image shows a part where the depth has (almost) nothing
     res.found = true;
     res.status = PartStatus::kTooFewPoints;
-    res.reason = Format("detected in the image, but only %.0f depth points stand above the tray there",
-                        none_near ? 0 : res.points) +
-                 Format(" (a fit needs %.0f", th.min_points) +
-                 Format("; a part shows about %.0f pixels here)", th.expected_points);
+    res.reason =
+        Format("detected in the image, but only %.0f depth points stand above the tray there",
+               none_near ? 0 : res.points) +
+        Format(" (a fit needs %.0f", th.min_points) +
+        Format("; a part shows about %.0f pixels here)", th.expected_points);
     if (none_near) res.points = 0;
-    return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, std::move(res),
-                          seg.points_W);
+    return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times,
+                          std::move(res), seg.points_W);
   }
   // a neighbour leaning this way can reach into a region-grown crop: points whose centre lies
   // nearer another hole belong to that hole's part (the volumes have split them already)
-  if (options_.segmentation.grouping == GroupingKind::kRegionGrowing && !NearestHoleIs(h, seg.points_W, tray)) {
+  if (options_.segmentation.grouping == GroupingKind::kRegionGrowing &&
+      !NearestHoleIs(h, seg.points_W, tray)) {
     res.status = PartStatus::kNotFound;
     res.reason = "the points near the hole belong to a neighbouring part";
     return res;
@@ -212,24 +218,26 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   res.found = true;
   if (res.points < th.min_points) {
     res.status = PartStatus::kTooFewPoints;
-    res.reason = Format("%.0f depth points on the part; a fit needs %.0f", res.points, th.min_points) +
-                 Format(" (a part shows about %.0f pixels here)", th.expected_points);
-    return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, std::move(res),
-                          seg.points_W);
+    res.reason =
+        Format("%.0f depth points on the part; a fit needs %.0f", res.points, th.min_points) +
+        Format(" (a part shows about %.0f pixels here)", th.expected_points);
+    return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times,
+                          std::move(res), seg.points_W);
   }
 
   auto t = Clock::now();
   const Eigen::Vector3d up = tray.X_WT.linear().col(2);
   const Eigen::Vector3d camera = frame.camera.X_WC.translation();
   Rng rng(DeriveSeed(seed_, static_cast<uint64_t>(RngStream::kPerception), h));
-  const CoarsePose coarse = EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse, th.line_inlier,
-                                               th.plane_inlier, rng);
+  const CoarsePose coarse = EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse,
+                                               th.line_inlier, th.plane_inlier, rng);
   // parts stand in holes: the tray's normal is always a start as well, which rescues the
   // fits where the few points of a small part make the line fit point astray
-  const CoarsePose upright = options_.coarse.tray_normal_start
-                                 ? EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse,
-                                                      th.line_inlier, th.plane_inlier, rng, &up)
-                                 : CoarsePose{};
+  const CoarsePose upright =
+      options_.coarse.tray_normal_start
+          ? EstimateCoarsePose(seg.points_W, up, camera, part, options_.coarse, th.line_inlier,
+                               th.plane_inlier, rng, &up)
+          : CoarsePose{};
   times->coarse += Ms(t);
   if (!coarse.ok && !upright.ok) {
     res.status = PartStatus::kRansacFailed;
@@ -246,9 +254,11 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
     if (!c->ok) continue;
     for (int s = 0; s < starts; ++s) {
       Eigen::Isometry3d start_pose = c->X_WP;
-      start_pose.linear() = c->X_WP.linear() *
-                            Eigen::AngleAxisd(2 * M_PI * s / starts, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      const IcpResult icp = AlignModel(*model_, seg.points_W, start_pose, hm.rules, hm.prior, hm.noise);
+      start_pose.linear() =
+          c->X_WP.linear() *
+          Eigen::AngleAxisd(2 * M_PI * s / starts, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const IcpResult icp =
+          AlignModel(*model_, seg.points_W, start_pose, hm.rules, hm.prior, hm.noise);
       if (!(best.rmse <= icp.rmse)) best = icp;
     }
   }
@@ -262,7 +272,8 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   res.posed_by = PosedBy::kDepth;
   // the samples where the fit put them: moved by the error they share
   const std::vector<Eigen::Vector3d> shifted =
-      best.ray_shift != 0 ? ShiftAlongRays(seg.points_W, camera, best.ray_shift) : std::vector<Eigen::Vector3d>{};
+      best.ray_shift != 0 ? ShiftAlongRays(seg.points_W, camera, best.ray_shift)
+                          : std::vector<Eigen::Vector3d>{};
   const std::vector<Eigen::Vector3d>& points_W = best.ray_shift != 0 ? shifted : seg.points_W;
   // the axis points out of the hole, whichever way ICP turned the symmetric model
   Eigen::Isometry3d X = best.X_WP;
@@ -273,7 +284,8 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   if (options_.refine.silhouette && !seg.detections.empty()) {
     t = Clock::now();
     if (RefineByOutline(h, seg, frame, tray, detections, hm, points_W, &X, &res)) {
-      ScoreAlignment(*model_, points_W, X, hm.rules.max_correspondence, &res.rmse, &res.inlier_fraction, hm.noise);
+      ScoreAlignment(*model_, points_W, X, hm.rules.max_correspondence, &res.rmse,
+                     &res.inlier_fraction, hm.noise);
       res.posed_by = PosedBy::kDepthAndOutline;
     }
     times->silhouette += Ms(t);
@@ -283,12 +295,14 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   // from what the image shows (a part narrower than the window reads as leaning into what lies
   // behind it, beyond what the blend's model predicts) and the outline poses it
   std::optional<PartResult> alone;
-  if (res.posed_by == PosedBy::kDepthAndOutline && options_.refine.outline_only && hm.sensor.blend) {
-    alone = FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, res, {});
+  if (res.posed_by == PosedBy::kDepthAndOutline && options_.refine.outline_only &&
+      hm.sensor.blend) {
+    alone =
+        FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, res, {});
     const Detection& d = detections[seg.detections.front()];
     if (alone->status == PartStatus::kOk &&
-        OutlineFitsWorse(ObserveSilhouette(d.mask, d.box).contour.size(), res.outline_rms_px, alone->outline_rms_px,
-                         options_.refine.outline_sigma_px)) {
+        OutlineFitsWorse(ObserveSilhouette(d.mask, d.box).contour.size(), res.outline_rms_px,
+                         alone->outline_rms_px, options_.refine.outline_sigma_px)) {
       return *alone;
     }
   }
@@ -296,16 +310,20 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
   std::string too_poor;
   if (!std::isfinite(res.rmse) || res.rmse > max_rmse ||
       res.inlier_fraction < options_.acceptance.min_inlier_fraction) {
-    too_poor = Format("RMS error %.2f mm", res.rmse * 1e3) + Format(" (at most %.2f mm), ", max_rmse * 1e3) +
+    too_poor = Format("RMS error %.2f mm", res.rmse * 1e3) +
+               Format(" (at most %.2f mm), ", max_rmse * 1e3) +
                Format("%.0f %% of the points matched", 100 * res.inlier_fraction);
   }
-  if (Accept(tray, cell, th, hm, X, world_from_tray, best.stop_rule == IcpStop::kNoCorrespondences, too_poor, &res)) {
+  if (Accept(tray, cell, th, hm, X, world_from_tray, best.stop_rule == IcpStop::kNoCorrespondences,
+             too_poor, &res)) {
     return res;
   }
   // the depth samples and the outline disagree past their noise: the outline, precise to a
   // pixel, and the hole alone pose the part where the outline fits (tried above already: its
   // pose, or why not after the depth's reason)
-  if (!alone) return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times, std::move(res), {});
+  if (!alone)
+    return FitOutlineOnly(h, seg, frame, tray, detections, cell, th, world_from_tray, times,
+                          std::move(res), {});
   if (alone->status == PartStatus::kOk) return *alone;
   res.reason += alone->reason;
   return res;
@@ -315,9 +333,11 @@ PartResult Pipeline::FitHole(size_t h, const HoleSegment& seg, const Frame& fram
 // where the matcher's window blends the part's samples by the spread of that blend (window_blend.h:
 // blend / sqrt 3 along the line of sight, two thirds of it along a cylinder's normal on average),
 // twice the expected RMS as the cell's bound is.
-double Pipeline::RmseBound(const HoleThresholds& th, const HoleModel& hm, const Eigen::Isometry3d& X,
+double Pipeline::RmseBound(const HoleThresholds& th, const HoleModel& hm,
+                           const Eigen::Isometry3d& X,
                            const std::vector<Eigen::Vector3d>& points_W) const {
-  const bool derived = !options_.acceptance.max_rmse && options_.thresholds != ThresholdPreset::kPaper;
+  const bool derived =
+      !options_.acceptance.max_rmse && options_.thresholds != ThresholdPreset::kPaper;
   if (!derived || !hm.sensor.blend || points_W.empty()) return th.max_rmse;
   std::vector<Eigen::Vector3d> offsets;
   hm.blend.Offsets(X, points_W, &offsets);
@@ -327,16 +347,24 @@ double Pipeline::RmseBound(const HoleThresholds& th, const HoleModel& hm, const 
   return std::sqrt(th.max_rmse * th.max_rmse + 4 * spread2);
 }
 
-bool Pipeline::RefineByOutline(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
-                               const std::vector<Detection>& detections, const HoleModel& hm,
-                               const std::vector<Eigen::Vector3d>& points_W, Eigen::Isometry3d* X,
-                               PartResult* res) const {
+bool Pipeline::RefineByOutline(size_t h, const HoleSegment& seg, const Frame& frame,
+                               const TrayPrior& tray, const std::vector<Detection>& detections,
+                               const HoleModel& hm, const std::vector<Eigen::Vector3d>& points_W,
+                               Eigen::Isometry3d* X, PartResult* res) const {
   const Detection& d = detections[seg.detections.front()];
   const SilhouetteObservation observed = ObserveSilhouette(d.mask, d.box);
   if (!observed.ok) return false;
-  const SilhouetteInputs in{part_.shape, frame.camera, tray.X_WT,     tray.holes[h].p_W,
-                            0.5 * tray.hole_diameter, observed, *model_, points_W,
-                            hm.sensor, hm.prior, hm.rules.max_correspondence,
+  const SilhouetteInputs in{part_.shape,
+                            frame.camera,
+                            tray.X_WT,
+                            tray.holes[h].p_W,
+                            0.5 * tray.hole_diameter,
+                            observed,
+                            *model_,
+                            points_W,
+                            hm.sensor,
+                            hm.prior,
+                            hm.rules.max_correspondence,
                             options_.refine.outline_sigma_px};
   SilhouetteRefinement refined = RefineWithSilhouette(*X, in, options_.refine.iterations);
   if (options_.refine.upright_start) {
@@ -352,15 +380,17 @@ bool Pipeline::RefineByOutline(size_t h, const HoleSegment& seg, const Frame& fr
   return true;
 }
 
-PartResult Pipeline::FitOutlineOnly(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
-                                    const std::vector<Detection>& detections, const CellModel& cell,
-                                    const HoleThresholds& th, const TrayLocalisation* world_from_tray,
-                                    StageTimes* times, PartResult res,
+PartResult Pipeline::FitOutlineOnly(size_t h, const HoleSegment& seg, const Frame& frame,
+                                    const TrayPrior& tray, const std::vector<Detection>& detections,
+                                    const CellModel& cell, const HoleThresholds& th,
+                                    const TrayLocalisation* world_from_tray, StageTimes* times,
+                                    PartResult res,
                                     const std::vector<Eigen::Vector3d>& points_W) const {
   // a part the image shows where the depth has too few samples of it (a window matcher drew
   // them into the tray, or none were matched): the outline and the hole alone pose it, when the
   // outline fits within its noise
-  if (!options_.refine.outline_only || !options_.refine.silhouette || seg.detections.empty()) return res;
+  if (!options_.refine.outline_only || !options_.refine.silhouette || seg.detections.empty())
+    return res;
   // only where most of the part's pixels have depth and it stands at the tray's top or above
   // (the part drawn into the tray around it): missing depth says nothing of what stands there,
   // and depth below the top (a hole's floor) says the hole is empty, whatever the image shows
@@ -380,8 +410,9 @@ PartResult Pipeline::FitOutlineOnly(size_t h, const HoleSegment& seg, const Fram
   const double outline_bound = kNoiseSigmas * options_.refine.outline_sigma_px + 0.5;
   if (!refined) return res;
   if (!(posed.outline_rms_px <= outline_bound)) {
-    res.reason += Format("; its outline fits no pose in the hole (%.1f px RMS", posed.outline_rms_px) +
-                  Format(", at most %.1f px)", outline_bound);
+    res.reason +=
+        Format("; its outline fits no pose in the hole (%.1f px RMS", posed.outline_rms_px) +
+        Format(", at most %.1f px)", outline_bound);
     return res;
   }
   posed.posed_by = PosedBy::kOutline;
@@ -395,24 +426,28 @@ PartResult Pipeline::FitOutlineOnly(size_t h, const HoleSegment& seg, const Fram
 // The checks a pose passes, in order: the fit converged with its bottom over the floor, the
 // depth fit well enough (`too_poor`: why not; empty: it did), a lean the hole can hold; then
 // the posed part's result. False, with res's status and reason, where it fails one.
-bool Pipeline::Accept(const TrayPrior& tray, const CellModel& cell, const HoleThresholds& th, const HoleModel& hm,
-                      const Eigen::Isometry3d& X, const TrayLocalisation* world_from_tray,
-                      bool no_correspondences, const std::string& too_poor, PartResult* res) const {
+bool Pipeline::Accept(const TrayPrior& tray, const CellModel& cell, const HoleThresholds& th,
+                      const HoleModel& hm, const Eigen::Isometry3d& X,
+                      const TrayLocalisation* world_from_tray, bool no_correspondences,
+                      const std::string& too_poor, PartResult* res) const {
   const PartDims& part = part_.shape;
   const Eigen::Vector3d& up = hm.anchor.up_W;
   // a converged fit leaves the part standing in its hole: its bottom over the floor
   const double tilt = std::acos(std::clamp(X.linear().col(2).dot(up), -1.0, 1.0));
   const Eigen::Vector3d off = X * hm.anchor.p_P - hm.anchor.target_W;
   const double off_floor = std::fabs(off.dot(up)) - part.radius * std::sin(tilt);
-  const double off_axis = (off - off.dot(up) * up).norm() - (0.5 * tray.hole_diameter - part.radius * std::cos(tilt));
+  const double off_axis =
+      (off - off.dot(up) * up).norm() - (0.5 * tray.hole_diameter - part.radius * std::cos(tilt));
   if (no_correspondences) {
     res->status = PartStatus::kIcpDiverged;
-    res->reason = Format("no depth point lies within %.1f mm of the fitted part", hm.rules.max_correspondence * 1e3);
+    res->reason = Format("no depth point lies within %.1f mm of the fitted part",
+                         hm.rules.max_correspondence * 1e3);
     return false;
   }
   if (!X.matrix().allFinite() || std::max(off_floor, off_axis) > th.max_bottom_offset) {
     res->status = PartStatus::kIcpDiverged;
-    res->reason = Format("the fitted part's bottom lies %.1f mm off its hole's floor", std::max(off_floor, off_axis) * 1e3) +
+    res->reason = Format("the fitted part's bottom lies %.1f mm off its hole's floor",
+                         std::max(off_floor, off_axis) * 1e3) +
                   Format(" (at most %.1f mm allowed)", th.max_bottom_offset * 1e3);
     return false;
   }
@@ -422,22 +457,25 @@ bool Pipeline::Accept(const TrayPrior& tray, const CellModel& cell, const HoleTh
     return false;
   }
   // a pose the fit does not place within its own hole is no measurement
-  const double position_sigma = std::sqrt(std::max(0.0, res->covariance.bottomRightCorner<3, 3>().eigenvalues().real().maxCoeff()));
+  const double position_sigma = std::sqrt(
+      std::max(0.0, res->covariance.bottomRightCorner<3, 3>().eigenvalues().real().maxCoeff()));
   if (!(position_sigma <= 0.5 * tray.hole_diameter)) {
     res->status = PartStatus::kFitTooPoor;
-    res->reason = Format("the fit places the part to %.1f mm (one standard deviation)", position_sigma * 1e3) +
+    res->reason = Format("the fit places the part to %.1f mm (one standard deviation)",
+                         position_sigma * 1e3) +
                   Format(", more than the hole's %.1f mm radius", 0.5e3 * tray.hole_diameter);
     return false;
   }
   if (tilt > cell.max_lean + 5 * M_PI / 180) {
     res->status = PartStatus::kFitTooPoor;
-    res->reason = Format("estimated tilt %.1f deg exceeds the %.1f deg the hole allows", tilt * 180 / M_PI,
-                         cell.max_lean * 180 / M_PI);
+    res->reason = Format("estimated tilt %.1f deg exceeds the %.1f deg the hole allows",
+                         tilt * 180 / M_PI, cell.max_lean * 180 / M_PI);
     return false;
   }
   // with the tray as the world's reference, where the frame placed the tray is uncertain too:
   // that moves the part with the tray
-  if (world_from_tray) res->covariance += TrayMotionAt(*world_from_tray, tray.X_WT, X.translation());
+  if (world_from_tray)
+    res->covariance += TrayMotionAt(*world_from_tray, tray.X_WT, X.translation());
   res->X_WP = X;
   res->axis_W = X.linear().col(2);
   res->tilt = tilt;

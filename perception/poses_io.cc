@@ -5,19 +5,19 @@
 
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/units.h"
 #include "perception/json_io.h"
 #include "perception/json_reader.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
 
-
 PartStatus StatusFromName(const std::string& name, const JsonReader& part) {
-  constexpr PartStatus kAll[] = {PartStatus::kOk, PartStatus::kNotFound, PartStatus::kTooFewPoints,
-                                 PartStatus::kRansacFailed, PartStatus::kIcpDiverged, PartStatus::kFitTooPoor,
-                                 PartStatus::kDoesNotFit, PartStatus::kOutOfReach, PartStatus::kTrayNotFound,
-                                 PartStatus::kNoClearGrasp};
+  constexpr PartStatus kAll[] = {PartStatus::kOk,           PartStatus::kNotFound,
+                                 PartStatus::kTooFewPoints, PartStatus::kRansacFailed,
+                                 PartStatus::kIcpDiverged,  PartStatus::kFitTooPoor,
+                                 PartStatus::kDoesNotFit,   PartStatus::kOutOfReach,
+                                 PartStatus::kTrayNotFound, PartStatus::kNoClearGrasp};
   std::string known;
   for (PartStatus s : kAll) {
     if (name == StatusName(s)) return s;
@@ -78,12 +78,16 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
     p["X_WP"] = posed ? PoseToJson(r.X_WP) : nlohmann::json();
     p["tilt_deg"] = posed ? nlohmann::json(r.tilt * kDegPerRad) : nlohmann::json();
     p["grasp_width_mm"] = posed ? nlohmann::json(r.grasp.width * 1e3) : nlohmann::json();
-    p["grasp_depth_below_top_mm"] = posed ? nlohmann::json(r.grasp.depth_below_top * 1e3) : nlohmann::json();
-    const bool fitted = posed || r.status == PartStatus::kFitTooPoor || r.status == PartStatus::kIcpDiverged;
+    p["grasp_depth_below_top_mm"] =
+        posed ? nlohmann::json(r.grasp.depth_below_top * 1e3) : nlohmann::json();
+    const bool fitted =
+        posed || r.status == PartStatus::kFitTooPoor || r.status == PartStatus::kIcpDiverged;
     const bool by_depth = fitted && r.posed_by != PosedBy::kOutline;
     p["posed_by"] = posed ? nlohmann::json(PosedByName(r.posed_by)) : nlohmann::json();
-    p["outline_rms_px"] = posed && r.posed_by != PosedBy::kDepth ? nlohmann::json(r.outline_rms_px) : nlohmann::json();
-    p["rmse_mm"] = by_depth && std::isfinite(r.rmse) ? nlohmann::json(r.rmse * 1e3) : nlohmann::json();
+    p["outline_rms_px"] = posed && r.posed_by != PosedBy::kDepth ? nlohmann::json(r.outline_rms_px)
+                                                                 : nlohmann::json();
+    p["rmse_mm"] =
+        by_depth && std::isfinite(r.rmse) ? nlohmann::json(r.rmse * 1e3) : nlohmann::json();
     p["inlier_fraction"] = by_depth ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
     p["icp_iterations"] = r.icp_iterations;
     p["icp_stop"] = r.icp_stop;
@@ -93,14 +97,17 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
     if (posed) {
       const Eigen::Vector3d up = tray.X_WT.linear().col(2);
       const Eigen::Vector3d c = r.grasp.closing_W;
-      p["grasp_sigma_mm"] = {r.uncertainty.SigmaAlong(c) * 1e3, r.uncertainty.SigmaAlong(up.cross(c).normalized()) * 1e3,
+      p["grasp_sigma_mm"] = {r.uncertainty.SigmaAlong(c) * 1e3,
+                             r.uncertainty.SigmaAlong(up.cross(c).normalized()) * 1e3,
                              r.uncertainty.SigmaAlong(up) * 1e3};
       p["axis_sigma_deg"] = r.uncertainty.axis_sigma * kDegPerRad;
       p["grasp_clearance_mm"] = r.grasp_clearance * 1e3;
       // the chosen grasp's pads from the nearest neighbour, and what it needed
       const bool near = std::isfinite(r.neighbour_clearance);
-      p["neighbour_clearance_mm"] = near ? nlohmann::json(r.neighbour_clearance * 1e3) : nlohmann::json();
-      p["neighbour_clearance_needed_mm"] = near ? nlohmann::json(r.neighbour_clearance_needed * 1e3) : nlohmann::json();
+      p["neighbour_clearance_mm"] =
+          near ? nlohmann::json(r.neighbour_clearance * 1e3) : nlohmann::json();
+      p["neighbour_clearance_needed_mm"] =
+          near ? nlohmann::json(r.neighbour_clearance_needed * 1e3) : nlohmann::json();
       p["grasp_candidates"] = r.grasp_candidates;
       p["clear_grasps"] = r.clear_grasps;
     } else {
@@ -116,10 +123,11 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
   for (size_t i = 0; i < result.detections.size(); ++i) {
     const Detection& d = result.detections[i];
     const int h = result.detection_hole[i];
-    detections.push_back({{"box", {d.box.x, d.box.y, d.box.x + d.box.width - 1, d.box.y + d.box.height - 1}},
-                          {"score", d.score},
-                          {"hole", h >= 0 ? nlohmann::json({tray.holes[h].hole[0], tray.holes[h].hole[1]})
-                                          : nlohmann::json()}});
+    detections.push_back(
+        {{"box", {d.box.x, d.box.y, d.box.x + d.box.width - 1, d.box.y + d.box.height - 1}},
+         {"score", d.score},
+         {"hole", h >= 0 ? nlohmann::json({tray.holes[h].hole[0], tray.holes[h].hole[1]})
+                         : nlohmann::json()}});
   }
   j["detections"] = detections;
   j["sensor"] = {{"baseline_mm", result.sensor.baseline * 1e3},
@@ -166,7 +174,8 @@ PosesFile ReadPoses(const std::string& path, const TrayPrior* tray) {
     pr.status = StatusFromName(p.Text("status"), p);
     pr.reason = p.Has("reason") ? p.Text("reason") : "";
     pr.points = p.Has("points") ? p.Int("points", 0, std::numeric_limits<int>::max()) : 0;
-    if (pr.status == PartStatus::kOk && !(p.Has("X_WP") && p.Has("axis_W") && p.Has("grasp_W") && p.Has("yaw_rad"))) {
+    if (pr.status == PartStatus::kOk &&
+        !(p.Has("X_WP") && p.Has("axis_W") && p.Has("grasp_W") && p.Has("yaw_rad"))) {
       p.Fail("status", "ok needs X_WP, axis_W, grasp_W and yaw_rad");
     }
     if (p.Has("X_WP")) {
@@ -186,12 +195,14 @@ PosesFile ReadPoses(const std::string& path, const TrayPrior* tray) {
     bool ok = b.is_array() && b.size() == 4;
     int c[4] = {};
     for (int i = 0; ok && i < 4; ++i) {
-      ok = b[i].is_number_integer() && b[i].get<int64_t>() >= -kMaxImageSide && b[i].get<int64_t>() <= 2 * kMaxImageSide;
+      ok = b[i].is_number_integer() && b[i].get<int64_t>() >= -kMaxImageSide &&
+           b[i].get<int64_t>() <= 2 * kMaxImageSide;
       if (ok) c[i] = b[i].get<int>();
     }
     if (!ok || c[0] > c[2] || c[1] > c[3]) {
       d.Fail("box", "expected [x0, y0, x1, y1], whole pixels with x0 <= x1, y0 <= y1, each in [" +
-                        std::to_string(-kMaxImageSide) + ", " + std::to_string(2 * kMaxImageSide) + "]");
+                        std::to_string(-kMaxImageSide) + ", " + std::to_string(2 * kMaxImageSide) +
+                        "]");
     }
     Detection det;
     det.box = cv::Rect(cv::Point(c[0], c[1]), cv::Point(c[2] + 1, c[3] + 1));

@@ -4,14 +4,14 @@
 /// {"detector": "...", "model": {"radius", "length", "mesh"},
 ///  "parts": [{"hole": [r, c], "found", "detected", "status", "reason", "points",
 ///             "grasp_W", "closing_W", "axis_W", "X_WP", "tilt_deg", "yaw_rad",
-///             "grasp_width_mm", "posed_by", "outline_rms_px", "rmse_mm", "inlier_fraction", "icp_iterations",
-///             "icp_stop", "ray_shift_mm",
-///             "grasp_sigma_mm": [along the closing direction, across it, vertical],
-///             "axis_sigma_deg", "grasp_clearance_mm", "thresholds": {keys that differ from the
-///             frame's}}],
-///  "sensor": {"baseline_mm", "subpixel_px", "lateral_px", "correlation_px", "window_px", "depth_unit_mm"},
-///  "thresholds": {the cell at the tray's centre and the thresholds there, cell_thresholds.h},
-///  "tray": {"localised", "reference" (tray | camera), "X_WC", "X_WT" (the poses perception used),
+///             "grasp_width_mm", "posed_by", "outline_rms_px", "rmse_mm", "inlier_fraction",
+///             "icp_iterations", "icp_stop", "ray_shift_mm", "grasp_sigma_mm": [along the closing
+///             direction, across it, vertical], "axis_sigma_deg", "grasp_clearance_mm",
+///             "thresholds": {keys that differ from the frame's}}],
+///  "sensor": {"baseline_mm", "subpixel_px", "lateral_px", "correlation_px", "window_px",
+///  "depth_unit_mm"}, "thresholds": {the cell at the tray's centre and the thresholds there,
+///  cell_thresholds.h}, "tray": {"localised", "reference" (tray | camera), "X_WC", "X_WT" (the
+///  poses perception used),
 ///           "found", "reason", "X_CT", "correction_mm", "correction_deg", "position_sigma_mm",
 ///           "rotation_sigma_deg", "plane_points", "plane_rms_mm", "rim_points",
 ///           "outline_points", "edge_rms_px"},

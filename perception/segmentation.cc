@@ -18,7 +18,8 @@ cv::Rect Footprint(const Frame& frame, const Eigen::Isometry3d& X_CT, const Eige
   const CameraIntrinsics& k = frame.camera.intrinsics;
   double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
   for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d p_T(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+    const Eigen::Vector3d p_T(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(),
+                              i & 4 ? hi.z() : lo.z());
     const Eigen::Vector3d p_C = X_CT * p_T;
     if (p_C.z() <= 1e-6) return {};
     const Eigen::Vector2d px = k.Project(p_C);
@@ -48,7 +49,8 @@ VirtualBox VirtualBoxOf(const Frame& frame, const TrayPrior& tray, int h, const 
   const double half = 0.5 * options.virtual_box_size;
   VirtualBox box;
   box.lo = Eigen::Vector3d(c.x() - half, c.y() - half, -tray.hole_depth);
-  box.hi = Eigen::Vector3d(c.x() + half, c.y() + half, TopLimit(tray, part, max_lean) + options.virtual_box_margin);
+  box.hi = Eigen::Vector3d(c.x() + half, c.y() + half,
+                           TopLimit(tray, part, max_lean) + options.virtual_box_margin);
   box.footprint = Footprint(frame, frame.camera.X_WC.inverse() * tray.X_WT, box.lo, box.hi);
   return box;
 }
@@ -73,7 +75,8 @@ TrayPointImage::TrayPointImage(const Frame& frame, const Eigen::Isometry3d& X_WT
       const int u = roi_.x + c;
       ok[c] = d[u] != 0;
       if (!ok[c]) continue;
-      const Eigen::Vector3d q = X_TC * k.BackProject(u, roi_.y + r, d[u] * frame.camera.depth_scale);
+      const Eigen::Vector3d q =
+          X_TC * k.BackProject(u, roi_.y + r, d[u] * frame.camera.depth_scale);
       p[c] = cv::Vec3f(q.x(), q.y(), q.z());
     }
   }
@@ -93,7 +96,8 @@ cv::Rect VirtualBoxesFootprint(const Frame& frame, const TrayPrior& tray, const 
                                const SegmentationOptions& options, double max_lean) {
   cv::Rect all;
   for (size_t h = 0; h < tray.holes.size(); ++h) {
-    const cv::Rect f = VirtualBoxOf(frame, tray, static_cast<int>(h), part, options, max_lean).footprint;
+    const cv::Rect f =
+        VirtualBoxOf(frame, tray, static_cast<int>(h), part, options, max_lean).footprint;
     all = all.area() ? (all | f) : f;
   }
   return all;

@@ -6,11 +6,10 @@
 /// hole's axis, which drops the tray and neighbouring parts. With `crop: mask`, a detection's
 /// mask is the crop instead. Only pixels inside the boxes' image footprints are back-projected.
 
-#include <array>
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <array>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "perception/cell_thresholds.h"
 #include "perception/coarse_pose.h"

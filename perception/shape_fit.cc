@@ -1,16 +1,17 @@
 #include "perception/shape_fit.h"
 
-#include <cmath>
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace traytwin::perception {
 namespace {
 
 // Two unit vectors completing `d` (unit) to an orthonormal basis.
 void Complete(const Eigen::Vector3d& d, Eigen::Vector3d* u, Eigen::Vector3d* v) {
-  *u = (std::fabs(d.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(d).normalized();
+  *u = (std::fabs(d.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
+           .cross(d)
+           .normalized();
   *v = d.cross(*u);
 }
 
@@ -125,13 +126,15 @@ PlaneFit FitPlaneParallelRansac(const std::vector<Eigen::Vector3d>& points,
 }
 
 CylinderAxis FitCylinderAxis(const std::vector<Eigen::Vector3d>& points, double radius,
-                             const Eigen::Vector3d& direction_guess, const Eigen::Vector3d& point_guess) {
+                             const Eigen::Vector3d& direction_guess,
+                             const Eigen::Vector3d& point_guess) {
   CylinderAxis out;
   if (points.size() < 5) return out;
   Eigen::Vector3d d = direction_guess.normalized(), p = point_guess;
   auto residuals = [&](const Eigen::Vector3d& dir, const Eigen::Vector3d& at, Eigen::VectorXd* r) {
     r->resize(points.size());
-    for (size_t i = 0; i < points.size(); ++i) (*r)[i] = (points[i] - at).cross(dir).norm() - radius;
+    for (size_t i = 0; i < points.size(); ++i)
+      (*r)[i] = (points[i] - at).cross(dir).norm() - radius;
   };
   Eigen::VectorXd r0, r1;
   for (int it = 0; it < 20; ++it) {

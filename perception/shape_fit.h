@@ -3,9 +3,8 @@
 /// line, the plane parallel to it, principal directions, and the axis of a cylinder of known
 /// radius. Random sampling draws from the caller's seeded generator, so results repeat.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "common/rng.h"
 
@@ -13,7 +12,7 @@ namespace traytwin::perception {
 
 struct LineFit {
   bool ok = false;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< on the line (inliers' centroid)
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();       ///< on the line (inliers' centroid)
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< unit
   int inliers = 0;
 };
@@ -43,7 +42,7 @@ void PrincipalAxis(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* 
 
 struct CylinderAxis {
   bool ok = false;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< on the axis
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();       ///< on the axis
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< unit
   double rms = 0;                                        ///< radial error, metres
 };
@@ -53,7 +52,8 @@ struct CylinderAxis {
 /// principal-direction fit, it uses the curvature of the side, so it holds for a short, wide
 /// patch of surface.
 CylinderAxis FitCylinderAxis(const std::vector<Eigen::Vector3d>& points, double radius,
-                             const Eigen::Vector3d& direction_guess, const Eigen::Vector3d& point_guess);
+                             const Eigen::Vector3d& direction_guess,
+                             const Eigen::Vector3d& point_guess);
 
 /// Point on the axis of a cylinder of `radius` along `direction` (unit) that best fits
 /// `points` on its surface (least squares of the radial error, Gauss-Newton from `guess`).

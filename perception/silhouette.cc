@@ -1,9 +1,8 @@
 #include "perception/silhouette.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Cholesky>
 #include <opencv2/imgproc.hpp>
 
 #include "perception/skew.h"
@@ -18,15 +17,17 @@ Eigen::Isometry3d Perturb(const Eigen::Isometry3d& X, const Eigen::Matrix<double
                           const Eigen::Vector3d& pivot) {
   Eigen::Isometry3d out = X;
   const double angle = d.head<3>().norm();
-  const Eigen::Matrix3d R =
-      angle > 0 ? Eigen::AngleAxisd(angle, d.head<3>() / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d R = angle > 0
+                                ? Eigen::AngleAxisd(angle, d.head<3>() / angle).toRotationMatrix()
+                                : Eigen::Matrix3d::Identity();
   out.linear() = R * X.linear();
   out.translation() = R * (X.translation() - pivot) + pivot + d.tail<3>();
   return out;
 }
 
 struct DepthPair {
-  Eigen::Vector3d s_W;  // where the sample's surface point is expected (its selection shift removed)
+  Eigen::Vector3d
+      s_W;  // where the sample's surface point is expected (its selection shift removed)
   SurfacePoint m;
   double sqrt_w;
   double log_blend;  // log of the sample's variance over what it would be without the blend
@@ -51,8 +52,9 @@ SilhouetteObservation ObserveSilhouette(const cv::Mat& mask, const cv::Rect& box
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(m.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
   if (contours.empty()) return obs;
-  const auto& largest = *std::max_element(contours.begin(), contours.end(),
-                                          [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  const auto& largest =
+      *std::max_element(contours.begin(), contours.end(),
+                        [](const auto& a, const auto& b) { return a.size() < b.size(); });
   for (const cv::Point& p : largest) obs.contour.emplace_back(p.x + obs.roi.x, p.y + obs.roi.y);
   obs.ok = obs.contour.size() >= 8;
   return obs;
@@ -61,7 +63,8 @@ SilhouetteObservation ObserveSilhouette(const cv::Mat& mask, const cv::Rect& box
 bool OutlineFitsWorse(size_t contour_px, double rms_px, double rms_best_px, double sigma_px) {
   constexpr double kOutlineCorrelationPx = 2;
   constexpr double kChiSquare6ThreeSigma = 20.06;  // P(chi^2 with 6 dof > 20.06) = 0.27 %
-  const double rise = static_cast<double>(contour_px) * (rms_px * rms_px - rms_best_px * rms_best_px);
+  const double rise =
+      static_cast<double>(contour_px) * (rms_px * rms_px - rms_best_px * rms_best_px);
   return rise / (sigma_px * sigma_px * kOutlineCorrelationPx) > kChiSquare6ThreeSigma;
 }
 
@@ -72,8 +75,8 @@ namespace {
 // of sight to it passes through the hole's opening (the play between part and hole lets the
 // camera see a few millimetres down the near side).
 void PredictOutline(const Eigen::Isometry3d& X_WP, const PartDims& part, const CameraInfo& camera,
-                    const Eigen::Isometry3d& X_WT, const Eigen::Vector3d& hole_W, double hole_radius,
-                    std::vector<cv::Point2f>* hull) {
+                    const Eigen::Isometry3d& X_WT, const Eigen::Vector3d& hole_W,
+                    double hole_radius, std::vector<cv::Point2f>* hull) {
   const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
   const Eigen::Isometry3d X_TW = X_WT.inverse();
   const Eigen::Vector3d camera_T = X_TW * camera.X_WC.translation();
@@ -207,7 +210,8 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
   };
   std::vector<double> r0, r1;
   // the residuals at X and their numeric Jacobian for a turn about `pivot` and a shift
-  auto jacobian = [&](const Eigen::Isometry3d& X, const Eigen::Vector3d& pivot, Eigen::MatrixXd* J) {
+  auto jacobian = [&](const Eigen::Isometry3d& X, const Eigen::Vector3d& pivot,
+                      Eigen::MatrixXd* J) {
     residuals(X, &r0);
     if (r0.empty()) return false;
     J->resize(r0.size(), 6);
@@ -250,8 +254,8 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-6) break;
   }
   // the covariance at the end: residuals are in standard deviations, so J^T J is the
-  // information; widened by their robust spread where it exceeds 1. A turn about the pivot (the top)
-  // and a shift, moved to a motion about the part's origin.
+  // information; widened by their robust spread where it exceeds 1. A turn about the pivot (the
+  // top) and a shift, moved to a motion about the part's origin.
   match(out.X_WP);
   const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
   if (jacobian(out.X_WP, pivot, &J)) {
@@ -265,7 +269,8 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     // winning by the doubt it casts on its own samples
     double log_variance = 0;
     for (const DepthPair& d : pairs) log_variance += d.log_blend;
-    out.cost = sum2 + log_variance + unmatched * kCauchy * kCauchy * std::log1p(gate * gate / (kCauchy * kCauchy));
+    out.cost = sum2 + log_variance +
+               unmatched * kCauchy * kCauchy * std::log1p(gate * gate / (kCauchy * kCauchy));
     Eigen::Matrix<double, 6, 6> cov = InvertInformation(J.transpose() * J);
     cov *= std::max(1.0, std::pow(RobustSpread(r0), 2));
     Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();
@@ -276,8 +281,10 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
   const std::vector<cv::Point2f> hull =
       PredictSilhouette(out.X_WP, in.part, in.camera, in.X_WT, in.hole_W, in.hole_radius);
   double sum = 0;
-  for (const cv::Point2f& o : in.observed.contour) sum += std::pow(cv::pointPolygonTest(hull, o, true), 2);
-  out.outline_rms_px = in.observed.contour.empty() ? 0 : std::sqrt(sum / in.observed.contour.size());
+  for (const cv::Point2f& o : in.observed.contour)
+    sum += std::pow(cv::pointPolygonTest(hull, o, true), 2);
+  out.outline_rms_px =
+      in.observed.contour.empty() ? 0 : std::sqrt(sum / in.observed.contour.size());
   return out;
 }
 

@@ -9,10 +9,9 @@
 /// the tray hides it) meet the mask's outline, while the depth points stay on the
 /// model (noise-weighted point-to-plane) and the bottom stays over the hole.
 
-#include <vector>
-
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "perception/camera.h"
 #include "perception/coarse_pose.h"

@@ -58,8 +58,8 @@ class PhaseSearch {
 
   // Best score over the phases at `yaw`; its phase (hole centre, in [0, pitch)^2). What stands
   // above the face (`above`: the parts) counts as the holes' as what lies below it does.
-  double Best(const std::vector<Flat>& on, const std::vector<Flat>& below, const std::vector<Flat>& above,
-              double yaw, Eigen::Vector2d* phase) const {
+  double Best(const std::vector<Flat>& on, const std::vector<Flat>& below,
+              const std::vector<Flat>& above, double yaw, Eigen::Vector2d* phase) const {
     std::vector<double> inner(bins_ * bins_, 0.0), outer(bins_ * bins_, 0.0);
     Accumulate(on, yaw, -2, &inner);
     Accumulate(below, yaw, +1, &inner);
@@ -240,7 +240,8 @@ GridPlacement PlaceGrid(const std::vector<DepthPoint>& points, const Eigen::Isom
   auto in_window = [&](const std::vector<Flat>& points) {
     std::vector<Flat> kept;
     for (const Flat& p : points) {
-      if (std::max(std::abs(p.x) - window.x(), std::abs(p.y) - window.y()) < window.norm() * max_yaw) {
+      if (std::max(std::abs(p.x) - window.x(), std::abs(p.y) - window.y()) <
+          window.norm() * max_yaw) {
         kept.push_back(p);
       }
     }
@@ -279,8 +280,8 @@ GridPlacement PlaceGrid(const std::vector<DepthPoint>& points, const Eigen::Isom
     Eigen::Vector2d shifted = found + 0.5 * shape.pitch * Eigen::Vector2d(h % 2, h / 2);
     for (int a = 0; a < 2; ++a) shifted[a] -= shape.pitch * std::round(shifted[a] / shape.pitch);
     int x = 0, y = 0, score = 0;
-    const std::string reason =
-        FixPitchMultiple(on, below, shape, yaw, shifted, max_offset, 2 * search.bin(), options, &x, &y, &score);
+    const std::string reason = FixPitchMultiple(on, below, shape, yaw, shifted, max_offset,
+                                                2 * search.bin(), options, &x, &y, &score);
     if (h == 0 || score > best_outline) {
       best_outline = score;
       phase = shifted;

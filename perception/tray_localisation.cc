@@ -1,12 +1,11 @@
 #include "perception/tray_localisation.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <tuple>
-
-#include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
+#include <tuple>
 
 #include "common/errors.h"
 #include "perception/tray_localisation_internal.h"
@@ -184,7 +183,8 @@ void TrayLocalisationOptions::Fields(yaml::FieldVisitor& v) {
   v.Number("grey_sigmas", &grey_sigmas, Unit::kNone, {1, 50},
            "top-face pixels lie within this many robust sigmas of its grey level");
   v.Integer("iterations", &iterations, {2, 100},
-            "rounds of edge search and Gauss-Newton at most (one on a quarter of the points, then one on all)");
+            "rounds of edge search and Gauss-Newton at most (one on a quarter of the points, then "
+            "one on all)");
   v.Number("step_tolerance_px", &step_tolerance_px, Unit::kPixel, {0, 100},
            "a step moving the tray less than this ends the fit");
   v.Number("min_visible_fraction", &min_visible_fraction, Unit::kNone, {0, 1},
@@ -219,10 +219,11 @@ yaml::FieldError TrayLocalisationOptions::Validate() const {
   // of its points at most (the dropout and what the parts hide take more)
   const double band_share = ShareWithinSigmas(inlier_sigmas);
   if (min_plane_fraction >= band_share) {
-    return {"min_plane_fraction",
-            yaml::FormatNumber(min_plane_fraction) +
-                " must be below erf(inlier_sigmas / sqrt 2), the share of the top face's points its band holds "
-                "under Gaussian noise" + Format(", %.4f; allowed [0, %.4f)", band_share, band_share)};
+    return {"min_plane_fraction", yaml::FormatNumber(min_plane_fraction) +
+                                      " must be below erf(inlier_sigmas / sqrt 2), the share of "
+                                      "the top face's points its band holds "
+                                      "under Gaussian noise" +
+                                      Format(", %.4f; allowed [0, %.4f)", band_share, band_share)};
   }
   return {};
 }
@@ -260,9 +261,9 @@ TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const 
   // across and along the line of sight, so that a calibration trusted exactly still finds its
   // tray (the tilt's noise is allowed for where planes are fitted)
   const double z = std::max(X_CT_given.translation().z(), 1e-3);
-  const double max_offset =
-      std::max(2 * o.max_position_error + o.max_rotation_error * (distance + 2 * shape.HalfDiagonal()),
-               o.inlier_sigmas * std::hypot(noise.AxialSigma(z, k.fx), noise.LateralSigma(z, k.fx)));
+  const double max_offset = std::max(
+      2 * o.max_position_error + o.max_rotation_error * (distance + 2 * shape.HalfDiagonal()),
+      o.inlier_sigmas * std::hypot(noise.AxialSigma(z, k.fx), noise.LateralSigma(z, k.fx)));
   const double max_turn = 2 * o.max_rotation_error;
 
   // 1. the top face's plane, from the points where the given tray's face lies

@@ -21,10 +21,9 @@
 ///
 /// Pure: no MuJoCo, no file access; the same frame gives the same result.
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <string>
-
-#include <Eigen/Geometry>
 
 #include "perception/frame.h"
 #include "perception/sensor_noise.h"

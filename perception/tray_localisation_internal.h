@@ -3,12 +3,11 @@
 // is in the camera frame C: the depth points are where the camera saw them whatever its given
 // pose, and the tray is sought as X_CT.
 
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <opencv2/core.hpp>
 
 #include "perception/tray_localisation.h"
 

@@ -2,12 +2,11 @@
 // (their depth against the face's along their lines of sight) and the edges found along the
 // predicted hole rims and outline (their distance from the predicted edge along its normal).
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 
 #include "common/errors.h"
 #include "perception/skew.h"

@@ -21,8 +21,9 @@ TrayPrior ReadTrayPrior(const std::string& path) {
   if (r.Has("margin")) t.margin = r.Number("margin", {0, 1, "m"});
   if (r.Has("thickness")) t.thickness = r.Number("thickness", {0, 1, "m"});
   if (t.thickness > 0 && t.hole_depth >= t.thickness) {
-    r.Fail("hole_depth", "a blind hole " + yaml::FormatNumber(t.hole_depth) + " m deep does not fit a " +
-                             yaml::FormatNumber(t.thickness) + " m thick tray; allowed below the thickness");
+    r.Fail("hole_depth", "a blind hole " + yaml::FormatNumber(t.hole_depth) +
+                             " m deep does not fit a " + yaml::FormatNumber(t.thickness) +
+                             " m thick tray; allowed below the thickness");
   }
   HoleList seen(t.rows, t.cols);
   for (const JsonReader& h : r.Items("holes")) {
@@ -33,8 +34,9 @@ TrayPrior ReadTrayPrior(const std::string& path) {
     t.holes.push_back(hole);
   }
   if (static_cast<int>(t.holes.size()) != t.rows * t.cols) {
-    r.Fail("holes", "lists " + std::to_string(t.holes.size()) + " holes for a " + std::to_string(t.rows) + "x" +
-                        std::to_string(t.cols) + " tray; every hole once");
+    r.Fail("holes", "lists " + std::to_string(t.holes.size()) + " holes for a " +
+                        std::to_string(t.rows) + "x" + std::to_string(t.cols) +
+                        " tray; every hole once");
   }
   return t;
 }

@@ -2,16 +2,15 @@
 /// What a perception pipeline may know about the tray before it sees a frame: its hole array,
 /// measured once at cell calibration (tray.json in a frame directory; lengths in metres).
 
+#include <Eigen/Geometry>
 #include <array>
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 namespace traytwin::perception {
 
 struct TrayHole {
-  std::array<int, 2> hole{};  ///< [row, col]
+  std::array<int, 2> hole{};                      ///< [row, col]
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< centre of the hole's top edge
 };
 
@@ -23,7 +22,7 @@ struct TrayPrior {
   /// unknown (a tray.json without them).
   double margin = 0, thickness = 0;
   Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();  ///< tray top-surface centre, z up
-  std::vector<TrayHole> holes;  ///< row-major
+  std::vector<TrayHole> holes;                             ///< row-major
 };
 
 /// The most rows or columns a tray.json may give.

@@ -1,10 +1,9 @@
 // The tray's top face as a plane from depth points: RANSAC, then least squares weighted by the
 // sensor's noise along the plane's normal.
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 
 #include "common/rng.h"
 #include "perception/tray_localisation_internal.h"
@@ -117,7 +116,8 @@ TopPlane FitTopPlane(const std::vector<DepthPoint>& points, const Eigen::Vector3
     // normal tilts it by that over the corner's height above the opposite side (twice the area
     // over that side), so a sample of the true face may lean this much more than the face
     const double noise_tilt =
-        (reach[ia] * (c - b).norm() + reach[ib] * (a - c).norm() + reach[ic] * (b - a).norm()) / twice_area;
+        (reach[ia] * (c - b).norm() + reach[ib] * (a - c).norm() + reach[ic] * (b - a).norm()) /
+        twice_area;
     if (normal.dot(normal_guess) < std::cos(std::min(max_tilt + noise_tilt, M_PI / 2))) continue;
     const double offset = normal.dot(a);
     int count = 0;

@@ -117,7 +117,8 @@ const WindowBlend::TrayCache& WindowBlend::TrayOver(int u0, int v0, int u1, int 
   return c;
 }
 
-WindowBlend::Patch WindowBlend::Render(const Eigen::Isometry3d& X_WP, int u0, int v0, int u1, int v1) const {
+WindowBlend::Patch WindowBlend::Render(const Eigen::Isometry3d& X_WP, int u0, int v0, int u1,
+                                       int v1) const {
   const CameraIntrinsics& K = scene_.camera->intrinsics;
   Patch p;
   p.u0 = u0;
@@ -145,7 +146,8 @@ WindowBlend::Patch WindowBlend::Render(const Eigen::Isometry3d& X_WP, int u0, in
       if (!(q_C.z() > 1e-6)) continue;
       const Eigen::Vector2d px = K.Project(q_C);
       const int reach = static_cast<int>(std::floor(splat_ * K.fx / q_C.z()));
-      const int uc = static_cast<int>(std::lround(px.x())), vc = static_cast<int>(std::lround(px.y()));
+      const int uc = static_cast<int>(std::lround(px.x())),
+                vc = static_cast<int>(std::lround(px.y()));
       for (int v = vc - reach; v <= vc + reach; ++v) {
         for (int u = uc - reach; u <= uc + reach; ++u) {
           if (!p.Holds(u, v)) continue;
@@ -164,14 +166,19 @@ namespace {
 // window's mean disparity where the window spans less than kBlendSpanPx, the centre's own where
 // it spans more; 0 where the centre sees nothing.
 template <typename P>
-double Blended(const P& patch, const std::vector<double>& disparity, int u, int v, int half, double fb) {
-  auto at = [&](int x, int y) { return disparity[static_cast<size_t>(y - patch.v0) * patch.width + (x - patch.u0)]; };
+double Blended(const P& patch, const std::vector<double>& disparity, int u, int v, int half,
+               double fb) {
+  auto at = [&](int x, int y) {
+    return disparity[static_cast<size_t>(y - patch.v0) * patch.width + (x - patch.u0)];
+  };
   const double centre = at(u, v);
   if (!(centre > 0)) return 0;
   double lo = INFINITY, hi = -INFINITY, sum = 0;
   int n = 0;
-  for (int y = std::max(v - half, patch.v0); y <= std::min(v + half, patch.v0 + patch.height - 1); ++y) {
-    for (int x = std::max(u - half, patch.u0); x <= std::min(u + half, patch.u0 + patch.width - 1); ++x) {
+  for (int y = std::max(v - half, patch.v0); y <= std::min(v + half, patch.v0 + patch.height - 1);
+       ++y) {
+    for (int x = std::max(u - half, patch.u0); x <= std::min(u + half, patch.u0 + patch.width - 1);
+         ++x) {
       const double d = at(x, y);
       if (!(d > 0)) continue;
       lo = std::min(lo, d);
@@ -192,7 +199,8 @@ std::vector<double> DisparityOf(const std::vector<double>& depth, double fb) {
 
 }  // namespace
 
-void WindowBlend::Offsets(const Eigen::Isometry3d& X_WP, const std::vector<Eigen::Vector3d>& samples_W,
+void WindowBlend::Offsets(const Eigen::Isometry3d& X_WP,
+                          const std::vector<Eigen::Vector3d>& samples_W,
                           std::vector<Eigen::Vector3d>* offsets_W) const {
   offsets_W->assign(samples_W.size(), Eigen::Vector3d::Zero());
   if (scene_.window_px <= 1) return;
@@ -217,7 +225,8 @@ void WindowBlend::Offsets(const Eigen::Isometry3d& X_WP, const std::vector<Eigen
   }
 }
 
-void WindowBlend::DepthAt(const Eigen::Isometry3d& X_WP, int u, int v, double* surface, double* blended) const {
+void WindowBlend::DepthAt(const Eigen::Isometry3d& X_WP, int u, int v, double* surface,
+                          double* blended) const {
   const int half = scene_.window_px / 2;
   const Patch patch = Render(X_WP, u - half, v - half, u + half + 1, v + half + 1);
   const double fb = scene_.camera->intrinsics.fx * scene_.baseline;

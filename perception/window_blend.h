@@ -18,9 +18,8 @@
 /// the window by texture (where the dots fall) is unknown and taken as even. One WindowBlend
 /// serves one fit on one thread (it keeps the tray's rendered depth between calls).
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "perception/camera.h"
 #include "perception/coarse_pose.h"
@@ -37,7 +36,7 @@ inline constexpr double kBlendSpanPx = 2.0;
 struct BlendScene {
   const CameraInfo* camera = nullptr;
   Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();  ///< the tray's top surface, z up
-  Eigen::Vector3d hole_W = Eigen::Vector3d::Zero();         ///< centre of the hole's top edge
+  Eigen::Vector3d hole_W = Eigen::Vector3d::Zero();        ///< centre of the hole's top edge
   double hole_radius = 0;
   double hole_depth = 0;
   PartDims part;
@@ -70,7 +69,8 @@ class WindowBlend {
   struct Patch;
   Patch Render(const Eigen::Isometry3d& X_WP, int u0, int v0, int u1, int v1) const;
   bool Bounds(const Eigen::Isometry3d& X_WP, int* u0, int* v0, int* u1, int* v1) const;
-  double PartDepth(const Eigen::Isometry3d& X_PW, const Eigen::Vector3d& o_W, const Eigen::Vector3d& d_W) const;
+  double PartDepth(const Eigen::Isometry3d& X_PW, const Eigen::Vector3d& o_W,
+                   const Eigen::Vector3d& d_W) const;
   double TrayDepth(const Eigen::Vector3d& o_W, const Eigen::Vector3d& d_W) const;
 
   // the tray's depth behind the part, kept over the last region rendered: it does not move

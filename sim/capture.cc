@@ -3,20 +3,18 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-
 #include <opencv2/imgproc.hpp>
 
 #include "common/rng.h"
 #include "common/timing.h"
+#include "common/units.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
 #include "sim/stereo_depth.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
-
 
 /// Box [x0, y0, x1, y1] (inclusive; x1 = -1 when absent) of each instance 1..n in an image of
 /// instance ids, and, when `pixels` is given, how many pixels each covers.
@@ -37,9 +35,11 @@ std::vector<std::array<int, 4>> InstanceBoxes(const cv::Mat& ids, int n, std::ve
 
 }  // namespace
 
-void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC, perception::TrayPrior* tray) {
+void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC,
+                           perception::TrayPrior* tray) {
   const CalibrationConfig& c = scene.calibration;
-  Rng rng(DeriveSeed(static_cast<uint64_t>(scene.seed), static_cast<uint64_t>(RngStream::kCalibration)));
+  Rng rng(DeriveSeed(static_cast<uint64_t>(scene.seed),
+                     static_cast<uint64_t>(RngStream::kCalibration)));
   auto Direction = [&rng] {
     // drawn one by one: the order of a call's arguments is the compiler's choice
     const double x = rng.Normal();
@@ -56,8 +56,10 @@ void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC, percepti
     e.translate(centre + move).rotate(turn).translate(-centre);
     return e;
   };
-  const Eigen::Isometry3d camera_error = Error(c.camera_position_error, c.camera_rotation_error, X_WC->translation());
-  const Eigen::Isometry3d tray_error = Error(c.tray_position_error, c.tray_rotation_error, tray->X_WT.translation());
+  const Eigen::Isometry3d camera_error =
+      Error(c.camera_position_error, c.camera_rotation_error, X_WC->translation());
+  const Eigen::Isometry3d tray_error =
+      Error(c.tray_position_error, c.tray_rotation_error, tray->X_WT.translation());
   *X_WC = camera_error * *X_WC;
   tray->X_WT = tray_error * tray->X_WT;
   for (perception::TrayHole& h : tray->holes) h.p_W = tray_error * h.p_W;
@@ -73,7 +75,8 @@ perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout) {
   t.margin = scene.tray.margin;
   t.thickness = scene.tray.thickness;
   t.X_WT = layout.X_WT;
-  for (const HolePlacement& h : layout.holes) t.holes.push_back({{h.row, h.col}, h.X_WH.translation()});
+  for (const HolePlacement& h : layout.holes)
+    t.holes.push_back({{h.row, h.col}, h.X_WH.translation()});
   return t;
 }
 
@@ -120,17 +123,19 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
   const std::vector<std::array<int, 4>> box = InstanceBoxes(f.mask, n, &visible);
   // neighbours never share a group, so each group renders without mutual occlusion
   std::vector<int> group(n + 1, 0);
-  for (int k = 0; k < n; ++k) group[k + 1] = 2 * (layout.parts[k].row % 2) + layout.parts[k].col % 2;
+  for (int k = 0; k < n; ++k)
+    group[k + 1] = 2 * (layout.parts[k].row % 2) + layout.parts[k].col % 2;
   std::vector<cv::Mat> group_ids;
-  const std::vector<int> alone = renderer.IsolatedPixelCounts(d, camera, geom_instance, group,
-                                                              with_silhouettes ? &group_ids : nullptr);
+  const std::vector<int> alone = renderer.IsolatedPixelCounts(
+      d, camera, geom_instance, group, with_silhouettes ? &group_ids : nullptr);
   if (with_silhouettes) cap.silhouettes.resize(n);
   for (const cv::Mat& ids : group_ids) {
     const std::vector<std::array<int, 4>> whole = InstanceBoxes(ids, n, nullptr);
     for (int k = 0; k < n; ++k) {
       if (whole[k + 1][2] < 0) continue;  // not in this group, or out of view
       Silhouette& s = cap.silhouettes[k];
-      s.box = cv::Rect(cv::Point(whole[k + 1][0], whole[k + 1][1]), cv::Point(whole[k + 1][2] + 1, whole[k + 1][3] + 1));
+      s.box = cv::Rect(cv::Point(whole[k + 1][0], whole[k + 1][1]),
+                       cv::Point(whole[k + 1][2] + 1, whole[k + 1][3] + 1));
       s.mask = ids(s.box) == k + 1;
     }
   }
@@ -152,7 +157,8 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
     t.tilt_deg = std::acos(std::clamp(t.axis_W.dot(hole_axis), -1.0, 1.0)) * 180 / kPi;
     t.requested_tilt_deg = p.requested_tilt * 180 / kPi;
     if (visible[k + 1] > 0) t.bbox = box[k + 1];
-    t.visible_fraction = alone[k + 1] > 0 ? std::min(1.0, double(visible[k + 1]) / alone[k + 1]) : 0.0;
+    t.visible_fraction =
+        alone[k + 1] > 0 ? std::min(1.0, double(visible[k + 1]) / alone[k + 1]) : 0.0;
     if (settle) {
       t.settled = settle->parts[k].at_rest;
       t.in_hole = settle->parts[k].in_hole;

@@ -31,7 +31,7 @@ struct Capture {
   perception::TrayPrior tray;
   CaptureTiming timing;
   std::vector<Silhouette> silhouettes;  ///< per part, with `with_silhouettes` only
-  StereoFrame stereo;                    ///< IR pair and disparity, stereo depth model only
+  StereoFrame stereo;                   ///< IR pair and disparity, stereo depth model only
 };
 
 /// Renders the cell's RGB-D camera in its current state. `settle` (optional) marks parts that
@@ -43,7 +43,8 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle 
 
 /// Moves the camera pose and the tray prior by the scene's calibration errors (what perception
 /// believes; identity when the errors are 0).
-void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC, perception::TrayPrior* tray);
+void ApplyCalibrationError(const Scene& scene, Eigen::Isometry3d* X_WC,
+                           perception::TrayPrior* tray);
 
 /// The tray prior of a cell's layout: the true hole positions.
 perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout);

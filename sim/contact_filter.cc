@@ -107,7 +107,8 @@ int TrayContactFilter(const mjModel* m, mjData* d, int g1, int g2) {
     const mjtNum* b = d->geom_xpos + 3 * g2;
     const double reach = m->geom_rbound[g1] + m->geom_rbound[g2] + margin;
     const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-    if (m->geom_rbound[g1] > 0 && m->geom_rbound[g2] > 0 && dx * dx + dy * dy + dz * dz > reach * reach) {
+    if (m->geom_rbound[g1] > 0 && m->geom_rbound[g2] > 0 &&
+        dx * dx + dy * dy + dz * dz > reach * reach) {
       return 1;
     }
   }

@@ -4,10 +4,9 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <vector>
-
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "common/errors.h"
 #include "common/rng.h"
@@ -18,10 +17,10 @@ namespace {
 
 // Acklam's rational approximation of the standard normal quantile (relative error 1e-9).
 double NormalQuantile(double p) {
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
                              1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
   static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                             6.680131188771972e+01,  -1.328068155288572e+01};
+                             6.680131188771972e+01, -1.328068155288572e+01};
   static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
                              -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
   static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
@@ -115,9 +114,11 @@ cv::Mat Fatten(const cv::Mat& depth, double px, float jump, uint64_t key, double
         for (int k = 1; k <= rings; ++k) {
           const float near = nearest[k].ptr<float>(r)[c];
           if (!(own[c] - near > jump)) continue;
-          if (resolved > 0 && !(resolved / near - resolved / own[c] >= perception::kBlendSpanPx)) break;
+          if (resolved > 0 && !(resolved / near - resolved / own[c] >= perception::kBlendSpanPx))
+            break;
           const double p = std::clamp(px - (k - 1), 0.0, 1.0);
-          const uint64_t bits = SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+          const uint64_t bits =
+              SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
           if ((bits >> 11) * 0x1.0p-53 < p) o[c] = near;
           break;
         }
@@ -135,14 +136,15 @@ cv::Mat Fatten(const cv::Mat& depth, double px, float jump, uint64_t key, double
 // exp(s g - s^2 / 2) with g a counter-based normal per pixel and s^2 = 2 ln(texture_px), so
 // that a window of n pixels weighs like n / texture_px^2 even ones (E w^2 / (E w)^2 =
 // exp(s^2)); 1 with no texture.
-cv::Mat BlendOverWindow(const cv::Mat& depth, const cv::Mat& edge, int window, double texture_px, double fb,
-                        uint64_t key) {
+cv::Mat BlendOverWindow(const cv::Mat& depth, const cv::Mat& edge, int window, double texture_px,
+                        double fb, uint64_t key) {
   if (window <= 1) return depth;
   const int H = depth.rows, W = depth.cols, R = window / 2;
   const double s = texture_px > 1 ? std::sqrt(2 * std::log(texture_px)) : 0.0;
   const auto& normal = NormalTable();
   std::vector<float> weight_of(normal.size());
-  for (size_t i = 0; i < normal.size(); ++i) weight_of[i] = static_cast<float>(std::exp(s * normal[i] - 0.5 * s * s));
+  for (size_t i = 0; i < normal.size(); ++i)
+    weight_of[i] = static_cast<float>(std::exp(s * normal[i] - 0.5 * s * s));
   cv::Mat near_edge;
   cv::dilate(edge, near_edge, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(window, window)));
   cv::Mat disparity(H, W, CV_32FC1), weight(H, W, CV_32FC1);
@@ -154,7 +156,8 @@ cv::Mat BlendOverWindow(const cv::Mat& depth, const cv::Mat& edge, int window, d
       for (int c = 0; c < W; ++c) {
         const bool seen = z[c] > 0;
         d[c] = seen ? static_cast<float>(fb / z[c]) : 0.0f;
-        const uint64_t bits = SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+        const uint64_t bits =
+            SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
         w[c] = seen ? weight_of[bits & kNormalMask] : 0.0f;
       }
     }
@@ -191,7 +194,8 @@ cv::Mat BlendOverWindow(const cv::Mat& depth, const cv::Mat& edge, int window, d
 const std::array<float, 1 << kNormalBits>& NormalTable() {
   static const std::array<float, 1 << kNormalBits> table = [] {
     std::array<float, 1 << kNormalBits> t{};
-    for (size_t i = 0; i < t.size(); ++i) t[i] = static_cast<float>(NormalQuantile((i + 0.5) / t.size()));
+    for (size_t i = 0; i < t.size(); ++i)
+      t[i] = static_cast<float>(NormalQuantile((i + 0.5) / t.size()));
     return t;
   }();
   return table;
@@ -293,9 +297,11 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
     });
     axial = ShareOverWindow(axial, n.correlation_px);
   }
-  const cv::Mat blended = BlendOverWindow(depth, edge, n.window_px, n.texture_px, fx * n.baseline,
-                                          DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthTexture)));
-  const cv::Mat source = Fatten(blended, n.fattening_px, jump, DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthNoise)),
+  const cv::Mat blended =
+      BlendOverWindow(depth, edge, n.window_px, n.texture_px, fx * n.baseline,
+                      DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthTexture)));
+  const cv::Mat source = Fatten(blended, n.fattening_px, jump,
+                                DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthNoise)),
                                 n.window_px > 1 ? fx * n.baseline : 0.0);
 
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {

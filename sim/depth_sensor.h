@@ -24,7 +24,6 @@
 
 #include <array>
 #include <cstdint>
-
 #include <opencv2/core.hpp>
 
 #include "perception/sensor_noise.h"

@@ -28,11 +28,11 @@ using Vec2 = Eigen::Vector2d;
 // and ends as much lower on the low side.
 struct Section {
   bool exists = false;
-  bool axis_inside = false;   // the axis crosses the plane between the end faces
+  bool axis_inside = false;    // the axis crosses the plane between the end faces
   Vec2 centre = Vec2::Zero();  // where the axis crosses the plane
-  Vec2 lean = Vec2::UnitX();  // unit, along the ellipse's long axis
-  double stretch = 1;         // long semi-axis / radius = 1 / cos(tilt)
-  std::vector<Vec2> outline;  // counter-clockwise
+  Vec2 lean = Vec2::UnitX();   // unit, along the ellipse's long axis
+  double stretch = 1;          // long semi-axis / radius = 1 / cos(tilt)
+  std::vector<Vec2> outline;   // counter-clockwise
 };
 
 // The ellipse's outline is a polygon of this many sides, halfway between the inscribed and
@@ -55,11 +55,12 @@ std::vector<Vec2> ClipHalfPlane(const std::vector<Vec2>& poly, const Vec2& n, do
   return out;
 }
 
-Section SectionAt(const Eigen::Isometry3d& X_tool_part, double z_tool, double radius, double half_length) {
+Section SectionAt(const Eigen::Isometry3d& X_tool_part, double z_tool, double radius,
+                  double half_length) {
   Section s;
   const Eigen::Vector3d c = X_tool_part.translation();
   Eigen::Vector3d a = X_tool_part.linear().col(2);
-  if (a.z() < 0) a = -a;  // the part is the same either way up
+  if (a.z() < 0) a = -a;      // the part is the same either way up
   if (a.z() < 0.2) return s;  // lying parts are not handled here
   const double t = (z_tool - c.z()) / a.z();
   s.stretch = 1 / a.z();
@@ -128,8 +129,8 @@ double Intrusion(const Section& s, const Vec2& lo, const Vec2& hi) {
 // Whether the section's outline can reach the rectangle at all (a cheap test first).
 bool Near(const Section& s, double radius, const Vec2& lo, const Vec2& hi) {
   const double reach = kOutlineScale * radius * s.stretch;
-  return s.centre.x() > lo.x() - reach && s.centre.x() < hi.x() + reach && s.centre.y() > lo.y() - reach &&
-         s.centre.y() < hi.y() + reach;
+  return s.centre.x() > lo.x() - reach && s.centre.x() < hi.x() + reach &&
+         s.centre.y() > lo.y() - reach && s.centre.y() < hi.y() + reach;
 }
 
 }  // namespace
@@ -140,9 +141,11 @@ GeometricPick GeometricPickOf(const Cell& cell, const PickSimulator& picker, int
   const control::ScaraModel scara = ScaraModelOf(scene);
   GeometricPick g;
   const control::ToolPose tool = control::ForwardKinematics(scara, plan.grasp_q);
-  g.X_W_tool = Eigen::Translation3d(tool.p_W) * Eigen::AngleAxisd(tool.yaw, Eigen::Vector3d::UnitZ());
+  g.X_W_tool =
+      Eigen::Translation3d(tool.p_W) * Eigen::AngleAxisd(tool.yaw, Eigen::Vector3d::UnitZ());
   for (const auto& s : plan.segments) {
-    if (s.name == "descend") g.descent = control::ForwardKinematics(scara, s.move.from).p_W.z() - tool.p_W.z();
+    if (s.name == "descend")
+      g.descent = control::ForwardKinematics(scara, s.move.from).p_W.z() - tool.p_W.z();
   }
   g.tray_top_z = cell.layout().X_WT.translation().z();
   g.part = cell.layout().part;
@@ -152,7 +155,8 @@ GeometricPick GeometricPickOf(const Cell& cell, const PickSimulator& picker, int
   for (int j = 0; j < cell.num_parts(); ++j) {
     if (j == k || picker.removed(j)) continue;
     const Eigen::Isometry3d X = cell.PartPose(j);
-    if ((X.translation() - g.X_W_target.translation()).head<2>().norm() < kReachPitches * scene.tray.pitch) {
+    if ((X.translation() - g.X_W_target.translation()).head<2>().norm() <
+        kReachPitches * scene.tray.pitch) {
       g.X_W_neighbours.push_back(X);
     }
   }
@@ -199,7 +203,8 @@ PickOutcome ScoreGeometric(const GeometricPick& pick) {
   }
   if (tool_z < pick.tray_top_z - 1e-4) {
     out.failure = PickFailure::kJawOnTray;
-    out.detail = Format("the pads would reach %.1f mm below the tray's top", (pick.tray_top_z - tool_z) * 1e3);
+    out.detail = Format("the pads would reach %.1f mm below the tray's top",
+                        (pick.tray_top_z - tool_z) * 1e3);
     return out;
   }
 
@@ -223,7 +228,9 @@ PickOutcome ScoreGeometric(const GeometricPick& pick) {
   }
   if (2 * held < slices) {
     out.failure = PickFailure::kSlipped;
-    out.detail = "the part's axis passes too far beside the pad faces: the jaws would squeeze it out sideways";
+    out.detail =
+        "the part's axis passes too far beside the pad faces: the jaws would squeeze it out "
+        "sideways";
     return out;
   }
   out.success = true;

@@ -11,9 +11,8 @@
 /// (radius / cos(tilt) along the lean), tested exactly against each pad's rectangle at slices
 /// 0.25 mm apart.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "control/pick_plan.h"
 #include "sim/cell.h"

@@ -1,5 +1,8 @@
 #include "sim/gl_context.h"
 
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GL/osmesa.h>
 #include <dlfcn.h>
 
 #include <cstdlib>
@@ -7,10 +10,6 @@
 #include <mutex>
 #include <stdexcept>
 #include <vector>
-
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
-#include <GL/osmesa.h>
 
 #include "common/errors.h"
 #include "common/input_checks.h"
@@ -67,8 +66,8 @@ struct EglApi {
         GetProcAddress("eglGetPlatformDisplayEXT"));
     QueryDevices =
         reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(GetProcAddress("eglQueryDevicesEXT"));
-    QueryDeviceString = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(
-        GetProcAddress("eglQueryDeviceStringEXT"));
+    QueryDeviceString =
+        reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(GetProcAddress("eglQueryDeviceStringEXT"));
     if (!GetPlatformDisplay) {
       *why = "EGL has no eglGetPlatformDisplayEXT";
       return false;
@@ -110,11 +109,21 @@ class EglContext : public GlContext {
 EGLContext MakeEglContext(const EglApi& api, EGLDisplay display) {
   EGLint major = 0, minor = 0;
   if (display == EGL_NO_DISPLAY || !api.Initialize(display, &major, &minor)) return nullptr;
-  const EGLint config_attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,
-                                   EGL_OPENGL_BIT,   EGL_RED_SIZE,     8,
-                                   EGL_GREEN_SIZE,   8,                EGL_BLUE_SIZE,
-                                   8,                EGL_ALPHA_SIZE,   8,
-                                   EGL_DEPTH_SIZE,   24,               EGL_NONE};
+  const EGLint config_attribs[] = {EGL_SURFACE_TYPE,
+                                   EGL_PBUFFER_BIT,
+                                   EGL_RENDERABLE_TYPE,
+                                   EGL_OPENGL_BIT,
+                                   EGL_RED_SIZE,
+                                   8,
+                                   EGL_GREEN_SIZE,
+                                   8,
+                                   EGL_BLUE_SIZE,
+                                   8,
+                                   EGL_ALPHA_SIZE,
+                                   8,
+                                   EGL_DEPTH_SIZE,
+                                   24,
+                                   EGL_NONE};
   EGLConfig config;
   EGLint count = 0;
   if (!api.ChooseConfig(display, config_attribs, &config, 1, &count) || count < 1) return nullptr;
@@ -145,12 +154,13 @@ std::unique_ptr<GlContext> TryEgl(std::string* why) {
     EGLint n = 0;
     if (api.QueryDevices(16, devices, &n)) {
       for (int i = 0; i < n; ++i) {
-        const char* ext = api.QueryDeviceString ? api.QueryDeviceString(devices[i], EGL_EXTENSIONS)
-                                                : nullptr;
+        const char* ext =
+            api.QueryDeviceString ? api.QueryDeviceString(devices[i], EGL_EXTENSIONS) : nullptr;
         const bool is_software = ext && std::strstr(ext, "EGL_MESA_device_software");
         EGLDisplay dpy = api.GetPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
         (is_software ? software : hardware)
-            .push_back({dpy, "EGL device " + std::to_string(i) + (is_software ? " (software)" : "")});
+            .push_back(
+                {dpy, "EGL device " + std::to_string(i) + (is_software ? " (software)" : "")});
       }
     }
   }
@@ -218,7 +228,8 @@ std::unique_ptr<GlContext> TryOsmesa(std::string* why) {
     return nullptr;
   }
   auto create = Sym<OsmesaContext::CreateFn>(lib, "OSMesaCreateContextExt");
-  if (!create || !Sym<void*>(lib, "OSMesaMakeCurrent") || !Sym<void*>(lib, "OSMesaGetProcAddress")) {
+  if (!create || !Sym<void*>(lib, "OSMesaMakeCurrent") ||
+      !Sym<void*>(lib, "OSMesaGetProcAddress")) {
     *why = "libOSMesa lacks OSMesaCreateContextExt/MakeCurrent/GetProcAddress";
     return nullptr;
   }
@@ -236,9 +247,12 @@ std::unique_ptr<GlContext> TryOsmesa(std::string* why) {
 
 const char* GlBackendName(GlBackend backend) {
   switch (backend) {
-    case GlBackend::kAuto: return "auto";
-    case GlBackend::kEgl: return "egl";
-    case GlBackend::kOsmesa: return "osmesa";
+    case GlBackend::kAuto:
+      return "auto";
+    case GlBackend::kEgl:
+      return "egl";
+    case GlBackend::kOsmesa:
+      return "osmesa";
   }
   return "?";
 }
@@ -247,7 +261,8 @@ GlBackend ParseGlBackend(const std::string& name) {
   if (name == "auto" || name.empty()) return GlBackend::kAuto;
   if (name == "egl") return GlBackend::kEgl;
   if (name == "osmesa") return GlBackend::kOsmesa;
-  throw InputError("", 0, "TRAYTWIN_GL", "'" + Excerpt(name) + "' is not one of: auto, egl, osmesa");
+  throw InputError("", 0, "TRAYTWIN_GL",
+                   "'" + Excerpt(name) + "' is not one of: auto, egl, osmesa");
 }
 
 std::string GlContext::Renderer() const {

@@ -100,7 +100,8 @@ Layout BuildLayout(const Scene& scene, const PartDims& part) {
       p.requested_tilt = rng.Uniform(scene.tilt.min, scene.tilt.max);
       const double azimuth_in_tray = rng.Uniform(0, kTwoPi);
       p.azimuth = azimuth_in_tray + tray.yaw;
-      p.rest = TiltedRest(layout.hole, part, std::max(p.requested_tilt, 1e-6), azimuth_in_tray, spin);
+      p.rest =
+          TiltedRest(layout.hole, part, std::max(p.requested_tilt, 1e-6), azimuth_in_tray, spin);
     } else {
       const double radius = scene.occupancy.position_jitter * std::sqrt(rng.Uniform());
       const double angle = rng.Uniform(0, kTwoPi);

@@ -3,9 +3,8 @@
 /// part, how each part rests (upright or tilted on a seat), and the camera pose. A pure
 /// function of the scene and its seed.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "perception/camera.h"
 #include "sim/part_geometry.h"
@@ -28,8 +27,8 @@ struct HolePlacement {
 
 struct PartPlacement {
   int row = 0, col = 0;
-  int hole_index = 0;   ///< index into Layout::holes (row-major)
-  int mask_id = 0;      ///< 1-based instance id in mask.png
+  int hole_index = 0;  ///< index into Layout::holes (row-major)
+  int mask_id = 0;     ///< 1-based instance id in mask.png
   bool tilted = false;
   double requested_tilt = 0;  ///< radians
   double azimuth = 0;         ///< lean direction about the world z axis, radians

@@ -4,13 +4,12 @@
 #include <cstdio>
 #include <sstream>
 
+#include "common/units.h"
 #include "sim/cell_limits.h"
 #include "sim/tray_mesh.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
-
 
 // The arm's position loops, stiff like an industrial SCARA's: 15 N on the tool moves it by
 // about 0.1 mm. Each joint's damping is its loop's derivative term (MuJoCo integrates joint
@@ -30,7 +29,9 @@ std::string Num(double x) {
   return buf;
 }
 
-std::string Vec(const Eigen::Vector3d& v) { return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()); }
+std::string Vec(const Eigen::Vector3d& v) {
+  return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z());
+}
 
 std::string Rgba(const Eigen::Vector3d& c, double a = 1.0) { return Vec(c) + " " + Num(a); }
 
@@ -103,7 +104,8 @@ void WriteHoleBody(std::ostream& out, const Scene& scene, const Layout& layout,
     if (last_col) Box(out, cls, {0.5 * m, h, 0.5 * D}, {h + 0.5 * m, 0, mz});
     for (double sx : {-1.0, 1.0}) {
       for (double sy : {-1.0, 1.0}) {
-        const bool owns = (sy > 0 ? hole.row == 0 : last_row) && (sx < 0 ? hole.col == 0 : last_col);
+        const bool owns =
+            (sy > 0 ? hole.row == 0 : last_row) && (sx < 0 ? hole.col == 0 : last_col);
         if (owns) {
           Box(out, cls, {0.5 * m, 0.5 * m, 0.5 * D}, {sx * (h + 0.5 * m), sy * (h + 0.5 * m), mz});
         }
@@ -126,8 +128,8 @@ void WriteExcludes(std::ostream& out, const Layout& layout) {
     for (size_t b = a + 1; b < layout.holes.size(); ++b) {
       const HolePlacement &ha = layout.holes[a], &hb = layout.holes[b];
       if (std::abs(ha.row - hb.row) <= 2 && std::abs(ha.col - hb.col) <= 2) {
-        out << "    <exclude body1=\"hole_" << ha.row << "_" << ha.col << "\" body2=\"hole_" << hb.row
-            << "_" << hb.col << "\"/>\n";
+        out << "    <exclude body1=\"hole_" << ha.row << "_" << ha.col << "\" body2=\"hole_"
+            << hb.row << "_" << hb.col << "\"/>\n";
       }
     }
   }
@@ -149,11 +151,13 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
   out << "    <body name=\"scara_base\" pos=\"" << Vec(r.base_position) << "\" euler=\"0 0 "
       << Num(r.base_yaw) << "\">\n"
       << "      <geom class=\"robot\" type=\"cylinder\" size=\"0.06 " << Num(0.5 * r.column_height)
-      << "\" pos=\"0 0 " << Num(0.5 * r.column_height) << "\"/>\n"
+      << "\" pos=\"0 0 " << Num(0.5 * r.column_height)
+      << "\"/>\n"
       // links are written in the parked pose with ref = park, so the model opens parked
       << "      <body name=\"scara_link1\" pos=\"0 0 " << Num(r.column_height) << "\" euler=\"0 0 "
       << Num(r.park_j1) << "\">\n"
-      << "        <inertial pos=\"" << Num(0.5 * r.link1) << " 0 0.07\" mass=\"2\" diaginertia=\"0.002 0.02 0.02\"/>\n"
+      << "        <inertial pos=\"" << Num(0.5 * r.link1)
+      << " 0 0.07\" mass=\"2\" diaginertia=\"0.002 0.02 0.02\"/>\n"
       << "        <joint name=\"scara_j1\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" range=\""
       << Num(-r.j1_limit) << " " << Num(r.j1_limit) << "\" ref=\"" << Num(r.park_j1)
       << "\" armature=\"0.5\" damping=\"" << Num(kServo[0].damping) << "\"/>\n"
@@ -161,38 +165,45 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
       << " 0.045 0.025\" pos=\"" << Num(0.5 * r.link1) << " 0 0.07\"/>\n"
       << "        <body name=\"scara_link2\" pos=\"" << Num(r.link1) << " 0 0\" euler=\"0 0 "
       << Num(r.park_j2) << "\">\n"
-      << "          <inertial pos=\"" << Num(0.5 * r.link2) << " 0 0.02\" mass=\"1.5\" diaginertia=\"0.001 0.01 0.01\"/>\n"
-      << "          <joint name=\"scara_j2\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" range=\""
+      << "          <inertial pos=\"" << Num(0.5 * r.link2)
+      << " 0 0.02\" mass=\"1.5\" diaginertia=\"0.001 0.01 0.01\"/>\n"
+      << "          <joint name=\"scara_j2\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" "
+         "range=\""
       << Num(-r.j2_limit) << " " << Num(r.j2_limit) << "\" ref=\"" << Num(r.park_j2)
       << "\" armature=\"0.2\" damping=\"" << Num(kServo[1].damping) << "\"/>\n"
       << "          <geom class=\"robot\" type=\"box\" size=\"" << Num(0.5 * r.link2 + 0.035)
       << " 0.035 0.02\" pos=\"" << Num(0.5 * r.link2) << " 0 0.02\"/>\n"
       << "          <body name=\"scara_quill\" pos=\"" << Num(r.link2) << " 0 0\">\n"
-      << "            <joint name=\"scara_j3\" type=\"slide\" axis=\"0 0 -1\" limited=\"true\" range=\"0 "
+      << "            <joint name=\"scara_j3\" type=\"slide\" axis=\"0 0 -1\" limited=\"true\" "
+         "range=\"0 "
       << Num(r.z_stroke) << "\" armature=\"0.5\" damping=\"" << Num(kServo[2].damping) << "\"/>\n"
-      << "            <geom class=\"robot\" type=\"cylinder\" size=\"0.008 " << Num(0.5 * (quill_len + 0.1))
-      << "\" pos=\"0 0 " << Num(0.5 * (0.1 - quill_len)) << "\" mass=\"0.4\"/>\n"
+      << "            <geom class=\"robot\" type=\"cylinder\" size=\"0.008 "
+      << Num(0.5 * (quill_len + 0.1)) << "\" pos=\"0 0 " << Num(0.5 * (0.1 - quill_len))
+      << "\" mass=\"0.4\"/>\n"
       << "            <body name=\"scara_wrist\" pos=\"0 0 " << Num(-quill_len) << "\" euler=\"0 0 "
       << Num(r.park_j4) << "\">\n"
-      << "              <joint name=\"scara_j4\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" range=\""
+      << "              <joint name=\"scara_j4\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" "
+         "range=\""
       << Num(-r.j4_limit) << " " << Num(r.j4_limit) << "\" ref=\"" << Num(r.park_j4)
       << "\" armature=\"0.01\" damping=\"" << Num(kServo[3].damping) << "\"/>\n"
-      << "              <geom class=\"robot\" type=\"box\" size=\"" << Num(0.5 * g.opening + g.pad_thickness + 0.004)
-      << " " << Num(0.5 * g.pad_width + 0.003) << " " << Num(0.5 * housing) << "\" pos=\"0 0 "
-      << Num(-0.5 * housing) << "\" mass=\"0.15\"/>\n"
+      << "              <geom class=\"robot\" type=\"box\" size=\""
+      << Num(0.5 * g.opening + g.pad_thickness + 0.004) << " " << Num(0.5 * g.pad_width + 0.003)
+      << " " << Num(0.5 * housing) << "\" pos=\"0 0 " << Num(-0.5 * housing)
+      << "\" mass=\"0.15\"/>\n"
       << "              <site name=\"" << mjcf_names::kToolSite << "\" pos=\"0 0 "
       << Num(-housing - g.pad_height) << "\" size=\"0.002\" group=\"" << kGroupRobot << "\"/>\n";
   for (int side : {-1, 1}) {
     const char* name = side < 0 ? "finger_left" : "finger_right";
-    out << "              <body name=\"" << name << "\" pos=\"" << Num(side * (0.5 * g.opening + 0.5 * g.pad_thickness))
-        << " 0 " << Num(-housing - 0.5 * g.pad_height) << "\">\n"
+    out << "              <body name=\"" << name << "\" pos=\""
+        << Num(side * (0.5 * g.opening + 0.5 * g.pad_thickness)) << " 0 "
+        << Num(-housing - 0.5 * g.pad_height) << "\">\n"
         << "                <joint name=\"" << name << "\" type=\"slide\" axis=\"" << -side
-        << " 0 0\" limited=\"true\" range=\"0 " << Num(finger_travel) << "\" solreflimit=\"" << Num(2 * phys_timestep)
-        << " 1\" armature=\"" << Num(kFingerArmature) << "\" damping=\""
+        << " 0 0\" limited=\"true\" range=\"0 " << Num(finger_travel) << "\" solreflimit=\""
+        << Num(2 * phys_timestep) << " 1\" armature=\"" << Num(kFingerArmature) << "\" damping=\""
         << Num(finger_damping) << "\"/>\n"
-        << "                <geom name=\"pad_" << (side < 0 ? "left" : "right") << "\" class=\"pad\" type=\"box\" size=\""
-        << Num(0.5 * g.pad_thickness) << " " << Num(0.5 * g.pad_width) << " " << Num(0.5 * g.pad_height)
-        << "\" mass=\"0.02\"/>\n"
+        << "                <geom name=\"pad_" << (side < 0 ? "left" : "right")
+        << "\" class=\"pad\" type=\"box\" size=\"" << Num(0.5 * g.pad_thickness) << " "
+        << Num(0.5 * g.pad_width) << " " << Num(0.5 * g.pad_height) << "\" mass=\"0.02\"/>\n"
         << "              </body>\n";
   }
   out << "            </body>\n          </body>\n        </body>\n      </body>\n    </body>\n";
@@ -239,22 +250,26 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   out << "  <default>\n"
       << "    <geom solref=\"" << Num(phys.contact_timeconst) << " 1\" condim=\"3\"/>\n"
       << "    <default class=\"tray_collision\"><geom group=\"" << kGroupCollision
-      << "\" rgba=\"0.3 0.6 0.3 0.5\" friction=\"" << Num(part.friction) << " 0.005 0.0001\"/></default>\n"
-      << "    <default class=\"seat\"><geom group=\"" << kGroupTray << "\" material=\"tray\" friction=\""
-      << Num(part.friction) << " 0.005 0.0001\"/></default>\n"
-      << "    <default class=\"visual\"><geom contype=\"0\" conaffinity=\"0\" group=\"" << kGroupTray
+      << "\" rgba=\"0.3 0.6 0.3 0.5\" friction=\"" << Num(part.friction)
+      << " 0.005 0.0001\"/></default>\n"
+      << "    <default class=\"seat\"><geom group=\"" << kGroupTray
+      << "\" material=\"tray\" friction=\"" << Num(part.friction) << " 0.005 0.0001\"/></default>\n"
+      << "    <default class=\"visual\"><geom contype=\"0\" conaffinity=\"0\" group=\""
+      << kGroupTray << "\"/></default>\n"
+      << "    <default class=\"robot\"><geom contype=\"0\" conaffinity=\"0\" group=\""
+      << kGroupRobot << "\" material=\"robot\"/></default>\n"
+      << "    <default class=\"pad\"><geom group=\"" << kGroupRobot
+      << "\" material=\"pad\" friction=\"" << Num(scene.gripper.friction)
+      << " 0.005 0.0001\" condim=\"4\" solimp=\"" << Num(kPadImpedance[0]) << " "
+      << Num(kPadImpedance[1]) << " " << Num(kPadImpedance[2]) << "\" solmix=\"" << Num(kPadSolmix)
       << "\"/></default>\n"
-      << "    <default class=\"robot\"><geom contype=\"0\" conaffinity=\"0\" group=\"" << kGroupRobot
-      << "\" material=\"robot\"/></default>\n"
-      << "    <default class=\"pad\"><geom group=\"" << kGroupRobot << "\" material=\"pad\" friction=\""
-      << Num(scene.gripper.friction) << " 0.005 0.0001\" condim=\"4\" solimp=\"" << Num(kPadImpedance[0]) << " " << Num(kPadImpedance[1]) << " "
-      << Num(kPadImpedance[2]) << "\" solmix=\"" << Num(kPadSolmix) << "\"/></default>\n"
       << "  </default>\n";
 
   out << "  <asset>\n"
-      << "    <material name=\"tray\" rgba=\"" << Rgba(tray.color) << "\" specular=\"0.2\" shininess=\"0.2\"/>\n"
-      << "    <material name=\"part\" rgba=\"" << Rgba(part.color) << "\" specular=\"" << Num(part.specular)
-      << "\" shininess=\"0.5\"/>\n"
+      << "    <material name=\"tray\" rgba=\"" << Rgba(tray.color)
+      << "\" specular=\"0.2\" shininess=\"0.2\"/>\n"
+      << "    <material name=\"part\" rgba=\"" << Rgba(part.color) << "\" specular=\""
+      << Num(part.specular) << "\" shininess=\"0.5\"/>\n"
       << "    <material name=\"table\" rgba=\"0.32 0.33 0.35 1\" specular=\"0.1\"/>\n"
       << "    <material name=\"robot\" rgba=\"0.85 0.86 0.88 1\" specular=\"0.3\"/>\n"
       << "    <material name=\"pad\" rgba=\"0.2 0.25 0.3 1\"/>\n";
@@ -263,7 +278,8 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   out << "  </asset>\n";
 
   out << "  <worldbody>\n"
-      << "    <light name=\"overhead\" directional=\"true\" pos=\"0 0 2\" dir=\"0.2 0.3 -1\" diffuse=\""
+      << "    <light name=\"overhead\" directional=\"true\" pos=\"0 0 2\" dir=\"0.2 0.3 -1\" "
+         "diffuse=\""
       << Vec(Eigen::Vector3d::Constant(scene.lighting.diffuse))
       << "\" specular=\"0.2 0.2 0.2\" castshadow=\"false\"/>\n";
   const Eigen::Isometry3d X_WT = layout.X_WT;
@@ -283,17 +299,18 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "\"/>\n    </body>\n";
   for (const HolePlacement& hole : layout.holes) WriteHoleBody(out, scene, layout, hole);
 
-  const std::string part_shape =
-      geometry.mesh ? "type=\"mesh\" mesh=\"part\"/>\n"
-                    : "type=\"cylinder\" size=\"" + Num(layout.part.radius) + " " +
-                          Num(0.5 * layout.part.length) + "\"/>\n";
+  const std::string part_shape = geometry.mesh
+                                     ? "type=\"mesh\" mesh=\"part\"/>\n"
+                                     : "type=\"cylinder\" size=\"" + Num(layout.part.radius) + " " +
+                                           Num(0.5 * layout.part.length) + "\"/>\n";
   for (int k = 0; k < n_parts; ++k) {
     const PartPlacement& p = layout.parts[k];
-    out << "    <body name=\"" << mjcf_names::kPartPrefix << k << "\" " << PoseAttrs(p.X_WP) << ">\n"
+    out << "    <body name=\"" << mjcf_names::kPartPrefix << k << "\" " << PoseAttrs(p.X_WP)
+        << ">\n"
         << "      <freejoint/>\n"
         << "      <geom name=\"" << mjcf_names::kPartPrefix << k << "\" group=\"" << kGroupParts
-        << "\" material=\"part\" mass=\"" << Num(part.mass) << "\" friction=\"" << Num(part.friction)
-        << " 0.005 0.0001\" " << part_shape << "    </body>\n";
+        << "\" material=\"part\" mass=\"" << Num(part.mass) << "\" friction=\""
+        << Num(part.friction) << " 0.005 0.0001\" " << part_shape << "    </body>\n";
   }
   for (const Eigen::Isometry3d& X : options.static_parts) {
     out << "    <geom class=\"visual\" group=\"" << kGroupParts << "\" material=\"part\" "
@@ -315,8 +332,9 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
                                                     {mjcf_names::kProjector, st.projector_offset}};
     for (const auto& [name, x] : views) {
       out << "    <camera name=\"" << name << "\" pos=\""
-          << Vec(X_WC.translation() + (x - st.color_offset) * x_axis) << "\" xyaxes=\"" << Vec(x_axis)
-          << " " << Vec(y_up) << "\" fovy=\"" << Num(cam.fovy * 180 / kPi) << "\"/>\n";
+          << Vec(X_WC.translation() + (x - st.color_offset) * x_axis) << "\" xyaxes=\""
+          << Vec(x_axis) << " " << Vec(y_up) << "\" fovy=\"" << Num(cam.fovy * 180 / kPi)
+          << "\"/>\n";
     }
   }
   WriteRobot(out, scene);
@@ -324,23 +342,26 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
 
   WriteExcludes(out, layout);
   const RobotConfig& r = scene.robot;
-  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 0 0\" solref=\"" << Num(2 * phys.timestep) << " 1\"/>\n"
+  out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 "
+         "0 0\" solref=\""
+      << Num(2 * phys.timestep) << " 1\"/>\n"
       << "  </equality>\n"
       << "  <actuator>\n";
   for (int j = 0; j < 4; ++j) {
-    out << "    <position name=\"" << mjcf_names::kArmActuators[j] << "\" joint=\"" << mjcf_names::kJoints[j]
-        << "\" kp=\"" << Num(kServo[j].kp) << "\"/>\n";
+    out << "    <position name=\"" << mjcf_names::kArmActuators[j] << "\" joint=\""
+        << mjcf_names::kJoints[j] << "\" kp=\"" << Num(kServo[j].kp) << "\"/>\n";
   }
-  out << "    <motor name=\"" << mjcf_names::kGripActuator << "\" joint=\"finger_left\" gear=\"2\" ctrllimited=\"true\" ctrlrange=\""
+  out << "    <motor name=\"" << mjcf_names::kGripActuator
+      << "\" joint=\"finger_left\" gear=\"2\" ctrllimited=\"true\" ctrlrange=\""
       << Num(-scene.gripper.force) << " " << Num(scene.gripper.force) << "\"/>\n"
       << "  </actuator>\n";
   // the start state: the parts' bodies are written where the layout put them and every arm
   // joint's ref is its parked angle, so qpos0 is that state and the key only adds the controls
   // (a key's qpos lists 7 numbers a part, and MuJoCo 2.2.2's XML reader refuses an attribute
   // of over 1000 numbers: a tray of 143 parts would not load)
-  out << "  <keyframe>\n    <key name=\"" << mjcf_names::kParkKey << "\" ctrl=\""
-      << Num(r.park_j1) << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " "
-      << Num(-scene.gripper.force) << "\"/>\n"
+  out << "  <keyframe>\n    <key name=\"" << mjcf_names::kParkKey << "\" ctrl=\"" << Num(r.park_j1)
+      << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " " << Num(-scene.gripper.force)
+      << "\"/>\n"
       << "  </keyframe>\n"
       << "</mujoco>\n";
   return out.str();

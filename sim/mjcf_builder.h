@@ -6,10 +6,9 @@
 /// Geom groups: 0 tray, seats and table (visible); 1 parts; 2 robot; 3 tray collision boxes
 /// (hidden by default in MuJoCo's viewer and in traytwin's renders).
 
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
@@ -34,7 +33,7 @@ inline constexpr const char* kArmActuators[4] = {"a_j1", "a_j2", "a_j3", "a_j4"}
 inline constexpr const char* kGripActuator = "a_grip";
 inline constexpr const char* kPads[2] = {"pad_left", "pad_right"};
 inline constexpr const char* kToolSite = "tool";  ///< between the finger tips
-inline constexpr const char* kParkKey = "park";  ///< keyframe: start poses, arm parked
+inline constexpr const char* kParkKey = "park";   ///< keyframe: start poses, arm parked
 }  // namespace mjcf_names
 
 inline constexpr int kGroupTray = 0;

@@ -6,13 +6,13 @@
 /// warnings are kept (per thread) for the caller to read with `TakeMujocoWarnings` and are
 /// never printed by MuJoCo itself. Every function here installs them first.
 
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Geometry>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <mujoco/mujoco.h>
 
 namespace traytwin::sim {
 

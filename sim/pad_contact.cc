@@ -1,10 +1,10 @@
 #include "sim/pad_contact.h"
-#include "common/units.h"
 
+#include <Eigen/Core>
 #include <cmath>
 #include <mutex>
 
-#include <Eigen/Core>
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {

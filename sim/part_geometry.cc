@@ -40,7 +40,8 @@ PartGeometry ResolvePartGeometry(const PartConfig& part, const std::string& base
     return g;
   }
   if (part.mesh.empty()) {
-    throw InputError(scene_file, mesh_line, "part.mesh", "part.shape is mesh but no mesh file is named");
+    throw InputError(scene_file, mesh_line, "part.mesh",
+                     "part.shape is mesh but no mesh file is named");
   }
   g.mesh_path = FindMeshFile(part.mesh, base_dir);
   if (g.mesh_path.empty()) {

@@ -6,13 +6,12 @@
 #include <stdexcept>
 
 #include "common/errors.h"
+#include "common/units.h"
 #include "sim/cell_limits.h"
 #include "sim/mjcf_builder.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
-
 
 // Parts whose centre stands within this many pitches of the target's are live: the eight
 // neighbours of a full tray (1.41 pitches away) and whatever leans or lies between them.
@@ -46,46 +45,69 @@ std::string GripShortfall(const Scene& scene) {
   const double heaviest = HeaviestHeldMass(scene.gripper.force, GripFriction(scene), accel);
   if (scene.part.mass <= heaviest) return "";
   const double hold = 2 * GripFriction(scene) * scene.gripper.force;
-  return Format("; the part's load while lifting, m (g + a) = %.2f N, is more than the pads' friction holds, "
-                "2 mu F = %.2f N", hold * scene.part.mass / heaviest, hold);
+  return Format(
+      "; the part's load while lifting, m (g + a) = %.2f N, is more than the pads' friction holds, "
+      "2 mu F = %.2f N",
+      hold * scene.part.mass / heaviest, hold);
 }
 
 }  // namespace
 
 const char* FailureName(PickFailure f) {
   switch (f) {
-    case PickFailure::kNone: return "none";
-    case PickFailure::kNoGrasp: return "no_grasp";
-    case PickFailure::kUnreachable: return "unreachable";
-    case PickFailure::kJawOnPart: return "jaw_on_part";
-    case PickFailure::kJawOnTray: return "jaw_on_tray";
-    case PickFailure::kJawOnNeighbour: return "jaw_on_neighbour";
-    case PickFailure::kMissed: return "missed";
-    case PickFailure::kSlipped: return "slipped";
-    case PickFailure::kDropped: return "dropped";
-    case PickFailure::kNeighbourKnockedOut: return "neighbour_knocked_out";
-    case PickFailure::kSimulationError: return "simulation_error";
+    case PickFailure::kNone:
+      return "none";
+    case PickFailure::kNoGrasp:
+      return "no_grasp";
+    case PickFailure::kUnreachable:
+      return "unreachable";
+    case PickFailure::kJawOnPart:
+      return "jaw_on_part";
+    case PickFailure::kJawOnTray:
+      return "jaw_on_tray";
+    case PickFailure::kJawOnNeighbour:
+      return "jaw_on_neighbour";
+    case PickFailure::kMissed:
+      return "missed";
+    case PickFailure::kSlipped:
+      return "slipped";
+    case PickFailure::kDropped:
+      return "dropped";
+    case PickFailure::kNeighbourKnockedOut:
+      return "neighbour_knocked_out";
+    case PickFailure::kSimulationError:
+      return "simulation_error";
   }
   return "unknown";
 }
 
 const char* FailureMeaning(PickFailure f) {
   switch (f) {
-    case PickFailure::kNone: return "the pick succeeded";
-    case PickFailure::kNoGrasp: return "perception gave no grasp for the part (its status says why)";
-    case PickFailure::kUnreachable: return "a waypoint of the pick is outside the arm's workspace or joint limits";
-    case PickFailure::kJawOnPart: return "a pad landed on the part while descending";
-    case PickFailure::kJawOnTray: return "a pad landed on the tray while descending";
-    case PickFailure::kJawOnNeighbour: return "a pad landed on a neighbouring part while descending";
-    case PickFailure::kMissed: return "the jaws closed with no part between them";
-    case PickFailure::kSlipped: return "the part stayed in its hole or slid in the pads";
-    case PickFailure::kDropped: return "the part came out of its hole and fell during the lift or hold";
-    case PickFailure::kNeighbourKnockedOut: return "the pick pushed a neighbouring part out of its hole";
-    case PickFailure::kSimulationError: return "MuJoCo failed during the pick; the cell is left as it was before it";
+    case PickFailure::kNone:
+      return "the pick succeeded";
+    case PickFailure::kNoGrasp:
+      return "perception gave no grasp for the part (its status says why)";
+    case PickFailure::kUnreachable:
+      return "a waypoint of the pick is outside the arm's workspace or joint limits";
+    case PickFailure::kJawOnPart:
+      return "a pad landed on the part while descending";
+    case PickFailure::kJawOnTray:
+      return "a pad landed on the tray while descending";
+    case PickFailure::kJawOnNeighbour:
+      return "a pad landed on a neighbouring part while descending";
+    case PickFailure::kMissed:
+      return "the jaws closed with no part between them";
+    case PickFailure::kSlipped:
+      return "the part stayed in its hole or slid in the pads";
+    case PickFailure::kDropped:
+      return "the part came out of its hole and fell during the lift or hold";
+    case PickFailure::kNeighbourKnockedOut:
+      return "the pick pushed a neighbouring part out of its hole";
+    case PickFailure::kSimulationError:
+      return "MuJoCo failed during the pick; the cell is left as it was before it";
   }
   return "";
 }
-
 
 namespace {
 
@@ -99,7 +121,8 @@ struct PickModel {
   int pad_geom[2];
   std::vector<int> part_geom, part_qpos, part_qvel;
 
-  PickModel(const std::string& xml, int n_parts) : model(LoadModelFromXml(xml)), data(MakeData(model.get())) {
+  PickModel(const std::string& xml, int n_parts)
+      : model(LoadModelFromXml(xml)), data(MakeData(model.get())) {
     const mjModel* m = model.get();
     for (int j = 0; j < 4; ++j) {
       const int joint = RequireId(m, mjOBJ_JOINT, mjcf_names::kJoints[j]);
@@ -134,7 +157,8 @@ struct PickModel {
   Eigen::Isometry3d ToolPose() const {
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.translation() = Eigen::Map<const Eigen::Vector3d>(data->site_xpos + 3 * tool_site);
-    X.linear() = Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>>(data->site_xmat + 9 * tool_site);
+    X.linear() = Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>>(data->site_xmat +
+                                                                                9 * tool_site);
     return X;
   }
 
@@ -188,7 +212,8 @@ void PickSimulator::Remove(int k) {
   mj_kinematics(m, d);
 }
 
-PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, PickRecording* recording) {
+PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan,
+                                   PickRecording* recording) {
   PickOutcome out;
   const Scene& scene = cell_->scene();
   const Layout& layout = cell_->layout();
@@ -197,7 +222,8 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
   for (const auto& s : plan.segments) {
     if (s.contact_phase) phase.push_back(&s);
   }
-  if (removed_[target]) throw std::invalid_argument("part " + std::to_string(target) + " was picked already");
+  if (removed_[target])
+    throw std::invalid_argument("part " + std::to_string(target) + " was picked already");
   if (!plan.ok || phase.empty()) {
     out.failure = PickFailure::kUnreachable;
     out.detail = plan.ok ? "the plan has no contact phase" : plan.reason;
@@ -260,7 +286,8 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
   const double dt = m->opt.timestep;
   const double tray_top = layout.X_WT.translation().z();
   const PartDims& dims = layout.part;
-  const int frame_every = std::max(1, static_cast<int>(std::lround(1.0 / (scene.pick.video_fps * dt))));
+  const int frame_every =
+      std::max(1, static_cast<int>(std::lround(1.0 / (scene.pick.video_fps * dt))));
   if (recording) {
     recording->layout = local;
     recording->parts = live;
@@ -269,7 +296,8 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
     recording->qpos.clear();
   }
   auto Record = [&] {
-    if (recording && out.steps % frame_every == 0) recording->qpos.emplace_back(d->qpos, d->qpos + m->nq);
+    if (recording && out.steps % frame_every == 0)
+      recording->qpos.emplace_back(d->qpos, d->qpos + m->nq);
   };
   auto Run = [&](const control::Segment& seg, const std::function<void()>& after_step) {
     const int steps = std::max(1, static_cast<int>(std::ceil(seg.duration / dt - 1e-9)));
@@ -307,7 +335,9 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
     }
   };
   double highest_lift = -1;
-  auto WatchLift = [&] { highest_lift = std::max(highest_lift, LowestPointZ(pm.PartPose(0), dims) - tray_top); };
+  auto WatchLift = [&] {
+    highest_lift = std::max(highest_lift, LowestPointZ(pm.PartPose(0), dims) - tray_top);
+  };
 
   Record();
   Eigen::Isometry3d held_ref = Eigen::Isometry3d::Identity();
@@ -316,7 +346,8 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
     const bool descending = seg->name == "descend" || seg->name == "dwell";
     const bool lifting = seg->name == "lift" || seg->name == "hold";
     Run(*seg, descending ? std::function<void()>(WatchPads)
-                         : lifting ? std::function<void()>(WatchLift) : std::function<void()>());
+              : lifting  ? std::function<void()>(WatchLift)
+                         : std::function<void()>());
     if (descending) {
       const int worst = static_cast<int>(std::max_element(landing, landing + 3) - landing);
       out.landing_force = landing[worst];
@@ -336,7 +367,8 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
       out.grip_width = scene.gripper.opening - d->qpos[pm.finger_qpos] - d->qpos[pm.follower_qpos];
       if (out.grip_width < kEmptyGrip) {
         out.failure = PickFailure::kMissed;
-        out.detail = Format("the jaws closed to %.1f mm with no part between them", out.grip_width * 1e3);
+        out.detail =
+            Format("the jaws closed to %.1f mm with no part between them", out.grip_width * 1e3);
         stopped = true;
         break;
       }
@@ -358,13 +390,14 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
       out.success = true;
     } else if (out.lift < scene.pick.success_margin && highest_lift >= scene.pick.success_margin) {
       out.failure = PickFailure::kDropped;
-      out.detail = "the part's lowest point rose to " + TrayHeight(highest_lift) + ", then it fell to " +
-                   TrayHeight(out.lift);
+      out.detail = "the part's lowest point rose to " + TrayHeight(highest_lift) +
+                   ", then it fell to " + TrayHeight(out.lift);
     } else {
       out.failure = PickFailure::kSlipped;
       if (out.lift < scene.pick.success_margin) {
-        out.detail = "the pads lifted without the part: its lowest point is " + TrayHeight(out.lift) +
-                     Format(" after the lift (%.1f mm above needed)", scene.pick.success_margin * 1e3);
+        out.detail =
+            "the pads lifted without the part: its lowest point is " + TrayHeight(out.lift) +
+            Format(" after the lift (%.1f mm above needed)", scene.pick.success_margin * 1e3);
       } else if (!between) {
         out.detail = "the part is no longer between the pads";
       } else {
@@ -381,10 +414,13 @@ PickOutcome PickSimulator::Execute(int target, const control::PickPlan& plan, Pi
     const control::JointPosition here = pm.Arm();
     control::JointPosition up = here;
     up.j3 = phase.front()->move.from.j3;
-    const control::Segment open = control::StillSegment(
-        "open", control::SegmentKind::kOpen, here, 0.5 * scene.gripper.opening / scene.gripper.closing_speed, false);
-    const control::Segment withdraw = control::MoveSegment("withdraw", here, up, z_limits, 1.0, false);
-    const control::Segment fall = control::StillSegment("fall", control::SegmentKind::kWait, up, kFallTime, false);
+    const control::Segment open =
+        control::StillSegment("open", control::SegmentKind::kOpen, here,
+                              0.5 * scene.gripper.opening / scene.gripper.closing_speed, false);
+    const control::Segment withdraw =
+        control::MoveSegment("withdraw", here, up, z_limits, 1.0, false);
+    const control::Segment fall =
+        control::StillSegment("fall", control::SegmentKind::kWait, up, kFallTime, false);
     for (const control::Segment* seg : {&open, &withdraw, &fall}) Run(*seg, {});
   }
   out.simulated_time = out.steps * dt;

@@ -9,11 +9,11 @@
 /// handful of bodies instead of the whole tray. The free-space transits (to the part, to the
 /// drop-off) touch nothing and are timed, not simulated.
 
+#include <mujoco/mujoco.h>
+
 #include <functional>
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "control/pick_plan.h"
 #include "sim/cell.h"
@@ -58,11 +58,11 @@ struct PickOutcome {
 
 /// The arm and parts of one pick, sampled at the video frame rate: enough to draw it again.
 struct PickRecording {
-  Layout layout;                              ///< the holes and live parts the pick simulated
-  std::vector<int> parts;                     ///< cell part index of each live part body
+  Layout layout;                                ///< the holes and live parts the pick simulated
+  std::vector<int> parts;                       ///< cell part index of each live part body
   std::vector<Eigen::Isometry3d> static_parts;  ///< the other parts still in the cell
-  double frame_interval = 0;                  ///< simulated seconds between frames
-  std::vector<std::vector<mjtNum>> qpos;      ///< the pick model's qpos at each frame
+  double frame_interval = 0;                    ///< simulated seconds between frames
+  std::vector<std::vector<mjtNum>> qpos;        ///< the pick model's qpos at each frame
 };
 
 /// MJCF of a recorded pick with the tray and the other parts drawn, for rendering its frames

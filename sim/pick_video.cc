@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -33,9 +32,10 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
   mjvCamera camera;
   mjv_defaultCamera(&camera);
   camera.type = mjCAMERA_FREE;
-  const Eigen::Vector3d target = recording.layout.parts.empty()
-                                     ? cell.layout().X_WT.translation()
-                                     : Eigen::Vector3d(recording.layout.parts.front().X_WP.translation());
+  const Eigen::Vector3d target =
+      recording.layout.parts.empty()
+          ? cell.layout().X_WT.translation()
+          : Eigen::Vector3d(recording.layout.parts.front().X_WP.translation());
   for (int i = 0; i < 3; ++i) camera.lookat[i] = target[i];
   camera.lookat[2] += 0.01;
   camera.distance = 0.14;
@@ -48,7 +48,9 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
   cv::VideoWriter writer;
   const std::string mp4 = stem + ".mp4";
   // the encoder writes a file of its own beside the video, moved into place when whole
-  const std::string encoding = (fs::path(stem).parent_path() / ("." + fs::path(stem).filename().string() + ".encoding.mp4")).string();
+  const std::string encoding =
+      (fs::path(stem).parent_path() / ("." + fs::path(stem).filename().string() + ".encoding.mp4"))
+          .string();
   writer.open(encoding, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, cv::Size(width, height));
   video.mp4 = writer.isOpened();
   video.path = video.mp4 ? mp4 : stem;
@@ -63,8 +65,10 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
     cv::cvtColor(small, bgr, cv::COLOR_RGB2BGR);
     char stamp[64];
     std::snprintf(stamp, sizeof stamp, "t = %.3f s (half speed)", f * recording.frame_interval);
-    cv::putText(bgr, caption, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
-    cv::putText(bgr, stamp, {10, height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
+    cv::putText(bgr, caption, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1,
+                cv::LINE_AA);
+    cv::putText(bgr, stamp, {10, height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1,
+                cv::LINE_AA);
     if (video.mp4) {
       writer.write(bgr);
     } else {
@@ -81,13 +85,15 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
     const auto size = fs::file_size(encoding, ec);
     if (ec || size == 0) {
       fs::remove(encoding, ec);
-      throw IoError(mp4, "the video encoder wrote nothing (a full disk, or no permission to write there?)");
+      throw IoError(
+          mp4, "the video encoder wrote nothing (a full disk, or no permission to write there?)");
     }
     std::ifstream in(encoding, std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const bool read = in.good() || in.eof();
     fs::remove(encoding, ec);
-    if (!read || bytes.size() != size) throw IoError(mp4, "cannot read back the encoded video from " + encoding);
+    if (!read || bytes.size() != size)
+      throw IoError(mp4, "cannot read back the encoded video from " + encoding);
     WriteOutputFile(mp4, bytes);
   }
   return video;

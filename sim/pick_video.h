@@ -10,7 +10,7 @@
 namespace traytwin::sim {
 
 struct PickVideo {
-  std::string path;     ///< the .mp4 file, or the folder of PNG frames
+  std::string path;  ///< the .mp4 file, or the folder of PNG frames
   bool mp4 = false;
   int frames = 0;
 };

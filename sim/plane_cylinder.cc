@@ -83,7 +83,8 @@ int RobustPlaneCylinder(const mjModel* m, const mjData* d, mjContact* con, int g
 
 void InstallRobustPlaneCylinder() {
   static std::once_flag once;
-  std::call_once(once, [] { mjCOLLISIONFUNC[mjGEOM_PLANE][mjGEOM_CYLINDER] = RobustPlaneCylinder; });
+  std::call_once(once,
+                 [] { mjCOLLISIONFUNC[mjGEOM_PLANE][mjGEOM_CYLINDER] = RobustPlaneCylinder; });
 }
 
 }  // namespace traytwin::sim

@@ -1,10 +1,9 @@
 #include "sim/renderer.h"
 
 #include <algorithm>
-#include <stdexcept>
-
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
+#include <stdexcept>
 
 #include "sim/mujoco_runtime.h"
 
@@ -123,7 +122,8 @@ std::vector<uint16_t> Renderer::InstanceBySegmentColour(
   std::vector<uint16_t> table(scene_.ngeom + 1, 0);
   for (int i = 0; i < scene_.ngeom; ++i) {
     const mjvGeom& g = scene_.geoms[i];
-    if (g.objtype == mjOBJ_GEOM && g.objid >= 0 && g.objid < static_cast<int>(geom_instance.size())) {
+    if (g.objtype == mjOBJ_GEOM && g.objid >= 0 &&
+        g.objid < static_cast<int>(geom_instance.size())) {
       table[g.segid + 1] = geom_instance[g.objid];
     }
   }
@@ -136,10 +136,9 @@ std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
                                                std::vector<cv::Mat>* group_instances) {
   std::vector<int> counts(instance_group.size(), 0);
   if (group_instances) group_instances->clear();
-  const int groups =
-      instance_group.size() > 1
-          ? *std::max_element(instance_group.begin() + 1, instance_group.end()) + 1
-          : 0;
+  const int groups = instance_group.size() > 1
+                         ? *std::max_element(instance_group.begin() + 1, instance_group.end()) + 1
+                         : 0;
   for (int group = 0; group < groups; ++group) {
     Update(d, camera);
     // keep only the geoms of this group's instances
@@ -167,7 +166,8 @@ std::vector<int> Renderer::IsolatedPixelCounts(mjData* d, int camera,
     if (group_instances) {
       cv::Mat ids(height_, width_, CV_16UC1);
       for (int r = 0; r < height_; ++r) {
-        const unsigned char* colour = &rgb_buffer_[3 * static_cast<size_t>(height_ - 1 - r) * width_];
+        const unsigned char* colour =
+            &rgb_buffer_[3 * static_cast<size_t>(height_ - 1 - r) * width_];
         uint16_t* row = ids.ptr<uint16_t>(r);
         for (int c = 0; c < width_; ++c) {
           const unsigned id = colour[3 * c] | (colour[3 * c + 1] << 8) | (colour[3 * c + 2] << 16);

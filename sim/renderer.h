@@ -3,11 +3,11 @@
 /// instance masks. Needs a current OpenGL context (GlContext). The image size is the model's
 /// offscreen buffer size (visual/global offwidth, offheight).
 
-#include <cstdint>
-#include <vector>
-
 #include <mujoco/mujoco.h>
+
+#include <cstdint>
 #include <opencv2/core.hpp>
+#include <vector>
 
 namespace traytwin::sim {
 

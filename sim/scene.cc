@@ -8,14 +8,14 @@
 
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/units.h"
 #include "control/scara_model.h"
 #include "sim/cell_limits.h"
-#include "sim/perception_limits.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/part_geometry.h"
+#include "sim/perception_limits.h"
 #include "sim/tilt_geometry.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 
@@ -87,7 +87,8 @@ void DepthNoiseConfig::Fields(FieldVisitor& v) {
   v.Number("fattening_px", &fattening_px, Unit::kPixel, {0, 4.5},
            "mean width a nearer surface is widened by at a depth edge");
   v.Integer("window_px", &window_px, {1, 21},
-            "matching window each pixel's disparity is blended over where it spans under 2 px, odd (1: none)");
+            "matching window each pixel's disparity is blended over where it spans under 2 px, odd "
+            "(1: none)");
   v.Number("texture_px", &texture_px, Unit::kPixel, {0, 50},
            "dot spacing the window's weights follow (0: even)");
 }
@@ -101,9 +102,12 @@ std::optional<DepthModel> DepthModelNamed(const std::string& name) {
 
 const char* DepthModelName(DepthModel model) {
   switch (model) {
-    case DepthModel::kIdeal: return "ideal";
-    case DepthModel::kD415: return "d415";
-    case DepthModel::kStereo: return "stereo";
+    case DepthModel::kIdeal:
+      return "ideal";
+    case DepthModel::kD415:
+      return "d415";
+    case DepthModel::kStereo:
+      return "stereo";
   }
   return "?";
 }
@@ -114,13 +118,16 @@ void StereoConfig::Fields(FieldVisitor& v) {
            "left imager to the colour camera along x (D415: 15)");
   v.Number("projector_offset_mm", &projector_offset, Unit::kMm, {-500, 500},
            "left imager to the dot projector along x");
-  v.Number("dot_spacing_px", &dot_spacing_px, Unit::kPixel, {2, 50}, "mean spacing of the projected dots");
-  v.Number("dot_sigma_px", &dot_sigma_px, Unit::kPixel, {0.3, 5}, "standard deviation of a dot's spot");
+  v.Number("dot_spacing_px", &dot_spacing_px, Unit::kPixel, {2, 50},
+           "mean spacing of the projected dots");
+  v.Number("dot_sigma_px", &dot_sigma_px, Unit::kPixel, {0.3, 5},
+           "standard deviation of a dot's spot");
   v.Number("speckle_contrast", &speckle_contrast, Unit::kNone, {0, 1},
            "laser speckle: std over mean of the pattern's light per pixel");
   v.Number("ambient_ratio", &ambient_ratio, Unit::kNone, {0, 100},
            "ambient IR over the pattern's mean irradiance at 1 m");
-  v.Number("full_well_e", &full_well_e, Unit::kNone, {100, 1e6}, "pixel full-well capacity, electrons");
+  v.Number("full_well_e", &full_well_e, Unit::kNone, {100, 1e6},
+           "pixel full-well capacity, electrons");
   v.Number("read_noise_e", &read_noise_e, Unit::kNone, {0, 1000}, "read noise, electrons");
   v.Number("exposure_level", &exposure_level, Unit::kNone, {0.05, 1},
            "auto-exposure: the IR image's 99th percentile as a fraction of full scale");
@@ -149,8 +156,10 @@ void CameraConfig::Fields(FieldVisitor& v) {
   v.Number("depth_unit_mm", &depth_unit, Unit::kMm, {0.01, 10}, "metres per depth.png unit, in mm");
   v.Enum("depth_model", &depth_model, {"ideal", "d415", "stereo"},
          "sensor model for depth: exact, parametric D415 noise, or rendered active stereo");
-  v.Section("noise", [this](FieldVisitor& f) { noise.Fields(f); }, "d415 depth noise");
-  v.Section("stereo", [this](FieldVisitor& f) { stereo.Fields(f); }, "stereo depth model");
+  v.Section(
+      "noise", [this](FieldVisitor& f) { noise.Fields(f); }, "d415 depth noise");
+  v.Section(
+      "stereo", [this](FieldVisitor& f) { stereo.Fields(f); }, "stereo depth model");
 }
 
 void RobotConfig::Fields(FieldVisitor& v) {
@@ -194,19 +203,31 @@ void LightingConfig::Fields(FieldVisitor& v) {
 
 void Scene::Fields(FieldVisitor& v) {
   v.Integer("seed", &seed, {0, 2147483647}, "every random choice derives from it");
-  v.Section("tray", [this](FieldVisitor& f) { tray.Fields(f); }, "charging tray");
-  v.Section("part", [this](FieldVisitor& f) { part.Fields(f); }, "the parts in the holes");
-  v.Section("occupancy", [this](FieldVisitor& f) { occupancy.Fields(f); }, "which holes are filled");
-  v.Section("tilt", [this](FieldVisitor& f) { tilt.Fields(f); }, "tilted parts");
-  v.Section("camera", [this](FieldVisitor& f) { camera.Fields(f); }, "RGB-D camera");
-  v.Section("robot", [this](FieldVisitor& f) { robot.Fields(f); }, "SCARA arm");
-  v.Section("gripper", [this](FieldVisitor& f) { gripper.Fields(f); }, "parallel gripper");
-  v.Section("physics", [this](FieldVisitor& f) { physics.Fields(f); }, "simulation");
-  v.Section("lighting", [this](FieldVisitor& f) { lighting.Fields(f); }, "lights");
-  v.Section("perception", [this](FieldVisitor& f) { perception.Fields(f); }, "perception pipeline");
-  v.Section("pick", [this](FieldVisitor& f) { pick.Fields(f); }, "pick sequence and its scoring");
-  v.Section("calibration", [this](FieldVisitor& f) { calibration.Fields(f); },
-            "calibration errors of what perception is given");
+  v.Section(
+      "tray", [this](FieldVisitor& f) { tray.Fields(f); }, "charging tray");
+  v.Section(
+      "part", [this](FieldVisitor& f) { part.Fields(f); }, "the parts in the holes");
+  v.Section(
+      "occupancy", [this](FieldVisitor& f) { occupancy.Fields(f); }, "which holes are filled");
+  v.Section(
+      "tilt", [this](FieldVisitor& f) { tilt.Fields(f); }, "tilted parts");
+  v.Section(
+      "camera", [this](FieldVisitor& f) { camera.Fields(f); }, "RGB-D camera");
+  v.Section(
+      "robot", [this](FieldVisitor& f) { robot.Fields(f); }, "SCARA arm");
+  v.Section(
+      "gripper", [this](FieldVisitor& f) { gripper.Fields(f); }, "parallel gripper");
+  v.Section(
+      "physics", [this](FieldVisitor& f) { physics.Fields(f); }, "simulation");
+  v.Section(
+      "lighting", [this](FieldVisitor& f) { lighting.Fields(f); }, "lights");
+  v.Section(
+      "perception", [this](FieldVisitor& f) { perception.Fields(f); }, "perception pipeline");
+  v.Section(
+      "pick", [this](FieldVisitor& f) { pick.Fields(f); }, "pick sequence and its scoring");
+  v.Section(
+      "calibration", [this](FieldVisitor& f) { calibration.Fields(f); },
+      "calibration errors of what perception is given");
 }
 
 void CalibrationConfig::Fields(FieldVisitor& v) {
@@ -256,8 +277,9 @@ std::string LineText(int line) { return line ? "line " + std::to_string(line) : 
 
 // Every cell of the lists inside the tray, and no hole named twice, in one list or across
 // them (a hole both filled and empty).
-void CheckCellLists(const Scene& s, const yaml::SourceMap& src,
-                    const std::vector<std::pair<std::string, const std::vector<yaml::Cell>*>>& lists) {
+void CheckCellLists(
+    const Scene& s, const yaml::SourceMap& src,
+    const std::vector<std::pair<std::string, const std::vector<yaml::Cell>*>>& lists) {
   std::map<yaml::Cell, std::pair<std::string, int>> seen;  // the list and the line that named it
   for (const auto& [key, cells] : lists) {
     for (size_t i = 0; i < cells->size(); ++i) {
@@ -265,8 +287,9 @@ void CheckCellLists(const Scene& s, const yaml::SourceMap& src,
       const int line = ItemLine(src, key, i);
       if (c[0] < 0 || c[0] >= s.tray.rows || c[1] < 0 || c[1] >= s.tray.cols) {
         throw InputError(src.file(), line, key,
-                         HoleText(c) + " is outside the tray; rows 0-" + std::to_string(s.tray.rows - 1) +
-                             ", cols 0-" + std::to_string(s.tray.cols - 1));
+                         HoleText(c) + " is outside the tray; rows 0-" +
+                             std::to_string(s.tray.rows - 1) + ", cols 0-" +
+                             std::to_string(s.tray.cols - 1));
       }
       const auto [it, first] = seen.emplace(c, std::make_pair(key, line));
       if (first) continue;
@@ -277,7 +300,8 @@ void CheckCellLists(const Scene& s, const yaml::SourceMap& src,
       }
       throw InputError(src.file(), line, key,
                        HoleText(c) + " is in both " + other_key + " (" + LineText(other_line) +
-                           ") and " + key + " (" + LineText(line) + "); a hole is either filled or empty");
+                           ") and " + key + " (" + LineText(line) +
+                           "); a hole is either filled or empty");
     }
   }
 }
@@ -372,18 +396,21 @@ void CheckPick(const Scene& s, const PartDims& part, const yaml::SourceMap& src)
   if (carry > m.ToolTopZ() + 1e-9) {
     const double most = m.ToolTopZ() - tops - hang;
     Refuse(src, "pick.travel_clearance_mm",
-           Mm(s.pick.travel_clearance) + " would carry the part higher than the quill lifts (the finger tips rise " +
+           Mm(s.pick.travel_clearance) +
+               " would carry the part higher than the quill lifts (the finger tips rise " +
                Mm(m.ToolTopZ() - tray_z) + " mm above the tray, the part hangs " + Mm(hang) +
                " mm below them); " +
-               (most >= 1e-3 ? "allowed [1, " + Mm(most) + "]" : std::string("raise robot.column_height_mm")));
+               (most >= 1e-3 ? "allowed [1, " + Mm(most) + "]"
+                             : std::string("raise robot.column_height_mm")));
   }
   control::ToolPose drop;
   drop.p_W = s.pick.dropoff;
   drop.p_W.z() = std::max(drop.p_W.z(), carry);
   const control::IkResult ik = control::InverseKinematics(m, drop);
   if (!ik.ok) {
-    Refuse(src, "pick.dropoff_mm", "the drop-off at the carrying height " + Mm(drop.p_W.z()) +
-                                       " mm is out of the arm's reach: " + ik.reason);
+    Refuse(src, "pick.dropoff_mm",
+           "the drop-off at the carrying height " + Mm(drop.p_W.z()) +
+               " mm is out of the arm's reach: " + ik.reason);
   }
 }
 
@@ -392,7 +419,8 @@ void CheckPick(const Scene& s, const PartDims& part, const yaml::SourceMap& src)
 void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   const TrayConfig& t = s.tray;
   const std::string file = src.file();
-  const int mesh_line = src.LineOf("part.mesh") ? src.LineOf("part.mesh") : src.LineOf("part.shape");
+  const int mesh_line =
+      src.LineOf("part.mesh") ? src.LineOf("part.mesh") : src.LineOf("part.shape");
   const PartGeometry geometry = ResolvePartGeometry(s.part, s.base_dir, file, mesh_line);
   const PartDims& part = geometry.dims;
   const double d = 2 * part.radius;
@@ -403,12 +431,14 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
     int side;
     const char* range;
   };
-  for (const OddKey& k : {OddKey{"camera.stereo.window_px", s.camera.stereo.window_px, "[3, 21]"},
-                          OddKey{"camera.stereo.normalise_px", s.camera.stereo.normalise_px, "[3, 21]"},
-                          OddKey{"camera.noise.correlation_px", s.camera.noise.correlation_px, "[1, 31]"},
-                          OddKey{"camera.noise.window_px", s.camera.noise.window_px, "[1, 21]"}}) {
+  for (const OddKey& k :
+       {OddKey{"camera.stereo.window_px", s.camera.stereo.window_px, "[3, 21]"},
+        OddKey{"camera.stereo.normalise_px", s.camera.stereo.normalise_px, "[3, 21]"},
+        OddKey{"camera.noise.correlation_px", s.camera.noise.correlation_px, "[1, 31]"},
+        OddKey{"camera.noise.window_px", s.camera.noise.window_px, "[1, 21]"}}) {
     if (k.side % 2 == 0) {
-      Refuse(src, k.key, std::to_string(k.side) + " has no centre pixel; allowed: odd values in " + k.range);
+      Refuse(src, k.key,
+             std::to_string(k.side) + " has no centre pixel; allowed: odd values in " + k.range);
     }
   }
   if (t.hole_diameter < d + 2e-4 - kLengthTolerance) {
@@ -428,8 +458,8 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   }
   if (t.hole_depth < part.radius) {
     Refuse(src, "tray.hole_depth_mm",
-           Mm(t.hole_depth) + " is shallower than the part's radius; allowed [" +
-               Mm(part.radius) + ", " + Mm(t.thickness - 2e-3) + "]");
+           Mm(t.hole_depth) + " is shallower than the part's radius; allowed [" + Mm(part.radius) +
+               ", " + Mm(t.thickness - 2e-3) + "]");
   }
   if (part.length < t.hole_depth + kMinGripLength - kLengthTolerance) {
     Refuse(src, s.part.shape == PartKind::kMesh ? "part.mesh" : "part.length_mm",
@@ -451,7 +481,8 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   if (!s.occupancy.filled.empty() && s.occupancy.fill_fraction != 1.0) {
     Refuse(src, "occupancy.fill_fraction", "give either fill_fraction or a list of filled holes");
   }
-  CheckCellLists(s, src, {{"occupancy.filled", &s.occupancy.filled}, {"occupancy.empty", &s.occupancy.empty}});
+  CheckCellLists(
+      s, src, {{"occupancy.filled", &s.occupancy.filled}, {"occupancy.empty", &s.occupancy.empty}});
 
   if (s.tilt.min > s.tilt.max) {
     Refuse(src, "tilt.min_deg", Deg(s.tilt.min) + " is above max_deg " + Deg(s.tilt.max));
@@ -477,21 +508,25 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
                " is below twice the timestep; allowed >= " +
                yaml::FormatNumber(2 * s.physics.timestep * 1000));
   }
-  if (std::fabs(s.robot.park_j1) > s.robot.j1_limit || std::fabs(s.robot.park_j2) > s.robot.j2_limit ||
+  if (std::fabs(s.robot.park_j1) > s.robot.j1_limit ||
+      std::fabs(s.robot.park_j2) > s.robot.j2_limit ||
       std::fabs(s.robot.park_j4) > s.robot.j4_limit) {
     Refuse(src, "robot.park_j1_deg", "the parked pose lies outside the joint limits");
   }
   const double gripper_stack = 0.025 + s.gripper.pad_height;  // housing and pads
   if (s.robot.tool_length < gripper_stack + 0.01) {
     Refuse(src, "robot.tool_length_mm",
-           Mm(s.robot.tool_length) + " leaves under 10 mm of quill above the gripper (25 mm housing + " +
+           Mm(s.robot.tool_length) +
+               " leaves under 10 mm of quill above the gripper (25 mm housing + " +
                Mm(s.gripper.pad_height) + " mm pads); allowed >= " + Mm(gripper_stack + 0.01));
   }
-  if (const std::optional<LimitViolation> v = CheckCellLimits(s, part)) Refuse(src, v->key, v->message);
+  if (const std::optional<LimitViolation> v = CheckCellLimits(s, part))
+    Refuse(src, v->key, v->message);
   CheckCamera(s, src);
   CheckRobot(s, part, src);
   CheckPick(s, part, src);
-  if (const std::optional<LimitViolation> v = CheckPerceptionLimits(s, part)) Refuse(src, v->key, v->message);
+  if (const std::optional<LimitViolation> v = CheckPerceptionLimits(s, part))
+    Refuse(src, v->key, v->message);
 }
 
 Scene LoadSceneText(const std::string& text, const std::string& name, const std::string& base_dir) {

@@ -9,11 +9,10 @@
 /// x along the tray's columns (toward the column index increasing), y along the rows. The
 /// tray itself may be moved with `tray.position_mm` and `tray.yaw_deg`.
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "common/gripper_shape.h"
 #include "common/part_dims.h"

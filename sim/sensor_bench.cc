@@ -1,24 +1,22 @@
 #include "sim/sensor_bench.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include <Eigen/Eigenvalues>
-#include <opencv2/imgproc.hpp>
-
+#include "common/units.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/renderer.h"
 #include "sim/stereo_depth.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
-
 
 std::string V3(double x, double y, double z) {
   std::ostringstream s;
@@ -31,8 +29,9 @@ std::string Rgba(const Eigen::Vector3d& c) { return V3(c.x(), c.y(), c.z()) + " 
 
 // Correlation of the residuals from the plane (normal n through `mean`) of samples kNoiseLags
 // apart along rows and columns, over the pairs that both have depth.
-std::array<double, 4> ResidualCorrelation(const cv::Mat& depth, double depth_unit, double fx, double cx,
-                                          double cy, const Eigen::Vector3d& n, const Eigen::Vector3d& mean) {
+std::array<double, 4> ResidualCorrelation(const cv::Mat& depth, double depth_unit, double fx,
+                                          double cx, double cy, const Eigen::Vector3d& n,
+                                          const Eigen::Vector3d& mean) {
   cv::Mat residual(depth.size(), CV_64FC1);
   cv::Mat valid(depth.size(), CV_8UC1);
   for (int r = 0; r < depth.rows; ++r) {
@@ -40,7 +39,8 @@ std::array<double, 4> ResidualCorrelation(const cv::Mat& depth, double depth_uni
       const uint16_t d = depth.at<uint16_t>(r, c);
       valid.at<uint8_t>(r, c) = d > 0;
       const double Z = d * depth_unit;
-      residual.at<double>(r, c) = d ? n.dot(Eigen::Vector3d((c - cx) / fx * Z, (r - cy) / fx * Z, Z) - mean) : 0;
+      residual.at<double>(r, c) =
+          d ? n.dot(Eigen::Vector3d((c - cx) / fx * Z, (r - cy) / fx * Z, Z) - mean) : 0;
     }
   }
   std::array<double, 4> out{};
@@ -52,7 +52,8 @@ std::array<double, 4> ResidualCorrelation(const cv::Mat& depth, double depth_uni
         if (!valid.at<uint8_t>(r, c)) continue;
         const double a = residual.at<double>(r, c);
         for (const auto& [dr, dc] : {std::pair{0, k}, std::pair{k, 0}}) {
-          if (r + dr >= depth.rows || c + dc >= depth.cols || !valid.at<uint8_t>(r + dr, c + dc)) continue;
+          if (r + dr >= depth.rows || c + dc >= depth.cols || !valid.at<uint8_t>(r + dr, c + dc))
+            continue;
           const double b = residual.at<double>(r + dr, c + dc);
           sab += a * b, saa += a * a, sbb += b * b;
         }
@@ -85,10 +86,12 @@ std::string BenchMjcf(const CameraConfig& camera, const BenchTarget& t) {
   out.precision(9);
   out << "<mujoco model=\"depth_bench\">\n  <compiler angle=\"radian\"/>\n"
       << "  <statistic extent=\"1\" center=\"0 0 0\"/>\n  <visual>\n"
-      << "    <global offwidth=\"" << camera.width << "\" offheight=\"" << camera.height << "\" fovy=\"" << fovy << "\"/>\n"
+      << "    <global offwidth=\"" << camera.width << "\" offheight=\"" << camera.height
+      << "\" fovy=\"" << fovy << "\"/>\n"
       << "    <quality offsamples=\"0\" shadowsize=\"0\"/>\n"
       << "    <map znear=\"" << znear << "\" zfar=\"" << zfar << "\"/>\n"
-      << "    <headlight ambient=\"0.25 0.25 0.25\" diffuse=\"0.25 0.25 0.25\" specular=\"0.1 0.1 0.1\"/>\n"
+      << "    <headlight ambient=\"0.25 0.25 0.25\" diffuse=\"0.25 0.25 0.25\" specular=\"0.1 0.1 "
+         "0.1\"/>\n"
       << "  </visual>\n  <asset>\n"
       << "    <material name=\"board\" rgba=\"" << Rgba(t.board_color) << "\" specular=\"0.2\"/>\n"
       << "    <material name=\"part\" rgba=\"" << Rgba(t.part_color) << "\" specular=\"0.3\"/>\n"
@@ -99,16 +102,16 @@ std::string BenchMjcf(const CameraConfig& camera, const BenchTarget& t) {
       << "\" euler=\"0 " << t.board_yaw << " 0\" material=\"board\"/>\n";
   for (size_t k = 0; k < t.parts.size(); ++k) {
     out << "    <geom name=\"part_" << k << "\" type=\"cylinder\" size=\"" << t.part_radius << " "
-        << 0.5 * t.part_height << "\" pos=\"" << V3(t.parts[k].x(), -t.parts[k].y(), 0.5 * t.part_height)
-        << "\" material=\"part\"/>\n";
+        << 0.5 * t.part_height << "\" pos=\""
+        << V3(t.parts[k].x(), -t.parts[k].y(), 0.5 * t.part_height) << "\" material=\"part\"/>\n";
   }
   if (t.bar_x) {
     out << "    <geom name=\"bar\" type=\"box\" size=\"" << V3(0.5 * t.bar_width, 4 * z0 + 1, 0.002)
         << "\" pos=\"" << V3(*t.bar_x, 0, z0 - t.bar_distance) << "\" material=\"bar\"/>\n";
   }
   auto Camera = [&](const char* name, double x) {
-    out << "    <camera name=\"" << name << "\" pos=\"" << V3(x, 0, z0) << "\" xyaxes=\"1 0 0 0 1 0\" fovy=\""
-        << fovy << "\"/>\n";
+    out << "    <camera name=\"" << name << "\" pos=\"" << V3(x, 0, z0)
+        << "\" xyaxes=\"1 0 0 0 1 0\" fovy=\"" << fovy << "\"/>\n";
   };
   Camera(mjcf_names::kCamera, 0);
   if (camera.depth_model == DepthModel::kStereo) {
@@ -146,9 +149,11 @@ BenchFrame RenderBench(const CameraConfig& camera, const BenchTarget& target, ui
   return f;
 }
 
-PlaneFigures MeasurePlane(const BenchFrame& frame, double depth_unit, double fx, double roi_fraction) {
+PlaneFigures MeasurePlane(const BenchFrame& frame, double depth_unit, double fx,
+                          double roi_fraction) {
   const int W = frame.depth.cols, H = frame.depth.rows;
-  const cv::Rect roi(static_cast<int>(0.5 * (1 - roi_fraction) * W), static_cast<int>(0.5 * (1 - roi_fraction) * H),
+  const cv::Rect roi(static_cast<int>(0.5 * (1 - roi_fraction) * W),
+                     static_cast<int>(0.5 * (1 - roi_fraction) * H),
                      static_cast<int>(roi_fraction * W), static_cast<int>(roi_fraction * H));
   const double cx = 0.5 * (W - 1), cy = 0.5 * (H - 1);
   std::vector<Eigen::Vector3d> points;
@@ -179,7 +184,8 @@ PlaneFigures MeasurePlane(const BenchFrame& frame, double depth_unit, double fx,
   return p;
 }
 
-PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, double depth_unit, double fx) {
+PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, double depth_unit,
+                         double fx) {
   PartFigures fig;
   const int W = frame.depth.cols, H = frame.depth.rows;
   // a sample is the part's when it is nearer than halfway between the part's top and the board
@@ -210,7 +216,8 @@ PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, dou
     for (int r = 0; r < H; ++r) {
       const uint16_t* p = frame.parts.ptr<uint16_t>(r);
       for (int c = 0; c < W; ++c) {
-        if (p[c] == id) x0 = std::min(x0, c), x1 = std::max(x1, c), y0 = std::min(y0, r), y1 = std::max(y1, r);
+        if (p[c] == id)
+          x0 = std::min(x0, c), x1 = std::max(x1, c), y0 = std::min(y0, r), y1 = std::max(y1, r);
       }
     }
     if (x1 < 0) continue;

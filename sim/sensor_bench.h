@@ -14,12 +14,11 @@
 /// The bench is built from a cell's camera, part and tray colour, so the figures are those of
 /// the cell's own sensor, part and surface.
 
+#include <Eigen/Core>
 #include <array>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "sim/scene.h"
 #include "sim/stereo_depth.h"
@@ -54,9 +53,9 @@ std::string BenchMjcf(const CameraConfig& camera, const BenchTarget& target);
 
 /// One bench frame through the camera's depth model.
 struct BenchFrame {
-  cv::Mat depth;    ///< CV_16UC1, camera.depth_unit
-  cv::Mat truth;    ///< exact planar depth, CV_32FC1 metres
-  cv::Mat parts;    ///< CV_16UC1: 1 + part index where the colour camera sees a part, else 0
+  cv::Mat depth;        ///< CV_16UC1, camera.depth_unit
+  cv::Mat truth;        ///< exact planar depth, CV_32FC1 metres
+  cv::Mat parts;        ///< CV_16UC1: 1 + part index where the colour camera sees a part, else 0
   double sensor_s = 0;  ///< the depth model's time (for stereo: with its renders)
   StereoFrame stereo;   ///< the IR pair and disparity (stereo model only)
 };
@@ -86,8 +85,8 @@ struct PartFigures {
   /// part's depth, per pixel of outline, less what the rate of such pixels between two and
   /// three radii out (noise alone: no window reaches there) predicts.
   double edge_fattening_px = 0;
-  double samples_across = 0;     ///< mean over parts of the most samples along a row
-  int samples_across_max = 0;    ///< the most over all parts
+  double samples_across = 0;   ///< mean over parts of the most samples along a row
+  int samples_across_max = 0;  ///< the most over all parts
   int parts = 0;
 };
 
@@ -99,8 +98,8 @@ PartFigures MeasureParts(const BenchFrame& frame, const BenchTarget& target, dou
 /// ideal model's frame of the same cell and seed).
 struct CellFrameFigures {
   double part_fill_rate = 0;
-  double tray_fill_rate = 0;      ///< pixels whose exact depth lies on the tray's top face
-  double part_error_p50 = 0;      ///< |depth - exact| over the parts' samples, metres
+  double tray_fill_rate = 0;  ///< pixels whose exact depth lies on the tray's top face
+  double part_error_p50 = 0;  ///< |depth - exact| over the parts' samples, metres
   double part_error_p90 = 0;
   double part_within_3_sigma = 0;  ///< share within 3 sigma of Intel's formula at its depth
 };

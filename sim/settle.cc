@@ -23,7 +23,8 @@ double AngularSpeed(const mjData* d, const PartJoint& j) {
 
 PartSettle InspectPart(const mjData* d, const PartJoint& joint, const Layout& layout, int k) {
   const PartPlacement& p = layout.parts[k];
-  const Eigen::Isometry3d X_HP = layout.holes[p.hole_index].X_WH.inverse() * BodyPose(d, joint.body);
+  const Eigen::Isometry3d X_HP =
+      layout.holes[p.hole_index].X_WH.inverse() * BodyPose(d, joint.body);
   const Eigen::Vector3d bottom = X_HP * Eigen::Vector3d(0, 0, -0.5 * layout.part.length);
   PartSettle s;
   s.tilt = TiltOf(X_HP);

@@ -1,10 +1,10 @@
 #pragma once
 /// Lets the parts come to rest in their holes under gravity and reports how each ended up.
 
+#include <mujoco/mujoco.h>
+
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "sim/layout.h"
 #include "sim/scene.h"
@@ -12,10 +12,10 @@
 namespace traytwin::sim {
 
 struct PartSettle {
-  bool at_rest = false;   ///< mean speeds over the last window below the thresholds
-  bool in_hole = false;   ///< bottom of the axis inside its hole
-  double tilt = 0;        ///< angle of the axis from the hole's axis, radians
-  double speed = 0;       ///< m/s at the end
+  bool at_rest = false;      ///< mean speeds over the last window below the thresholds
+  bool in_hole = false;      ///< bottom of the axis inside its hole
+  double tilt = 0;           ///< angle of the axis from the hole's axis, radians
+  double speed = 0;          ///< m/s at the end
   double angular_speed = 0;  ///< rad/s at the end
   /// Empty when at rest in its hole, else what is wrong.
   std::string problem;

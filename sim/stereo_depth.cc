@@ -6,20 +6,19 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <vector>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "common/errors.h"
 #include "common/rng.h"
 #include "common/timing.h"
+#include "common/units.h"
 #include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
@@ -130,7 +129,8 @@ DotPattern::DotPattern(cv::Size size, double spacing_px, double sigma_px) {
     const int r0 = std::max(0, static_cast<int>(std::ceil(y - reach_)));
     const int r1 = std::min(size.height - 1, static_cast<int>(std::floor(y + reach_)));
     for (int r = r0; r <= r1; ++r) {
-      rows_[r].emplace_back(static_cast<float>(x), static_cast<float>(std::exp(k_ * (r - y) * (r - y))));
+      rows_[r].emplace_back(static_cast<float>(x),
+                            static_cast<float>(std::exp(k_ * (r - y) * (r - y))));
     }
   }
   for (auto& row : rows_) std::sort(row.begin(), row.end());
@@ -140,7 +140,8 @@ DotPattern::DotPattern(cv::Size size, double spacing_px, double sigma_px) {
 
 double DotPattern::At(double u, int row) const {
   const auto& dots = rows_[row];
-  auto it = std::lower_bound(dots.begin(), dots.end(), std::make_pair(static_cast<float>(u - reach_), 0.0f));
+  auto it = std::lower_bound(dots.begin(), dots.end(),
+                             std::make_pair(static_cast<float>(u - reach_), 0.0f));
   double sum = 0;
   for (; it != dots.end() && it->first <= u + reach_; ++it) {
     const double dx = it->first - u;
@@ -196,17 +197,21 @@ cv::Mat IrSignal(const IrView& view, const cv::Mat& projector_depth, const DotPa
           const double z0 = pz[c0], z1 = pz[c0 + 1];
           // the projector's depth there: interpolated on a surface, the nearer at an edge
           double zp = 0;
-          if (z0 > 0 && z1 > 0) zp = std::fabs(z1 - z0) < step ? z0 + t * (z1 - z0) : std::min(z0, z1);
-          else zp = std::max(z0, z1);
+          if (z0 > 0 && z1 > 0)
+            zp = std::fabs(z1 - z0) < step ? z0 + t * (z1 - z0) : std::min(z0, z1);
+          else
+            zp = std::max(z0, z1);
           // lit unless something nearer to the projector is on the same ray
           const bool lit = zp > 0 && Z <= zp + 1e-3 + 2e-3 * Z;
           if (lit) {
             const cv::Vec3d L = projector - X;
             const double d2 = L.dot(L);
             const double cosine = std::max(0.0, n.dot(L) / std::sqrt(d2));
-            irradiance = pattern.At(up_col, r) / mean_pattern * cosine / d2;  // d in metres: 1 at 1 m
+            irradiance =
+                pattern.At(up_col, r) / mean_pattern * cosine / d2;  // d in metres: 1 at 1 m
             // the laser's speckle: a grain about a pixel wide, different in each imager
-            const uint64_t bits = SplitMix64(speckle_key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+            const uint64_t bits = SplitMix64(speckle_key + 0x9e3779b97f4a7c15ULL *
+                                                               (static_cast<uint64_t>(r) * W + c));
             irradiance *= std::max(0.0f, 1 + contrast * normal[bits & kNormalMask]);
           }
         }
@@ -245,7 +250,8 @@ cv::Mat ExposeIr(const cv::Mat& signal, double gain, const StereoConfig& stereo,
       uint16_t* o = out.ptr<uint16_t>(r);
       for (int c = 0; c < W; ++c) {
         const double e = std::max(0.0, gain * s[c] * full_well);
-        const uint64_t bits = SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+        const uint64_t bits =
+            SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
         const double noisy = e + std::sqrt(e + read2) * normal[bits & kNormalMask];
         o[c] = static_cast<uint16_t>(std::clamp(std::lround(noisy * per_dn), 0L, long(kFullScale)));
       }
@@ -282,7 +288,8 @@ cv::Mat MatchStereo(const cv::Mat& left, const cv::Mat& right, int min_disparity
   // The spread is floored at 3 sigma of the sensor noise at that mean: noise alone is no
   // texture, and unfloored the gaps between dots, blown up to unit variance, pulled the
   // disparity of the windows around them.
-  auto Normalised = [&](const cv::Mat& image, cv::Mat* normalised, cv::Mat* mean_out, cv::Mat* variance_out) {
+  auto Normalised = [&](const cv::Mat& image, cv::Mat* normalised, cv::Mat* mean_out,
+                        cv::Mat* variance_out) {
     cv::Mat x;
     image.convertTo(x, CV_32F);
     cv::Mat& mean = *mean_out;
@@ -385,14 +392,16 @@ cv::Mat SimulateStereoDepth(const mjModel* m, mjData* d, Renderer& renderer,
   std::vector<float> albedo_of(m->ngeom + 1, 0.0f);
   for (int g = 0; g < m->ngeom; ++g) {
     geom_id[g] = static_cast<uint16_t>(g + 1);
-    const float* rgba = m->geom_matid[g] >= 0 ? m->mat_rgba + 4 * m->geom_matid[g] : m->geom_rgba + 4 * g;
+    const float* rgba =
+        m->geom_matid[g] >= 0 ? m->mat_rgba + 4 * m->geom_matid[g] : m->geom_rgba + 4 * g;
     albedo_of[g + 1] = 0.2126f * rgba[0] + 0.7152f * rgba[1] + 0.0722f * rgba[2];
   }
   auto t0 = std::chrono::steady_clock::now();
   IrView views[2];
   cv::Mat ids, projector_depth;
   for (int i = 0; i < 2; ++i) {
-    renderer.RenderDepthAndInstances(d, i == 0 ? left_id : right_id, geom_id, &views[i].depth, &ids);
+    renderer.RenderDepthAndInstances(d, i == 0 ? left_id : right_id, geom_id, &views[i].depth,
+                                     &ids);
     views[i].albedo.create(ids.size(), CV_32FC1);
     for (int r = 0; r < ids.rows; ++r) {
       const uint16_t* id = ids.ptr<uint16_t>(r);
@@ -408,8 +417,10 @@ cv::Mat SimulateStereoDepth(const mjModel* m, mjData* d, Renderer& renderer,
   const double cx = CameraIntrinsicsOf(camera).cx;
   const DotPattern pattern(views[0].depth.size(), st.dot_spacing_px, st.dot_sigma_px);
   const uint64_t key = DeriveSeed(seed, static_cast<uint64_t>(RngStream::kDepthNoise));
-  const cv::Mat left_signal = IrSignal(views[0], projector_depth, pattern, st, fx, cx, DeriveSeed(key, 3));
-  const cv::Mat right_signal = IrSignal(views[1], projector_depth, pattern, st, fx, cx, DeriveSeed(key, 4));
+  const cv::Mat left_signal =
+      IrSignal(views[0], projector_depth, pattern, st, fx, cx, DeriveSeed(key, 3));
+  const cv::Mat right_signal =
+      IrSignal(views[1], projector_depth, pattern, st, fx, cx, DeriveSeed(key, 4));
   const double gain = AutoExposure(left_signal, st);  // both imagers share the exposure
   f.left_ir = ExposeIr(left_signal, gain, st, DeriveSeed(key, 1));
   f.right_ir = ExposeIr(right_signal, gain, st, DeriveSeed(key, 2));
@@ -425,8 +436,10 @@ cv::Mat SimulateStereoDepth(const mjModel* m, mjData* d, Renderer& renderer,
     }
   }
   const double fb = fx * st.baseline;
-  const int lo = std::max(st.disparity_shift_px, static_cast<int>(std::floor(fb / std::max(z_max, 1e-9))) - 2);
-  const int hi = std::min(st.disparity_shift_px + st.search_px, static_cast<int>(std::ceil(fb / std::max(z_min, 1e-9))) + 2);
+  const int lo =
+      std::max(st.disparity_shift_px, static_cast<int>(std::floor(fb / std::max(z_max, 1e-9))) - 2);
+  const int hi = std::min(st.disparity_shift_px + st.search_px,
+                          static_cast<int>(std::ceil(fb / std::max(z_min, 1e-9))) + 2);
   f.min_disparity = lo;
   f.num_disparities = hi > lo ? 16 * ((hi - lo + 15) / 16) : 0;
   if (f.num_disparities == 0 || lo + f.num_disparities >= camera.width) {

@@ -29,12 +29,12 @@
 /// Everything is deterministic for a seed: the noise is counter-based per pixel, SGBM runs on one
 /// thread and the rest works pixel by pixel.
 
+#include <mujoco/mujoco.h>
+
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <utility>
 #include <vector>
-
-#include <mujoco/mujoco.h>
-#include <opencv2/core.hpp>
 
 #include "sim/renderer.h"
 #include "sim/scene.h"
@@ -55,7 +55,8 @@ class DotPattern {
   double mean() const { return mean_; }
 
  private:
-  std::vector<std::vector<std::pair<float, float>>> rows_;  // per row: (column, row weight), by column
+  std::vector<std::vector<std::pair<float, float>>>
+      rows_;  // per row: (column, row weight), by column
   double k_ = 0, reach_ = 0, mean_ = 0;
 };
 

@@ -57,7 +57,8 @@ double TiltOf(const Eigen::Isometry3d& X_HP) {
 
 double LowestPointZ(const Eigen::Isometry3d& X_WP, const PartDims& part) {
   const double az = std::fabs(X_WP.linear()(2, 2));
-  return X_WP.translation().z() - 0.5 * part.length * az - part.radius * std::sqrt(std::max(0.0, 1 - az * az));
+  return X_WP.translation().z() - 0.5 * part.length * az -
+         part.radius * std::sqrt(std::max(0.0, 1 - az * az));
 }
 
 }  // namespace traytwin::sim

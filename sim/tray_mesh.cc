@@ -113,9 +113,12 @@ TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
     for (double sx : {-1.0, 1.0}) {
       for (double sy : {-1.0, 1.0}) {
         const int a = w.Vertex(P(sx * gx, sy * gy)), b = w.Vertex(P(sx * half.x(), sy * gy));
-        const int c = w.Vertex(P(sx * half.x(), sy * half.y())), d = w.Vertex(P(sx * gx, sy * half.y()));
-        if (sx * sy > 0) w.Quad(a, b, c, d);
-        else w.Quad(a, d, c, b);
+        const int c = w.Vertex(P(sx * half.x(), sy * half.y())),
+                  d = w.Vertex(P(sx * gx, sy * half.y()));
+        if (sx * sy > 0)
+          w.Quad(a, b, c, d);
+        else
+          w.Quad(a, d, c, b);
       }
     }
   }
@@ -148,11 +151,11 @@ TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
   const double T = tray.thickness;
   const double X = half.x(), Y = half.y();
   auto V = [&w](double x, double y, double z) { return w.Own(Eigen::Vector3d(x, y, z)); };
-  w.Quad(V(-X, -Y, -T), V(X, -Y, -T), V(X, -Y, 0), V(-X, -Y, 0));   // -y side
-  w.Quad(V(X, Y, -T), V(-X, Y, -T), V(-X, Y, 0), V(X, Y, 0));       // +y side
-  w.Quad(V(-X, Y, -T), V(-X, -Y, -T), V(-X, -Y, 0), V(-X, Y, 0));   // -x side
-  w.Quad(V(X, -Y, -T), V(X, Y, -T), V(X, Y, 0), V(X, -Y, 0));       // +x side
-  w.Quad(V(-X, -Y, -T), V(-X, Y, -T), V(X, Y, -T), V(X, -Y, -T));   // bottom
+  w.Quad(V(-X, -Y, -T), V(X, -Y, -T), V(X, -Y, 0), V(-X, -Y, 0));  // -y side
+  w.Quad(V(X, Y, -T), V(-X, Y, -T), V(-X, Y, 0), V(X, Y, 0));      // +y side
+  w.Quad(V(-X, Y, -T), V(-X, -Y, -T), V(-X, -Y, 0), V(-X, Y, 0));  // -x side
+  w.Quad(V(X, -Y, -T), V(X, Y, -T), V(X, Y, 0), V(X, -Y, 0));      // +x side
+  w.Quad(V(-X, -Y, -T), V(-X, Y, -T), V(X, Y, -T), V(X, -Y, -T));  // bottom
   return mesh;
 }
 

@@ -20,8 +20,8 @@ double Since(std::chrono::steady_clock::time_point t0) {
 
 // Whether, with the true poses, one of the grasp search's closing directions, at any of its
 // heights, would have kept the pads clear of every neighbour of part k (the parts still in the
-// cell) and fit it between the jaws: what tells a pad on a neighbour that perception could have avoided from one
-// that the layout forces.
+// cell) and fit it between the jaws: what tells a pad on a neighbour that perception could have
+// avoided from one that the layout forces.
 bool ClearYawExisted(const Cell& cell, const PickSimulator& picker, int k) {
   const Scene& scene = cell.scene();
   const double half = 0.5 * cell.layout().part.length;
@@ -29,7 +29,8 @@ bool ClearYawExisted(const Cell& cell, const PickSimulator& picker, int k) {
   for (int j = 0; j < cell.num_parts(); ++j) {
     if (j == k || picker.removed(j)) continue;
     const Eigen::Isometry3d X = cell.PartPose(j);
-    truth.parts.push_back({X * Eigen::Vector3d(0, 0, -half), X * Eigen::Vector3d(0, 0, half), cell.layout().part.radius, 0.0});
+    truth.parts.push_back({X * Eigen::Vector3d(0, 0, -half), X * Eigen::Vector3d(0, 0, half),
+                           cell.layout().part.radius, 0.0});
   }
   const Eigen::Matrix3d R_WT = cell.layout().X_WT.linear();
   const perception::JawNeed landing = [](const Eigen::Vector3d&, const Eigen::Vector3d&) {
@@ -37,16 +38,18 @@ bool ClearYawExisted(const Cell& cell, const PickSimulator& picker, int k) {
   };
   // the search, also where the scene plans with the rule's yaw alone
   perception::GraspOptions search = scene.perception.grasp;
-  search.yaw_candidates = std::max(search.yaw_candidates, perception::GraspOptions{}.yaw_candidates);
+  search.yaw_candidates =
+      std::max(search.yaw_candidates, perception::GraspOptions{}.yaw_candidates);
   const perception::GraspChoice choice = perception::ChooseGrasp(
-      cell.PartPose(k), {cell.layout().part.radius, cell.layout().part.length}, GripperShapeOf(scene), R_WT.col(2),
-      R_WT * Eigen::Vector3d(1, 1, 0).normalized(), search, landing, [](const Eigen::Vector3d&) { return 0.0; }, truth,
-      {});
+      cell.PartPose(k), {cell.layout().part.radius, cell.layout().part.length},
+      GripperShapeOf(scene), R_WT.col(2), R_WT * Eigen::Vector3d(1, 1, 0).normalized(), search,
+      landing, [](const Eigen::Vector3d&) { return 0.0; }, truth, {});
   return choice.feasible;
 }
 
 // What perception said of the part `pr` stands for, and how far its pose was off.
-void TakePerception(const perception::PartResult& r, const perception::Evaluation& scored, PartRun* pr) {
+void TakePerception(const perception::PartResult& r, const perception::Evaluation& scored,
+                    PartRun* pr) {
   pr->perception_status = perception::StatusName(r.status);
   pr->perception_reason = r.reason;
   pr->points = r.points;
@@ -63,7 +66,9 @@ void TakePerception(const perception::PartResult& r, const perception::Evaluatio
 
 }  // namespace
 
-const char* ScorerName(Scorer scorer) { return scorer == Scorer::kPhysics ? "physics" : "geometric"; }
+const char* ScorerName(Scorer scorer) {
+  return scorer == Scorer::kPhysics ? "physics" : "geometric";
+}
 
 std::optional<Scorer> ScorerNamed(const std::string& name) {
   for (Scorer s : {Scorer::kPhysics, Scorer::kGeometric}) {
@@ -89,9 +94,8 @@ std::vector<int> PickOrder(const Scene& scene, const Layout& layout) {
   };
   std::vector<int> row_order(rows);
   std::iota(row_order.begin(), row_order.end(), 0);
-  std::stable_sort(row_order.begin(), row_order.end(), [&](int a, int b) {
-    return Distance(a, cols / 2) < Distance(b, cols / 2);
-  });
+  std::stable_sort(row_order.begin(), row_order.end(),
+                   [&](int a, int b) { return Distance(a, cols / 2) < Distance(b, cols / 2); });
   // the first row starts at its end nearer the drop-off; each next row comes back
   bool forward = Distance(row_order.front(), 0) <= Distance(row_order.front(), cols - 1);
   std::vector<int> order;
@@ -135,8 +139,10 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
   rep.perception = pipeline.Run(rep.capture.frame, rep.capture.tray, *detector, reach);
   rep.detector = detector->name();
   rep.perception_wall = Since(t);
-  const perception::ModelCloud cloud = geometry.mesh ? perception::SampleMesh(*geometry.mesh, 2000, 1)
-                                                     : perception::SampleCylinder(geometry.dims.radius, geometry.dims.length, 2000, 1);
+  const perception::ModelCloud cloud =
+      geometry.mesh
+          ? perception::SampleMesh(*geometry.mesh, 2000, 1)
+          : perception::SampleCylinder(geometry.dims.radius, geometry.dims.length, 2000, 1);
   rep.evaluation = perception::Evaluate(
       perception::PosesOf(rep.perception, detector->name(), part_model.shape, geometry.mesh_path),
       rep.capture.truth, cloud);
@@ -164,15 +170,19 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
   // it looked for obstacles (the first frame's; the pads' reach and 10 mm where none was
   // posed), the grasp axis and the neighbour each off their hole's centre by up to a hole
   // radius and leaning out by up to the length standing above the tray
-  const double looked = std::max(rep.perception.obstacle_reach, perception::ObstacleReach(gripper, 0, 0));
-  const double around = looked + 2 * layout.hole.radius + std::max(0.0, layout.part.length - layout.hole.depth);
+  const double looked =
+      std::max(rep.perception.obstacle_reach, perception::ObstacleReach(gripper, 0, 0));
+  const double around =
+      looked + 2 * layout.hole.radius + std::max(0.0, layout.part.length - layout.hole.depth);
   auto LookAgain = [&](int next_hole) {
     const auto t0 = std::chrono::steady_clock::now();
     const Capture cap = CaptureFrame(cell, renderer, nullptr, true);
-    const auto again_detector = perception::MakeDetector(scene.perception.detector, part_model.shape, cap.tray,
-                                                         &cap.truth, seed + 1 + rep.reperceptions);
+    const auto again_detector =
+        perception::MakeDetector(scene.perception.detector, part_model.shape, cap.tray, &cap.truth,
+                                 seed + 1 + rep.reperceptions);
     perception::FrameScope scope;
-    if (rep.perception.localised && rep.perception.tray_found.ok) scope.tray = rep.perception.tray_found;
+    if (rep.perception.localised && rep.perception.tray_found.ok)
+      scope.tray = rep.perception.tray_found;
     if (next_hole >= 0) {
       scope.holes.assign(layout.holes.size(), 0);
       const Eigen::Vector3d c = layout.holes[next_hole].X_WH.translation();
@@ -180,9 +190,11 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
         scope.holes[i] = (layout.holes[i].X_WH.translation() - c).head<2>().norm() <= around;
       }
     }
-    const perception::FrameResult again = pipeline.Run(cap.frame, cap.tray, *again_detector, reach, scope);
+    const perception::FrameResult again =
+        pipeline.Run(cap.frame, cap.tray, *again_detector, reach, scope);
     const perception::Evaluation scored = perception::Evaluate(
-        perception::PosesOf(again, again_detector->name(), part_model.shape, geometry.mesh_path), cap.truth, cloud);
+        perception::PosesOf(again, again_detector->name(), part_model.shape, geometry.mesh_path),
+        cap.truth, cloud);
     for (size_t i = 0; i < layout.holes.size(); ++i) {
       if (picked[i] || (!scope.holes.empty() && !scope.holes[i])) continue;
       rep.perception.parts[i] = again.parts[i];
@@ -206,7 +218,9 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
   auto Slack = [&](int h) -> double {
     const perception::PartResult& r = rep.perception.parts[h];
     if (r.status != perception::PartStatus::kOk) return -INFINITY;
-    return std::isfinite(r.neighbour_clearance) ? r.neighbour_clearance - r.neighbour_clearance_needed : INFINITY;
+    return std::isfinite(r.neighbour_clearance)
+               ? r.neighbour_clearance - r.neighbour_clearance_needed
+               : INFINITY;
   };
   // with a frame before every pick, a part refused for want of room waits until a later pick
   // has taken a part out, and is looked at again then
@@ -235,9 +249,11 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
     if (r.status != perception::PartStatus::kOk) {
       if (pr) {
         pr->failure = r.status == perception::PartStatus::kOutOfReach ? PickFailure::kUnreachable
-                                                                       : PickFailure::kNoGrasp;
-        pr->detail = "perception: " + pr->perception_status + (r.reason.empty() ? "" : ": " + r.reason);
-        if (r.status == perception::PartStatus::kNoClearGrasp && policy == control::Reperceive::kEveryPick) {
+                                                                      : PickFailure::kNoGrasp;
+        pr->detail =
+            "perception: " + pr->perception_status + (r.reason.empty() ? "" : ": " + r.reason);
+        if (r.status == perception::PartStatus::kNoClearGrasp &&
+            policy == control::Reperceive::kEveryPick) {
           picked[h] = 0;
           deferred_at[h] = rep.succeeded;
         }
@@ -248,7 +264,8 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
     target.grasp_W = r.grasp.p_W;
     target.yaw = r.grasp.yaw;
     target.part_below_grasp = r.grasp.p_W.z() - LowestPointZ(r.X_WP, geometry.dims);
-    const control::PickPlan plan = control::PlanPick(scara, scene.robot.limits, scene.pick, pick_cell, target, q);
+    const control::PickPlan plan =
+        control::PlanPick(scara, scene.robot.limits, scene.pick, pick_cell, target, q);
     if (!plan.ok) {
       if (pr) {
         pr->failure = PickFailure::kUnreachable;

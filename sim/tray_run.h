@@ -38,32 +38,32 @@ struct RunOptions {
 };
 
 struct PartRun {
-  int part = -1;                 ///< cell part index
+  int part = -1;  ///< cell part index
   std::array<int, 2> hole{};
-  double tilt = 0;               ///< true tilt once settled, radians
-  int order = -1;                ///< place in the pick order (-1: not attempted)
+  double tilt = 0;  ///< true tilt once settled, radians
+  int order = -1;   ///< place in the pick order (-1: not attempted)
   // perception
   std::string perception_status;
   std::string perception_reason;
-  int points = 0;                ///< depth points perception segmented for the part
+  int points = 0;  ///< depth points perception segmented for the part
   bool posed = false;
-  double grasp_error = 0;        ///< grasp point to the true axis, metres (posed only)
-  double axis_error = 0;         ///< radians (posed only)
+  double grasp_error = 0;  ///< grasp point to the true axis, metres (posed only)
+  double axis_error = 0;   ///< radians (posed only)
   // the pick
-  bool attempted = false;        ///< a pick was planned and executed
+  bool attempted = false;  ///< a pick was planned and executed
   bool success = false;
   PickFailure failure = PickFailure::kNone;
   /// For jaw_on_neighbour: with the true poses, a closing direction of the grasp search would
   /// have kept the pads clear (perception's error) rather than none (the layout's).
   bool clear_yaw_existed = false;
   std::string detail;
-  double cycle_time = 0;         ///< of the planned motion, seconds
-  double grasp_raised = 0;       ///< how far the plan raised the grasp to keep the pads above the tray
+  double cycle_time = 0;    ///< of the planned motion, seconds
+  double grasp_raised = 0;  ///< how far the plan raised the grasp to keep the pads above the tray
   /// The grasp point's depth below the part's top that perception chose (of its heights).
   double grasp_depth_below_top = 0;
   PickOutcome outcome;
   std::optional<PickRecording> recording;
-  double tool_yaw = 0;           ///< closing direction at the grasp (for the video's view)
+  double tool_yaw = 0;  ///< closing direction at the grasp (for the video's view)
 };
 
 /// A grasp perception gave for a hole that holds no part.
@@ -77,9 +77,9 @@ struct RunReport {
   SettleReport settle;
   Capture capture;
   perception::FrameResult perception;
-  std::string detector;          ///< the detector's name
+  std::string detector;  ///< the detector's name
   perception::Evaluation evaluation;
-  std::vector<PartRun> parts;    ///< one per part in the cell, in cell order
+  std::vector<PartRun> parts;  ///< one per part in the cell, in cell order
   std::vector<PhantomPick> phantoms;
   // wall-clock seconds
   double settle_wall = 0, capture_wall = 0, perception_wall = 0, picks_wall = 0, total_wall = 0;

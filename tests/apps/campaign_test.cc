@@ -1,16 +1,15 @@
 // Stress runs, sweeps, shards, merge, replay and resume after kills, as a user runs them.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <thread>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/apps/cli_helpers.h"
 
@@ -75,7 +74,8 @@ int Lines(const fs::path& file) {
 // message.
 std::string RefusedSweep(const fs::path& dir, const std::string& name, const std::string& yaml) {
   std::ofstream(dir / name) << yaml;
-  const CliRun r = Traytwin("sweep " + (dir / name).string() + " --out " + (dir / "bad").string(), dir);
+  const CliRun r =
+      Traytwin("sweep " + (dir / name).string() + " --out " + (dir / "bad").string(), dir);
   EXPECT_EQ(r.status, 2) << name;
   EXPECT_FALSE(fs::exists(dir / "bad")) << name;
   return r.err;
@@ -84,7 +84,9 @@ std::string RefusedSweep(const fs::path& dir, const std::string& name, const std
 TEST(Campaign, StressRecordsEveryConfigurationWithItsSeedAndReplaysOne) {
   const fs::path dir = Scratch("stress");
   const fs::path scene = SmallScene(dir);
-  const CliRun r = Traytwin("stress --scene " + scene.string() + " --configs 6 --jobs 2 --out " + (dir / "a").string(), dir);
+  const CliRun r = Traytwin(
+      "stress --scene " + scene.string() + " --configs 6 --jobs 2 --out " + (dir / "a").string(),
+      dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto a = Records(dir / "a/results.jsonl");
   ASSERT_EQ(a.size(), 6u);
@@ -95,22 +97,34 @@ TEST(Campaign, StressRecordsEveryConfigurationWithItsSeedAndReplaysOne) {
     seeds.insert(j.at("seed").get<int>());
   }
   EXPECT_EQ(seeds.size(), 6u);  // each configuration its own seed
-  for (const char* f : {"summary.csv", "parts.csv", "report.md", "campaign.json", "scenes/cell_000.yaml"}) {
+  for (const char* f :
+       {"summary.csv", "parts.csv", "report.md", "campaign.json", "scenes/cell_000.yaml"}) {
     EXPECT_TRUE(fs::exists(dir / "a" / f)) << f;
   }
   // one job gives the same records as two
-  ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 6 --jobs 1 --out " + (dir / "b").string(), dir).status, 0);
+  ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 6 --jobs 1 --out " +
+                         (dir / "b").string(),
+                     dir)
+                .status,
+            0);
   EXPECT_EQ(Records(dir / "b/results.jsonl"), a);
   // a configuration re-run alone gives its recorded result
   const CliRun replay = Traytwin("replay " + (dir / "a").string() + " 4", dir);
   EXPECT_EQ(replay.status, 0) << replay.out << replay.err;
   EXPECT_TRUE(std::regex_search(replay.out, std::regex("identical"))) << replay.out;
-  EXPECT_TRUE(std::regex_search(replay.out, std::regex("traytwin run --scene .*cell_000\\.yaml --seed \\d+"))) << replay.out;
+  EXPECT_TRUE(std::regex_search(replay.out,
+                                std::regex("traytwin run --scene .*cell_000\\.yaml --seed \\d+")))
+      << replay.out;
   // running the finished command again runs nothing and duplicates nothing
-  ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 6 --jobs 2 --out " + (dir / "a").string(), dir).status, 0);
+  ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 6 --jobs 2 --out " +
+                         (dir / "a").string(),
+                     dir)
+                .status,
+            0);
   EXPECT_EQ(Lines(dir / "a/results.jsonl"), 6);
   // another campaign in the same directory is refused
-  const CliRun other = Traytwin("stress --scene " + scene.string() + " --configs 7 --out " + (dir / "a").string(), dir);
+  const CliRun other = Traytwin(
+      "stress --scene " + scene.string() + " --configs 7 --out " + (dir / "a").string(), dir);
   EXPECT_EQ(other.status, 2);
   EXPECT_TRUE(std::regex_search(other.err, std::regex("holds a different campaign"))) << other.err;
 }
@@ -121,33 +135,43 @@ TEST(Campaign, ShardsTogetherEqualOneUnshardedRunAndMergeChecksThem) {
   const std::string base = "stress --scene " + scene.string() + " --configs 7 --out ";
   ASSERT_EQ(Traytwin(base + (dir / "whole").string(), dir).status, 0);
   for (int k = 0; k < 3; ++k) {
-    const CliRun r = Traytwin(base + (dir / "sharded").string() + " --shard " + std::to_string(k) + "/3", dir);
+    const CliRun r =
+        Traytwin(base + (dir / "sharded").string() + " --shard " + std::to_string(k) + "/3", dir);
     ASSERT_EQ(r.status, 0) << r.err;
     if (k == 1) {
       // two of three shards: merge names what is missing
-      const CliRun partial = Traytwin("merge " + (dir / "sharded").string() + " --out " + (dir / "merged").string(), dir);
+      const CliRun partial = Traytwin(
+          "merge " + (dir / "sharded").string() + " --out " + (dir / "merged").string(), dir);
       EXPECT_EQ(partial.status, 2);
-      EXPECT_TRUE(std::regex_search(partial.err, std::regex("2 of 7 configurations are missing: 2, 5"))) << partial.err;
+      EXPECT_TRUE(
+          std::regex_search(partial.err, std::regex("2 of 7 configurations are missing: 2, 5")))
+          << partial.err;
     }
   }
   EXPECT_EQ(Lines(dir / "sharded/results.0-of-3.jsonl"), 3);  // 0, 3, 6
   EXPECT_EQ(Lines(dir / "sharded/results.2-of-3.jsonl"), 2);  // 2, 5
-  const CliRun merged = Traytwin("merge " + (dir / "sharded").string() + " --out " + (dir / "merged").string(), dir);
+  const CliRun merged =
+      Traytwin("merge " + (dir / "sharded").string() + " --out " + (dir / "merged").string(), dir);
   ASSERT_EQ(merged.status, 0) << merged.err;
   EXPECT_EQ(Records(dir / "merged/results.jsonl"), Records(dir / "whole/results.jsonl"));
   // the shard variables of a Slurm job array are picked up
   const CliRun slurm = Traytwin(std::string("") + base + (dir / "slurm").string(), dir);
   ASSERT_EQ(slurm.status, 0);
-  ASSERT_EQ(std::system(("cd " + dir.string() + " && SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=0 " +
-                         std::string(TRAYTWIN_BINARY) + " " + base + (dir / "array").string() + " > /dev/null 2>&1")
-                            .c_str()),
-            0);
+  ASSERT_EQ(
+      std::system(("cd " + dir.string() +
+                   " && SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=0 " +
+                   std::string(TRAYTWIN_BINARY) + " " + base + (dir / "array").string() +
+                   " > /dev/null 2>&1")
+                      .c_str()),
+      0);
   EXPECT_EQ(Lines(dir / "array/results.1-of-3.jsonl"), 2);  // 1, 4
   // a doubled configuration is refused
   fs::copy_file(dir / "sharded/results.0-of-3.jsonl", dir / "sharded/results.extra.jsonl");
-  const CliRun doubled = Traytwin("merge " + (dir / "sharded").string() + " --out " + (dir / "merged2").string(), dir);
+  const CliRun doubled =
+      Traytwin("merge " + (dir / "sharded").string() + " --out " + (dir / "merged2").string(), dir);
   EXPECT_EQ(doubled.status, 2);
-  EXPECT_TRUE(std::regex_search(doubled.err, std::regex("3 configuration\\(s\\) appear twice"))) << doubled.err;
+  EXPECT_TRUE(std::regex_search(doubled.err, std::regex("3 configuration\\(s\\) appear twice")))
+      << doubled.err;
 }
 
 // Killed twice with SIGKILL mid-run and resumed, the run ends with every configuration exactly
@@ -156,22 +180,27 @@ TEST(Campaign, SurvivesKillsWithoutLosingOrDoublingResults) {
   const fs::path dir = Scratch("kills");
   const fs::path scene = SmallScene(dir);
   const int n = 24;
-  const std::string cmd = std::string(TRAYTWIN_BINARY) + " stress --scene " + scene.string() + " --configs " +
-                          std::to_string(n) + " --jobs 2 --out " + (dir / "run").string();
+  const std::string cmd = std::string(TRAYTWIN_BINARY) + " stress --scene " + scene.string() +
+                          " --configs " + std::to_string(n) + " --jobs 2 --out " +
+                          (dir / "run").string();
   const fs::path results = dir / "run/results.jsonl";
   for (int kill = 0; kill < 2; ++kill) {
     const int before = fs::exists(results) ? Lines(results) : 0;
-    const std::string bg = "cd " + dir.string() + " && (" + cmd + " > /dev/null 2>&1 & echo $! > pid)";
+    const std::string bg =
+        "cd " + dir.string() + " && (" + cmd + " > /dev/null 2>&1 & echo $! > pid)";
     ASSERT_EQ(std::system(bg.c_str()), 0);
     const pid_t pid = std::stoi(Slurp(dir / "pid"));
-    for (int wait = 0; wait < 600 && (!fs::exists(results) || Lines(results) < before + 4); ++wait) {
+    for (int wait = 0; wait < 600 && (!fs::exists(results) || Lines(results) < before + 4);
+         ++wait) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     if (kill == 0) {
       // a second run of the same configurations meanwhile is refused
       const CliRun twice = Traytwin(cmd.substr(std::string(TRAYTWIN_BINARY).size() + 1), dir);
       EXPECT_EQ(twice.status, 2);
-      EXPECT_TRUE(std::regex_search(twice.err, std::regex("another traytwin is running these configurations"))) << twice.err;
+      EXPECT_TRUE(std::regex_search(twice.err,
+                                    std::regex("another traytwin is running these configurations")))
+          << twice.err;
     }
     ASSERT_EQ(::kill(pid, SIGKILL), 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -181,24 +210,26 @@ TEST(Campaign, SurvivesKillsWithoutLosingOrDoublingResults) {
   std::ofstream(results, std::ios::app) << "{\"config\": 9, \"seed\"";
   const CliRun resumed = Traytwin(cmd.substr(std::string(TRAYTWIN_BINARY).size() + 1), dir);
   ASSERT_EQ(resumed.status, 0) << resumed.err;
-  EXPECT_TRUE(std::regex_search(resumed.err, std::regex("1 torn or unreadable line"))) << resumed.err;
+  EXPECT_TRUE(std::regex_search(resumed.err, std::regex("1 torn or unreadable line")))
+      << resumed.err;
   const auto got = Records(results);
   EXPECT_EQ(got.size(), static_cast<size_t>(n));
-  ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs " + std::to_string(n) + " --jobs 2 --out " +
-                         (dir / "clean").string(),
+  ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs " + std::to_string(n) +
+                         " --jobs 2 --out " + (dir / "clean").string(),
                      dir)
                 .status,
             0);
   EXPECT_EQ(got, Records(dir / "clean/results.jsonl"));
-
 }
 
 TEST(Campaign, SweepRunsEveryCellAndRefusesBadKeysBeforeRunning) {
   const fs::path dir = Scratch("sweep");
   SmallScene(dir);
-  std::ofstream(dir / "sweep.yaml") << "base: small.yaml\nconfigs_per_cell: 2\ngrid:\n"
-                                       "  tray.hole_diameter_mm: [14, 15]\n  tilt.max_deg: [5, 12]\n";
-  const CliRun r = Traytwin("sweep " + (dir / "sweep.yaml").string() + " --out " + (dir / "out").string(), dir);
+  std::ofstream(dir / "sweep.yaml")
+      << "base: small.yaml\nconfigs_per_cell: 2\ngrid:\n"
+         "  tray.hole_diameter_mm: [14, 15]\n  tilt.max_deg: [5, 12]\n";
+  const CliRun r =
+      Traytwin("sweep " + (dir / "sweep.yaml").string() + " --out " + (dir / "out").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(Lines(dir / "out/results.jsonl"), 8);
   const std::string csv = Slurp(dir / "out/summary.csv");
@@ -206,12 +237,23 @@ TEST(Campaign, SweepRunsEveryCellAndRefusesBadKeysBeforeRunning) {
   EXPECT_NE(csv.find("tray.hole_diameter_mm,tilt.max_deg"), std::string::npos) << csv;
   EXPECT_TRUE(fs::exists(dir / "out/scenes/cell_003.yaml"));
 
-  const std::string bad = RefusedSweep(dir, "bad_key.yaml", "base: small.yaml\ngrid:\n  tray.hole_size_mm: [14, 15]\n");
-  EXPECT_TRUE(std::regex_search(bad, std::regex(R"(bad_key\.yaml:3: tray\.hole_size_mm: is not a scene key)"))) << bad;
-  const std::string impossible = RefusedSweep(dir, "bad_value.yaml", "base: small.yaml\ngrid:\n  tilt.max_deg: [5, 40]\n");
-  EXPECT_TRUE(std::regex_search(impossible, std::regex(R"(cell 1 \(tilt\.max_deg = 40\): .*tilt\.max_deg: 40 is impossible)"))) << impossible;
-  const std::string scorer = RefusedSweep(dir, "bad_scorer.yaml", "base: small.yaml\nscorer: fancy\ngrid:\n  tilt.max_deg: [5]\n");
-  EXPECT_TRUE(std::regex_search(scorer, std::regex(R"(bad_scorer\.yaml:2: scorer: 'fancy' is not one of: physics, geometric)"))) << scorer;
+  const std::string bad =
+      RefusedSweep(dir, "bad_key.yaml", "base: small.yaml\ngrid:\n  tray.hole_size_mm: [14, 15]\n");
+  EXPECT_TRUE(std::regex_search(
+      bad, std::regex(R"(bad_key\.yaml:3: tray\.hole_size_mm: is not a scene key)")))
+      << bad;
+  const std::string impossible =
+      RefusedSweep(dir, "bad_value.yaml", "base: small.yaml\ngrid:\n  tilt.max_deg: [5, 40]\n");
+  EXPECT_TRUE(std::regex_search(
+      impossible,
+      std::regex(R"(cell 1 \(tilt\.max_deg = 40\): .*tilt\.max_deg: 40 is impossible)")))
+      << impossible;
+  const std::string scorer = RefusedSweep(
+      dir, "bad_scorer.yaml", "base: small.yaml\nscorer: fancy\ngrid:\n  tilt.max_deg: [5]\n");
+  EXPECT_TRUE(std::regex_search(
+      scorer,
+      std::regex(R"(bad_scorer\.yaml:2: scorer: 'fancy' is not one of: physics, geometric)")))
+      << scorer;
 }
 
 // A sweep with compare: every cell also runs as a twin with ideal depth, on the same trays: the
@@ -220,13 +262,18 @@ TEST(Campaign, SweepRunsEveryCellAndRefusesBadKeysBeforeRunning) {
 TEST(Campaign, CompareRunsEveryCellsTwinOnTheSameTraysAndResumes) {
   const fs::path dir = Scratch("compare");
   SmallScene(dir);
-  const std::string sweep = "base: small.yaml\nconfigs_per_cell: 10\ngrid:\n  tray.hole_diameter_mm: [14, 15]\n";
+  const std::string sweep =
+      "base: small.yaml\nconfigs_per_cell: 10\ngrid:\n  tray.hole_diameter_mm: [14, 15]\n";
   std::ofstream(dir / "plain.yaml") << sweep;
   std::ofstream(dir / "compare.yaml") << sweep << "compare: {camera.depth_model: ideal}\n";
   const std::string run = "sweep " + (dir / "compare.yaml").string() + " --jobs 2 --out ";
   const CliRun r = Traytwin(run + (dir / "full").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  ASSERT_EQ(Traytwin("sweep " + (dir / "plain.yaml").string() + " --jobs 2 --out " + (dir / "plain").string(), dir).status, 0);
+  ASSERT_EQ(Traytwin("sweep " + (dir / "plain.yaml").string() + " --jobs 2 --out " +
+                         (dir / "plain").string(),
+                     dir)
+                .status,
+            0);
   const auto full = Records(dir / "full/results.jsonl");
   const auto plain = Records(dir / "plain/results.jsonl");
   ASSERT_EQ(full.size(), 40u);  // 2 cells x 10, and their twins
@@ -234,19 +281,22 @@ TEST(Campaign, CompareRunsEveryCellsTwinOnTheSameTraysAndResumes) {
   for (int config = 0; config < 20; ++config) {
     const nlohmann::json& own = full.at(config);
     const nlohmann::json& twin = full.at(20 + config);
-    EXPECT_EQ(own, plain.at(config)) << "configuration " << config << " changed with the comparison";
+    EXPECT_EQ(own, plain.at(config))
+        << "configuration " << config << " changed with the comparison";
     ASSERT_TRUE(twin.contains("summary")) << twin.dump();
     EXPECT_EQ(twin.at("cell"), 2 + config / 10);
     EXPECT_EQ(twin.at("twin_of"), config / 10);
     EXPECT_EQ(twin.at("seed"), own.at("seed"));
     EXPECT_EQ(twin.at("overrides").at("camera.depth_model"), "ideal");
-    EXPECT_EQ(twin.at("overrides").at("tray.hole_diameter_mm"), own.at("overrides").at("tray.hole_diameter_mm"));
+    EXPECT_EQ(twin.at("overrides").at("tray.hole_diameter_mm"),
+              own.at("overrides").at("tray.hole_diameter_mm"));
     const auto& a = own.at("parts");
     const auto& b = twin.at("parts");
     ASSERT_EQ(a.size(), b.size()) << "configuration " << config;
     for (size_t k = 0; k < a.size(); ++k) {
       EXPECT_EQ(a[k].at("hole"), b[k].at("hole"));
-      EXPECT_NEAR(a[k].at("tilt_deg").get<double>(), b[k].at("tilt_deg").get<double>(), 1e-6) << a[k].at("hole");
+      EXPECT_NEAR(a[k].at("tilt_deg").get<double>(), b[k].at("tilt_deg").get<double>(), 1e-6)
+          << a[k].at("hole");
       EXPECT_GT(b[k].at("points").get<int>(), 0);
     }
   }
@@ -259,17 +309,35 @@ TEST(Campaign, CompareRunsEveryCellsTwinOnTheSameTraysAndResumes) {
   // the report: one row per cell with its twin's figures beside it
   const std::string csv = Slurp(dir / "full/summary.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;  // header + 2 cells, no twin rows
-  for (const char* column : {",compare_cell,", ",compare_succeeded,", ",compare_success_rate,", ",compare_ci95_lo,",
-                             ",compare_ci95_hi,", ",compare_no_grasp,", ",compare_difference_points,"}) {
+  for (const char* column :
+       {",compare_cell,", ",compare_succeeded,", ",compare_success_rate,", ",compare_ci95_lo,",
+        ",compare_ci95_hi,", ",compare_no_grasp,", ",compare_difference_points,"}) {
     EXPECT_NE(csv.find(column), std::string::npos) << column << " in " << csv;
   }
-  EXPECT_TRUE(std::regex_search(csv, std::regex("\n1,15,10,0,90,\\d+,[0-9.]+,[0-9.]+,[0-9.]+,"))) << csv;
+  EXPECT_TRUE(std::regex_search(csv, std::regex("\n1,15,10,0,90,\\d+,[0-9.]+,[0-9.]+,[0-9.]+,")))
+      << csv;
   const std::string md = Slurp(dir / "full/report.md");
-  EXPECT_TRUE(std::regex_search(md, std::regex(R"(\| success \| 95 % interval \| with camera\.depth_model = ideal \| twin - cell \(points\) \|)"))) << md;
-  EXPECT_TRUE(std::regex_search(md, std::regex(R"(\n\| 1 \| 15 \| 10 \| [0-9.]+ % \| [0-9.]+-[0-9.]+ % \| [0-9.]+ % \([0-9.]+-[0-9.]+ %\) \| [-+]?[0-9.]+ \|)"))) << md;
+  EXPECT_TRUE(std::regex_search(
+      md,
+      std::regex(
+          R"(\| success \| 95 % interval \| with camera\.depth_model = ideal \| twin - cell \(points\) \|)")))
+      << md;
+  EXPECT_TRUE(std::regex_search(
+      md,
+      std::regex(
+          R"(\n\| 1 \| 15 \| 10 \| [0-9.]+ % \| [0-9.]+-[0-9.]+ % \| [0-9.]+ % \([0-9.]+-[0-9.]+ %\) \| [-+]?[0-9.]+ \|)")))
+      << md;
   EXPECT_EQ(md.find("\n| 2 |"), std::string::npos) << "a twin listed as a cell:\n" << md;
-  EXPECT_TRUE(std::regex_search(md, std::regex(R"(## Why parts were not picked\n\n\*\*cell 0 \(tray\.hole_diameter_mm = 14\)\*\*: )"))) << md;
-  EXPECT_TRUE(std::regex_search(md, std::regex(R"(\*with camera\.depth_model = ideal\* \(cell 3\): .*on the same trays it picked \d+ part)"))) << md;
+  EXPECT_TRUE(std::regex_search(
+      md,
+      std::regex(
+          R"(## Why parts were not picked\n\n\*\*cell 0 \(tray\.hole_diameter_mm = 14\)\*\*: )")))
+      << md;
+  EXPECT_TRUE(std::regex_search(
+      md,
+      std::regex(
+          R"(\*with camera\.depth_model = ideal\* \(cell 3\): .*on the same trays it picked \d+ part)")))
+      << md;
 
   // killed with SIGKILL and resumed: every configuration once, as in the uninterrupted run
   const fs::path results = dir / "killed/results.jsonl";
@@ -295,15 +363,30 @@ TEST(Campaign, CompareOverridesAreCheckedLikeACellsWithTheirLine) {
   const fs::path dir = Scratch("compare_bad");
   SmallScene(dir);
   const std::string head = "base: small.yaml\ncells:\n  - {tilt.max_deg: 5}\n";
-  const std::string key = RefusedSweep(dir, "bad_key.yaml", head + "compare:\n  camera.depth_modl: ideal\n");
-  EXPECT_TRUE(std::regex_search(key, std::regex(R"(bad_key\.yaml:5: camera\.depth_modl: is not a scene key)"))) << key;
+  const std::string key =
+      RefusedSweep(dir, "bad_key.yaml", head + "compare:\n  camera.depth_modl: ideal\n");
+  EXPECT_TRUE(std::regex_search(
+      key, std::regex(R"(bad_key\.yaml:5: camera\.depth_modl: is not a scene key)")))
+      << key;
   const std::string value =
-      RefusedSweep(dir, "bad_value.yaml", head + "compare:\n  camera.distance_mm: 1200\n  camera.depth_model: perfect\n");
-  EXPECT_TRUE(std::regex_search(value, std::regex(R"(bad_value\.yaml:6: cell 0's twin \(tilt\.max_deg = 5, camera\.distance_mm = 1200, camera\.depth_model = perfect\): camera\.depth_model: 'perfect' is not one of)"))) << value;
-  const std::string impossible = RefusedSweep(dir, "impossible.yaml", head + "compare: {tilt.max_deg: 40}\n");
-  EXPECT_TRUE(std::regex_search(impossible, std::regex(R"(impossible\.yaml:4: cell 0's twin \(tilt\.max_deg = 40\): tilt\.max_deg: 40 is impossible)"))) << impossible;
+      RefusedSweep(dir, "bad_value.yaml",
+                   head + "compare:\n  camera.distance_mm: 1200\n  camera.depth_model: perfect\n");
+  EXPECT_TRUE(std::regex_search(
+      value,
+      std::regex(
+          R"(bad_value\.yaml:6: cell 0's twin \(tilt\.max_deg = 5, camera\.distance_mm = 1200, camera\.depth_model = perfect\): camera\.depth_model: 'perfect' is not one of)")))
+      << value;
+  const std::string impossible =
+      RefusedSweep(dir, "impossible.yaml", head + "compare: {tilt.max_deg: 40}\n");
+  EXPECT_TRUE(std::regex_search(
+      impossible,
+      std::regex(
+          R"(impossible\.yaml:4: cell 0's twin \(tilt\.max_deg = 40\): tilt\.max_deg: 40 is impossible)")))
+      << impossible;
   const std::string not_map = RefusedSweep(dir, "not_map.yaml", head + "compare: ideal\n");
-  EXPECT_TRUE(std::regex_search(not_map, std::regex(R"(not_map\.yaml:4: compare: a map of scene key to value)"))) << not_map;
+  EXPECT_TRUE(std::regex_search(
+      not_map, std::regex(R"(not_map\.yaml:4: compare: a map of scene key to value)")))
+      << not_map;
 }
 
 // A sweep's target: for each value of the other swept keys, the smallest value of the target's
@@ -315,36 +398,57 @@ TEST(Campaign, TargetGivesTheSmallestValueFromWhichOnEveryCellReachesTheRate) {
   const fs::path scene = SmallScene(dir);
   const fs::path out = dir / "out";
   fs::create_directories(out);
-  // hole 14: pitch 18 picks 90 of 100, 20 picks 100, 22 picks 98, 24 picks 100; hole 16: 95, 96, 97, 98
+  // hole 14: pitch 18 picks 90 of 100, 20 picks 100, 22 picks 98, 24 picks 100; hole 16: 95, 96,
+  // 97, 98
   const std::vector<std::pair<int, int>> cells = {{14, 18}, {14, 20}, {14, 22}, {14, 24},
                                                   {16, 18}, {16, 20}, {16, 22}, {16, 24}};
   const std::vector<int> picked = {90, 100, 98, 100, 95, 96, 97, 98};
   nlohmann::json j_cells = nlohmann::json::array();
   for (const auto& [hole, pitch] : cells) {
-    j_cells.push_back({{"overrides", nlohmann::json::array({nlohmann::json::array({"tray.hole_diameter_mm", std::to_string(hole)}),
-                                                             nlohmann::json::array({"tray.pitch_mm", std::to_string(pitch)})})},
-                       {"scene", Slurp(scene)},
-                       {"base_dir", dir.string()}});
+    j_cells.push_back(
+        {{"overrides", nlohmann::json::array(
+                           {nlohmann::json::array({"tray.hole_diameter_mm", std::to_string(hole)}),
+                            nlohmann::json::array({"tray.pitch_mm", std::to_string(pitch)})})},
+         {"scene", Slurp(scene)},
+         {"base_dir", dir.string()}});
   }
-  std::ofstream(out / "campaign.json") << nlohmann::json{
-      {"kind", "sweep"}, {"source", "target.yaml"}, {"scorer", "geometric"}, {"base_seed", 1},
-      {"configs_per_cell", 1}, {"configs", 8}, {"swept_keys", {"tray.hole_diameter_mm", "tray.pitch_mm"}},
-      {"cells", j_cells}, {"target", {{"key", "tray.pitch_mm"}, {"success", 0.99}}}};
+  std::ofstream(out / "campaign.json")
+      << nlohmann::json{{"kind", "sweep"},
+                        {"source", "target.yaml"},
+                        {"scorer", "geometric"},
+                        {"base_seed", 1},
+                        {"configs_per_cell", 1},
+                        {"configs", 8},
+                        {"swept_keys", {"tray.hole_diameter_mm", "tray.pitch_mm"}},
+                        {"cells", j_cells},
+                        {"target", {{"key", "tray.pitch_mm"}, {"success", 0.99}}}};
   {
     std::ofstream records(out / "results.jsonl");
     for (size_t i = 0; i < cells.size(); ++i) {
       nlohmann::json parts = nlohmann::json::array();
       for (int k = 0; k < 100; ++k) {
         const bool ok = k < picked[i];
-        parts.push_back({{"hole", {k / 10, k % 10}}, {"tilt_deg", 1.0}, {"perception_status", "ok"},
-                         {"grasp_error_mm", 0.2}, {"axis_error_deg", 1.0}, {"success", ok},
-                         {"reason", ok ? "none" : "no_grasp"}, {"cycle_time_s", 1.4}, {"points", 70}});
+        parts.push_back({{"hole", {k / 10, k % 10}},
+                         {"tilt_deg", 1.0},
+                         {"perception_status", "ok"},
+                         {"grasp_error_mm", 0.2},
+                         {"axis_error_deg", 1.0},
+                         {"success", ok},
+                         {"reason", ok ? "none" : "no_grasp"},
+                         {"cycle_time_s", 1.4},
+                         {"points", 70}});
       }
-      records << nlohmann::json{{"config", i}, {"seed", 7}, {"cell", i},
-                                {"overrides", {{"tray.hole_diameter_mm", std::to_string(cells[i].first)},
-                                               {"tray.pitch_mm", std::to_string(cells[i].second)}}},
-                                {"summary", {{"parts", 100}, {"succeeded", picked[i]}, {"success_rate", picked[i] / 100.0},
-                                             {"failures", {{"no_grasp", 100 - picked[i]}}}}},
+      records << nlohmann::json{{"config", i},
+                                {"seed", 7},
+                                {"cell", i},
+                                {"overrides",
+                                 {{"tray.hole_diameter_mm", std::to_string(cells[i].first)},
+                                  {"tray.pitch_mm", std::to_string(cells[i].second)}}},
+                                {"summary",
+                                 {{"parts", 100},
+                                  {"succeeded", picked[i]},
+                                  {"success_rate", picked[i] / 100.0},
+                                  {"failures", {{"no_grasp", 100 - picked[i]}}}}},
                                 {"parts", parts}}
                      .dump()
               << "\n";
@@ -354,18 +458,31 @@ TEST(Campaign, TargetGivesTheSmallestValueFromWhichOnEveryCellReachesTheRate) {
   ASSERT_EQ(report.status, 0) << report.err;
   const std::string md = Slurp(out / "report.md");
   EXPECT_NE(md.find("## Smallest tray.pitch_mm reaching 99 %"), std::string::npos) << md;
-  EXPECT_NE(md.find("| tray.hole_diameter_mm = 14 | 24 (100 %, 95 % interval "), std::string::npos) << md;
+  EXPECT_NE(md.find("| tray.hole_diameter_mm = 14 | 24 (100 %, 95 % interval "), std::string::npos)
+      << md;
   EXPECT_NE(md.find("| tray.hole_diameter_mm = 16 | none (24: 98 %) |"), std::string::npos) << md;
 
   // the sweep file's target is checked with its line
   SmallScene(dir);
   const std::string head = "base: small.yaml\ngrid:\n  tray.pitch_mm: [24, 26]\n";
-  const std::string unswept = RefusedSweep(dir, "unswept.yaml", head + "target: {key: tray.rows, success_percent: 99}\n");
-  EXPECT_TRUE(std::regex_search(unswept, std::regex(R"(unswept\.yaml:4: target\.key: 'tray\.rows' is not one of the swept keys)"))) << unswept;
-  const std::string pct = RefusedSweep(dir, "pct.yaml", head + "target:\n  key: tray.pitch_mm\n  success_percent: 120\n");
-  EXPECT_TRUE(std::regex_search(pct, std::regex(R"(pct\.yaml:6: target\.success_percent: '120' is out of range; allowed \(0, 100\])"))) << pct;
-  const std::string unknown = RefusedSweep(dir, "unknown.yaml", head + "target: {key: tray.pitch_mm, rate: 99}\n");
-  EXPECT_TRUE(std::regex_search(unknown, std::regex(R"(unknown\.yaml:4: target\.rate: unknown key)"))) << unknown;
+  const std::string unswept =
+      RefusedSweep(dir, "unswept.yaml", head + "target: {key: tray.rows, success_percent: 99}\n");
+  EXPECT_TRUE(std::regex_search(
+      unswept,
+      std::regex(R"(unswept\.yaml:4: target\.key: 'tray\.rows' is not one of the swept keys)")))
+      << unswept;
+  const std::string pct = RefusedSweep(
+      dir, "pct.yaml", head + "target:\n  key: tray.pitch_mm\n  success_percent: 120\n");
+  EXPECT_TRUE(std::regex_search(
+      pct,
+      std::regex(
+          R"(pct\.yaml:6: target\.success_percent: '120' is out of range; allowed \(0, 100\])")))
+      << pct;
+  const std::string unknown =
+      RefusedSweep(dir, "unknown.yaml", head + "target: {key: tray.pitch_mm, rate: 99}\n");
+  EXPECT_TRUE(
+      std::regex_search(unknown, std::regex(R"(unknown\.yaml:4: target\.rate: unknown key)")))
+      << unknown;
 }
 
 // A campaign made before sweeps had comparisons: its campaign.json has neither compare nor
@@ -376,10 +493,17 @@ TEST(Campaign, CampaignMadeBeforeComparisonsStillLoads) {
   const fs::path scene = SmallScene(dir);
   const fs::path old = dir / "old";
   fs::create_directories(old);
-  std::ofstream(old / "campaign.json") << nlohmann::json{
-      {"kind", "stress"},  {"source", scene.string()}, {"scorer", "geometric"}, {"base_seed", 4},
-      {"configs_per_cell", 2}, {"configs", 2}, {"swept_keys", nlohmann::json::array()},
-      {"cells", {{{"overrides", nlohmann::json::array()}, {"scene", Slurp(scene)}, {"base_dir", dir.string()}}}}};
+  std::ofstream(old / "campaign.json") << nlohmann::json{{"kind", "stress"},
+                                                         {"source", scene.string()},
+                                                         {"scorer", "geometric"},
+                                                         {"base_seed", 4},
+                                                         {"configs_per_cell", 2},
+                                                         {"configs", 2},
+                                                         {"swept_keys", nlohmann::json::array()},
+                                                         {"cells",
+                                                          {{{"overrides", nlohmann::json::array()},
+                                                            {"scene", Slurp(scene)},
+                                                            {"base_dir", dir.string()}}}}};
   std::ofstream(old / "results.jsonl")
       << R"({"config":0,"seed":1158666845,"cell":0,"overrides":{},"summary":{"parts":2,"succeeded":1,"success_rate":0.5,)"
       << R"("failures":{"no_grasp":1}},"parts":[{"hole":[0,0],"tilt_deg":2.0,"perception_status":"ok","grasp_error_mm":0.2,)"
@@ -391,15 +515,22 @@ TEST(Campaign, CampaignMadeBeforeComparisonsStillLoads) {
   ASSERT_EQ(report.status, 0) << report.err;
   const std::string md = Slurp(old / "report.md");
   EXPECT_NE(md.find("- `no_grasp` 1: perception gave no grasp"), std::string::npos) << md;
-  EXPECT_NE(md.find("  - fit too poor: 1; most common reason (1 of 1), for example \"RMS error 0.41 mm, 62 % of the points matched\""),
-            std::string::npos) << md;
+  EXPECT_NE(md.find("  - fit too poor: 1; most common reason (1 of 1), for example \"RMS error "
+                    "0.41 mm, 62 % of the points matched\""),
+            std::string::npos)
+      << md;
   EXPECT_EQ(Slurp(old / "summary.csv").find("compare_"), std::string::npos);
   // the seeds of configuration i are those it always had
   const CliRun replay = Traytwin("replay " + old.string() + " 1", dir);
   EXPECT_EQ(replay.status, 0) << replay.err;
-  EXPECT_NE(replay.out.find("configuration 1: seed 911690200, cell 0\n"), std::string::npos) << replay.out;
+  EXPECT_NE(replay.out.find("configuration 1: seed 911690200, cell 0\n"), std::string::npos)
+      << replay.out;
   // without a comparison, campaign.json is what it was before: an old directory resumes
-  ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 2 --out " + (dir / "new").string(), dir).status, 0);
+  ASSERT_EQ(
+      Traytwin("stress --scene " + scene.string() + " --configs 2 --out " + (dir / "new").string(),
+               dir)
+          .status,
+      0);
   const nlohmann::json manifest = nlohmann::json::parse(Slurp(dir / "new/campaign.json"));
   EXPECT_FALSE(manifest.contains("compare"));
   EXPECT_FALSE(manifest.at("cells").at(0).contains("twin_of"));
@@ -414,11 +545,13 @@ TEST(Campaign, PlotScriptDrawsASweepOfCellsThatSetDifferentKeys) {
   }
   const fs::path dir = Scratch("plot_cells");
   SmallScene(dir);
-  std::ofstream(dir / "cells.yaml") << "base: small.yaml\nconfigs_per_cell: 1\ncells:\n"
-                                       "  - {tray.hole_diameter_mm: 15}\n  - {camera.depth_model: ideal, tilt.max_deg: 12}\n"
-                                       "  - {tilt.max_deg: 5, tray.hole_diameter_mm: 14}\n"
-                                       "compare: {camera.depth_model: ideal}\n";
-  const CliRun r = Traytwin("sweep " + (dir / "cells.yaml").string() + " --out " + (dir / "out").string(), dir);
+  std::ofstream(dir / "cells.yaml")
+      << "base: small.yaml\nconfigs_per_cell: 1\ncells:\n"
+         "  - {tray.hole_diameter_mm: 15}\n  - {camera.depth_model: ideal, tilt.max_deg: 12}\n"
+         "  - {tilt.max_deg: 5, tray.hole_diameter_mm: 14}\n"
+         "compare: {camera.depth_model: ideal}\n";
+  const CliRun r =
+      Traytwin("sweep " + (dir / "cells.yaml").string() + " --out " + (dir / "out").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << r.err;
   const std::string md = Slurp(dir / "out/report.md");
@@ -428,7 +561,11 @@ TEST(Campaign, PlotScriptDrawsASweepOfCellsThatSetDifferentKeys) {
     EXPECT_NE(md.find(std::string("](") + png + ")"), std::string::npos) << png;
   }
   EXPECT_FALSE(fs::exists(dir / "out/heatmap.png"));
-  EXPECT_TRUE(std::regex_search(r.err, std::regex("no heat map: not every cell sets tray\\.hole_diameter_mm and camera\\.depth_model"))) << r.err;
+  EXPECT_TRUE(std::regex_search(
+      r.err,
+      std::regex(
+          "no heat map: not every cell sets tray\\.hole_diameter_mm and camera\\.depth_model")))
+      << r.err;
 }
 
 // A full disk (here a file-size limit, past which a write fails with EFBIG as it would with
@@ -440,7 +577,8 @@ TEST(Campaign, FullDiskStopsTheRunAndTheSameCommandCompletesIt) {
   const fs::path scene = SmallScene(dir);
   // enough records that results.jsonl outgrows campaign.json, which holds every scene key
   const int n = 12;
-  const std::string args = "stress --scene " + scene.string() + " --configs " + std::to_string(n) + " --jobs 2 --out ";
+  const std::string args =
+      "stress --scene " + scene.string() + " --configs " + std::to_string(n) + " --jobs 2 --out ";
   ASSERT_EQ(Traytwin(args + (dir / "clean").string(), dir).status, 0);
   // a limit that campaign.json and each record pass and results.jsonl does not
   const auto manifest = fs::file_size(dir / "clean/campaign.json");
@@ -452,12 +590,16 @@ TEST(Campaign, FullDiskStopsTheRunAndTheSameCommandCompletesIt) {
   EXPECT_THAT(full.err, HasSubstr("full/results.jsonl: cannot append the record of configuration"));
   EXPECT_THAT(full.err, HasSubstr("File too large"));
   EXPECT_THAT(full.err, HasSubstr("run the same command again to resume"));
-  EXPECT_THAT(full.err, Not(HasSubstr(std::to_string(n) + "/" + std::to_string(n) + " configurations")));
+  EXPECT_THAT(full.err,
+              Not(HasSubstr(std::to_string(n) + "/" + std::to_string(n) + " configurations")));
   EXPECT_FALSE(fs::exists(dir / "full/report.md"));
   EXPECT_FALSE(fs::exists(dir / "full/summary.csv"));
   // what it says is on disk is: the whole lines of results.jsonl
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(full.err, m, std::regex("stopped with (\\d+) of " + std::to_string(n) + " configurations on disk"))) << full.err;
+  ASSERT_TRUE(std::regex_search(
+      full.err, m,
+      std::regex("stopped with (\\d+) of " + std::to_string(n) + " configurations on disk")))
+      << full.err;
   EXPECT_EQ(CompleteLines(dir / "full/results.jsonl"), std::stoi(m[1]));
   EXPECT_LT(std::stoi(m[1]), n);
 
@@ -492,7 +634,10 @@ TEST(Campaign, AKilledWorkersConfigurationIsRetriedOnResume) {
 
   const CliRun retried = Traytwin(args + (dir / "run").string(), dir);
   EXPECT_EQ(retried.status, 0) << retried.err;
-  EXPECT_THAT(retried.err, HasSubstr("retrying 1 configuration(s) recorded as worker deaths or environment errors: 3\n"));
+  EXPECT_THAT(
+      retried.err,
+      HasSubstr(
+          "retrying 1 configuration(s) recorded as worker deaths or environment errors: 3\n"));
   // the death stays in the log, superseded by the result
   const auto all = AllRecords(results);
   ASSERT_EQ(all.size(), 6u);
@@ -506,7 +651,8 @@ TEST(Campaign, AKilledWorkersConfigurationIsRetriedOnResume) {
   EXPECT_EQ(done.status, 0) << done.err;
   EXPECT_THAT(done.err, Not(HasSubstr("retrying")));
   EXPECT_EQ(Lines(results), 7);
-  const CliRun merged = Traytwin("merge " + (dir / "run").string() + " --out " + (dir / "merged").string(), dir);
+  const CliRun merged =
+      Traytwin("merge " + (dir / "run").string() + " --out " + (dir / "merged").string(), dir);
   ASSERT_EQ(merged.status, 0) << merged.err;
   EXPECT_EQ(Records(dir / "merged/results.jsonl"), clean);
 
@@ -516,9 +662,10 @@ TEST(Campaign, AKilledWorkersConfigurationIsRetriedOnResume) {
   fs::copy_file(dir / "run/campaign.json", old / "campaign.json");
   std::ofstream log(old / "results.jsonl");
   for (int i : {0, 1, 2}) log << clean.at(i).dump() << "\n";
-  const std::map<int, std::string> errors = {{3, "worker died: signal 9 (Killed)"},
-                                             {4, "TRAYTWIN_GL: 'bogus' is not one of: auto, egl, osmesa"},
-                                             {5, "MJCF does not compile: XML Error: attribute 'qpos' has too much data"}};
+  const std::map<int, std::string> errors = {
+      {3, "worker died: signal 9 (Killed)"},
+      {4, "TRAYTWIN_GL: 'bogus' is not one of: auto, egl, osmesa"},
+      {5, "MJCF does not compile: XML Error: attribute 'qpos' has too much data"}};
   for (const auto& [i, error] : errors) {
     nlohmann::json r = clean.at(i);
     for (const char* key : {"summary", "parts"}) r.erase(key);
@@ -528,7 +675,10 @@ TEST(Campaign, AKilledWorkersConfigurationIsRetriedOnResume) {
   log.close();
   const CliRun resumed = Traytwin(args + old.string(), dir);
   EXPECT_EQ(resumed.status, 0) << resumed.err;
-  EXPECT_THAT(resumed.err, HasSubstr("retrying 2 configuration(s) recorded as worker deaths or environment errors: 3, 4\n"));
+  EXPECT_THAT(
+      resumed.err,
+      HasSubstr(
+          "retrying 2 configuration(s) recorded as worker deaths or environment errors: 3, 4\n"));
   const auto now = AllRecords(old / "results.jsonl");
   EXPECT_EQ(now.at(3).back(), clean.at(3));
   EXPECT_EQ(now.at(4).back(), clean.at(4));
@@ -542,7 +692,8 @@ TEST(Campaign, AKilledWorkersConfigurationIsRetriedOnResume) {
 TEST(Campaign, OpenGlIsCheckedBeforeTheFirstConfiguration) {
   const fs::path dir = Scratch("gl");
   const fs::path scene = SmallScene(dir);
-  const std::string args = "stress --scene " + scene.string() + " --configs 3 --out " + (dir / "out").string();
+  const std::string args =
+      "stress --scene " + scene.string() + " --configs 3 --out " + (dir / "out").string();
   const CliRun bogus = Traytwin(args + " --gl bogus", dir);
   EXPECT_EQ(bogus.status, 2);
   EXPECT_THAT(bogus.err, HasSubstr("--gl: 'bogus' is not one of: auto, egl, osmesa"));
@@ -552,7 +703,8 @@ TEST(Campaign, OpenGlIsCheckedBeforeTheFirstConfiguration) {
   EXPECT_THAT(env.err, HasSubstr("TRAYTWIN_GL: 'bogus' is not one of"));
   EXPECT_FALSE(fs::exists(dir / "out"));
   // EGL through libglvnd (Debian's libEGL) with no vendor library to load
-  const CliRun no_egl = Traytwin(args + " --gl egl", dir, "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json");
+  const CliRun no_egl =
+      Traytwin(args + " --gl egl", dir, "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json");
   EXPECT_EQ(no_egl.status, 1) << no_egl.err;
   EXPECT_THAT(no_egl.err, HasSubstr("OpenGL (egl): no offscreen OpenGL context could be made"));
   EXPECT_THAT(no_egl.err, HasSubstr("no configuration was run"));
@@ -564,16 +716,16 @@ TEST(Campaign, MergeRefusesToWriteIntoOneOfItsInputs) {
   const fs::path scene = SmallScene(dir);
   for (int k = 0; k < 2; ++k) {
     const std::string shard = "s" + std::to_string(k);
-    ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 4 --shard " + std::to_string(k) + "/2 --out " +
-                           (dir / shard).string(),
+    ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 4 --shard " +
+                           std::to_string(k) + "/2 --out " + (dir / shard).string(),
                        dir)
                   .status,
               0);
   }
   const std::string s0 = Slurp(dir / "s0/results.0-of-2.jsonl");
   for (const char* out : {"s0", "s1/.", "s1/../s0"}) {
-    const CliRun full = Traytwin("merge " + (dir / "s0").string() + " " + (dir / "s1").string() + " --out " +
-                                     (dir / out).string(),
+    const CliRun full = Traytwin("merge " + (dir / "s0").string() + " " + (dir / "s1").string() +
+                                     " --out " + (dir / out).string(),
                                  dir);
     EXPECT_EQ(full.status, 2) << out;
     EXPECT_THAT(full.err, HasSubstr("is one of the directories merged")) << out;
@@ -581,8 +733,8 @@ TEST(Campaign, MergeRefusesToWriteIntoOneOfItsInputs) {
   EXPECT_EQ(Slurp(dir / "s0/results.0-of-2.jsonl"), s0);
   EXPECT_FALSE(fs::exists(dir / "s0/results.jsonl"));
   EXPECT_FALSE(fs::exists(dir / "s1/results.jsonl"));
-  const CliRun merged = Traytwin("merge " + (dir / "s0").string() + " " + (dir / "s1").string() + " --out " +
-                                     (dir / "merged").string(),
+  const CliRun merged = Traytwin("merge " + (dir / "s0").string() + " " + (dir / "s1").string() +
+                                     " --out " + (dir / "merged").string(),
                                  dir);
   ASSERT_EQ(merged.status, 0) << merged.err;
   EXPECT_EQ(Lines(dir / "merged/results.jsonl"), 4);
@@ -593,7 +745,8 @@ TEST(Campaign, MergeRefusesToWriteIntoOneOfItsInputs) {
 TEST(Campaign, ABrokenRecordIsNamedByFileLineAndKey) {
   const fs::path dir = Scratch("broken_record");
   const fs::path scene = SmallScene(dir);
-  const std::string run = "stress --scene " + scene.string() + " --configs 3 --out " + (dir / "out").string();
+  const std::string run =
+      "stress --scene " + scene.string() + " --configs 3 --out " + (dir / "out").string();
   ASSERT_EQ(Traytwin(run, dir).status, 0);
   const fs::path results = dir / "out/results.jsonl";
   std::string text = Slurp(results);
@@ -603,8 +756,9 @@ TEST(Campaign, ABrokenRecordIsNamedByFileLineAndKey) {
   text.replace(key, 11, "\"picked\"");
   std::ofstream(results, std::ios::trunc) << text;
   const std::string where = results.string() + ":2: summary.succeeded: missing";
-  for (const std::string& cmd : {"report " + (dir / "out").string() + " --no-plots", run,
-                                 "merge " + (dir / "out").string() + " --out " + (dir / "merged").string()}) {
+  for (const std::string& cmd :
+       {"report " + (dir / "out").string() + " --no-plots", run,
+        "merge " + (dir / "out").string() + " --out " + (dir / "merged").string()}) {
     const CliRun r = Traytwin(cmd, dir);
     EXPECT_EQ(r.status, 2) << cmd;
     EXPECT_THAT(r.err, HasSubstr(where)) << cmd;

@@ -37,10 +37,12 @@ inline fs::path Scratch(const std::string& name) {
 }
 
 // Runs `traytwin <args>` from the source tree; `env` ("VAR=value ...") is set for it.
-inline CliRun Traytwin(const std::string& args, const fs::path& scratch, const std::string& env = "") {
+inline CliRun Traytwin(const std::string& args, const fs::path& scratch,
+                       const std::string& env = "") {
   const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  const std::string cmd = std::string("cd ") + TRAYTWIN_SOURCE_DIR + " && " + env + " " + TRAYTWIN_BINARY + " " +
-                          args + " > " + out.string() + " 2> " + err.string();
+  const std::string cmd = std::string("cd ") + TRAYTWIN_SOURCE_DIR + " && " + env + " " +
+                          TRAYTWIN_BINARY + " " + args + " > " + out.string() + " 2> " +
+                          err.string();
   CliRun r;
   const int raw = std::system(cmd.c_str());
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

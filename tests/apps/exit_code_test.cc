@@ -3,16 +3,15 @@
 // and outputs that name something other than a regular file: a symbolic link is written
 // through and stays, a character device is written through, a FIFO or a directory is refused.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/apps/cli_helpers.h"
 
@@ -29,7 +28,8 @@ class Commands : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new fs::path(Scratch("exit_codes_" + std::to_string(getpid())));
     std::ofstream(*dir_ / "small.yaml") << "seed: 4\ntray:\n  rows: 3\n  cols: 3\n";
-    std::ofstream(*dir_ / "sweep.yaml") << "base: small.yaml\nconfigs_per_cell: 1\ngrid:\n  tilt.max_deg: [5]\n";
+    std::ofstream(*dir_ / "sweep.yaml")
+        << "base: small.yaml\nconfigs_per_cell: 1\ngrid:\n  tilt.max_deg: [5]\n";
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -49,7 +49,9 @@ class Commands : public ::testing::Test {
   }
   static void MakeCampaign() {
     if (fs::exists(Campaign() + "/report.md")) return;
-    ASSERT_EQ(Traytwin("stress --scene " + Scene() + " --configs 2 --out " + Campaign(), *dir_).status, 0);
+    ASSERT_EQ(
+        Traytwin("stress --scene " + Scene() + " --configs 2 --out " + Campaign(), *dir_).status,
+        0);
   }
 
   // Each command's arguments, complete and valid, writing its output to `out`.
@@ -92,12 +94,18 @@ TEST_F(Commands, EveryCommandLineErrorIsBadInput) {
       {"frobnicate", "'frobnicate' is not a command"},
       {"render --out " + (scratch / "out").string(), "--scene is required"},
       {"merge --out " + (scratch / "out").string(), "dirs is required"},
-      {"stress --scene " + Scene() + " --configs many --out " + (scratch / "out").string(), "--configs"},
+      {"stress --scene " + Scene() + " --configs many --out " + (scratch / "out").string(),
+       "--configs"},
       {"replay " + Campaign() + " first", "first"},
-      {"dataset --scene " + Scene() + " --images 1 --first-seed 1.5 --out " + (scratch / "out").string(), "--first-seed"},
-      {"stress --scene " + Scene() + " --configs 1 --jobs 0 --out " + (scratch / "out").string(), "--jobs: 0 is out of range"},
-      {"stress --scene " + Scene() + " --configs 1 --shard 3/2 --out " + (scratch / "out").string(), "--shard"},
-      {"run --scene " + Scene() + " --gl vulkan --out " + (scratch / "out").string(), "--gl: 'vulkan' is not one of"},
+      {"dataset --scene " + Scene() + " --images 1 --first-seed 1.5 --out " +
+           (scratch / "out").string(),
+       "--first-seed"},
+      {"stress --scene " + Scene() + " --configs 1 --jobs 0 --out " + (scratch / "out").string(),
+       "--jobs: 0 is out of range"},
+      {"stress --scene " + Scene() + " --configs 1 --shard 3/2 --out " + (scratch / "out").string(),
+       "--shard"},
+      {"run --scene " + Scene() + " --gl vulkan --out " + (scratch / "out").string(),
+       "--gl: 'vulkan' is not one of"},
   };
   for (const auto& [args, message] : errors) {
     const CliRun r = Traytwin(args, scratch);
@@ -151,7 +159,8 @@ TEST_F(Commands, AFailedWriteIsAFailureForEveryCommandThatWrites) {
     // no file of it, whole or part, and no temporary one
     for (const auto& e : fs::recursive_directory_iterator(scratch)) {
       EXPECT_FALSE(e.is_regular_file() && e.file_size() > 0) << args << " left " << e.path();
-      EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << args << " left " << e.path();
+      EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos)
+          << args << " left " << e.path();
     }
     fs::remove_all(scratch / "out");
   }
@@ -167,26 +176,33 @@ TEST_F(Commands, RenderStrictIsThreeWhenAPartDoesNotSettle) {
                                             << "tilt:\n  fraction: 1\n  min_deg: 8\n  max_deg: 12\n"
                                             << "physics:\n  settle_max_s: 0.1\n";
   const std::string scene = (scratch / "unsettled.yaml").string();
-  const CliRun strict = Traytwin("render --strict --scene " + scene + " --out " + (scratch / "a").string(), scratch);
+  const CliRun strict =
+      Traytwin("render --strict --scene " + scene + " --out " + (scratch / "a").string(), scratch);
   EXPECT_EQ(strict.status, 3) << strict.out << strict.err;
   EXPECT_THAT(strict.out, HasSubstr("SOME PARTS DID NOT SETTLE"));
   EXPECT_TRUE(fs::exists(scratch / "a/depth.png")) << "the frame is written all the same";
-  const CliRun lax = Traytwin("render --scene " + scene + " --out " + (scratch / "b").string(), scratch);
+  const CliRun lax =
+      Traytwin("render --scene " + scene + " --out " + (scratch / "b").string(), scratch);
   EXPECT_EQ(lax.status, 0) << lax.out << lax.err;
   EXPECT_THAT(lax.out, HasSubstr("SOME PARTS DID NOT SETTLE"));
   // the same cell given time to settle passes --strict
-  const CliRun settled = Traytwin("render --strict --scene " + Scene() + " --out " + (scratch / "c").string(), scratch);
+  const CliRun settled = Traytwin(
+      "render --strict --scene " + Scene() + " --out " + (scratch / "c").string(), scratch);
   EXPECT_EQ(settled.status, 0) << settled.out << settled.err;
   EXPECT_THAT(settled.out, HasSubstr("all parts at rest in their holes"));
 }
 
 TEST_F(Commands, ASlurmVariableThatIsNoTaskIsBadInput) {
   const fs::path scratch = Scratch("exit_codes_slurm");
-  const std::string args = "stress --scene " + Scene() + " --configs 3 --out " + (scratch / "out").string();
+  const std::string args =
+      "stress --scene " + Scene() + " --configs 3 --out " + (scratch / "out").string();
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"SLURM_ARRAY_TASK_ID=x SLURM_ARRAY_TASK_COUNT=3", "SLURM_ARRAY_TASK_ID: 'x' is not a whole number"},
-      {"SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=three", "SLURM_ARRAY_TASK_COUNT: 'three' is not a whole number"},
-      {"SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_COUNT=3", "SLURM_ARRAY_TASK_ID: 5 is not a task of the array"},
+      {"SLURM_ARRAY_TASK_ID=x SLURM_ARRAY_TASK_COUNT=3",
+       "SLURM_ARRAY_TASK_ID: 'x' is not a whole number"},
+      {"SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=three",
+       "SLURM_ARRAY_TASK_COUNT: 'three' is not a whole number"},
+      {"SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_COUNT=3",
+       "SLURM_ARRAY_TASK_ID: 5 is not a task of the array"},
       {"SLURM_ARRAY_TASK_ID=2", "SLURM_ARRAY_TASK_COUNT: missing"},
   };
   for (const auto& [env, message] : cases) {
@@ -196,15 +212,16 @@ TEST_F(Commands, ASlurmVariableThatIsNoTaskIsBadInput) {
     EXPECT_FALSE(fs::exists(scratch / "out")) << env;
   }
   // a stepped array: tasks 10, 12, 14 are shards 0, 1, 2 of 3
-  const CliRun stepped = Traytwin(
-      args, scratch, "SLURM_ARRAY_TASK_ID=14 SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_STEP=2 SLURM_ARRAY_TASK_COUNT=3");
+  const CliRun stepped = Traytwin(args, scratch,
+                                  "SLURM_ARRAY_TASK_ID=14 SLURM_ARRAY_TASK_MIN=10 "
+                                  "SLURM_ARRAY_TASK_STEP=2 SLURM_ARRAY_TASK_COUNT=3");
   EXPECT_EQ(stepped.status, 0) << stepped.err;
   EXPECT_TRUE(fs::exists(scratch / "out/results.2-of-3.jsonl"));
 }
 
 // The commands that write one file (perceive, eval, export-mjcf), with --out each kind of path.
-std::vector<std::string> OneFileCommands(const std::string& scene, const std::string& frame, const std::string& poses,
-                                         const std::string& out) {
+std::vector<std::string> OneFileCommands(const std::string& scene, const std::string& frame,
+                                         const std::string& poses, const std::string& out) {
   return {"perceive --frame " + frame + " --scene " + scene + " --out " + out,
           "eval --frame " + frame + " --poses " + poses + " --out " + out,
           "export-mjcf --scene " + scene + " --out " + out};
@@ -213,11 +230,13 @@ std::vector<std::string> OneFileCommands(const std::string& scene, const std::st
 TEST_F(Commands, ASymbolicLinkOutputIsWrittenThroughAndStaysALink) {
   MakeFrame();
   const fs::path scratch = Scratch("outputs_link");
-  for (const std::string& args : OneFileCommands(Scene(), Frame(), Poses(), (scratch / "link").string())) {
+  for (const std::string& args :
+       OneFileCommands(Scene(), Frame(), Poses(), (scratch / "link").string())) {
     fs::remove_all(scratch / "sub");
     fs::create_directories(scratch / "sub");
     std::ofstream(scratch / "sub/target") << "old";
-    fs::permissions(scratch / "sub/target", fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+    fs::permissions(scratch / "sub/target",
+                    fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
     fs::remove(scratch / "link");
     fs::create_symlink("sub/target", scratch / "link");
     const CliRun r = Traytwin(args, scratch);
@@ -226,11 +245,13 @@ TEST_F(Commands, ASymbolicLinkOutputIsWrittenThroughAndStaysALink) {
     EXPECT_EQ(fs::read_symlink(scratch / "link"), "sub/target") << args;
     const std::string written = Slurp(scratch / "sub/target");
     EXPECT_GT(written.size(), 100u) << args;
-    EXPECT_TRUE(written[0] == '{' || written.rfind("<mujoco", 0) == 0) << args << ": " << written.substr(0, 40);
+    EXPECT_TRUE(written[0] == '{' || written.rfind("<mujoco", 0) == 0)
+        << args << ": " << written.substr(0, 40);
     EXPECT_EQ(fs::status(scratch / "sub/target").permissions() & fs::perms::all,
               fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read)
         << args;
-    EXPECT_EQ(std::distance(fs::directory_iterator(scratch / "sub"), fs::directory_iterator()), 1) << args;
+    EXPECT_EQ(std::distance(fs::directory_iterator(scratch / "sub"), fs::directory_iterator()), 1)
+        << args;
     // a link to a file not made yet: the file is made, the link kept
     fs::remove(scratch / "sub/target");
     ASSERT_EQ(Traytwin(args, scratch).status, 0) << args;
@@ -247,7 +268,8 @@ TEST_F(Commands, AFifoOrDirectoryOutputIsRefusedWithoutHanging) {
   const fs::path fifo = scratch / "fifo";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
   fs::create_directories(scratch / "dir");
-  for (const auto& [out, what] : {std::pair{fifo, "is a FIFO"}, std::pair{scratch / "dir", "is a directory"}}) {
+  for (const auto& [out, what] :
+       {std::pair{fifo, "is a FIFO"}, std::pair{scratch / "dir", "is a directory"}}) {
     for (const std::string& args : OneFileCommands(Scene(), Frame(), Poses(), out.string())) {
       const CliRun r = Traytwin(args, scratch, "timeout 60");
       EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
@@ -266,7 +288,8 @@ TEST_F(Commands, ACharacterDeviceOutputIsWrittenThroughNotReplaced) {
   MakeFrame();
   const fs::path scratch = Scratch("outputs_device");
   const fs::path null = scratch / "null", full = scratch / "full";
-  if (mknod(null.c_str(), S_IFCHR | 0666, makedev(1, 3)) != 0 || mknod(full.c_str(), S_IFCHR | 0666, makedev(1, 7)) != 0) {
+  if (mknod(null.c_str(), S_IFCHR | 0666, makedev(1, 3)) != 0 ||
+      mknod(full.c_str(), S_IFCHR | 0666, makedev(1, 7)) != 0) {
     GTEST_SKIP() << "cannot make device nodes here (needs root, and a file system without nodev)";
   }
   if (std::system(("echo probe > " + null.string() + " 2> /dev/null").c_str()) != 0) {
@@ -291,7 +314,8 @@ TEST_F(Commands, ACharacterDeviceOutputIsWrittenThroughNotReplaced) {
     EXPECT_TRUE(S_ISCHR(st.st_mode)) << node;
   }
   EXPECT_TRUE(fs::is_symlink(scratch / "link_to_null"));
-  EXPECT_EQ(std::distance(fs::directory_iterator(scratch), fs::directory_iterator()), 5);  // + stdout, stderr
+  EXPECT_EQ(std::distance(fs::directory_iterator(scratch), fs::directory_iterator()),
+            5);             // + stdout, stderr
   fs::remove_all(scratch);  // no device nodes left lying about
 }
 

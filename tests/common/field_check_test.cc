@@ -1,10 +1,10 @@
 // Options built in code are checked against the ranges their field lists give the loader.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 #include "common/gripper_shape.h"
 #include "common/units.h"
@@ -16,9 +16,9 @@ namespace {
 enum class Side { kLeft, kRight };
 
 struct Arm {
-  double reach = 0.2;         // metres, written in mm
+  double reach = 0.2;              // metres, written in mm
   double limit = 132 * kPi / 180;  // radians, written in deg
-  std::optional<double> gap;  // auto
+  std::optional<double> gap;       // auto
   Eigen::Vector3d mount{0, 0, 0};
   Side side = Side::kLeft;
   void Fields(FieldVisitor& v) {
@@ -35,7 +35,8 @@ struct Station {
   int count = 3;
   void Fields(FieldVisitor& v) {
     v.Integer("count", &count, {1, 10}, "a count");
-    v.Section("arm", [this](FieldVisitor& f) { arm.Fields(f); }, "the arm");
+    v.Section(
+        "arm", [this](FieldVisitor& f) { arm.Fields(f); }, "the arm");
   }
 };
 

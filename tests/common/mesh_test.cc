@@ -1,14 +1,14 @@
 #include "common/mesh.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "common/errors.h"
 #include "tests/common/input_errors.h"
@@ -80,7 +80,8 @@ TEST(Mesh, AsciiStl) {
 }
 
 TEST(Mesh, ProjectAssetIsClosedAndSized) {
-  const TriangleMesh m = LoadMesh(std::string(TRAYTWIN_SOURCE_DIR) + "/assets/pin_10x30_chamfered.obj", 1e-3);
+  const TriangleMesh m =
+      LoadMesh(std::string(TRAYTWIN_SOURCE_DIR) + "/assets/pin_10x30_chamfered.obj", 1e-3);
   EXPECT_NEAR(m.Max().z() - m.Min().z(), 0.030, 1e-9);
   EXPECT_NEAR(m.Max().x() - m.Min().x(), 0.010, 1e-9);
   // a 10 x 30 mm cylinder less two 1 mm chamfers, to within the 48-facet polygon's area
@@ -95,7 +96,9 @@ TEST(Mesh, BadFilesNameFileAndLine) {
     LoadMesh(bad);
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex(R"(bad\.obj:3: face index 9 refers to no vertex)"))) << e.what();
+    EXPECT_TRUE(
+        std::regex_search(e.what(), std::regex(R"(bad\.obj:3: face index 9 refers to no vertex)")))
+        << e.what();
   }
   EXPECT_THROW(LoadMesh(TempPath("missing.obj")), InputError);
   EXPECT_THROW(LoadMesh(TempPath("part.ply")), InputError);
@@ -128,16 +131,19 @@ TEST(Mesh, BinaryStlCountIsCheckedAgainstTheSize) {
   std::string stl(84, '\0');
   const uint32_t huge = 0xFFFFFFFF;  // 4 billion triangles in an 84-byte file
   std::memcpy(&stl[80], &huge, 4);
-  EXPECT_THAT(ParseError(stl, "huge.stl"),
-              HasSubstr("huge.stl: binary STL is truncated: its header announces 4294967295 triangles"));
+  EXPECT_THAT(
+      ParseError(stl, "huge.stl"),
+      HasSubstr("huge.stl: binary STL is truncated: its header announces 4294967295 triangles"));
   // a whole cube, then one byte cut off or added
   const std::string path = TempPath("cube_cut.stl");
   WriteBinaryStl(Cube(), path);
   std::ifstream in(path, std::ios::binary);
   const std::string whole((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ASSERT_EQ(whole.size(), 84u + 12 * 50);
-  EXPECT_THAT(ParseError(whole.substr(0, whole.size() - 1), "cut.stl"), HasSubstr("cut.stl: binary STL is truncated"));
-  EXPECT_THAT(ParseError(whole + "x", "long.stl"), HasSubstr("long.stl: binary STL holds 1 bytes after the 12 triangles"));
+  EXPECT_THAT(ParseError(whole.substr(0, whole.size() - 1), "cut.stl"),
+              HasSubstr("cut.stl: binary STL is truncated"));
+  EXPECT_THAT(ParseError(whole + "x", "long.stl"),
+              HasSubstr("long.stl: binary STL holds 1 bytes after the 12 triangles"));
   EXPECT_THAT(ParseError("solid", "short.stl"), HasSubstr("ASCII STL is truncated"));
   EXPECT_THAT(ParseError("xyz", "tiny.stl"), HasSubstr("tiny.stl: not an STL file"));
 }
@@ -148,28 +154,38 @@ TEST(Mesh, NonFiniteVerticesAreRefused) {
   TriangleMesh m = Cube();
   m.vertices[3].x() = NAN;
   WriteBinaryStl(m, path);
-  EXPECT_THAT(LoadError(path), HasSubstr("nan.stl: triangle 1 has a non-finite vertex (NaN or inf)"));
+  EXPECT_THAT(LoadError(path),
+              HasSubstr("nan.stl: triangle 1 has a non-finite vertex (NaN or inf)"));
   EXPECT_THAT(ParseError("v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "n.obj"),
               HasSubstr("n.obj:2: expected 'v x y z' with finite numbers"));
-  EXPECT_THAT(ParseError("v 0 0 0\nv 1e999 0 0\nv 0 1 0\nf 1 2 3\n", "inf.obj"), HasSubstr("inf.obj:2: expected 'v x y z'"));
+  EXPECT_THAT(ParseError("v 0 0 0\nv 1e999 0 0\nv 0 1 0\nf 1 2 3\n", "inf.obj"),
+              HasSubstr("inf.obj:2: expected 'v x y z'"));
   // finite in the file, infinite once scaled
   try {
     ParseMesh("v 0 0 0\nv 1e308 0 0\nv 0 1 0\nf 1 2 3\n", "big.obj", 1e3);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("big.obj: a coordinate times the scale is not a finite number"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("big.obj: a coordinate times the scale is not a finite number"));
   }
 }
 
 TEST(Mesh, TruncatedOrInconsistentTextIsRefused) {
   using ::testing::HasSubstr;
-  const std::string facet = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n";
+  const std::string facet =
+      "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 "
+      "0\nendloop\nendfacet\n";
   EXPECT_EQ(ParseError("solid t\n" + facet + "endsolid t\n", "ok.stl"), "no error");
-  EXPECT_THAT(ParseError("solid t\n" + facet, "cut.stl"), HasSubstr("cut.stl:8: ASCII STL is truncated"));
-  EXPECT_THAT(ParseError("solid t\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\n", "four.stl"),
-              HasSubstr("four.stl:6: a facet must have exactly 3 vertices"));
-  EXPECT_THAT(ParseError("v 0 0 0\nf 1 1 -5\n", "neg.obj"), HasSubstr("neg.obj:2: face index -5 refers to no vertex"));
-  EXPECT_THAT(ParseError("v 0 0 0\nf 1 1 99999999999999999999\n", "big.obj"), HasSubstr("big.obj:2: bad face index"));
+  EXPECT_THAT(ParseError("solid t\n" + facet, "cut.stl"),
+              HasSubstr("cut.stl:8: ASCII STL is truncated"));
+  EXPECT_THAT(
+      ParseError("solid t\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\n",
+                 "four.stl"),
+      HasSubstr("four.stl:6: a facet must have exactly 3 vertices"));
+  EXPECT_THAT(ParseError("v 0 0 0\nf 1 1 -5\n", "neg.obj"),
+              HasSubstr("neg.obj:2: face index -5 refers to no vertex"));
+  EXPECT_THAT(ParseError("v 0 0 0\nf 1 1 99999999999999999999\n", "big.obj"),
+              HasSubstr("big.obj:2: bad face index"));
   const std::string token(1000, '7');
   const std::string message = ParseError("v 0 0 0\nf 1 1 x" + token + "\n", "long.obj");
   EXPECT_THAT(message, HasSubstr("bad face index 'x777"));

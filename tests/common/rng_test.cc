@@ -1,8 +1,8 @@
 #include "common/rng.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace traytwin {
 namespace {

@@ -1,12 +1,12 @@
 #include "common/yaml_fields.h"
 
-#include <filesystem>
-#include <fstream>
-#include <regex>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
 
 #include "common/errors.h"
 #include "common/input_checks.h"
@@ -19,7 +19,7 @@ namespace {
 struct Inner {
   double length = 0.030;  // metres
   int count = 3;
-  std::optional<double> gap;   // empty: auto
+  std::optional<double> gap;  // empty: auto
   std::optional<int> points = 7;
   void Fields(FieldVisitor& v) {
     v.Number("length_mm", &length, Unit::kMm, {1, 100}, "a length");
@@ -46,7 +46,8 @@ struct Outer {
     v.Enum("shape", &shape, {"round", "square"}, "a shape");
     v.Vector3("colour", &colour, Unit::kNone, {0, 1}, "a colour");
     v.CellList("cells", &cells, "some cells");
-    v.Section("inner", [this](FieldVisitor& f) { inner.Fields(f); }, "nested");
+    v.Section(
+        "inner", [this](FieldVisitor& f) { inner.Fields(f); }, "nested");
   }
 };
 
@@ -85,36 +86,44 @@ TEST(YamlFields, ReadsEveryKind) {
 }
 
 TEST(YamlFields, UnknownKeyNamesFileLineAndKnownKeys) {
-  EXPECT_TRUE(std::regex_search(ErrorOf("angle_deg: 1\ninner:\n  lenght_mm: 3\n"),
-                                std::regex(R"(^test\.yaml:3: inner\.lenght_mm: unknown key \(known keys here: length_mm, count, gap_mm, points\))")))
+  EXPECT_TRUE(std::regex_search(
+      ErrorOf("angle_deg: 1\ninner:\n  lenght_mm: 3\n"),
+      std::regex(
+          R"(^test\.yaml:3: inner\.lenght_mm: unknown key \(known keys here: length_mm, count, gap_mm, points\))")))
       << ErrorOf("angle_deg: 1\ninner:\n  lenght_mm: 3\n");
 }
 
 TEST(YamlFields, WrongTypeNamesTheKey) {
-  EXPECT_TRUE(std::regex_search(ErrorOf("on: true\nangle_deg: steep\n"),
-                                std::regex(R"(^test\.yaml:2: angle_deg: expected a number, got 'steep')")));
-  EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  count: 2.5\n"),
-                                std::regex(R"(test\.yaml:2: inner\.count: expected a whole number)")));
+  EXPECT_TRUE(
+      std::regex_search(ErrorOf("on: true\nangle_deg: steep\n"),
+                        std::regex(R"(^test\.yaml:2: angle_deg: expected a number, got 'steep')")));
+  EXPECT_TRUE(
+      std::regex_search(ErrorOf("inner:\n  count: 2.5\n"),
+                        std::regex(R"(test\.yaml:2: inner\.count: expected a whole number)")));
   EXPECT_TRUE(std::regex_search(ErrorOf("shape: hexagon\n"),
                                 std::regex(R"(shape: 'hexagon' is not one of: round, square)")));
   EXPECT_TRUE(std::regex_search(ErrorOf("colour: [1, 2]\n"),
                                 std::regex(R"(colour: expected a list of 3 numbers)")));
   EXPECT_TRUE(std::regex_search(ErrorOf("inner: 5\n"), std::regex(R"(inner: expected a map)")));
-  EXPECT_TRUE(std::regex_search(ErrorOf("angle_deg: .nan\n"), std::regex(R"(expected a finite number)")));
+  EXPECT_TRUE(
+      std::regex_search(ErrorOf("angle_deg: .nan\n"), std::regex(R"(expected a finite number)")));
 }
 
 TEST(YamlFields, OutOfRangeGivesTheAllowedRangeInFileUnits) {
-  EXPECT_TRUE(std::regex_search(ErrorOf("angle_deg: 95\n"),
-                                std::regex(R"(^test\.yaml:1: angle_deg: 95 is out of range; allowed \[-90, 90\] deg$)")))
+  EXPECT_TRUE(std::regex_search(
+      ErrorOf("angle_deg: 95\n"),
+      std::regex(R"(^test\.yaml:1: angle_deg: 95 is out of range; allowed \[-90, 90\] deg$)")))
       << ErrorOf("angle_deg: 95\n");
   EXPECT_TRUE(std::regex_search(ErrorOf("colour: [0, 1.5, 0]\n"),
                                 std::regex(R"(colour: 1\.5 is out of range; allowed \[0, 1\])")));
 }
 
 TEST(YamlFields, SyntaxErrorAndMissingFileAreInputErrors) {
-  EXPECT_TRUE(std::regex_search(ErrorOf("a: [1, 2\n"), std::regex(R"(test\.yaml:\d+: YAML syntax error)")));
+  EXPECT_TRUE(
+      std::regex_search(ErrorOf("a: [1, 2\n"), std::regex(R"(test\.yaml:\d+: YAML syntax error)")));
   Outer o;
-  EXPECT_THROW(LoadFile("/nonexistent/scene.yaml", [&o](FieldVisitor& v) { o.Fields(v); }), InputError);
+  EXPECT_THROW(LoadFile("/nonexistent/scene.yaml", [&o](FieldVisitor& v) { o.Fields(v); }),
+               InputError);
 }
 
 TEST(YamlFields, SaveThenLoadRoundTrips) {
@@ -138,10 +147,12 @@ TEST(YamlFields, AutoFieldsTakeAutoOrANumberInRange) {
   const Outer b = Load("inner:\n  gap_mm: auto\n");
   EXPECT_FALSE(b.inner.gap.has_value());
   EXPECT_EQ(b.inner.points, 7);  // absent: the default
-  EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  gap_mm: 50\n"),
-                                std::regex(R"(^test\.yaml:2: inner\.gap_mm: 50 is out of range; allowed \[0\.1, 10\] mm$)")));
-  EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  gap_mm: wide\n"),
-                                std::regex(R"(inner\.gap_mm: expected a number or auto, got 'wide')")));
+  EXPECT_TRUE(std::regex_search(
+      ErrorOf("inner:\n  gap_mm: 50\n"),
+      std::regex(R"(^test\.yaml:2: inner\.gap_mm: 50 is out of range; allowed \[0\.1, 10\] mm$)")));
+  EXPECT_TRUE(
+      std::regex_search(ErrorOf("inner:\n  gap_mm: wide\n"),
+                        std::regex(R"(inner\.gap_mm: expected a number or auto, got 'wide')")));
   EXPECT_TRUE(std::regex_search(ErrorOf("inner:\n  points: 2.5\n"),
                                 std::regex(R"(inner\.points: expected a whole number or auto)")));
   // saved as written, and loaded back the same
@@ -154,7 +165,8 @@ TEST(YamlFields, AutoFieldsTakeAutoOrANumberInRange) {
   EXPECT_EQ(d.inner.points, a.inner.points);
   Outer e;
   const std::string table = Describe([&e](FieldVisitor& v) { e.Fields(v); });
-  EXPECT_NE(table.find("| `inner.gap_mm` | auto | mm | 0.1 to 10, auto |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| `inner.gap_mm` | auto | mm | 0.1 to 10, auto |"), std::string::npos)
+      << table;
 }
 
 TEST(YamlFields, SourceMapGivesLinesOfKeys) {
@@ -191,8 +203,10 @@ TEST(YamlFields, DuplicateKeyNamesBothLinesAndTheDottedKey) {
 
 TEST(YamlFields, SecondDocumentIsRefusedAtItsLine) {
   using ::testing::HasSubstr;
-  EXPECT_THAT(ErrorOf("on: true\n---\non: false\n"), HasSubstr("test.yaml:2: a second YAML document"));
-  EXPECT_THAT(ErrorOf("---\non: true\n...\nname: b\n"), HasSubstr("test.yaml:4: a second YAML document"));
+  EXPECT_THAT(ErrorOf("on: true\n---\non: false\n"),
+              HasSubstr("test.yaml:2: a second YAML document"));
+  EXPECT_THAT(ErrorOf("---\non: true\n...\nname: b\n"),
+              HasSubstr("test.yaml:4: a second YAML document"));
   EXPECT_EQ(Load("---\non: false\n...\n").on, false);  // one document, marked, is fine
 }
 
@@ -202,7 +216,8 @@ TEST(YamlFields, OnlyRegularFilesAreRead) {
   const auto load = [&o](const std::string& path) {
     return [&o, path] { LoadFile(path, [&o](FieldVisitor& v) { o.Fields(v); }); };
   };
-  const std::string dir = (std::filesystem::temp_directory_path() / "traytwin_yaml_dir.yaml").string();
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / "traytwin_yaml_dir.yaml").string();
   std::filesystem::create_directories(dir);
   EXPECT_THROW(load(dir)(), InputError);
   try {
@@ -212,8 +227,10 @@ TEST(YamlFields, OnlyRegularFilesAreRead) {
   }
   const std::string fifo = test_files::MakeFifo("scene.yaml");
   ASSERT_FALSE(fifo.empty());
-  EXPECT_THAT(test_files::ErrorWithoutBlocking(fifo, load(fifo)), HasSubstr("not a regular file (a FIFO)"));
-  EXPECT_THAT(test_files::ErrorWithoutBlocking("/dev/null", load("/dev/null")), HasSubstr("not a regular file (a device)"));
+  EXPECT_THAT(test_files::ErrorWithoutBlocking(fifo, load(fifo)),
+              HasSubstr("not a regular file (a FIFO)"));
+  EXPECT_THAT(test_files::ErrorWithoutBlocking("/dev/null", load("/dev/null")),
+              HasSubstr("not a regular file (a device)"));
 }
 
 TEST(YamlFields, MessagesQuoteOnlyAnExcerptOfABadValue) {
@@ -227,13 +244,17 @@ TEST(YamlFields, MessagesQuoteOnlyAnExcerptOfABadValue) {
     Override("on: true\n", "t.yaml", "name", "[" + value);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("'[" + std::string(39, 'x') + "...' is not a YAML value"));
+    EXPECT_THAT(e.what(),
+                ::testing::HasSubstr("'[" + std::string(39, 'x') + "...' is not a YAML value"));
     EXPECT_LT(std::string(e.what()).size(), 200u);
   }
   EXPECT_EQ(Excerpt("a\nb"), "a\\nb");
   EXPECT_EQ(Excerpt(std::string(50, 'y'), 10), "yyyyyyyyyy...");
   // never cut inside a character: 'é' is two bytes
-  EXPECT_EQ(Excerpt("abcd\xc3\xa9" "fg", 5), "abcd...");
+  EXPECT_EQ(Excerpt("abcd\xc3\xa9"
+                    "fg",
+                    5),
+            "abcd...");
 }
 
 TEST(YamlFields, OverrideRefusesDuplicateKeysInTheFileOrTheValue) {

@@ -1,9 +1,9 @@
 #include "control/pick_plan.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 #include "tests/control/yk400xg.h"
 
@@ -32,19 +32,24 @@ TEST(PickPlan, APlanIsRefusedForAnArmAGripperOrOptionsOutsideTheirRanges) {
   const PickTarget target = Target(0.01, 0.03, 0.009, 0.4);
   ScaraModel flat = Yk400xg();
   flat.z_stroke = 0;
-  EXPECT_THROW(PlanPick(flat, JointLimits{}, PickOptions{}, Cell(), target, kPark), std::invalid_argument);
+  EXPECT_THROW(PlanPick(flat, JointLimits{}, PickOptions{}, Cell(), target, kPark),
+               std::invalid_argument);
   JointLimits still;
   still.speed[0] = 0;
-  EXPECT_THROW(PlanPick(Yk400xg(), still, PickOptions{}, Cell(), target, kPark), std::invalid_argument);
+  EXPECT_THROW(PlanPick(Yk400xg(), still, PickOptions{}, Cell(), target, kPark),
+               std::invalid_argument);
   PickOptions rushed;
   rushed.transit_speed_scale = 2;  // past the joints' rated speeds
-  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, rushed, Cell(), target, kPark), std::invalid_argument);
+  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, rushed, Cell(), target, kPark),
+               std::invalid_argument);
   PickCell stuck = Cell();
   stuck.closing_speed = 0;
-  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, stuck, target, kPark), std::invalid_argument);
+  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, stuck, target, kPark),
+               std::invalid_argument);
   PickCell shut = Cell();
   shut.gripper.opening = 0;
-  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, shut, target, kPark), std::invalid_argument);
+  EXPECT_THROW(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, shut, target, kPark),
+               std::invalid_argument);
   EXPECT_TRUE(PlanPick(Yk400xg(), JointLimits{}, PickOptions{}, Cell(), target, kPark).ok);
 }
 
@@ -56,7 +61,8 @@ TEST(PickPlan, SegmentsAreContinuousWithinLimitsAndGraspWhereAsked) {
   const PickTarget target = Target(0.01, 0.03, 0.009, 0.4);
   const PickPlan plan = PlanPick(model, limits, options, cell, target, kPark);
   ASSERT_TRUE(plan.ok) << plan.reason;
-  const char* names[] = {"transit", "descend", "dwell", "close", "lift", "hold", "transfer", "release"};
+  const char* names[] = {"transit", "descend", "dwell",    "close",
+                         "lift",    "hold",    "transfer", "release"};
   ASSERT_EQ(plan.segments.size(), 8u);
   double total = 0, contact = 0;
   for (size_t i = 0; i < plan.segments.size(); ++i) {
@@ -66,7 +72,8 @@ TEST(PickPlan, SegmentsAreContinuousWithinLimitsAndGraspWhereAsked) {
     EXPECT_GE(s.duration, 0.0);
     const auto from = AsArray(s.move.from);
     const auto start = AsArray(i == 0 ? kPark : plan.segments[i - 1].move.to);
-    for (int j = 0; j < 4; ++j) EXPECT_NEAR(from[j], start[j], 1e-12) << s.name << " starts where the last ended";
+    for (int j = 0; j < 4; ++j)
+      EXPECT_NEAR(from[j], start[j], 1e-12) << s.name << " starts where the last ended";
     total += s.duration;
     if (s.contact_phase) contact += s.duration;
     // descend and lift are vertical: J3 alone
@@ -84,13 +91,16 @@ TEST(PickPlan, SegmentsAreContinuousWithinLimitsAndGraspWhereAsked) {
 
   // at the grasp the pads' centre is on the grasp point, closing along the yaw (either sense)
   const ToolPose at = ForwardKinematics(model, plan.grasp_q);
-  EXPECT_LT((at.p_W - (target.grasp_W - Eigen::Vector3d(0, 0, 0.5 * cell.gripper.pad_height))).norm(), 1e-9);
+  EXPECT_LT(
+      (at.p_W - (target.grasp_W - Eigen::Vector3d(0, 0, 0.5 * cell.gripper.pad_height))).norm(),
+      1e-9);
   EXPECT_LT(std::fabs(std::sin(at.yaw - target.yaw)), 1e-9);
   EXPECT_EQ(plan.raised_by, 0.0);
 
   // carried, the part's lowest point clears the highest part top by the travel clearance
   const ToolPose lifted = ForwardKinematics(model, plan.segments[4].move.to);
-  const double part_bottom = lifted.p_W.z() + 0.5 * cell.gripper.pad_height - target.part_below_grasp;
+  const double part_bottom =
+      lifted.p_W.z() + 0.5 * cell.gripper.pad_height - target.part_below_grasp;
   EXPECT_GE(part_bottom, cell.highest_top_z + options.travel_clearance - 1e-9);
   // released over the drop-off
   const ToolPose release = ForwardKinematics(model, plan.End());

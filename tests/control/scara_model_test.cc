@@ -1,16 +1,15 @@
 #include "control/scara_model.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <regex>
-
-#include <gtest/gtest.h>
 
 #include "common/rng.h"
 #include "tests/control/yk400xg.h"
 
 namespace traytwin::control {
 namespace {
-
 
 TEST(Scara, ForwardOfInverseReturnsTheTargetOverTheWorkspace) {
   const ScaraModel m = Yk400xg();
@@ -57,7 +56,10 @@ TEST(Scara, RefusesTargetsOutOfReachWithAReason) {
   far.p_W = m.base_position + Eigen::Vector3d(0.45, 0, m.column_height - m.tool_length);
   IkResult ik = InverseKinematics(m, far);
   EXPECT_FALSE(ik.ok);
-  EXPECT_TRUE(std::regex_search(ik.reason, std::regex(R"(450\.0 mm from the J1 axis; the arm reaches 50\.0 mm to 400\.0 mm)"))) << ik.reason;
+  EXPECT_TRUE(std::regex_search(
+      ik.reason,
+      std::regex(R"(450\.0 mm from the J1 axis; the arm reaches 50\.0 mm to 400\.0 mm)")))
+      << ik.reason;
 
   ToolPose low = far;
   low.p_W = m.base_position + Eigen::Vector3d(0.3, 0, m.column_height - m.tool_length - 0.2);
@@ -71,7 +73,9 @@ TEST(Scara, RefusesTargetsOutOfReachWithAReason) {
                                      Eigen::Vector3d(-0.39, 0, m.column_height - m.tool_length);
   ik = InverseKinematics(m, behind);
   EXPECT_FALSE(ik.ok);
-  EXPECT_TRUE(std::regex_search(ik.reason, std::regex("J1 would be .* beyond its limit of 132\\.0 deg"))) << ik.reason;
+  EXPECT_TRUE(
+      std::regex_search(ik.reason, std::regex("J1 would be .* beyond its limit of 132\\.0 deg")))
+      << ik.reason;
 
   ToolPose nan = far;
   nan.yaw = NAN;

@@ -1,9 +1,9 @@
 #include "control/trajectory.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <gtest/gtest.h>
 
 #include "common/rng.h"
 #include "control/pick_plan.h"
@@ -13,7 +13,8 @@ namespace traytwin::control {
 namespace {
 
 JointPosition RandomPosition(Rng& rng) {
-  return {rng.Uniform(-2.0, 2.0), rng.Uniform(-2.5, 2.5), rng.Uniform(0.0, 0.15), rng.Uniform(-6.0, 6.0)};
+  return {rng.Uniform(-2.0, 2.0), rng.Uniform(-2.5, 2.5), rng.Uniform(0.0, 0.15),
+          rng.Uniform(-6.0, 6.0)};
 }
 
 // The shortest time one joint alone needs for distance d.

@@ -3,18 +3,17 @@
 
 #include "perception/cell_thresholds.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/lean.h"
+#include "common/units.h"
 #include "perception/hole_volumes.h"
 #include "perception/icp.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
-
 
 // One hole at the world origin (tray top, z up), the default part and hole, a 1280x720 camera
 // `distance` above the middle of the part's exposed length looking straight down.
@@ -47,7 +46,8 @@ TEST(GaussianNoise, ShareAndTruncatedRmsAreTheDensitysIntegrals) {
     double mass = 0, second = 0;
     for (int i = 0; i < n; ++i) {
       const double x = -limit + (i + 0.5) * dx;
-      const double p = std::exp(-0.5 * x * x / (sigma * sigma)) / (sigma * std::sqrt(2 * M_PI)) * dx;
+      const double p =
+          std::exp(-0.5 * x * x / (sigma * sigma)) / (sigma * std::sqrt(2 * M_PI)) * dx;
       mass += p;
       second += p * x * x;
     }
@@ -76,16 +76,20 @@ TEST(CellThresholds, EachFollowsItsRule) {
   EXPECT_NEAR(t.surface_clearance, 3 * sigma, 1e-12);
   EXPECT_NEAR(t.line_inlier, std::hypot(0.8 * 0.005, 2 * sigma), 1e-12);
   EXPECT_NEAR(t.plane_inlier, std::hypot(0.4 * 0.005, 2 * sigma), 1e-12);
-  EXPECT_NEAR(t.max_correspondence,
-              std::sqrt(std::pow(3 * sigma, 2) + std::pow(3 * t.sigma_lateral, 2) + std::pow(5.2e-4, 2)), 1e-12);
+  EXPECT_NEAR(
+      t.max_correspondence,
+      std::sqrt(std::pow(3 * sigma, 2) + std::pow(3 * t.sigma_lateral, 2) + std::pow(5.2e-4, 2)),
+      1e-12);
   EXPECT_NEAR(t.mse_change, std::pow(0.1 / fx, 2), 1e-15);
   EXPECT_NEAR(t.transformation_epsilon, 1e-3 / fx, 1e-15);
   EXPECT_NEAR(t.max_rmse,
-              2 * std::sqrt(2.0 / 3 * sigma * sigma + std::pow(t.sigma_lateral, 2) / 3 + std::pow(5.2e-4, 2) / 6),
+              2 * std::sqrt(2.0 / 3 * sigma * sigma + std::pow(t.sigma_lateral, 2) / 3 +
+                            std::pow(5.2e-4, 2) / 6),
               1e-12);
   // the bottom: half the 2 mm play, or the lean's lift of the bottom centre (1.3 mm), and noise
   const double vertical = 0.005 * std::sin(cell.max_lean);
-  EXPECT_NEAR(t.max_bottom_offset, 3 * std::hypot(std::max(1e-3, vertical), t.sigma_lateral), 1e-12);
+  EXPECT_NEAR(t.max_bottom_offset, 3 * std::hypot(std::max(1e-3, vertical), t.sigma_lateral),
+              1e-12);
   EXPECT_EQ(t.min_points, kPoseUnknowns + 3);
   // straight down, the part shows its top disc: pi r^2 at 1 m is about 69 pixels
   EXPECT_NEAR(t.expected_points, M_PI * 25e-6 * fx * fx, 0.5);
@@ -169,32 +173,40 @@ TEST(IcpSensor, ExpectsTheClearancesSelectionAndTheSurfacesCurvature) {
   const double sigma = s.RaySigma(Eigen::Vector3d(0, 0, 0.005));
   // a surface point at the clearance: only samples lifted by the noise were kept, on average
   // sigma sqrt(2 / pi) toward the camera
-  const Eigen::Vector3d at = s.SelectionShift(Eigen::Vector3d(0, 0, 0.005), Eigen::Vector3d(0, 0, 0.005));
+  const Eigen::Vector3d at =
+      s.SelectionShift(Eigen::Vector3d(0, 0, 0.005), Eigen::Vector3d(0, 0, 0.005));
   EXPECT_NEAR(at.z(), sigma * std::sqrt(2 / M_PI), 1e-3 * sigma);
   EXPECT_NEAR(at.head<2>().norm(), 0, 1e-12);
   // far above it, the selection did nothing
-  EXPECT_LT(s.SelectionShift(Eigen::Vector3d(0, 0, 0.03), Eigen::Vector3d(0, 0, 0.03)).norm(), 1e-9);
+  EXPECT_LT(s.SelectionShift(Eigen::Vector3d(0, 0, 0.03), Eigen::Vector3d(0, 0, 0.03)).norm(),
+            1e-9);
   // a cylinder's side seen face on, curving across the line of sight: s^2 / (2 R) outward
   const Eigen::Vector3d normal(0, 0, 1), bend(1 / 0.005, 0, 0);
   const double lateral = s.lateral_sigma_px * 0.995 / s.fx;
   const Eigen::Vector3d shift = s.CurvatureShift(Eigen::Vector3d(0, 0, 0.005), normal, bend);
   EXPECT_NEAR(shift.z(), lateral * lateral / (2 * 0.005), 0.01 * lateral * lateral / 0.005);
-  EXPECT_NEAR(s.CurvatureShift(Eigen::Vector3d(0, 0, 0.005), normal, Eigen::Vector3d::Zero()).norm(), 0, 0);
+  EXPECT_NEAR(
+      s.CurvatureShift(Eigen::Vector3d(0, 0, 0.005), normal, Eigen::Vector3d::Zero()).norm(), 0, 0);
 }
 
 TEST(HoleVolumes, ASampleIsInAVolumeItsNoiseCanPutItIn) {
   const Eigen::Vector2d centre(0, 0);
   const Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
   // on the axis, 10 mm up: inside by the radius widened with height
-  EXPECT_NEAR(VolumeDepth(Eigen::Vector3d(0, 0, 0.01), down, centre, 0.007, 0.25, 0, 0), 0.007 + 0.0025, 1e-12);
+  EXPECT_NEAR(VolumeDepth(Eigen::Vector3d(0, 0, 0.01), down, centre, 0.007, 0.25, 0, 0),
+              0.007 + 0.0025, 1e-12);
   // 12 mm off the axis, 10 mm up: 2.5 mm outside
-  EXPECT_NEAR(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), down, centre, 0.007, 0.25, 0, 0), -0.0025, 1e-12);
+  EXPECT_NEAR(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), down, centre, 0.007, 0.25, 0, 0),
+              -0.0025, 1e-12);
   // seen obliquely, noise along its line of sight can bring it in
   const Eigen::Vector3d oblique = Eigen::Vector3d(-1, 0, -1).normalized();
-  EXPECT_LT(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), oblique, centre, 0.007, 0.25, 0.001, 0), 0);
-  EXPECT_GT(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), oblique, centre, 0.007, 0.25, 0.006, 0), 0);
+  EXPECT_LT(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), oblique, centre, 0.007, 0.25, 0.001, 0),
+            0);
+  EXPECT_GT(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), oblique, centre, 0.007, 0.25, 0.006, 0),
+            0);
   // sideways noise counts in full
-  EXPECT_NEAR(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), down, centre, 0.007, 0.25, 0, 0.003), 0.0005, 1e-12);
+  EXPECT_NEAR(VolumeDepth(Eigen::Vector3d(0.012, 0, 0.01), down, centre, 0.007, 0.25, 0, 0.003),
+              0.0005, 1e-12);
 }
 
 }  // namespace

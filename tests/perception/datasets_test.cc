@@ -1,17 +1,18 @@
 // The dataset exports: each format read back gives what was written; RLE; augmentation keeps
 // every label true to the image.
 
+#include "perception/datasets.h"
+
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/errors.h"
 #include "common/rng.h"
-#include "perception/datasets.h"
 #include "perception/detection_metrics.h"
 
 namespace traytwin::perception {
@@ -25,7 +26,8 @@ CameraInfo TestCamera() {
   CameraInfo c;
   c.intrinsics = {kW, kH, 300.0, 300.0, 159.5, 119.5};
   c.depth_scale = 1e-4;
-  c.X_WC = Eigen::Translation3d(0.01, -0.02, 0.5) * Eigen::AngleAxisd(3.0, Eigen::Vector3d(1, 0.1, 0).normalized());
+  c.X_WC = Eigen::Translation3d(0.01, -0.02, 0.5) *
+           Eigen::AngleAxisd(3.0, Eigen::Vector3d(1, 0.1, 0).normalized());
   return c;
 }
 
@@ -42,7 +44,8 @@ LabelledImage SyntheticImage(uint64_t seed) {
   for (int i = 0; i < n; ++i) {
     LabelledPart p;
     // drawn one by one: the order of a call's arguments is the compiler's choice
-    const Eigen::Vector3d at{rng.Uniform(-0.1, 0.1), rng.Uniform(-0.07, 0.07), rng.Uniform(0.4, 0.48)};
+    const Eigen::Vector3d at{rng.Uniform(-0.1, 0.1), rng.Uniform(-0.07, 0.07),
+                             rng.Uniform(0.4, 0.48)};
     const double tip = rng.Uniform(-0.3, 0.3);
     const double yaw = rng.Uniform(0, 6.28);
     p.X_CP = Eigen::Translation3d(at) * Eigen::AngleAxisd(tip, Eigen::Vector3d::UnitX()) *
@@ -51,7 +54,8 @@ LabelledImage SyntheticImage(uint64_t seed) {
     for (int k = 0; k < 32; ++k) {
       const double a = 2 * 3.14159265358979 * k / 32;
       for (double z : {-0.015, 0.015}) {
-        const Eigen::Vector3d q = p.X_CP * Eigen::Vector3d(0.005 * std::cos(a), 0.005 * std::sin(a), z);
+        const Eigen::Vector3d q =
+            p.X_CP * Eigen::Vector3d(0.005 * std::cos(a), 0.005 * std::sin(a), z);
         const Eigen::Vector2d px = im.camera.intrinsics.Project(q);
         outline.emplace_back(std::lround(px.x()), std::lround(px.y()));
       }
@@ -99,7 +103,8 @@ bool SameMask(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && (a.empty() || cv::countNonZero((a != 0) != (b != 0)) == 0);
 }
 
-std::vector<LabelledImage> WriteAndRead(DatasetFormat format, const std::vector<LabelledImage>& images) {
+std::vector<LabelledImage> WriteAndRead(DatasetFormat format,
+                                        const std::vector<LabelledImage>& images) {
   const fs::path dir = Scratch(DatasetFormatName(format));
   auto writer = MakeDatasetWriter(format, dir.string(), TestModel());
   for (const auto& im : images) writer->Add(im);
@@ -112,7 +117,8 @@ std::vector<LabelledImage> TwoImages() { return {SyntheticImage(1), SyntheticIma
 // Only parts that show are labelled in VOC and COCO.
 std::vector<const LabelledPart*> Shown(const LabelledImage& im) {
   std::vector<const LabelledPart*> out;
-  for (const auto& p : im.parts) if (!p.box_visib.empty()) out.push_back(&p);
+  for (const auto& p : im.parts)
+    if (!p.box_visib.empty()) out.push_back(&p);
   return out;
 }
 
@@ -133,7 +139,8 @@ TEST(Datasets, VocRoundTripGivesTheBoxes) {
     EXPECT_EQ(cv::norm(read[i].rgb, written[i].rgb, cv::NORM_INF), 0);
     const auto shown = Shown(written[i]);
     ASSERT_EQ(read[i].parts.size(), shown.size());
-    for (size_t k = 0; k < shown.size(); ++k) EXPECT_EQ(read[i].parts[k].box_visib, shown[k]->box_visib);
+    for (size_t k = 0; k < shown.size(); ++k)
+      EXPECT_EQ(read[i].parts[k].box_visib, shown[k]->box_visib);
   }
 }
 
@@ -213,7 +220,8 @@ TEST(Datasets, AugmentedRotationTurnsPosesWithTheImage) {
     ASSERT_FALSE(box.empty());
     EXPECT_TRUE(box.contains(cv::Point(std::lround(c.x()), std::lround(c.y())))) << "part " << i;
     // a turn keeps areas: silhouettes within a few per cent (pixel rounding at the outline)
-    EXPECT_NEAR(aug.parts[i].PixelsAll(), im.parts[i].PixelsAll(), 0.08 * im.parts[i].PixelsAll() + 4);
+    EXPECT_NEAR(aug.parts[i].PixelsAll(), im.parts[i].PixelsAll(),
+                0.08 * im.parts[i].PixelsAll() + 4);
     // the part stays where it is in the world: only the camera turned
     const Eigen::Isometry3d before = im.camera.X_WC * im.parts[i].X_CP;
     const Eigen::Isometry3d after = aug.camera.X_WC * aug.parts[i].X_CP;

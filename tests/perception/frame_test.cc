@@ -1,12 +1,12 @@
 #include "perception/frame.h"
 
-#include <filesystem>
-#include <fstream>
-#include <regex>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <regex>
 
 #include "common/errors.h"
 #include "perception/depth_to_cloud.h"
@@ -93,7 +93,9 @@ TEST(Frame, MissingOrMismatchedFilesAreNamed) {
     ReadFrame(dir);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex(R"(depth\.png: is 10x10 but camera\.json says 64x48)"))) << e.what();
+    EXPECT_TRUE(std::regex_search(
+        e.what(), std::regex(R"(depth\.png: is 10x10 but camera\.json says 64x48)")))
+        << e.what();
   }
   cv::imwrite(dir + "/depth.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(1)));
   EXPECT_THROW(ReadFrame(dir), InputError);
@@ -102,7 +104,8 @@ TEST(Frame, MissingOrMismatchedFilesAreNamed) {
     ReadFrame(dir);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex(R"(camera\.json: height: missing)"))) << e.what();
+    EXPECT_TRUE(std::regex_search(e.what(), std::regex(R"(camera\.json: height: missing)")))
+        << e.what();
   }
 }
 
@@ -137,9 +140,11 @@ TEST(Frame, AnImagesSizeAndTypeAreCheckedFromItsHeaderBeforeDecoding) {
               HasSubstr("rgb.png: is 0x48; each side must be in [1, 16384] px"));
   // the right size but cut short after the header
   std::ofstream(dir + "/rgb.png", std::ios::binary) << PngHeaderClaiming(64, 48, 8, 2);
-  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }), HasSubstr("rgb.png: cannot be read as an image"));
+  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }),
+              HasSubstr("rgb.png: cannot be read as an image"));
   std::ofstream(dir + "/rgb.png", std::ios::binary) << "P6 64 48 255\n";
-  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }), HasSubstr("rgb.png: is not a PNG image"));
+  EXPECT_THAT(test_files::ErrorOf([&] { ReadFrame(dir); }),
+              HasSubstr("rgb.png: is not a PNG image"));
   // depth must be 16-bit grey: an 8-bit or a colour 16-bit PNG is refused by its header
   WriteFrame(dir, SmallFrame());
   cv::imwrite(dir + "/depth.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(1)));
@@ -194,9 +199,9 @@ TEST(Frame, TrayPriorAndGroundTruthRoundTrip) {
   EXPECT_FALSE(gt2.parts[0].settled);
 }
 
-
 // The message of the InputError that `read` throws for a file at `path` holding `text`.
-std::string ErrorOfFile(const std::string& path, const std::string& text, const std::function<void()>& read) {
+std::string ErrorOfFile(const std::string& path, const std::string& text,
+                        const std::function<void()>& read) {
   fs::remove(path);
   std::ofstream(path) << text;
   return test_files::ErrorOf(read);
@@ -213,7 +218,9 @@ nlohmann::json TrayJson() {
 
 TEST(Frame, TrayJsonValuesAreChecked) {
   const std::string path = TempDir("tray.json");
-  const auto error = [&](const nlohmann::json& j) { return ErrorOfFile(path, j.dump(), [&] { ReadTrayPrior(path); }); };
+  const auto error = [&](const nlohmann::json& j) {
+    return ErrorOfFile(path, j.dump(), [&] { ReadTrayPrior(path); });
+  };
   EXPECT_EQ(error(TrayJson()), "no error");
   nlohmann::json j = TrayJson();
   j["holes"][1]["row"] = 99;
@@ -223,12 +230,16 @@ TEST(Frame, TrayJsonValuesAreChecked) {
   EXPECT_THAT(error(j), HasSubstr("tray.json: pitch: 0 is out of range; allowed (0, 1] m"));
   j = TrayJson();
   j["hole_diameter"] = -0.01;
-  EXPECT_THAT(error(j), HasSubstr("tray.json: hole_diameter: -0.01 is out of range; allowed (0, 0.024) m"));
+  EXPECT_THAT(error(j),
+              HasSubstr("tray.json: hole_diameter: -0.01 is out of range; allowed (0, 0.024) m"));
   j["hole_diameter"] = 0.03;  // wider than the pitch
   EXPECT_THAT(error(j), HasSubstr("hole_diameter: 0.03 is out of range; allowed (0, 0.024) m"));
   j = TrayJson();
   j["hole_depth"] = 0.025;
-  EXPECT_THAT(error(j), HasSubstr("tray.json: hole_depth: a blind hole 0.025 m deep does not fit a 0.02 m thick tray"));
+  EXPECT_THAT(
+      error(j),
+      HasSubstr(
+          "tray.json: hole_depth: a blind hole 0.025 m deep does not fit a 0.02 m thick tray"));
   j = TrayJson();
   j["rows"] = 0;
   EXPECT_THAT(error(j), HasSubstr("tray.json: rows: 0 is out of range; allowed [1, 256]"));
@@ -236,13 +247,15 @@ TEST(Frame, TrayJsonValuesAreChecked) {
   EXPECT_THAT(error(j), HasSubstr("rows: 100000000000 is out of range"));
   j = TrayJson();
   j["holes"][1]["col"] = 0;
-  EXPECT_THAT(error(j), HasSubstr("tray.json: holes[1]: hole [0, 0] is listed twice (first at holes[0])"));
+  EXPECT_THAT(error(j),
+              HasSubstr("tray.json: holes[1]: hole [0, 0] is listed twice (first at holes[0])"));
   j = TrayJson();
   j["holes"][1]["p_W"] = {1, "x", 2};
   EXPECT_THAT(error(j), HasSubstr("tray.json: holes[1].p_W: expected an array of 3 numbers"));
   EXPECT_THAT(ErrorOfFile(path, R"({"rows": 1, "rows": 2})", [&] { ReadTrayPrior(path); }),
               HasSubstr("tray.json: rows: duplicate key"));
-  EXPECT_THAT(ErrorOfFile(path, R"({"rows": 1e400})", [&] { ReadTrayPrior(path); }), HasSubstr("tray.json: not valid JSON"));
+  EXPECT_THAT(ErrorOfFile(path, R"({"rows": 1e400})", [&] { ReadTrayPrior(path); }),
+              HasSubstr("tray.json: not valid JSON"));
 }
 
 TEST(Frame, CameraIntrinsicsHavePhysicalRanges) {
@@ -255,11 +268,16 @@ TEST(Frame, CameraIntrinsicsHavePhysicalRanges) {
     j[key] = value;
     return ErrorOfFile(path, j.dump(), [&] { ReadFrame(dir); });
   };
-  EXPECT_THAT(error("fx", 1e308), HasSubstr("camera.json: fx: 1e+308 is out of range; allowed [1, 1000000] px"));
-  EXPECT_THAT(error("fy", 0.5), HasSubstr("camera.json: fy: 0.5 is out of range; allowed [1, 1000000] px"));
-  EXPECT_THAT(error("cx", 500), HasSubstr("camera.json: cx: 500 is out of range; allowed [-32, 96] px"));
-  EXPECT_THAT(error("width", 100000), HasSubstr("camera.json: width: 100000 is out of range; allowed [1, 16384]"));
-  EXPECT_THAT(error("depth_scale", 0), HasSubstr("camera.json: depth_scale: 0 is out of range; allowed [1e-06, 1] m"));
+  EXPECT_THAT(error("fx", 1e308),
+              HasSubstr("camera.json: fx: 1e+308 is out of range; allowed [1, 1000000] px"));
+  EXPECT_THAT(error("fy", 0.5),
+              HasSubstr("camera.json: fy: 0.5 is out of range; allowed [1, 1000000] px"));
+  EXPECT_THAT(error("cx", 500),
+              HasSubstr("camera.json: cx: 500 is out of range; allowed [-32, 96] px"));
+  EXPECT_THAT(error("width", 100000),
+              HasSubstr("camera.json: width: 100000 is out of range; allowed [1, 16384]"));
+  EXPECT_THAT(error("depth_scale", 0),
+              HasSubstr("camera.json: depth_scale: 0 is out of range; allowed [1e-06, 1] m"));
   EXPECT_THAT(error("fx", std::string(500, '9')), HasSubstr("fx: expected a number, got \"999"));
   EXPECT_THAT(error("fx", std::string(500, '9')), ::testing::Not(HasSubstr(std::string(41, '9'))));
 }
@@ -300,16 +318,23 @@ TEST(Frame, GroundTruthHolesAreInsideTheTrayAndListedOnce) {
   EXPECT_EQ(error(good), "no error");
   nlohmann::json j = good;
   j["parts"][1]["hole"] = {0, 1};
-  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[1].hole: hole [0, 1] is listed twice (first at parts[0].hole)"));
+  EXPECT_THAT(
+      error(j),
+      HasSubstr("gt.json: parts[1].hole: hole [0, 1] is listed twice (first at parts[0].hole)"));
   j = good;
   j["parts"][1]["hole"] = {3, 1};
-  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[1].hole: hole [3, 1] is outside the 1 x 2 tray; rows 0-0, cols 0-1"));
+  EXPECT_THAT(
+      error(j),
+      HasSubstr(
+          "gt.json: parts[1].hole: hole [3, 1] is outside the 1 x 2 tray; rows 0-0, cols 0-1"));
   j = good;
   j["parts"][1]["mask_id"] = 1;
-  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[1].mask_id: 1 is given twice (first at parts[0].mask_id)"));
+  EXPECT_THAT(error(j),
+              HasSubstr("gt.json: parts[1].mask_id: 1 is given twice (first at parts[0].mask_id)"));
   j = good;
   j["parts"][0]["visible_fraction"] = 1.5;
-  EXPECT_THAT(error(j), HasSubstr("gt.json: parts[0].visible_fraction: 1.5 is out of range; allowed [0, 1]"));
+  EXPECT_THAT(error(j),
+              HasSubstr("gt.json: parts[0].visible_fraction: 1.5 is out of range; allowed [0, 1]"));
   j = good;
   j["parts"][0]["axis_W"] = {0, 0, 2};
   EXPECT_THAT(error(j), HasSubstr("gt.json: parts[0].axis_W: must be a unit vector"));

@@ -1,11 +1,12 @@
 // Unit tests of perception's geometry on analytic clouds: search tree, model sampling, the axis
 // and plane fits, ICP, and back-projection.
 
-#include <cmath>
-
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/rng.h"
+#include "common/units.h"
 #include "perception/camera.h"
 #include "perception/icp.h"
 #include "perception/kd_tree.h"
@@ -13,7 +14,6 @@
 #include "perception/sensor_noise.h"
 #include "perception/shape_fit.h"
 #include "perception/silhouette.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
@@ -22,15 +22,18 @@ constexpr double kRadius = 0.005, kLength = 0.030;
 
 // The half of a cylinder's side facing `view` (part frame), with Gaussian noise, in the world
 // at X_WP.
-std::vector<Eigen::Vector3d> NoisyHalfCylinder(const Eigen::Isometry3d& X_WP, const Eigen::Vector3d& view,
-                                               int n, double noise, Rng& rng) {
+std::vector<Eigen::Vector3d> NoisyHalfCylinder(const Eigen::Isometry3d& X_WP,
+                                               const Eigen::Vector3d& view, int n, double noise,
+                                               Rng& rng) {
   std::vector<Eigen::Vector3d> pts;
   while (static_cast<int>(pts.size()) < n) {
     const double a = rng.Uniform(0, 2 * M_PI);
     const Eigen::Vector3d normal(std::cos(a), std::sin(a), 0);
     if (normal.dot(view) <= 0) continue;
-    const Eigen::Vector3d p(kRadius * normal.x(), kRadius * normal.y(), rng.Uniform(-0.5, 0.5) * kLength);
-    // braces: the draws in their written order, whatever the compiler (not so for a call's arguments)
+    const Eigen::Vector3d p(kRadius * normal.x(), kRadius * normal.y(),
+                            rng.Uniform(-0.5, 0.5) * kLength);
+    // braces: the draws in their written order, whatever the compiler (not so for a call's
+    // arguments)
     pts.push_back(X_WP * p + noise * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()});
   }
   return pts;
@@ -38,7 +41,8 @@ std::vector<Eigen::Vector3d> NoisyHalfCylinder(const Eigen::Isometry3d& X_WP, co
 
 Eigen::Isometry3d SomePose() {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(8 * kRadPerDeg, Eigen::Vector3d::UnitX()))
+  X.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(8 * kRadPerDeg, Eigen::Vector3d::UnitX()))
                    .toRotationMatrix();
   X.translation() = Eigen::Vector3d(0.02, -0.01, 0.3);
   return X;
@@ -76,7 +80,8 @@ TEST(ModelCloud, CylinderPointsLieOnTheSurfaceSpreadByArea) {
     ASSERT_NEAR(m.normals[i].norm(), 1.0, 1e-12);
     ASSERT_GT(m.normals[i].dot(p), 0.0);  // outward
   }
-  const double cap_share = 2 * M_PI * kRadius * kRadius / (2 * M_PI * kRadius * kLength + 2 * M_PI * kRadius * kRadius);
+  const double cap_share =
+      2 * M_PI * kRadius * kRadius / (2 * M_PI * kRadius * kLength + 2 * M_PI * kRadius * kRadius);
   EXPECT_NEAR(on_caps / 20000.0, cap_share, 4 * std::sqrt(cap_share / 20000));
 }
 
@@ -94,7 +99,8 @@ TEST(ShapeFit, AxisFitRecoversAKnownAxisFromANoisyHalfCylinder) {
   EXPECT_LT(std::acos(std::fabs(line.direction.dot(axis))), std::atan(2 * threshold / kLength));
   // the cylinder of the part's radius through the same points: the axis
   const Eigen::Vector3d towards_viewer = X.linear() * Eigen::Vector3d(0, 1, 0);
-  const CylinderAxis fit = FitCylinderAxis(pts, kRadius, line.direction, line.point - 0.6 * kRadius * towards_viewer);
+  const CylinderAxis fit =
+      FitCylinderAxis(pts, kRadius, line.direction, line.point - 0.6 * kRadius * towards_viewer);
   ASSERT_TRUE(fit.ok);
   EXPECT_LT(std::acos(std::fabs(fit.direction.dot(axis))), 0.5 * kRadPerDeg);
   const Eigen::Vector3d off = fit.point - X.translation();
@@ -104,9 +110,11 @@ TEST(ShapeFit, AxisFitRecoversAKnownAxisFromANoisyHalfCylinder) {
   const PlaneFit plane = FitPlaneParallelRansac(pts, line.direction, 0.002, 200, rng);
   ASSERT_TRUE(plane.ok);
   EXPECT_NEAR(plane.normal.dot(line.direction), 0.0, 1e-9);
-  EXPECT_GT(std::fabs(plane.normal.dot(X.linear() * Eigen::Vector3d(0, 1, 0))), std::cos(20 * kRadPerDeg));
+  EXPECT_GT(std::fabs(plane.normal.dot(X.linear() * Eigen::Vector3d(0, 1, 0))),
+            std::cos(20 * kRadPerDeg));
   // the axis of a cylinder of known radius, from the seen side alone
-  const Eigen::Vector3d guess = line.point - 0.6 * kRadius * (X.linear() * Eigen::Vector3d(0, 1, 0));
+  const Eigen::Vector3d guess =
+      line.point - 0.6 * kRadius * (X.linear() * Eigen::Vector3d(0, 1, 0));
   const Eigen::Vector3d on_axis = FitCylinderAxisPoint(pts, axis, kRadius, guess);
   const Eigen::Vector3d r = on_axis - X.translation();
   EXPECT_LT((r - r.dot(axis) * axis).norm(), 0.2e-3);
@@ -122,14 +130,17 @@ TEST_P(IcpFromOff, ConvergesFromTenDegreesAndThreeMillimetresOff) {
   auto scene = NoisyHalfCylinder(X, Eigen::Vector3d(0, 1, 0), 300, 0.3e-3, rng);
   for (int i = 0; i < 100; ++i) {
     const double a = rng.Uniform(0, 2 * M_PI), r = kRadius * std::sqrt(rng.Uniform());
-    scene.push_back(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.5 * kLength) + 0.3e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()});
+    scene.push_back(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.5 * kLength) +
+                    0.3e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()});
   }
   Eigen::Isometry3d start = X;
-  start.linear() = Eigen::AngleAxisd(10 * kRadPerDeg, Eigen::Vector3d(1, 1, 0).normalized()) * X.linear();
+  start.linear() =
+      Eigen::AngleAxisd(10 * kRadPerDeg, Eigen::Vector3d(1, 1, 0).normalized()) * X.linear();
   start.translation() += Eigen::Vector3d(3e-3, 0, 0);
   IcpRules rules;
   rules.variant = GetParam();
-  rules.max_correspondence = 0.006;  // the start is this far off; the paper's 2 mm assumes a coarse pose
+  rules.max_correspondence =
+      0.006;  // the start is this far off; the paper's 2 mm assumes a coarse pose
   // about the basin of convergence, not the stop rules: run until the steps vanish
   rules.max_iterations = 200;
   rules.mse_change = 0;
@@ -169,7 +180,8 @@ TEST(Icp, ASharedShiftAlongTheLinesOfSightMovesTheSamplesNotThePart) {
   const Eigen::Vector3d camera_W = X.translation() + Eigen::Vector3d(0, 0.45, 0.89);
   auto Scene = [&](double shift) {
     Rng rng(13);
-    auto scene = NoisyHalfCylinder(X, X.linear().transpose() * Eigen::Vector3d(0, 1, 0), 300, 0.3e-3, rng);
+    auto scene =
+        NoisyHalfCylinder(X, X.linear().transpose() * Eigen::Vector3d(0, 1, 0), 300, 0.3e-3, rng);
     for (int i = 0; i < 100; ++i) {
       const double a = rng.Uniform(0, 2 * M_PI), r = kRadius * std::sqrt(rng.Uniform());
       scene.push_back(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.5 * kLength) +
@@ -219,10 +231,10 @@ TEST(DepthNoise, SharedShareOfABoxWindow) {
   DepthNoise n;
   EXPECT_EQ(n.SharedShare(5), 0.0);  // independent samples share nothing
   n.correlation_px = 11;
-  EXPECT_NEAR(n.SharedShare(0), 1.0, 1e-12);        // one pixel: all of it
-  EXPECT_NEAR(n.SharedShare(11), 2.0 / 3, 1e-12);   // both forms meet at a = W
+  EXPECT_NEAR(n.SharedShare(0), 1.0, 1e-12);       // one pixel: all of it
+  EXPECT_NEAR(n.SharedShare(11), 2.0 / 3, 1e-12);  // both forms meet at a = W
   EXPECT_NEAR(n.SharedShare(11 + 1e-9), 2.0 / 3, 1e-9);
-  EXPECT_LT(n.SharedShare(100), 0.12);              // a patch much wider than the window: little
+  EXPECT_LT(n.SharedShare(100), 0.12);  // a patch much wider than the window: little
 }
 
 // Two poses of one part differ by more than the outline's noise past the 3 sigma quantile of a

@@ -1,22 +1,22 @@
 // The grasp, the scoring against ground truth, and poses.json.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include "common/errors.h"
 #include "common/rng.h"
+#include "common/units.h"
 #include "perception/evaluation.h"
 #include "perception/grasp.h"
 #include "perception/model_cloud.h"
 #include "perception/poses_io.h"
 #include "tests/common/input_errors.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
@@ -48,7 +48,7 @@ TEST(Grasp, LeaningPartIsClosedOnAcrossItsLean) {
   const Eigen::Isometry3d X = Leaning(12 * kRadPerDeg, 0.7);
   const Grasp g = PlanGrasp(X, kPart, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
   EXPECT_NEAR(g.closing_W.dot(X.linear().col(2)), 0.0, 1e-12);  // across the axis
-  EXPECT_NEAR(g.closing_W.z(), 0.0, 1e-12);                       // horizontal
+  EXPECT_NEAR(g.closing_W.z(), 0.0, 1e-12);                     // horizontal
   EXPECT_NEAR(g.width, 0.010, 1e-9);
   EXPECT_TRUE(g.fits);
   // the grasp point lies on the axis
@@ -57,7 +57,8 @@ TEST(Grasp, LeaningPartIsClosedOnAcrossItsLean) {
 }
 
 TEST(Grasp, APartWiderThanTheOpeningDoesNotFit) {
-  const Grasp g = PlanGrasp(Leaning(0, 0), {0.0078, 0.03}, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
+  const Grasp g =
+      PlanGrasp(Leaning(0, 0), {0.0078, 0.03}, kGripper, kUp, kDiagonal, GraspOptions{}, 0.001);
   EXPECT_FALSE(g.fits);  // 15.6 mm + 1 mm per jaw > 17 mm
   EXPECT_TRUE(std::regex_search(g.reason, std::regex(R"(15\.6 mm across)"))) << g.reason;
 }
@@ -99,10 +100,11 @@ TEST(Evaluation, MeasuresGraspAndAxisErrorsAndCountsEmptyHoles) {
   poses.detections = {{cv::Rect(10, 10, 11, 16), 1.0, {}}, {cv::Rect(100, 100, 10, 10), 0.5, {}}};
   const Evaluation e = Evaluate(poses, gt, SampleCylinder(0.005, 0.030, 3000, 1));
   ASSERT_EQ(e.parts.size(), 3u);
-  EXPECT_NEAR(e.parts[0].grasp_error, 0.001 * std::sqrt(1 - std::pow(truth.linear()(0, 2), 2)), 1e-9);
+  EXPECT_NEAR(e.parts[0].grasp_error, 0.001 * std::sqrt(1 - std::pow(truth.linear()(0, 2), 2)),
+              1e-9);
   EXPECT_NEAR(e.parts[0].axis_error, 0.0, 1e-9);
-  EXPECT_NEAR(e.parts[1].axis_error,
-              std::acos(turned.linear().col(2).dot(truth.linear().col(2))), 1e-9);
+  EXPECT_NEAR(e.parts[1].axis_error, std::acos(turned.linear().col(2).dot(truth.linear().col(2))),
+              1e-9);
   // a 1 mm shift across the axis: ADD-S counts only its part across the surface (about 2/pi of
   // it on the side, almost none on the caps); MSSD the whole millimetre
   EXPECT_GT(e.parts[0].add_s, 0.4e-3);
@@ -121,7 +123,8 @@ TEST(Evaluation, MeasuresGraspAndAxisErrorsAndCountsEmptyHoles) {
 // MSSD as BOP defines it for a part symmetric about its axis: the largest distance between the
 // model's points under the two poses, minimised over turns about the axis (1 deg steps), here
 // measured at every point and every turn. Evaluate must give exactly this, poses near and far.
-double MssdByDefinition(const ModelCloud& m, const Eigen::Isometry3d& est, const Eigen::Isometry3d& gt) {
+double MssdByDefinition(const ModelCloud& m, const Eigen::Isometry3d& est,
+                        const Eigen::Isometry3d& gt) {
   double best = INFINITY;
   for (int k = 0; k < 360; ++k) {
     const Eigen::Isometry3d sym = gt * Eigen::AngleAxisd(k * M_PI / 180, Eigen::Vector3d::UnitZ());
@@ -136,12 +139,15 @@ TEST(Evaluation, MssdIsExactlyTheLargestDistanceMinimisedOverTurnsAboutTheAxis) 
   const ModelCloud model = SampleCylinder(0.005, 0.030, 2000, 1);
   Rng rng(3);
   for (int trial = 0; trial < 40; ++trial) {
-    const Eigen::Isometry3d truth = Leaning(rng.Uniform(0, 15 * kRadPerDeg), rng.Uniform(0, 2 * M_PI));
+    const Eigen::Isometry3d truth =
+        Leaning(rng.Uniform(0, 15 * kRadPerDeg), rng.Uniform(0, 2 * M_PI));
     // from a tenth of a millimetre and degree off to a part upside down 20 mm away
     const double scale = std::pow(10.0, rng.Uniform(-1, 1.3));
-    const Eigen::Vector3d axis = Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()}.normalized();
+    const Eigen::Vector3d axis =
+        Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()}.normalized();
     const double angle = scale * kRadPerDeg * rng.Uniform(0, 9);
-    const Eigen::Vector3d move = scale * 1e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()};
+    const Eigen::Vector3d move =
+        scale * 1e-3 * Eigen::Vector3d{rng.Normal(), rng.Normal(), rng.Normal()};
     Eigen::Isometry3d est = truth;
     est.linear() = Eigen::AngleAxisd(angle, axis) * truth.linear();
     est.translation() += move;
@@ -168,7 +174,8 @@ TEST(PosesFile, WriteThenReadKeepsEveryPartAndNeverWritesNaN) {
   result.timing_ms = {{"total", 12.5}};
   TrayPrior tray;
   tray.holes = {{{0, 0}, Eigen::Vector3d::Zero()}, {{0, 1}, Eigen::Vector3d::Zero()}};
-  const std::string path = (std::filesystem::temp_directory_path() / "traytwin_poses_test.json").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "traytwin_poses_test.json").string();
   WritePoses(path, result, tray, "classical", kPart, "");
   std::ifstream in(path);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -203,10 +210,11 @@ std::string ReadError(const std::string& path, const TrayPrior* tray = nullptr) 
 
 TEST(PosesFile, AHoleListedTwiceIsRefusedNamingTheHoleAndTheFile) {
   FrameResult result;
-  result.parts = {PosedAt(0, 0, Leaning(3 * kRadPerDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0)), PosedAt(0, 0, Leaning(0, 0))};
+  result.parts = {PosedAt(0, 0, Leaning(3 * kRadPerDeg, 0.2)), PosedAt(1, 2, Leaning(0, 0)),
+                  PosedAt(0, 0, Leaning(0, 0))};
   const std::string path = WrittenPoses(result, "traytwin_poses_twice.json");
-  EXPECT_THAT(ReadError(path),
-              HasSubstr("traytwin_poses_twice.json: parts[2].hole: hole [0, 0] is listed twice (first at parts[0].hole)"));
+  EXPECT_THAT(ReadError(path), HasSubstr("traytwin_poses_twice.json: parts[2].hole: hole [0, 0] is "
+                                         "listed twice (first at parts[0].hole)"));
   // and in memory
   PosesFile poses;
   poses.parts = result.parts;
@@ -221,7 +229,8 @@ TEST(PosesFile, HolesStatusesAndPosesAreChecked) {
   tray.rows = 2;
   tray.cols = 2;
   EXPECT_THAT(ReadError(path, &tray),
-              HasSubstr("traytwin_poses_checked.json: parts[1].hole: hole [1, 2] is outside the 2 x 2 tray; rows 0-1, cols 0-1"));
+              HasSubstr("traytwin_poses_checked.json: parts[1].hole: hole [1, 2] is outside the 2 "
+                        "x 2 tray; rows 0-1, cols 0-1"));
   nlohmann::json j;
   std::ifstream(path) >> j;
   const auto error_of = [&](const nlohmann::json& changed) {
@@ -231,12 +240,14 @@ TEST(PosesFile, HolesStatusesAndPosesAreChecked) {
   nlohmann::json k = j;
   k["parts"][1]["status"] = std::string(300, 'z');
   const std::string status = error_of(k);
-  EXPECT_THAT(status, HasSubstr("parts[1].status: unknown status '" + std::string(40, 'z') + "...'; known: ok, not found, too few points"));
+  EXPECT_THAT(status, HasSubstr("parts[1].status: unknown status '" + std::string(40, 'z') +
+                                "...'; known: ok, not found, too few points"));
   // the 300 characters are cut to the excerpt, whatever the scratch directory's path adds
   EXPECT_THAT(status, Not(HasSubstr(std::string(41, 'z'))));
   k = j;
   k["parts"][0]["X_WP"] = nullptr;
-  EXPECT_THAT(error_of(k), HasSubstr("parts[0].status: ok needs X_WP, axis_W, grasp_W and yaw_rad"));
+  EXPECT_THAT(error_of(k),
+              HasSubstr("parts[0].status: ok needs X_WP, axis_W, grasp_W and yaw_rad"));
   k = j;
   k["parts"][0]["X_WP"][0][0] = 2.0;
   EXPECT_THAT(error_of(k), HasSubstr("parts[0].X_WP: is not a rigid transform"));
@@ -248,7 +259,8 @@ TEST(PosesFile, HolesStatusesAndPosesAreChecked) {
 
 TEST(Evaluation, AnEmptyPartsListMissesEveryTruePart) {
   GroundTruth gt;
-  gt.parts = {TruthAt(0, 0, Leaning(0, 0)), TruthAt(0, 1, Leaning(0, 0)), TruthAt(2, 3, Leaning(0, 0))};
+  gt.parts = {TruthAt(0, 0, Leaning(0, 0)), TruthAt(0, 1, Leaning(0, 0)),
+              TruthAt(2, 3, Leaning(0, 0))};
   const Evaluation e = Evaluate(PosesFile{}, gt, SampleCylinder(0.005, 0.030, 300, 1));
   EXPECT_EQ(e.present, 3);
   EXPECT_EQ(e.found, 0);

@@ -1,12 +1,13 @@
 // Perception's options are checked in code against the schema's ranges, not only when a scene
 // file is read.
 
-#include <stdexcept>
-#include <string>
+#include "perception/options.h"
 
 #include <gtest/gtest.h>
 
-#include "perception/options.h"
+#include <stdexcept>
+#include <string>
+
 #include "perception/pipeline.h"
 
 namespace traytwin::perception {
@@ -48,7 +49,9 @@ TEST(PerceptionOptions, ThePipelineAndTheDetectorsRefuseInvalidOptions) {
     Pipeline pipeline(o, PartModel{}, GripperShape{});
     FAIL() << "a pipeline was built with no ICP iterations";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("PerceptionOptions: icp.max_iterations: 0 is out of range", 0), 0u)
+    EXPECT_EQ(
+        std::string(e.what()).rfind("PerceptionOptions: icp.max_iterations: 0 is out of range", 0),
+        0u)
         << e.what();
   }
   ClassicalDetectorOptions dark;

@@ -1,29 +1,29 @@
 // The perception pipeline on rendered frames of the default cell, with the d415 noise model:
 // the accuracy targets, the union rule, empty holes, and frames that lack depth.
 
+#include "perception/pipeline.h"
+
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <memory>
-
-#include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
 
 #include "common/lean.h"
+#include "common/units.h"
 #include "perception/evaluation.h"
 #include "perception/json_io.h"
-#include "perception/pipeline.h"
 #include "perception/poses_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
-
 
 // A rendered, settled tray and the perception set up for it.
 struct Rendered {
@@ -149,7 +149,8 @@ TEST(Pipeline, SameFrameSameResultWhateverTheThreadCount) {
   ASSERT_EQ(one.result.parts.size(), four.result.parts.size());
   for (size_t h = 0; h < one.result.parts.size(); ++h) {
     EXPECT_EQ(one.result.parts[h].status, four.result.parts[h].status);
-    EXPECT_EQ(one.result.parts[h].X_WP.matrix(), four.result.parts[h].X_WP.matrix()) << "hole " << h;
+    EXPECT_EQ(one.result.parts[h].X_WP.matrix(), four.result.parts[h].X_WP.matrix())
+        << "hole " << h;
   }
 }
 
@@ -194,7 +195,8 @@ TEST(Pipeline, APartWhoseDepthShowsOnlyTheTrayIsPosedByItsOutline) {
   int changed = 0;
   std::vector<std::array<int, 2>> flattened;
   for (const PartTruth& t : r.cap.truth.parts) {
-    if (t.tilt_deg > 1 || t.hole[0] < 2 || t.hole[0] > 5 || t.hole[1] < 2 || t.hole[1] > 5) continue;
+    if (t.tilt_deg > 1 || t.hole[0] < 2 || t.hole[0] > 5 || t.hole[1] < 2 || t.hole[1] > 5)
+      continue;
     if (flattened.size() == 3) break;
     // each of its pixels takes the depth of the tray's face 8 px right of the part on its row:
     // past the 2 mm of play to the hole's rim, short of the neighbour's rim 12 mm on
@@ -212,7 +214,8 @@ TEST(Pipeline, APartWhoseDepthShowsOnlyTheTrayIsPosedByItsOutline) {
   ASSERT_GT(changed, 150);
   const Outcome o = Perceive(r, r.scene.perception);
   const double jaw_room = 0.5 * (r.scene.gripper.opening - r.scene.part.diameter);
-  const double max_lean = MaxLean(0.5 * r.scene.tray.hole_diameter, r.scene.tray.hole_depth, 0.5 * r.scene.part.diameter);
+  const double max_lean = MaxLean(0.5 * r.scene.tray.hole_diameter, r.scene.tray.hole_depth,
+                                  0.5 * r.scene.part.diameter);
   for (const std::array<int, 2>& hole : flattened) {
     const PartResult* p = nullptr;
     for (const PartResult& q : o.result.parts) p = q.hole == hole ? &q : p;
@@ -222,7 +225,8 @@ TEST(Pipeline, APartWhoseDepthShowsOnlyTheTrayIsPosedByItsOutline) {
     for (const PartError& e : o.eval.parts) {
       if (e.hole != hole) continue;
       const Eigen::Vector3d c = p->grasp.closing_W, across = Eigen::Vector3d::UnitZ().cross(c);
-      const double bound = 3 * std::hypot(p->uncertainty.SigmaAlong(c), p->uncertainty.SigmaAlong(across));
+      const double bound =
+          3 * std::hypot(p->uncertainty.SigmaAlong(c), p->uncertainty.SigmaAlong(across));
       EXPECT_LE(e.grasp_error, bound) << hole[0] << "," << hole[1];
       EXPECT_LT(bound, jaw_room);
       // upright told from leaning: within half the lean the hole allows
@@ -269,8 +273,8 @@ TEST_P(StereoTray, TouchingPartsAreSplitAndTheLeanComesFromTheOutline) {
   for (const PartError& p : o.eval.parts) {
     if (!p.posed) continue;
     EXPECT_LE(p.grasp_error + reach * std::tan(p.axis_error), hold)
-        << "hole " << p.hole[0] << "," << p.hole[1] << ": grasp " << p.grasp_error * 1e3 << " mm, axis "
-        << p.axis_error / kRadPerDeg << " deg";
+        << "hole " << p.hole[0] << "," << p.hole[1] << ": grasp " << p.grasp_error * 1e3
+        << " mm, axis " << p.axis_error / kRadPerDeg << " deg";
   }
 }
 
@@ -329,13 +333,15 @@ TEST(FarCamera, TheDefaultPartAtOnePointFiveMetresIsPosedWithinTheGraspTarget) {
   paper.refine.outline_only = false;
   EXPECT_LT(Perceive(r, paper).eval.posed, 16);
   // poses.json states the thresholds it derived and each pose's uncertainty
-  const std::string file = (std::filesystem::temp_directory_path() / "traytwin_far_poses.json").string();
+  const std::string file =
+      (std::filesystem::temp_directory_path() / "traytwin_far_poses.json").string();
   WritePoses(file, o.result, r.cap.tray, "classical", r.part.shape, "");
   const nlohmann::json j = ReadJsonFile(file);
   std::filesystem::remove(file);
   const nlohmann::json& t = j.at("thresholds");
   EXPECT_NEAR(t.at("sigma_z_mm").get<double>(), 3.45, 0.1);  // 1.55 mm x 1.49^2
-  EXPECT_NEAR(t.at("surface_clearance_mm").get<double>(), 3 * o.result.thresholds.sigma_height * 1e3, 1e-9);
+  EXPECT_NEAR(t.at("surface_clearance_mm").get<double>(),
+              3 * o.result.thresholds.sigma_height * 1e3, 1e-9);
   EXPECT_GT(t.at("max_correspondence_mm").get<double>(), 9.0);
   EXPECT_EQ(j.at("sensor").at("subpixel_px").get<double>(), 0.08);
   int with_sigma = 0;
@@ -380,7 +386,8 @@ TEST(FewPoints, PosesFromAFewSamplesStayWithinTheirStatedBound) {
     for (const PartError& e : o.eval.parts) {
       if (e.hole != p.hole || !e.posed) continue;
       const Eigen::Vector3d c = p.grasp.closing_W, across = Eigen::Vector3d::UnitZ().cross(c);
-      const double bound = 3 * std::hypot(p.uncertainty.SigmaAlong(c), p.uncertainty.SigmaAlong(across));
+      const double bound =
+          3 * std::hypot(p.uncertainty.SigmaAlong(c), p.uncertainty.SigmaAlong(across));
       ++few;
       within += e.grasp_error <= bound;
     }

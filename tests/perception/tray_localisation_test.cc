@@ -3,23 +3,23 @@
 // sigma that covers the error, the outline fixes offsets beyond half a pitch, the result repeats,
 // and frames without the tray are refused with a reason.
 
+#include "perception/tray_localisation.h"
+
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
 
-#include <gtest/gtest.h>
-
-#include "perception/tray_localisation.h"
+#include "common/units.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "sim/depth_sensor.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
-#include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
-
 
 // A settled, rendered cell and the depth noise perception assumes for its camera.
 struct Rendered {
@@ -72,7 +72,8 @@ TEST(TrayLocalisation, OptionsAreCheckedAgainstTheSchemaRangesAndTheBandsShare) 
   // the band of 3 sigma holds erf(3 / sqrt 2) = 99.73 % of the face's points, no more
   bad.min_plane_fraction = 0.998;
   EXPECT_EQ(bad.Validate().Message(),
-            "min_plane_fraction: 0.998 must be below erf(inlier_sigmas / sqrt 2), the share of the top face's "
+            "min_plane_fraction: 0.998 must be below erf(inlier_sigmas / sqrt 2), the share of the "
+            "top face's "
             "points its band holds under Gaussian noise, 0.9973; allowed [0, 0.9973)");
   bad.min_plane_fraction = 0.997;
   EXPECT_FALSE(bad.Validate());
@@ -80,7 +81,8 @@ TEST(TrayLocalisation, OptionsAreCheckedAgainstTheSchemaRangesAndTheBandsShare) 
   EXPECT_EQ(bad.Validate().Message(), "iterations: 1 is out of range; allowed [2, 100]");
   bad.iterations = 8;
   bad.max_rotation_error = 30 * kRadPerDeg;  // past the search's small-angle bounds
-  EXPECT_EQ(bad.Validate().Message(), "max_rotation_error_deg: 30 is out of range; allowed [0, 28] deg");
+  EXPECT_EQ(bad.Validate().Message(),
+            "max_rotation_error_deg: 30 is out of range; allowed [0, 28] deg");
 }
 
 // A 1 x 1 tray, the hole's circle clear of the outline's band: the face clear of both by `reach`

@@ -2,16 +2,16 @@
 // as wide as the window reads drawn toward the tray, a step the matcher resolves does not, and
 // the offsets move a sample back onto the surface its pixel sees.
 
-#include <cmath>
+#include "perception/window_blend.h"
 
 #include <gtest/gtest.h>
 
-#include "perception/window_blend.h"
+#include <cmath>
+
 #include "common/units.h"
 
 namespace traytwin::perception {
 namespace {
-
 
 // A D415-like camera `distance` above the tray's top (z = 0), looking straight down, and a
 // 10 mm x 30 mm pin standing in a 14 mm x 15 mm hole under the image centre.

@@ -1,17 +1,18 @@
-#include <cmath>
-
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "common/units.h"
 #include "sim/capture.h"
 #include "sim/layout.h"
 #include "sim/scene.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
 
-
-double Angle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return Eigen::AngleAxisd(a.transpose() * b).angle(); }
+double Angle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle();
+}
 
 TEST(Calibration, ErrorsMoveTheBelievedPosesByExactlyTheSetAmountsAndTheTrayRigidly) {
   Scene scene;

@@ -1,8 +1,8 @@
 #include "sim/cell_limits.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/errors.h"
 #include "sim/perception_limits.h"
@@ -52,7 +52,8 @@ TEST(CellLimits, APartTooLightForTheSqueezeIsRefusedWithTheLightestAllowed) {
 }
 
 TEST(CellLimits, ASqueezeTooHardForThePartNamesTheForce) {
-  EXPECT_TRUE(Has(ErrorOf("gripper: {force_n: 1000}\n"), "gripper.force_n: 1000 N on a 18.5 g part makes the pads sink 4.5 mm"));
+  EXPECT_TRUE(Has(ErrorOf("gripper: {force_n: 1000}\n"),
+                  "gripper.force_n: 1000 N on a 18.5 g part makes the pads sink 4.5 mm"));
   EXPECT_TRUE(Has(ErrorOf("gripper: {force_n: 1000}\n"), "allowed <= 111 N"));
 }
 
@@ -69,44 +70,62 @@ TEST(CellLimits, ThePadsHoldWhatCoulombSaysAndAHeavierPartIsNotRefused) {
 }
 
 TEST(CellLimits, SoftContactsThatSinkThePartsAreRefused) {
-  EXPECT_TRUE(Has(ErrorOf("physics: {contact_timeconst_ms: 20}\npart: {mass_g: 1000}\n"), "no error"));
-  EXPECT_TRUE(Has(ErrorOf("physics: {contact_timeconst_ms: 20}\npart: {diameter_mm: 6, mass_g: 1000}\ntray: "
-                      "{hole_diameter_mm: 10}\n"), "physics.contact_timeconst_ms: 20 ms lets a part sink 0.436 mm into what it rests on"));
+  EXPECT_TRUE(
+      Has(ErrorOf("physics: {contact_timeconst_ms: 20}\npart: {mass_g: 1000}\n"), "no error"));
+  EXPECT_TRUE(Has(
+      ErrorOf("physics: {contact_timeconst_ms: 20}\npart: {diameter_mm: 6, mass_g: 1000}\ntray: "
+              "{hole_diameter_mm: 10}\n"),
+      "physics.contact_timeconst_ms: 20 ms lets a part sink 0.436 mm into what it rests on"));
 }
 
 TEST(CellLimits, TrayOfMoreHolesThanThePhysicsHoldsIsRefused) {
   EXPECT_TRUE(Has(ErrorOf("tray: {rows: 17, cols: 16, pitch_mm: 13, hole_diameter_mm: 11}\n"
-                      "part: {diameter_mm: 8}\ntilt: {fraction: 0}\n"), "tray.rows: a 17 x 16 tray has 272 holes; at most 256"));
+                          "part: {diameter_mm: 8}\ntilt: {fraction: 0}\n"),
+                  "tray.rows: a 17 x 16 tray has 272 holes; at most 256"));
 }
 
 TEST(CellLimits, SettlingMustLastAtLeastOneWindow) {
-  EXPECT_TRUE(Has(ErrorOf("physics: {settle_max_s: 0.05}\n"), "physics.settle_max_s: 0.05 s: settling ends before one window of settle_hold_s 0.1 s"));
-  EXPECT_TRUE(Has(ErrorOf("physics: {settle_hold_s: 4}\n"), "physics.settle_hold_s: 4 s is longer"));
+  EXPECT_TRUE(
+      Has(ErrorOf("physics: {settle_max_s: 0.05}\n"),
+          "physics.settle_max_s: 0.05 s: settling ends before one window of settle_hold_s 0.1 s"));
+  EXPECT_TRUE(
+      Has(ErrorOf("physics: {settle_hold_s: 4}\n"), "physics.settle_hold_s: 4 s is longer"));
 }
 
 TEST(CellLimits, ThePadsMustReachThePartAndTheLiftMustPassTheSuccessMargin) {
-  EXPECT_TRUE(Has(ErrorOf("pick: {floor_clearance_mm: 13}\n"), "the parts stand 15 mm out of the tray and the pads need 3 mm of one to grip; allowed [0, 12]"));
-  EXPECT_TRUE(Has(ErrorOf("pick: {success_margin_mm: 23}\n"), "its lowest point rises to 23 mm above the tray"));
+  EXPECT_TRUE(Has(ErrorOf("pick: {floor_clearance_mm: 13}\n"),
+                  "the parts stand 15 mm out of the tray and the pads need 3 mm of one to grip; "
+                  "allowed [0, 12]"));
+  EXPECT_TRUE(Has(ErrorOf("pick: {success_margin_mm: 23}\n"),
+                  "its lowest point rises to 23 mm above the tray"));
   EXPECT_EQ(ErrorOf("pick: {floor_clearance_mm: 12, success_margin_mm: 22.5}\n"), "no error");
   // a part may slide at most the length the pads grip
   EXPECT_EQ(ErrorOf("pick: {max_slip_mm: 100, success_margin_mm: 20}\n"), "no error");
 }
 
 TEST(PerceptionLimits, CalibrationErrorsBeyondTheLocalisationsSearchAreRefused) {
-  EXPECT_TRUE(Has(ErrorOf("calibration: {camera_position_error_mm: 6}\n"), "calibration.camera_position_error_mm: 6 mm is beyond the 5 mm the tray localisation searches"));
-  EXPECT_TRUE(Has(ErrorOf("calibration: {tray_rotation_error_deg: 2}\n"), "calibration.tray_rotation_error_deg: 2 deg is beyond the 1 deg"));
+  EXPECT_TRUE(Has(ErrorOf("calibration: {camera_position_error_mm: 6}\n"),
+                  "calibration.camera_position_error_mm: 6 mm is beyond the 5 mm the tray "
+                  "localisation searches"));
+  EXPECT_TRUE(Has(ErrorOf("calibration: {tray_rotation_error_deg: 2}\n"),
+                  "calibration.tray_rotation_error_deg: 2 deg is beyond the 1 deg"));
   // without the localisation the calibration is trusted as it is
-  EXPECT_EQ(ErrorOf("calibration: {camera_position_error_mm: 6}\nperception: {tray: {localise: false}}\n"),
-            "no error");
+  EXPECT_EQ(
+      ErrorOf(
+          "calibration: {camera_position_error_mm: 6}\nperception: {tray: {localise: false}}\n"),
+      "no error");
 }
 
 TEST(PerceptionLimits, PartsTheSensorCannotTellFromTheTrayAreRefused) {
   // a 1 mm stereo baseline: 80 mm of height noise at 1 m
-  EXPECT_TRUE(Has(ErrorOf("camera: {noise: {baseline_mm: 1}}\n"), "camera.noise: the parts stand 15 mm out of the tray, within the"));
-  EXPECT_TRUE(Has(ErrorOf("camera: {depth_unit_mm: 10}\n"), "camera.depth_unit_mm: the parts stand 15 mm"));
+  EXPECT_TRUE(Has(ErrorOf("camera: {noise: {baseline_mm: 1}}\n"),
+                  "camera.noise: the parts stand 15 mm out of the tray, within the"));
+  EXPECT_TRUE(
+      Has(ErrorOf("camera: {depth_unit_mm: 10}\n"), "camera.depth_unit_mm: the parts stand 15 mm"));
   // 16 rows of pixels: one spans 48 mm at the tray
   EXPECT_TRUE(Has(ErrorOf("camera: {height: 16}\n"), "camera: "));
-  EXPECT_TRUE(Has(ErrorOf("perception: {segmentation: {min_points: 1000}}\n"), "perception.segmentation.min_points: a part shows at most 100.2 depth pixels"));
+  EXPECT_TRUE(Has(ErrorOf("perception: {segmentation: {min_points: 1000}}\n"),
+                  "perception.segmentation.min_points: a part shows at most 100.2 depth pixels"));
 }
 
 TEST(PerceptionLimits, ASurfaceClearanceWithinTheTraysNoiseIsRefused) {
@@ -116,10 +135,15 @@ TEST(PerceptionLimits, ASurfaceClearanceWithinTheTraysNoiseIsRefused) {
 }
 
 TEST(PerceptionLimits, GraspOptionsMustFitThePartAndTheGripper) {
-  EXPECT_TRUE(Has(ErrorOf("perception: {grasp: {depth_below_top_mm: 16}}\n"), "puts the grasp below the tray's top: the parts stand 15 mm out of it; allowed [0, 15]"));
-  EXPECT_TRUE(Has(ErrorOf("perception: {grasp: {depth_below_top_mm: 5, min_depth_below_top_mm: 5.5}}\n"),
-                  "perception.grasp.min_depth_below_top_mm: 5.5 mm is deeper than the deepest grasp tried, depth_below_top_mm 5; allowed [0, 5]"));
-  EXPECT_TRUE(Has(ErrorOf("perception: {grasp: {clearance_mm: 4}}\n"), "the 17 mm opening leaves 3.5 mm each side of a 10 mm part; allowed [0, 3.5]"));
+  EXPECT_TRUE(
+      Has(ErrorOf("perception: {grasp: {depth_below_top_mm: 16}}\n"),
+          "puts the grasp below the tray's top: the parts stand 15 mm out of it; allowed [0, 15]"));
+  EXPECT_TRUE(
+      Has(ErrorOf("perception: {grasp: {depth_below_top_mm: 5, min_depth_below_top_mm: 5.5}}\n"),
+          "perception.grasp.min_depth_below_top_mm: 5.5 mm is deeper than the deepest grasp tried, "
+          "depth_below_top_mm 5; allowed [0, 5]"));
+  EXPECT_TRUE(Has(ErrorOf("perception: {grasp: {clearance_mm: 4}}\n"),
+                  "the 17 mm opening leaves 3.5 mm each side of a 10 mm part; allowed [0, 3.5]"));
 }
 
 }  // namespace

@@ -1,10 +1,10 @@
 #include "sim/depth_sensor.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <gtest/gtest.h>
 #include <opencv2/core/utility.hpp>
 
 namespace traytwin::sim {
@@ -48,8 +48,8 @@ TEST(DepthSensor, IdealModelOnlyQuantises) {
   CameraConfig cam = D415();
   cam.depth_model = DepthModel::kIdeal;
   cv::Mat z(8, 8, CV_32FC1, cv::Scalar(0.81234f));
-  z.at<float>(0, 0) = 0;       // nothing hit
-  z.at<float>(0, 1) = 7.0f;    // beyond the 16-bit range at 0.1 mm
+  z.at<float>(0, 0) = 0;     // nothing hit
+  z.at<float>(0, 1) = 7.0f;  // beyond the 16-bit range at 0.1 mm
   const cv::Mat raw = SimulateDepth(z, cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)), cam, kFx, 1);
   EXPECT_EQ(raw.at<uint16_t>(3, 3), 8123);
   EXPECT_EQ(raw.at<uint16_t>(0, 0), 0);
@@ -60,7 +60,8 @@ TEST(DepthSensor, AxialNoiseAtOneMetreMatchesTheStereoFormula) {
   const CameraConfig cam = D415();
   for (float z0 : {1.0f, 1.5f}) {
     const cv::Mat z(400, 400, CV_32FC1, cv::Scalar(z0));
-    const cv::Mat raw = SimulateDepth(z, cv::Mat(400, 400, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 3);
+    const cv::Mat raw =
+        SimulateDepth(z, cv::Mat(400, 400, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 3);
     const Stats s = Measure(raw, cam.depth_unit, cv::Rect(10, 10, 380, 380));
     const double expected = StereoDepthSigma(z0, kFx, cam.noise);
     EXPECT_NEAR(expected, z0 * z0 * 1.551e-3, 0.001e-3);  // 0.08 px / (937.8 px * 55 mm)
@@ -98,12 +99,14 @@ TEST(DepthSensor, NeighboursShareTheirNoiseOverTheCorrelationWindow) {
     // 800 x 800 samples hold about 5 000 independent windows of 11 x 11: a standard error of
     // the estimate near 0.015
     for (int lag : {1, 4, 8, 12}) {
-      EXPECT_NEAR(RowCorrelation(raw, cam.depth_unit, z0, lag), std::max(0.0, 1.0 - double(lag) / side), 0.05)
+      EXPECT_NEAR(RowCorrelation(raw, cam.depth_unit, z0, lag),
+                  std::max(0.0, 1.0 - double(lag) / side), 0.05)
           << "window " << side << ", lag " << lag;
     }
     // the noise each sample has stays Intel's formula
     const Stats s = Measure(raw, cam.depth_unit, cv::Rect(10, 10, 780, 780));
-    EXPECT_NEAR(s.stddev, StereoDepthSigma(z0, kFx, cam.noise), 0.2 * StereoDepthSigma(z0, kFx, cam.noise));
+    EXPECT_NEAR(s.stddev, StereoDepthSigma(z0, kFx, cam.noise),
+                0.2 * StereoDepthSigma(z0, kFx, cam.noise));
   }
 }
 
@@ -119,13 +122,15 @@ TEST(DepthSensor, NearerSurfacesAreWidenedByTheFatteningWidth) {
     long widened = 0;
     for (int r = 0; r < raw.rows; ++r) {
       for (int c = 0; c < 100; ++c) widened += raw.at<uint16_t>(r, c) == 9800;
-      for (int c = 100; c < 200; ++c) ASSERT_EQ(raw.at<uint16_t>(r, c), 9800);  // the nearer side keeps its depth
+      for (int c = 100; c < 200; ++c)
+        ASSERT_EQ(raw.at<uint16_t>(r, c), 9800);  // the nearer side keeps its depth
     }
     // a column of 300 pixels a ring: binomial standard error under 0.03 px
     EXPECT_NEAR(double(widened) / raw.rows, width, 0.1) << "width " << width;
     // nothing beyond the last ring
     for (int r = 0; r < raw.rows; ++r) {
-      for (int c = 0; c < 100 - static_cast<int>(std::ceil(width)); ++c) ASSERT_EQ(raw.at<uint16_t>(r, c), 10000);
+      for (int c = 0; c < 100 - static_cast<int>(std::ceil(width)); ++c)
+        ASSERT_EQ(raw.at<uint16_t>(r, c), 10000);
     }
   }
 }
@@ -142,7 +147,8 @@ TEST(DepthSensor, AWindowBlendsAStepItCannotResolveAndKeepsOneItCan) {
   const double fb = kFx * cam.noise.baseline;
   for (double top : {0.985, 0.9}) {
     cv::Mat z(61, 61, CV_32FC1, cv::Scalar(1.0f));
-    z(cv::Rect(26, 26, 9, 9)).setTo(static_cast<float>(top));  // a 9 x 9 px square centred at (30, 30)
+    z(cv::Rect(26, 26, 9, 9))
+        .setTo(static_cast<float>(top));  // a 9 x 9 px square centred at (30, 30)
     const cv::Mat raw = SimulateDepth(z, grey, cam, kFx, 3);
     const double centre = raw.at<uint16_t>(30, 30) * cam.depth_unit;
     const double step_px = fb / top - fb / 1.0;
@@ -176,7 +182,8 @@ TEST(DepthSensor, AWindowBlendsAStepItCannotResolveAndKeepsOneItCan) {
   // mean over the window is its centre's)
   cv::Mat tilted(61, 61, CV_32FC1);
   for (int r = 0; r < 61; ++r) {
-    for (int c = 0; c < 61; ++c) tilted.at<float>(r, c) = static_cast<float>(fb / (fb / 1.0 + 0.02 * c));
+    for (int c = 0; c < 61; ++c)
+      tilted.at<float>(r, c) = static_cast<float>(fb / (fb / 1.0 + 0.02 * c));
   }
   const cv::Mat raw = SimulateDepth(tilted, grey, cam, kFx, 3);
   EXPECT_NEAR(raw.at<uint16_t>(30, 30) * cam.depth_unit, tilted.at<float>(30, 30), cam.depth_unit);
@@ -215,8 +222,9 @@ TEST(DepthSensor, MatcherDropoutFallsOnAnySurface) {
   CameraConfig cam = D415();
   cam.noise.dropout = 0.2;
   const cv::Mat z(300, 300, CV_32FC1, cv::Scalar(1.0f));
-  const Stats s = Measure(SimulateDepth(z, cv::Mat(300, 300, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 23),
-                          cam.depth_unit, cv::Rect(5, 5, 290, 290));
+  const Stats s =
+      Measure(SimulateDepth(z, cv::Mat(300, 300, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 23),
+              cam.depth_unit, cv::Rect(5, 5, 290, 290));
   EXPECT_NEAR(s.missing, 0.2, 0.01);
 }
 
@@ -226,11 +234,13 @@ TEST(DepthSensor, DarkSurfacesLoseDepthAtTheConfiguredRate) {
   cam.noise.dark_dropout = 0.3;
   const cv::Mat z(300, 300, CV_32FC1, cv::Scalar(1.0f));
   const cv::Mat black(300, 300, CV_8UC3, cv::Scalar::all(0));
-  const Stats s = Measure(SimulateDepth(z, black, cam, kFx, 4), cam.depth_unit, cv::Rect(5, 5, 290, 290));
+  const Stats s =
+      Measure(SimulateDepth(z, black, cam, kFx, 4), cam.depth_unit, cv::Rect(5, 5, 290, 290));
   EXPECT_NEAR(s.missing, cam.noise.dark_dropout, 0.01);
   // half the threshold luminance: half the rate
   const cv::Mat grey(300, 300, CV_8UC3, cv::Scalar::all(0.5 * cam.noise.dark_luminance * 255));
-  const Stats g = Measure(SimulateDepth(z, grey, cam, kFx, 4), cam.depth_unit, cv::Rect(5, 5, 290, 290));
+  const Stats g =
+      Measure(SimulateDepth(z, grey, cam, kFx, 4), cam.depth_unit, cv::Rect(5, 5, 290, 290));
   EXPECT_NEAR(g.missing, 0.5 * cam.noise.dark_dropout, 0.015);
 }
 
@@ -240,7 +250,8 @@ TEST(DepthSensor, EdgesLoseDepth) {
   cam.noise.edge_dropout = 0.5;
   cv::Mat z(200, 200, CV_32FC1, cv::Scalar(1.0f));
   z(cv::Rect(100, 0, 100, 200)).setTo(0.98f);  // a 20 mm step at column 100
-  const cv::Mat raw = SimulateDepth(z, cv::Mat(200, 200, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 5);
+  const cv::Mat raw =
+      SimulateDepth(z, cv::Mat(200, 200, CV_8UC3, cv::Scalar::all(200)), cam, kFx, 5);
   const Stats edge = Measure(raw, cam.depth_unit, cv::Rect(99, 0, 2, 200));
   const Stats flat = Measure(raw, cam.depth_unit, cv::Rect(20, 0, 60, 200));
   EXPECT_NEAR(edge.missing, cam.noise.edge_dropout, 0.06);
@@ -286,8 +297,13 @@ TEST(DepthSensor, MissingOrNaNDepthStaysMissingAndIsNeverWidenedIntoNaN) {
     for (int c = 0; c < 60; ++c) {
       const uint16_t v = raw.at<uint16_t>(r, c);
       // the surface at 1 m, widened over what has no depth, or nothing: within 5 sigma of 1 m
-      if (v) ASSERT_NEAR(v * cam.depth_unit, 1.0, 5 * StereoDepthSigma(1.0, kFx, cam.noise)) << r << ", " << c;
-      if (c < 36) ASSERT_EQ(v, 0) << r << ", " << c;  // more than the widening from the surface
+      if (v) {
+        ASSERT_NEAR(v * cam.depth_unit, 1.0, 5 * StereoDepthSigma(1.0, kFx, cam.noise))
+            << r << ", " << c;
+      }
+      if (c < 36) {
+        ASSERT_EQ(v, 0) << r << ", " << c;  // more than the widening from the surface
+      }
     }
   }
 }

@@ -2,21 +2,21 @@
 // physics scorer and the d415 depth noise, and how often the fast geometric scorer agrees with
 // the physics.
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include <gtest/gtest.h>
-
 #include "common/rng.h"
+#include "common/units.h"
 #include "sim/geometric_scorer.h"
 #include "sim/gl_context.h"
 #include "sim/mujoco_runtime.h"
@@ -24,11 +24,9 @@
 #include "sim/tray_run.h"
 #include "tests/sim/pick_helpers.h"
 #include "tests/sim/test_scenes.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
-
 
 class DefaultTrayEndToEnd : public ::testing::TestWithParam<int> {};
 
@@ -78,10 +76,10 @@ RunReport TightTray(int seed, Scorer scorer, int yaw_candidates) {
 }
 
 int Count(const RunReport& rep, PickFailure failure) {
-  return static_cast<int>(std::count_if(rep.parts.begin(), rep.parts.end(),
-                                        [&](const PartRun& p) { return !p.success && p.failure == failure; }));
+  return static_cast<int>(std::count_if(rep.parts.begin(), rep.parts.end(), [&](const PartRun& p) {
+    return !p.success && p.failure == failure;
+  }));
 }
-
 
 // A pick knocks the next part to be picked over to lean 10 deg in its hole (a scripted nudge
 // after the first pick). Perceived once, its pick goes to where it stood; perceived again
@@ -109,7 +107,8 @@ RunReport NudgedTray(control::Reperceive policy, int* nudged) {
     const Eigen::Vector3d lean_dir = X_WH.linear() * Eigen::Vector3d(1, 0, 0);
     const Eigen::Vector3d up = X_WH.linear().col(2);
     const Eigen::Vector3d bottom = X_WH.translation() - layout.hole.depth * up - 0.0015 * lean_dir;
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(10 * kRadPerDeg, up.cross(lean_dir)).toRotationMatrix() * X_WH.linear();
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(10 * kRadPerDeg, up.cross(lean_dir)).toRotationMatrix() * X_WH.linear();
     const Eigen::Vector3d centre = bottom + 0.5 * layout.part.length * R.col(2);
     const Eigen::Quaterniond q(R);
     mjData* d = c.data();
@@ -127,7 +126,8 @@ TEST(Reperceive, EveryPickPicksANudgedNeighbourWhereItIsNow) {
   ASSERT_GE(nudged, 0);
   EXPECT_EQ(once.reperceptions, 0);
   EXPECT_FALSE(once.parts[nudged].success) << "the stale pose should have missed";
-  std::printf("perceived once: %s: %s\n", FailureName(once.parts[nudged].failure), once.parts[nudged].detail.c_str());
+  std::printf("perceived once: %s: %s\n", FailureName(once.parts[nudged].failure),
+              once.parts[nudged].detail.c_str());
   const RunReport every = NudgedTray(control::Reperceive::kEveryPick, &nudged);
   EXPECT_EQ(every.reperceive, control::Reperceive::kEveryPick);
   EXPECT_EQ(every.reperceptions, every.attempted - 1);
@@ -139,9 +139,11 @@ TEST(Reperceive, EveryPickPicksANudgedNeighbourWhereItIsNow) {
   EXPECT_GE(every.succeeded, once.succeeded);
   // after a failure the cell looks again; no failure, no second frame
   const RunReport after = NudgedTray(control::Reperceive::kAfterFailure, &nudged);
-  EXPECT_EQ(after.reperceptions, static_cast<int>(std::count_if(after.parts.begin(), after.parts.end(), [&](const PartRun& r) {
-              return r.attempted && !r.success && r.order + 1 < after.attempted;
-            })));
+  EXPECT_EQ(
+      after.reperceptions,
+      static_cast<int>(std::count_if(after.parts.begin(), after.parts.end(), [&](const PartRun& r) {
+        return r.attempted && !r.success && r.order + 1 < after.attempted;
+      })));
 }
 
 TEST(TightTray, GraspsChosenAgainstTheNeighboursLandNoPadOnOne) {
@@ -156,8 +158,10 @@ TEST(TightTray, GraspsChosenAgainstTheNeighboursLandNoPadOnOne) {
     // the geometric scorer on the same grasps: the verdicts the physics gives, part by part
     const RunReport geometric = TightTray(seed, Scorer::kGeometric, 36);
     int agree = 0;
-    for (size_t k = 0; k < rep.parts.size(); ++k) agree += rep.parts[k].success == geometric.parts[k].success;
-    EXPECT_GE(agree, 98) << "seed " << seed << ": the geometric scorer agrees with the physics on " << agree << " of 100";
+    for (size_t k = 0; k < rep.parts.size(); ++k)
+      agree += rep.parts[k].success == geometric.parts[k].success;
+    EXPECT_GE(agree, 98) << "seed " << seed << ": the geometric scorer agrees with the physics on "
+                         << agree << " of 100";
     // the same trays with the rule's yaw alone: its pads on a neighbour, each where the search
     // run on the true poses finds a clear closing direction
     const RunReport rule = TightTray(seed, Scorer::kGeometric, 0);
@@ -166,7 +170,8 @@ TEST(TightTray, GraspsChosenAgainstTheNeighboursLandNoPadOnOne) {
     rule_crashes += crashes;
   }
   std::printf("the rule's yaw alone: %d pads on a neighbour\n", rule_crashes);
-  EXPECT_GT(rule_crashes, 0) << "these trays no longer test the search: the rule's yaw clears them too";
+  EXPECT_GT(rule_crashes, 0)
+      << "these trays no longer test the search: the rule's yaw clears them too";
   EXPECT_TRUE(TakeMujocoWarnings().empty());
 }
 
@@ -186,7 +191,8 @@ TEST(PickVideo, AFailedPickIsFilmedWithThePartInView) {
   const PickOutcome out = picker.Execute(k, plan, &recording);
   ASSERT_FALSE(out.success);
   ASSERT_GT(recording.qpos.size(), 20u);
-  const std::string stem = (std::filesystem::temp_directory_path() / "traytwin_pick_video_test").string();
+  const std::string stem =
+      (std::filesystem::temp_directory_path() / "traytwin_pick_video_test").string();
   std::filesystem::remove_all(stem);
   const PickVideo video = WritePickVideo(cell, recording, target.yaw, stem, "test");
   EXPECT_EQ(video.frames, static_cast<int>(recording.qpos.size()));
@@ -200,7 +206,8 @@ TEST(PickVideo, AFailedPickIsFilmedWithThePartInView) {
   ASSERT_FALSE(frames.empty());
   // lit blackened steel: dark but not the black of empty space
   auto PartPixels = [](const cv::Mat& image) {
-    const cv::Mat middle = image(cv::Rect(image.cols / 3, image.rows / 3, image.cols / 3, image.rows / 3));
+    const cv::Mat middle =
+        image(cv::Rect(image.cols / 3, image.rows / 3, image.cols / 3, image.rows / 3));
     int n = 0;
     for (int y = 0; y < middle.rows; ++y) {
       for (int x = 0; x < middle.cols; ++x) {
@@ -246,7 +253,8 @@ Agreement ScoreBoth(Cell& cell, int trials, uint64_t seed,
     Eigen::Vector3d offset;
     double yaw = 0;
     draw(i, rng, &k, &offset, &yaw);
-    const control::PickPlan plan = test_picks::PlanFromPark(cell, test_picks::TrueGrasp(cell, picker, k, offset, yaw));
+    const control::PickPlan plan =
+        test_picks::PlanFromPark(cell, test_picks::TrueGrasp(cell, picker, k, offset, yaw));
     EXPECT_TRUE(plan.ok) << plan.reason;
     if (!plan.ok) continue;
     const PickOutcome geometric = ScoreGeometric(GeometricPickOf(cell, picker, k, plan));
@@ -256,14 +264,15 @@ Agreement ScoreBoth(Cell& cell, int trials, uint64_t seed,
     out.physics_successes += physics.success;
     ++confusion[std::string(FailureName(physics.failure)) + " / " + FailureName(geometric.failure)];
     if (physics.success != geometric.success) {
-      std::printf("disagree: grasp %d, part %d, yaw %.1f deg: physics %s (%s); geometric %s (%s)\n", i, k, yaw / kRadPerDeg,
-                  FailureName(physics.failure), physics.detail.c_str(), FailureName(geometric.failure),
-                  geometric.detail.c_str());
+      std::printf("disagree: grasp %d, part %d, yaw %.1f deg: physics %s (%s); geometric %s (%s)\n",
+                  i, k, yaw / kRadPerDeg, FailureName(physics.failure), physics.detail.c_str(),
+                  FailureName(geometric.failure), geometric.detail.c_str());
     }
   }
   std::printf("physics / geometric outcome over %d grasps:\n", out.trials);
   for (const auto& [pair, n] : confusion) std::printf("  %-36s %4d\n", pair.c_str(), n);
-  std::printf("agreement %.1f %%; physics success %.1f %%\n", 100.0 * out.agree / std::max(1, out.trials),
+  std::printf("agreement %.1f %%; physics success %.1f %%\n",
+              100.0 * out.agree / std::max(1, out.trials),
               100.0 * out.physics_successes / std::max(1, out.trials));
   return out;
 }
@@ -297,7 +306,8 @@ TEST(GeometricScorer, APadLandsOnALeaningNeighboursRaisedRim) {
   };
   const PickOutcome on_rim = With(0.010);
   EXPECT_EQ(on_rim.failure, PickFailure::kJawOnNeighbour) << on_rim.detail;
-  EXPECT_NE(on_rim.detail.find("the right pad meets a neighbouring part"), std::string::npos) << on_rim.detail;
+  EXPECT_NE(on_rim.detail.find("the right pad meets a neighbouring part"), std::string::npos)
+      << on_rim.detail;
   // outside the pad's outer face by 0.2 mm: it passes, and the part is held
   const PickOutcome beside = With(0.5 * pick.gripper.opening + pick.gripper.pad_thickness + 0.0002);
   EXPECT_TRUE(beside.success) << FailureName(beside.failure) << ": " << beside.detail;
@@ -305,14 +315,16 @@ TEST(GeometricScorer, APadLandsOnALeaningNeighboursRaisedRim) {
 
 TEST(Scorers, GeometricAgreesWithPhysicsOnAtLeast98PercentOfGrasps) {
   Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
-  const Agreement a = ScoreBoth(cell, 300, 1, [&](int i, Rng& rng, int* k, Eigen::Vector3d* offset, double* yaw) {
-    *k = i % cell.num_parts();
-    const bool gross = i % 4 == 3;
-    const double r = gross ? rng.Uniform(0.008, 0.014) : std::fabs(0.002 * rng.Normal());
-    *yaw = gross ? rng.Uniform(-90 * kRadPerDeg, 90 * kRadPerDeg) : 8 * kRadPerDeg * rng.Normal();
-    const double angle = rng.Uniform(0, 2 * M_PI);
-    *offset = Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), 0.001 * rng.Normal());
-  });
+  const Agreement a =
+      ScoreBoth(cell, 300, 1, [&](int i, Rng& rng, int* k, Eigen::Vector3d* offset, double* yaw) {
+        *k = i % cell.num_parts();
+        const bool gross = i % 4 == 3;
+        const double r = gross ? rng.Uniform(0.008, 0.014) : std::fabs(0.002 * rng.Normal());
+        *yaw =
+            gross ? rng.Uniform(-90 * kRadPerDeg, 90 * kRadPerDeg) : 8 * kRadPerDeg * rng.Normal();
+        const double angle = rng.Uniform(0, 2 * M_PI);
+        *offset = Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), 0.001 * rng.Normal());
+      });
   ASSERT_EQ(a.trials, 300);
   // a mix the scorers can disagree on: neither nearly all successes nor nearly all failures
   EXPECT_GT(a.physics_successes, a.trials / 3);
@@ -331,13 +343,14 @@ TEST(Scorers, GeometricAgreesWithPhysicsOnTheSearchsYawsInATightTray) {
   scene.tray.rows = scene.tray.cols = 10;
   scene.tray.pitch = 0.020;
   Cell cell(scene);
-  const Agreement a = ScoreBoth(cell, 200, 2, [&](int i, Rng& rng, int* k, Eigen::Vector3d* offset, double* yaw) {
-    *k = (37 * i) % cell.num_parts();
-    const double r = std::fabs(0.001 * rng.Normal());
-    *yaw = rng.Uniform(-90 * kRadPerDeg, 90 * kRadPerDeg);
-    const double angle = rng.Uniform(0, 2 * M_PI);
-    *offset = Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), 0);
-  });
+  const Agreement a =
+      ScoreBoth(cell, 200, 2, [&](int i, Rng& rng, int* k, Eigen::Vector3d* offset, double* yaw) {
+        *k = (37 * i) % cell.num_parts();
+        const double r = std::fabs(0.001 * rng.Normal());
+        *yaw = rng.Uniform(-90 * kRadPerDeg, 90 * kRadPerDeg);
+        const double angle = rng.Uniform(0, 2 * M_PI);
+        *offset = Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), 0);
+      });
   ASSERT_EQ(a.trials, 200);
   EXPECT_GT(a.physics_successes, a.trials / 3);
   EXPECT_LT(a.physics_successes, a.trials);

@@ -1,13 +1,12 @@
-#include "sim/mjcf_builder.h"
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
-#include <gtest/gtest.h>
-
 #include "control/scara_model.h"
 #include "sim/cell.h"
+#include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/tray_mesh.h"
 #include "tests/sim/test_scenes.h"
@@ -41,7 +40,8 @@ TEST(Mjcf, ATrayOf144PartsStartsWithEveryPartWhereTheLayoutPutsIt) {
     const Eigen::Isometry3d& X = cell.layout().parts[k].X_WP;
     EXPECT_LT((cell.PartPose(k).translation() - X.translation()).norm(), 1e-9) << k;
     // the file's 9 significant digits
-    EXPECT_LT(Eigen::AngleAxisd(cell.PartPose(k).linear().transpose() * X.linear()).angle(), 1e-8) << k;
+    EXPECT_LT(Eigen::AngleAxisd(cell.PartPose(k).linear().transpose() * X.linear()).angle(), 1e-8)
+        << k;
   }
   const Eigen::Isometry3d X_W0 = cell.PartPose(0);
   cell.Settle();
@@ -58,7 +58,8 @@ TEST(Mjcf, ArmReachesEveryHoleWhereTheKinematicsSays) {
   const int tool = RequireId(m, mjOBJ_SITE, mjcf_names::kToolSite);
   const int wrist = RequireId(m, mjOBJ_BODY, "scara_wrist");
   int joints[4];
-  for (int j = 0; j < 4; ++j) joints[j] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, mjcf_names::kJoints[j])];
+  for (int j = 0; j < 4; ++j)
+    joints[j] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, mjcf_names::kJoints[j])];
   const double grasp_z = cell.layout().part.length - cell.layout().hole.depth - 0.006;
   double yaw = 0.0;
   for (const HolePlacement& h : cell.layout().holes) {
@@ -70,7 +71,8 @@ TEST(Mjcf, ArmReachesEveryHoleWhereTheKinematicsSays) {
     const double q[4] = {ik.q.j1, ik.q.j2, ik.q.j3, ik.q.j4};
     for (int j = 0; j < 4; ++j) d->qpos[joints[j]] = q[j];
     mj_forward(m, d);
-    const Eigen::Vector3d p(d->site_xpos[3 * tool], d->site_xpos[3 * tool + 1], d->site_xpos[3 * tool + 2]);
+    const Eigen::Vector3d p(d->site_xpos[3 * tool], d->site_xpos[3 * tool + 1],
+                            d->site_xpos[3 * tool + 2]);
     EXPECT_LT((p - target.p_W).norm(), 1e-9) << "hole [" << h.row << ", " << h.col << "]";
     const double gripper_x_yaw = std::atan2(d->xmat[9 * wrist + 3], d->xmat[9 * wrist]);
     EXPECT_LT(std::fabs(control::WrapAngle(gripper_x_yaw - target.yaw)), 1e-9);
@@ -88,7 +90,8 @@ TEST(Mjcf, ParkedArmKeepsClearOfTheTray) {
     int b = m->geom_bodyid[g];
     while (b != 0 && b != base) b = m->body_parentid[b];
     if (b != base) continue;  // not a robot geom
-    const Eigen::Vector3d p_T = X_TW * Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+    const Eigen::Vector3d p_T = X_TW * Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1],
+                                                       d->geom_xpos[3 * g + 2]);
     const double r = m->geom_rbound[g];
     const bool over_tray = std::fabs(p_T.x()) < half.x() + r && std::fabs(p_T.y()) < half.y() + r;
     EXPECT_FALSE(over_tray) << mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[g]) << " is over the tray";
@@ -107,7 +110,8 @@ TEST(Mjcf, TrayMeshIsClosedWithOutwardFaces) {
 }
 
 TEST(MujocoRuntime, ErrorsThrowInsteadOfWaitingForEnter) {
-  EXPECT_THROW(LoadModelFromXml("<mujoco><worldbody><geom type='nosuch'/></worldbody></mujoco>"), MujocoError);
+  EXPECT_THROW(LoadModelFromXml("<mujoco><worldbody><geom type='nosuch'/></worldbody></mujoco>"),
+               MujocoError);
   InstallMujocoHandlers();
   EXPECT_THROW(mju_error("a test error"), MujocoError);
   mju_warning("a test warning");

@@ -22,8 +22,9 @@ inline control::PickTarget TrueGrasp(const Cell& cell, const PickSimulator& pick
   const Scene& scene = cell.scene();
   const GripperShape gripper = GripperShapeOf(scene);
   const PartDims shape{cell.layout().part.radius, cell.layout().part.length};
-  const perception::Grasp g = perception::PlanGrasp(cell.PartPose(k), shape, gripper, Eigen::Vector3d::UnitZ(),
-                                                    Eigen::Vector3d(1, 1, 0).normalized(), scene.perception.grasp, 0.001);
+  const perception::Grasp g =
+      perception::PlanGrasp(cell.PartPose(k), shape, gripper, Eigen::Vector3d::UnitZ(),
+                            Eigen::Vector3d(1, 1, 0).normalized(), scene.perception.grasp, 0.001);
   control::PickTarget t;
   t.grasp_W = g.p_W + offset_W;
   t.yaw = g.yaw + yaw_offset;
@@ -44,15 +45,17 @@ inline Eigen::Vector3d TrueClosing(const Cell& cell, int k) {
 /// The pick of `target` starting from the park position.
 inline control::PickPlan PlanFromPark(const Cell& cell, const control::PickTarget& target) {
   const Scene& scene = cell.scene();
-  const control::JointPosition park{scene.robot.park_j1, scene.robot.park_j2, 0, scene.robot.park_j4};
-  return control::PlanPick(ScaraModelOf(scene), scene.robot.limits, scene.pick, PickCellOf(scene, cell.layout()),
-                           target, park);
+  const control::JointPosition park{scene.robot.park_j1, scene.robot.park_j2, 0,
+                                    scene.robot.park_j4};
+  return control::PlanPick(ScaraModelOf(scene), scene.robot.limits, scene.pick,
+                           PickCellOf(scene, cell.layout()), target, park);
 }
 
 /// The cell's state (all parts where they settled), to start each trial from.
 class CellState {
  public:
-  explicit CellState(const Cell& cell) : qpos_(cell.data()->qpos, cell.data()->qpos + cell.model()->nq) {}
+  explicit CellState(const Cell& cell)
+      : qpos_(cell.data()->qpos, cell.data()->qpos + cell.model()->nq) {}
   void Restore(Cell& cell) const {
     std::copy(qpos_.begin(), qpos_.end(), cell.data()->qpos);
     mju_zero(cell.data()->qvel, cell.model()->nv);

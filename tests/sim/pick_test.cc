@@ -1,8 +1,8 @@
 #include "sim/pick.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "sim/geometric_scorer.h"
 #include "sim/mujoco_runtime.h"
@@ -76,7 +76,8 @@ TEST_F(PickOnDefaultTray, AGraspTenMillimetresOffAlongTheJawsLandsAJawOnThePart)
 
 TEST_F(PickOnDefaultTray, AGraspTenMillimetresOffAcrossTheJawsClosesOnNothing) {
   const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(TrueClosing(*cell_, k_));
-  const control::PickPlan plan = PlanFromPark(*cell_, TrueGrasp(*cell_, *picker_, k_, 0.010 * across));
+  const control::PickPlan plan =
+      PlanFromPark(*cell_, TrueGrasp(*cell_, *picker_, k_, 0.010 * across));
   ASSERT_TRUE(plan.ok) << plan.reason;
   const PickOutcome out = picker_->Execute(k_, plan);
   EXPECT_FALSE(out.success);

@@ -1,13 +1,11 @@
 // Rendering tests. ctest runs this program twice, with TRAYTWIN_GL=egl and =osmesa, so every
 // property below is checked on both backends.
 
-#include "sim/renderer.h"
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "perception/camera.h"
 #include "perception/depth_to_cloud.h"
@@ -16,6 +14,7 @@
 #include "sim/depth_sensor.h"
 #include "sim/gl_context.h"
 #include "sim/mujoco_runtime.h"
+#include "sim/renderer.h"
 #include "sim/tray_mesh.h"
 #include "tests/sim/test_scenes.h"
 
@@ -52,7 +51,8 @@ TEST(Render, DepthOfAPlaneAtAKnownDistanceIsMetric) {
   mj_forward(m.get(), d.get());
   Renderer renderer(m.get());
   cv::Mat depth, instances;
-  renderer.RenderDepthAndInstances(d.get(), 0, std::vector<uint16_t>(m->ngeom, 0), &depth, &instances);
+  renderer.RenderDepthAndInstances(d.get(), 0, std::vector<uint16_t>(m->ngeom, 0), &depth,
+                                   &instances);
   const perception::CameraIntrinsics k = perception::IntrinsicsFromFovy(320, 240, 60 * M_PI / 180);
   // the small block, 0.5 m away, seen where the intrinsics put its centre (image y is down)
   const Eigen::Vector2d px = k.Project(Eigen::Vector3d(0.2, -0.1, 0.5));
@@ -87,7 +87,8 @@ TEST(Render, D415NoiseOnARenderedPlaneAtOneMetreMatchesTheStereoFormula) {
   Renderer renderer(m.get());
   const cv::Mat rgb = renderer.RenderRgb(d.get(), 0);
   cv::Mat depth, instances;
-  renderer.RenderDepthAndInstances(d.get(), 0, std::vector<uint16_t>(m->ngeom, 0), &depth, &instances);
+  renderer.RenderDepthAndInstances(d.get(), 0, std::vector<uint16_t>(m->ngeom, 0), &depth,
+                                   &instances);
   CameraConfig cam;  // d415 defaults
   const double fx = perception::IntrinsicsFromFovy(640, 480, 42 * M_PI / 180).fx;
   const cv::Mat raw = SimulateDepth(depth, rgb, cam, fx, 1);
@@ -148,7 +149,8 @@ TEST_F(CapturedTray, EachPartsTopProjectsIntoItsOwnMask) {
   for (const perception::PartTruth& t : cap_.truth.parts) {
     const Eigen::Vector2d px = cam.intrinsics.Project(cam.X_WC.inverse() * t.top_W);
     const int u = std::lround(px.x()), v = std::lround(px.y());
-    EXPECT_EQ(cap_.frame.mask.at<uint16_t>(v, u), t.mask_id) << "part at [" << t.hole[0] << ", " << t.hole[1] << "]";
+    EXPECT_EQ(cap_.frame.mask.at<uint16_t>(v, u), t.mask_id)
+        << "part at [" << t.hole[0] << ", " << t.hole[1] << "]";
     EXPECT_GE(u, t.bbox[0]);
     EXPECT_LE(u, t.bbox[2]);
     EXPECT_GE(v, t.bbox[1]);
@@ -166,7 +168,8 @@ TEST_F(CapturedTray, MaskPixelsBackProjectOntoTheirPartsSurface) {
     const Eigen::Isometry3d X_PW = t.X_WP.inverse();
     double worst = 0;
     for (const auto& p : points) {
-      worst = std::max(worst, CylinderSurfaceDistance(X_PW * p, layout.part.radius, 0.5 * layout.part.length));
+      worst = std::max(
+          worst, CylinderSurfaceDistance(X_PW * p, layout.part.radius, 0.5 * layout.part.length));
     }
     EXPECT_LT(worst, 1e-3) << "part at [" << t.hole[0] << ", " << t.hole[1] << "]";
   }
@@ -180,7 +183,8 @@ TEST_F(CapturedTray, TraySurfaceIsWhereTheModelPutsIt) {
   double worst = 0;
   for (const Eigen::Vector3d& p_W : perception::BackProject(cap_.frame, {}, cap_.frame.mask, 0)) {
     const Eigen::Vector3d p = X_TW * p_W;
-    if (std::fabs(p.x()) > half.x() - 1e-3 || std::fabs(p.y()) > half.y() - 1e-3 || p.z() < -5e-3) continue;
+    if (std::fabs(p.x()) > half.x() - 1e-3 || std::fabs(p.y()) > half.y() - 1e-3 || p.z() < -5e-3)
+      continue;
     bool near_hole = false;
     for (const HolePlacement& h : layout.holes) {
       const Eigen::Vector3d c = X_TW * h.X_WH.translation();
@@ -205,7 +209,8 @@ TEST_F(CapturedTray, DarkPartsAreDarkerThanTheTray) {
   cv::Scalar part_mean = cv::mean(cap_.frame.rgb, cap_.frame.mask > 0);
   EXPECT_LT(part_mean[0], 60);  // low albedo: the parts stay dark even lit
   const perception::PartTruth& t = cap_.truth.parts[0];
-  const cv::Rect around(t.bbox[0] - 4, t.bbox[1] - 4, t.bbox[2] - t.bbox[0] + 9, t.bbox[3] - t.bbox[1] + 9);
+  const cv::Rect around(t.bbox[0] - 4, t.bbox[1] - 4, t.bbox[2] - t.bbox[0] + 9,
+                        t.bbox[3] - t.bbox[1] + 9);
   cv::Mat tray_px = cap_.frame.mask(around) == 0;
   EXPECT_GT(cv::mean(cap_.frame.rgb(around), tray_px)[0], part_mean[0] + 40);
 }

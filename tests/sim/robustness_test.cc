@@ -4,13 +4,13 @@
 // within 1.2 m and 8-12 mm parts), the far camera's grasps within 2 mm at p95, and no empty
 // hole taken for a part.
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "sim/gl_context.h"
 #include "sim/tray_run.h"
@@ -22,8 +22,8 @@ namespace {
 struct RobustCell {
   const char* name;
   std::vector<SceneOverride> overrides;
-  double min_success;        ///< fraction of the parts picked, both trays together
-  double max_grasp_p95_mm;   ///< of the posed parts
+  double min_success;       ///< fraction of the parts picked, both trays together
+  double max_grasp_p95_mm;  ///< of the posed parts
 };
 
 void PrintTo(const RobustCell& c, std::ostream* os) { *os << c.name; }
@@ -36,7 +36,8 @@ TEST_P(Robustness, CellMeetsTheSweepsTargets) {
   int parts = 0, succeeded = 0, false_parts = 0;
   std::vector<double> grasp;
   for (int seed : {1, 2}) {
-    Scene scene = LoadSceneWithOverrides(test_scenes::SceneFile("default.yaml"), c.overrides, c.name);
+    Scene scene =
+        LoadSceneWithOverrides(test_scenes::SceneFile("default.yaml"), c.overrides, c.name);
     scene.seed = seed;
     Cell cell(scene);
     Renderer renderer(cell.model());
@@ -50,14 +51,16 @@ TEST_P(Robustness, CellMeetsTheSweepsTargets) {
     for (const PartRun& p : rep.parts) {
       if (p.posed) grasp.push_back(p.grasp_error);
       if (!p.success) {
-        std::printf("%s seed %d [%d, %d]: %s: %s\n", c.name, seed, p.hole[0], p.hole[1], FailureName(p.failure),
-                    p.detail.c_str());
+        std::printf("%s seed %d [%d, %d]: %s: %s\n", c.name, seed, p.hole[0], p.hole[1],
+                    FailureName(p.failure), p.detail.c_str());
       }
     }
   }
   std::sort(grasp.begin(), grasp.end());
-  const double p95 = grasp.empty() ? INFINITY : grasp[static_cast<size_t>(0.95 * (grasp.size() - 1))];
-  std::printf("%s: %d of %d picked, grasp error p95 %.2f mm\n", c.name, succeeded, parts, p95 * 1e3);
+  const double p95 =
+      grasp.empty() ? INFINITY : grasp[static_cast<size_t>(0.95 * (grasp.size() - 1))];
+  std::printf("%s: %d of %d picked, grasp error p95 %.2f mm\n", c.name, succeeded, parts,
+              p95 * 1e3);
   EXPECT_GE(succeeded, c.min_success * parts);
   EXPECT_LE(p95, c.max_grasp_p95_mm * 1e-3);
   EXPECT_EQ(false_parts, 0);
@@ -65,19 +68,29 @@ TEST_P(Robustness, CellMeetsTheSweepsTargets) {
 
 INSTANTIATE_TEST_SUITE_P(
     Cells, Robustness,
-    ::testing::Values(
-        RobustCell{"far_camera", {{"camera.distance_mm", "1500"}}, 0.97, 2.0},
-        RobustCell{"thin_part",
-                   {{"part.diameter_mm", "6"}, {"part.length_mm", "40"}, {"tray.hole_diameter_mm", "10"},
-                    {"tray.yaw_deg", "30"}, {"camera.azimuth_deg", "30"}, {"camera.distance_mm", "1300"}},
-                   0.98, 2.0},
-        RobustCell{"camera_calibration_error",
-                   {{"calibration.camera_position_error_mm", "3"}, {"calibration.camera_rotation_error_deg", "0.5"}},
-                   0.98, 2.0},
-        RobustCell{"yawed_tray",
-                   {{"tray.yaw_deg", "45"}, {"camera.azimuth_deg", "45"}, {"camera.tilt_deg", "30"},
-                    {"camera.distance_mm", "900"}, {"occupancy.fill_fraction", "0.75"}},
-                   0.995, 1.0}),
+    ::testing::Values(RobustCell{"far_camera", {{"camera.distance_mm", "1500"}}, 0.97, 2.0},
+                      RobustCell{"thin_part",
+                                 {{"part.diameter_mm", "6"},
+                                  {"part.length_mm", "40"},
+                                  {"tray.hole_diameter_mm", "10"},
+                                  {"tray.yaw_deg", "30"},
+                                  {"camera.azimuth_deg", "30"},
+                                  {"camera.distance_mm", "1300"}},
+                                 0.98,
+                                 2.0},
+                      RobustCell{"camera_calibration_error",
+                                 {{"calibration.camera_position_error_mm", "3"},
+                                  {"calibration.camera_rotation_error_deg", "0.5"}},
+                                 0.98,
+                                 2.0},
+                      RobustCell{"yawed_tray",
+                                 {{"tray.yaw_deg", "45"},
+                                  {"camera.azimuth_deg", "45"},
+                                  {"camera.tilt_deg", "30"},
+                                  {"camera.distance_mm", "900"},
+                                  {"occupancy.fill_fraction", "0.75"}},
+                                 0.995,
+                                 1.0}),
     [](const ::testing::TestParamInfo<RobustCell>& info) { return std::string(info.param.name); });
 
 }  // namespace

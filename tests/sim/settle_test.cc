@@ -1,18 +1,17 @@
 #include "sim/settle.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "common/units.h"
 #include "sim/cell.h"
 #include "sim/mjcf_builder.h"
 #include "sim/mujoco_runtime.h"
 #include "tests/sim/test_scenes.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
-
 
 // The default tray, settled; built once per test.
 class SettledDefaultTray : public ::testing::Test {
@@ -73,7 +72,8 @@ TEST_F(SettledDefaultTray, NothingMovesAfterSettling) {
   for (int k = 0; k < cell_->num_parts(); ++k) {
     const Eigen::Isometry3d X = cell_->PartPose(k);
     EXPECT_LT((X.translation() - before[k].translation()).norm(), 0.05e-3);  // 0.05 mm in 1 s
-    EXPECT_LT(Eigen::AngleAxisd(X.linear() * before[k].linear().transpose()).angle(), 0.1 * kRadPerDeg);
+    EXPECT_LT(Eigen::AngleAxisd(X.linear() * before[k].linear().transpose()).angle(),
+              0.1 * kRadPerDeg);
   }
 }
 
@@ -83,7 +83,8 @@ TEST_F(SettledDefaultTray, SeatsReallyHoldTheTilts) {
   mjModel* m = cell_->mutable_model();
   for (int g = 0; g < m->ngeom; ++g) {
     const char* name = mj_id2name(m, mjOBJ_GEOM, g);
-    if (name && std::string(name).rfind("seat_", 0) == 0) m->geom_contype[g] = m->geom_conaffinity[g] = 0;
+    if (name && std::string(name).rfind("seat_", 0) == 0)
+      m->geom_contype[g] = m->geom_conaffinity[g] = 0;
   }
   for (int i = 0; i < static_cast<int>(1.5 / m->opt.timestep); ++i) mj_step(m, cell_->data());
   mj_forward(m, cell_->data());
@@ -92,7 +93,7 @@ TEST_F(SettledDefaultTray, SeatsReallyHoldTheTilts) {
     if (!p.tilted || p.requested_tilt < 4 * kRadPerDeg) continue;
     const PartSettle s = InspectPart(cell_->data(), cell_->part_joint(k), cell_->layout(), k);
     EXPECT_LT(s.tilt, 1.0 * kRadPerDeg) << "part at [" << p.row << ", " << p.col << "] drawn at "
-                                   << p.requested_tilt / kRadPerDeg << " deg";
+                                        << p.requested_tilt / kRadPerDeg << " deg";
   }
 }
 
@@ -120,7 +121,8 @@ TEST(Settle, EverySceneLoadsAndSettles) {
     EXPECT_TRUE(r.warnings.empty());
     for (size_t k = 0; k < r.parts.size(); ++k) {
       if (!cell.layout().parts[k].tilted) continue;
-      EXPECT_NEAR(r.parts[k].tilt, cell.layout().parts[k].requested_tilt, 1.0 * kRadPerDeg) << "part " << k;
+      EXPECT_NEAR(r.parts[k].tilt, cell.layout().parts[k].requested_tilt, 1.0 * kRadPerDeg)
+          << "part " << k;
     }
   }
 }

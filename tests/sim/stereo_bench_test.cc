@@ -1,14 +1,15 @@
 // The stereo depth model through its renders, on the depth bench and in a cell: Intel's RMS
 // error on a plane, the projector's shadow, and the same depth for a seed on any thread count.
 
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cmath>
-#include <vector>
-
-#include <gtest/gtest.h>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
+#include "common/units.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "sim/mjcf_builder.h"
@@ -18,11 +19,9 @@
 #include "sim/sensor_bench.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
-#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
-
 
 CameraConfig Stereo() {
   CameraConfig camera;
@@ -46,7 +45,8 @@ TEST(StereoBench, APlaneAtOneMetreHasTheRmsErrorOfIntelsFormula) {
     BenchTarget wall;
     wall.distance = 1.0;
     wall.board_yaw = yaw;
-    const PlaneFigures p = MeasurePlane(RenderBench(camera, wall, 1), camera.depth_unit, Fx(camera));
+    const PlaneFigures p =
+        MeasurePlane(RenderBench(camera, wall, 1), camera.depth_unit, Fx(camera));
     SCOPED_TRACE("yaw " + std::to_string(yaw));
     EXPECT_NEAR(p.rms, IntelRms(1.0, camera), 0.25 * IntelRms(1.0, camera));
     EXPECT_GT(p.fill_rate, 0.9);
@@ -102,16 +102,20 @@ TEST(StereoBench, ExactDisparitiesGiveTheColourCamerasDepth) {
   Renderer renderer(model.get());
   const std::vector<uint16_t> none(model->ngeom, 0);
   cv::Mat left, colour, ids;
-  renderer.RenderDepthAndInstances(data.get(), RequireId(model.get(), mjOBJ_CAMERA, mjcf_names::kIrLeft), none, &left, &ids);
-  renderer.RenderDepthAndInstances(data.get(), RequireId(model.get(), mjOBJ_CAMERA, mjcf_names::kCamera), none, &colour, &ids);
+  renderer.RenderDepthAndInstances(
+      data.get(), RequireId(model.get(), mjOBJ_CAMERA, mjcf_names::kIrLeft), none, &left, &ids);
+  renderer.RenderDepthAndInstances(
+      data.get(), RequireId(model.get(), mjOBJ_CAMERA, mjcf_names::kCamera), none, &colour, &ids);
   const double fb = Fx(camera) * camera.stereo.baseline;
   cv::Mat disparity(left.size(), CV_32FC1, cv::Scalar(0));
   for (int r = 0; r < left.rows; ++r) {
     for (int c = 0; c < left.cols; ++c) {
-      if (left.at<float>(r, c) > 0) disparity.at<float>(r, c) = static_cast<float>(fb / left.at<float>(r, c));
+      if (left.at<float>(r, c) > 0)
+        disparity.at<float>(r, c) = static_cast<float>(fb / left.at<float>(r, c));
     }
   }
-  const cv::Mat moved = DisparityToColourDepth(disparity, Fx(camera), camera.stereo, camera.depth_unit);
+  const cv::Mat moved =
+      DisparityToColourDepth(disparity, Fx(camera), camera.stereo, camera.depth_unit);
   // off the outlines: where the colour camera's depth is flat over 5 x 5
   cv::Mat lo, hi;
   cv::erode(colour, lo, cv::Mat::ones(5, 5, CV_8U));
@@ -156,7 +160,8 @@ TEST(StereoCell, ACellFrameGetsStereoDepthOnTheTrayAndItsParts) {
   const Capture cap = CaptureFrame(cell, renderer);
   ASSERT_EQ(cap.frame.depth.type(), CV_16UC1);
   const cv::Mat on_parts = cap.frame.mask > 0;
-  const double part_fill = double(cv::countNonZero(on_parts & (cap.frame.depth > 0))) / cv::countNonZero(on_parts);
+  const double part_fill =
+      double(cv::countNonZero(on_parts & (cap.frame.depth > 0))) / cv::countNonZero(on_parts);
   EXPECT_GT(part_fill, 0.8);
   EXPECT_EQ(cap.stereo.left_ir.size(), cap.frame.depth.size());
   EXPECT_GT(cap.stereo.num_disparities, 0);
@@ -193,13 +198,19 @@ TEST(FittedD415, ItsStatisticsMatchTheStereoModelsAtThreeDistances) {
       for (int m = 0; m < 2; ++m) {
         const CameraConfig& camera = m == 0 ? stereo : d415;
         const PlaneFigures p = MeasurePlane(RenderBench(camera, wall, seed), camera.depth_unit, fx);
-        const PartFigures f = MeasureParts(RenderBench(camera, parts, seed), parts, camera.depth_unit, fx);
-        const double figures[6] = {p.rms, p.fill_rate, f.part_fill_rate, f.board_fill_rate, p.correlation[2],
+        const PartFigures f =
+            MeasureParts(RenderBench(camera, parts, seed), parts, camera.depth_unit, fx);
+        const double figures[6] = {p.rms,
+                                   p.fill_rate,
+                                   f.part_fill_rate,
+                                   f.board_fill_rate,
+                                   p.correlation[2],
                                    f.edge_fattening_px};
         for (int k = 0; k < 6; ++k) mean[m][k] += figures[k] / seeds.size();
       }
     }
-    const char* names[6] = {"plane RMS", "wall fill", "part fill", "board fill", "correlation 4 px", "fattening"};
+    const char* names[6] = {"plane RMS",  "wall fill",        "part fill",
+                            "board fill", "correlation 4 px", "fattening"};
     for (int k = 0; k < 6; ++k) {
       const double tolerance = k == 4 ? 0.05 : 0.2 * mean[0][k];
       EXPECT_NEAR(mean[1][k], mean[0][k], tolerance) << names[k];

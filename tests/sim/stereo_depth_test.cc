@@ -2,12 +2,12 @@
 
 #include "sim/stereo_depth.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
-#include <vector>
-
-#include <gtest/gtest.h>
 #include <opencv2/core/utility.hpp>
+#include <vector>
 
 namespace traytwin::sim {
 namespace {
@@ -20,7 +20,8 @@ struct PlanePair {
   double disparity = 0;
 };
 
-PlanePair Plane(double z, const StereoConfig& st, cv::Size size, double albedo, uint64_t seed, bool lit = true) {
+PlanePair Plane(double z, const StereoConfig& st, cv::Size size, double albedo, uint64_t seed,
+                bool lit = true) {
   const double cx = 0.5 * (size.width - 1);
   const cv::Mat depth(size, CV_32FC1, cv::Scalar(static_cast<float>(z)));
   const cv::Mat projector = lit ? depth : cv::Mat(size, CV_32FC1, cv::Scalar(0.0f));
@@ -68,7 +69,8 @@ TEST(StereoMatcher, RecoversAKnownDisparityOnATexturedPlaneToATenthOfAPixel) {
   for (double z : {0.6, 0.8, 1.0, 1.2, 1.5, kFx * 0.055 / 52.0, kFx * 0.055 / 51.5}) {
     const PlanePair p = Plane(z, st, cv::Size(480, 200), 0.6, 7);
     const int lo = static_cast<int>(p.disparity) - 8;
-    const Errors e = DisparityErrors(MatchStereo(p.left, p.right, lo, 16, st), p.disparity, lo + 16);
+    const Errors e =
+        DisparityErrors(MatchStereo(p.left, p.right, lo, 16, st), p.disparity, lo + 16);
     SCOPED_TRACE("z " + std::to_string(z) + " m, disparity " + std::to_string(p.disparity));
     EXPECT_LT(std::fabs(e.bias), 0.1);
     EXPECT_LT(e.median_abs, 0.1);
@@ -130,8 +132,8 @@ TEST(StereoImages, ShotNoiseGrowsAsTheRootOfTheSignal) {
 TEST(StereoRegistration, DepthMovesToTheColourCameraAndStaysInTheSearchRange) {
   StereoConfig st;
   cv::Mat disparity(4, 200, CV_32FC1, cv::Scalar(51.6f));
-  disparity.at<float>(1, 150) = 0;                 // no match
-  disparity.row(2).setTo(200.0f);                  // beyond the 128 disparities searched
+  disparity.at<float>(1, 150) = 0;  // no match
+  disparity.row(2).setTo(200.0f);   // beyond the 128 disparities searched
   const cv::Mat depth = DisparityToColourDepth(disparity, kFx, st, 1e-4);
   const double z = kFx * st.baseline / 51.6;
   // the colour camera is 15 mm right of the left imager: a column d * 15 / 55 to the left

@@ -15,7 +15,8 @@ inline std::string SceneFile(const std::string& name) {
 /// Every scene file in scenes/, sorted.
 inline std::vector<std::string> AllSceneFiles() {
   std::vector<std::string> files;
-  for (const auto& e : std::filesystem::directory_iterator(std::string(TRAYTWIN_SOURCE_DIR) + "/scenes")) {
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(TRAYTWIN_SOURCE_DIR) + "/scenes")) {
     if (e.path().extension() == ".yaml") files.push_back(e.path().string());
   }
   std::sort(files.begin(), files.end());

@@ -1,9 +1,10 @@
 #include "sim/tilt_geometry.h"
-#include "common/units.h"
+
+#include <gtest/gtest.h>
 
 #include <cmath>
 
-#include <gtest/gtest.h>
+#include "common/units.h"
 
 namespace traytwin::sim {
 namespace {
@@ -16,14 +17,16 @@ std::vector<Eigen::Vector3d> CapRim(const PartRest& rest, double z_local) {
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < 360; ++i) {
     const double a = i * kRadPerDeg;
-    pts.push_back(rest.X_HP * Eigen::Vector3d(kPart.radius * std::cos(a), kPart.radius * std::sin(a), z_local));
+    pts.push_back(rest.X_HP *
+                  Eigen::Vector3d(kPart.radius * std::cos(a), kPart.radius * std::sin(a), z_local));
   }
   return pts;
 }
 
 TEST(TiltGeometry, MaxTiltIsWhereThePartSpansTheHole) {
   const double t = MaxTilt(kHole, kPart);
-  EXPECT_NEAR(2 * kHole.radius - kRimGap, kHole.depth * std::tan(t) + 2 * kPart.radius * std::cos(t), 1e-12);
+  EXPECT_NEAR(2 * kHole.radius - kRimGap,
+              kHole.depth * std::tan(t) + 2 * kPart.radius * std::cos(t), 1e-12);
   EXPECT_GT(t, 14 * kRadPerDeg);
   EXPECT_LT(t, 16 * kRadPerDeg);
   EXPECT_EQ(MaxTilt({0.005, 0.015}, kPart), 0.0);  // no clearance
@@ -50,8 +53,8 @@ TEST(TiltGeometry, TiltedPartRestsOnFloorAndSeatInsideTheHole) {
       const Eigen::Vector3d top = r.seat.X_HS * Eigen::Vector3d(0, 0, r.seat.half_size.z());
       double lowest = 1;
       for (const auto& p : CapRim(r, -kPart.length / 2)) {
-        EXPECT_NEAR(n.dot(p - top), 0.0, 1e-12);                 // bottom face on the seat
-        EXPECT_GE(p.z(), -kHole.depth - 1e-12);                  // never below the floor
+        EXPECT_NEAR(n.dot(p - top), 0.0, 1e-12);                    // bottom face on the seat
+        EXPECT_GE(p.z(), -kHole.depth - 1e-12);                     // never below the floor
         EXPECT_LE(std::hypot(p.x(), p.y()), kHole.radius + 1e-12);  // inside the hole
         lowest = std::min(lowest, p.z());
       }
