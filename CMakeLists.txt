@@ -20,6 +20,11 @@ option(TRAYTWIN_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(TRAYTWIN_BUILD_FUZZ "Build the libFuzzer targets (clang; implies the sanitizers)" OFF)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# scripts/test.sh, and so CI, builds with warnings as errors
+option(TRAYTWIN_WERROR "Treat compiler warnings as errors" OFF)
+if(TRAYTWIN_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(TRAYTWIN_SANITIZE OR TRAYTWIN_BUILD_FUZZ)
   set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   if(TRAYTWIN_BUILD_FUZZ)

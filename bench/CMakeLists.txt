@@ -19,6 +19,9 @@ if(PCL_FOUND)
   # templates compiled here, without OpenMP: Debian's precompiled PCL opens an OpenMP region
   # per nearest-neighbour query, 8x slower on clouds this small
   set_source_files_properties(pcl_baseline.cc PROPERTIES COMPILE_DEFINITIONS PCL_NO_PRECOMPILE)
+  # GCC 12 warns inside Eigen's float kernels as PCL's templates instantiate them
+  # (maybe-uninitialized, array-bounds, use-after-free): third-party code, not an error here
+  set_source_files_properties(pcl_baseline.cc PROPERTIES COMPILE_OPTIONS -Wno-error)
   target_link_libraries(traytwin_perception_bench PRIVATE traytwin_sim ${PCL_LIBRARIES})
 else()
   message(STATUS "PCL not found: traytwin_perception_bench (the PCL baseline) is not built")

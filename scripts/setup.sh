@@ -21,6 +21,7 @@ PACKAGES=(
   libpcl-dev                                                      # the PCL baseline benchmark
   python3-matplotlib                                              # campaign report plots
   clang libclang-rt-14-dev llvm-14                                # fuzzing (scripts/fuzz.sh)
+  clang-format-14                                                 # the format check (tests)
 )
 
 if [[ "${1:-}" == "--training" ]]; then
@@ -55,7 +56,7 @@ fi
 
 BUILD_DIR=${TRAYTWIN_BUILD_DIR:-build}
 if [[ ! -f "$BUILD_DIR/CMakeCache.txt" ]]; then
-  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DTRAYTWIN_WERROR="${TRAYTWIN_WERROR:-OFF}" >/dev/null
 fi
 if (($#)); then
   cmake --build "$BUILD_DIR" -j2 --target "$@"

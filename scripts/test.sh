@@ -50,7 +50,7 @@ release_suite() {
 phase "packages" scripts/setup.sh --packages-only
 for p in "${phases[@]}"; do
   case "$p" in
-    build) phase "Release build" scripts/setup.sh ;;
+    build) phase "Release build" env TRAYTWIN_WERROR=ON scripts/setup.sh ;;
     release) phase "Release suite" release_suite ;;
     sanitize_build) phase "sanitizer build" scripts/sanitize.sh --build-only ;;
     sanitize) phase "sanitizer suite" scripts/sanitize.sh ${ctest_args[@]+"${ctest_args[@]}"} ;;

@@ -65,3 +65,7 @@ add_test(NAME Layering.CoreUnitTestsLoadNoSimulatorLibrary
          COMMAND ${PROJECT_SOURCE_DIR}/tests/link_check.sh $<TARGET_FILE:common_test> $<TARGET_FILE:control_test>
                  $<TARGET_FILE:perception_test> --simulator $<TARGET_FILE:render_test>)
 set_tests_properties(Layering.CoreUnitTestsLoadNoSimulatorLibrary PROPERTIES LABELS unit)
+
+# Every C++ file follows .clang-format.
+add_test(NAME Format.EveryCppFileFollowsClangFormat COMMAND ${PROJECT_SOURCE_DIR}/tests/format_check.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(Format.EveryCppFileFollowsClangFormat PROPERTIES LABELS unit)
