@@ -1,10 +1,11 @@
 #include "control/pick_plan.h"
-#include "common/units.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+
+#include "common/units.h"
 
 namespace traytwin::control {
 namespace {
@@ -15,9 +16,12 @@ using yaml::Unit;
 
 const char* ReperceiveName(Reperceive policy) {
   switch (policy) {
-    case Reperceive::kOnce: return "once";
-    case Reperceive::kEveryPick: return "every_pick";
-    case Reperceive::kAfterFailure: return "after_failure";
+    case Reperceive::kOnce:
+      return "once";
+    case Reperceive::kEveryPick:
+      return "every_pick";
+    case Reperceive::kAfterFailure:
+      return "after_failure";
   }
   return "?";
 }
@@ -27,7 +31,8 @@ const char* PickOrderName(PickOrderRule rule) {
 }
 
 void PickOptions::Fields(yaml::FieldVisitor& v) {
-  v.Enum("order", &order, {PickOrderName(PickOrderRule::kRowMajor), PickOrderName(PickOrderRule::kClearanceFirst)},
+  v.Enum("order", &order,
+         {PickOrderName(PickOrderRule::kRowMajor), PickOrderName(PickOrderRule::kClearanceFirst)},
          "pick order: row by row, or the grasps with the most room from their neighbours first");
   v.Enum("reperceive", &reperceive,
          {ReperceiveName(Reperceive::kOnce), ReperceiveName(Reperceive::kEveryPick),
@@ -39,13 +44,15 @@ void PickOptions::Fields(yaml::FieldVisitor& v) {
            "transits and the carried part clear the highest part top by this");
   v.Number("floor_clearance_mm", &floor_clearance, Unit::kMm, {0, 50},
            "the pads' bottom stays this far above the tray's top surface");
-  v.Number("z_speed_mm_s", &z_speed, Unit::kMmPerS, {1, 3000}, "tool speed of the descent and the lift");
+  v.Number("z_speed_mm_s", &z_speed, Unit::kMmPerS, {1, 3000},
+           "tool speed of the descent and the lift");
   v.Number("transit_speed_scale", &transit_speed_scale, Unit::kNone, {0.01, 1},
            "share of the joints' rated speeds used for transits");
   v.Number("dwell_s", &dwell, Unit::kSecond, {0, 5}, "wait after the descent, before closing");
   v.Number("grip_settle_s", &grip_settle, Unit::kSecond, {0, 5},
            "wait after the gripper reaches its force, before lifting");
-  v.Number("hold_s", &hold, Unit::kSecond, {0.01, 10}, "held still after the lift before judging the grasp");
+  v.Number("hold_s", &hold, Unit::kSecond, {0.01, 10},
+           "held still after the lift before judging the grasp");
   v.Number("success_margin_mm", &success_margin, Unit::kMm, {0, 500},
            "success: the part's lowest point this far above the tray after the hold ...");
   v.Number("max_slip_mm", &max_slip, Unit::kMm, {0.05, 100},
@@ -53,13 +60,14 @@ void PickOptions::Fields(yaml::FieldVisitor& v) {
            "0.01 mm in the soft pads as the lift stops)");
   v.Number("landing_force_n", &landing_force, Unit::kNone, {0.01, 1000},
            "a pad contact force above this during the descent is a crash, N");
-  v.Number("video_fps", &video_fps, Unit::kNone, {1, 1000}, "frame rate of the failed-pick videos, simulated time");
+  v.Number("video_fps", &video_fps, Unit::kNone, {1, 1000},
+           "frame rate of the failed-pick videos, simulated time");
 }
 
 yaml::FieldError PickOptions::Validate() const { return yaml::CheckFields(*this); }
 
-Segment StillSegment(const std::string& name, SegmentKind kind, const JointPosition& q, double duration,
-                     bool contact_phase) {
+Segment StillSegment(const std::string& name, SegmentKind kind, const JointPosition& q,
+                     double duration, bool contact_phase) {
   Segment s;
   s.name = name;
   s.kind = kind;
@@ -105,15 +113,17 @@ std::string CheckMove(const ScaraModel& model, const JointLimits& limits, const 
     for (double q : {from[j], to[j]}) {
       if (!std::isfinite(q) || q < lo - 1e-9 || q > bound[j] + 1e-9) {
         char buf[96];
-        std::snprintf(buf, sizeof buf, "%s would be %.4g, outside [%.4g, %.4g]", names[j], q, lo, bound[j]);
+        std::snprintf(buf, sizeof buf, "%s would be %.4g, outside [%.4g, %.4g]", names[j], q, lo,
+                      bound[j]);
         return buf;
       }
     }
     const JointProfile& p = move.joints[j];
     if (p.cruise > limits.speed[j] * (1 + 1e-9) || p.accel > limits.accel[j] * (1 + 1e-9)) {
       char buf[96];
-      std::snprintf(buf, sizeof buf, "%s would move at %.4g with acceleration %.4g, beyond its limits",
-                    names[j], p.cruise, p.accel);
+      std::snprintf(buf, sizeof buf,
+                    "%s would move at %.4g with acceleration %.4g, beyond its limits", names[j],
+                    p.cruise, p.accel);
       return buf;
     }
   }
@@ -121,16 +131,62 @@ std::string CheckMove(const ScaraModel& model, const JointLimits& limits, const 
   return "";
 }
 
-PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const PickOptions& options,
-                  const PickCell& cell, const PickTarget& target, const JointPosition& from) {
+namespace {
+
+// Inputs built in code that their Validate refuses are the caller's error, not a plan's failure.
+void DemandValidInputs(const ScaraModel& model, const JointLimits& limits,
+                       const PickOptions& options, const PickCell& cell) {
   yaml::ThrowIfInvalid(model.Validate(), "ScaraModel");
   yaml::ThrowIfInvalid(limits.Validate(), "JointLimits");
   yaml::ThrowIfInvalid(options.Validate(), "PickOptions");
   yaml::ThrowIfInvalid(cell.gripper.Validate(), "PickCell.gripper");
   if (!(cell.closing_speed > 0)) {
-    throw std::invalid_argument("PickCell: closing_speed " + yaml::FormatNumber(cell.closing_speed) +
+    throw std::invalid_argument("PickCell: closing_speed " +
+                                yaml::FormatNumber(cell.closing_speed) +
                                 " m/s; allowed > 0 (the scene's gripper.closing_speed_mm_s)");
   }
+}
+
+// Where the pick passes, as joint positions.
+struct PickStops {
+  JointPosition from, approach, grasp, lifted, over_drop;
+};
+
+// The eight segments through `stops`, each checked against the joints' limits: ok, or the
+// reason of the first that breaks one and no segments.
+void AddSegments(const ScaraModel& model, const JointLimits& limits, const PickOptions& options,
+                 const PickCell& cell, const PickStops& q, PickPlan* plan) {
+  // vertical moves at the pick speed: J3 alone, its speed limited to z_speed
+  const JointLimits z_limits = VerticalLimits(limits, options);
+  const double close_time = 0.5 * cell.gripper.opening / cell.closing_speed;
+  const double scale = options.transit_speed_scale;
+  std::vector<Segment>& segments = plan->segments;
+  segments.push_back(MoveSegment("transit", q.from, q.approach, limits, scale, false));
+  segments.push_back(MoveSegment("descend", q.approach, q.grasp, z_limits, 1.0, true));
+  segments.push_back(StillSegment("dwell", SegmentKind::kWait, q.grasp, options.dwell, true));
+  segments.push_back(
+      StillSegment("close", SegmentKind::kClose, q.grasp, close_time + options.grip_settle, true));
+  segments.push_back(MoveSegment("lift", q.grasp, q.lifted, z_limits, 1.0, true));
+  segments.push_back(StillSegment("hold", SegmentKind::kWait, q.lifted, options.hold, true));
+  segments.push_back(MoveSegment("transfer", q.lifted, q.over_drop, limits, scale, false));
+  segments.push_back(StillSegment("release", SegmentKind::kOpen, q.over_drop, close_time, false));
+  for (const Segment& s : segments) {
+    const std::string why = CheckMove(model, limits, s.move);
+    if (!why.empty()) {
+      plan->reason = s.name + ": " + why;
+      segments.clear();
+      return;
+    }
+    plan->cycle_time += s.duration;
+  }
+  plan->ok = true;
+}
+
+}  // namespace
+
+PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const PickOptions& options,
+                  const PickCell& cell, const PickTarget& target, const JointPosition& from) {
+  DemandValidInputs(model, limits, options, cell);
   PickPlan plan;
   if (!target.grasp_W.allFinite() || !std::isfinite(target.yaw)) {
     plan.reason = "the grasp is not finite";
@@ -150,8 +206,8 @@ PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const Pick
   const double part_bottom_below_tool = target.part_below_grasp - (target.grasp_W.z() - tool_z);
   const double carry_z = std::max(travel_z, clear_z + part_bottom_below_tool);
 
-  auto Solve = [&](const char* what, const Eigen::Vector3d& p, double yaw, const JointPosition& seed,
-                   JointPosition* q) {
+  auto Solve = [&](const char* what, const Eigen::Vector3d& p, double yaw,
+                   const JointPosition& seed, JointPosition* q) {
     ToolPose pose;
     pose.p_W = p;
     pose.yaw = yaw;
@@ -184,39 +240,18 @@ PickPlan PlanPick(const ScaraModel& model, const JointLimits& limits, const Pick
   }
   plan.reason.clear();
   const double yaw = ForwardKinematics(model, approach).yaw;
-  JointPosition grasp, lifted, release;
-  if (!Solve("at the grasp", {target.grasp_W.x(), target.grasp_W.y(), tool_z}, yaw, approach, &grasp) ||
+  JointPosition grasp, lifted;
+  if (!Solve("at the grasp", {target.grasp_W.x(), target.grasp_W.y(), tool_z}, yaw, approach,
+             &grasp) ||
       !Solve("lifting", {target.grasp_W.x(), target.grasp_W.y(), carry_z}, yaw, grasp, &lifted)) {
     return plan;
   }
-  const Eigen::Vector3d drop(options.dropoff.x(), options.dropoff.y(), std::max(carry_z, options.dropoff.z()));
+  const Eigen::Vector3d drop(options.dropoff.x(), options.dropoff.y(),
+                             std::max(carry_z, options.dropoff.z()));
   JointPosition over_drop;
   if (!Solve("at the drop-off", drop, yaw, lifted, &over_drop)) return plan;
-  release = over_drop;
   plan.grasp_q = grasp;
-
-  // vertical moves at the pick speed: J3 alone, its speed limited to z_speed
-  const JointLimits z_limits = VerticalLimits(limits, options);
-  const double close_time = 0.5 * cell.gripper.opening / cell.closing_speed;
-  const double scale = options.transit_speed_scale;
-  plan.segments.push_back(MoveSegment("transit", from, approach, limits, scale, false));
-  plan.segments.push_back(MoveSegment("descend", approach, grasp, z_limits, 1.0, true));
-  plan.segments.push_back(StillSegment("dwell", SegmentKind::kWait, grasp, options.dwell, true));
-  plan.segments.push_back(StillSegment("close", SegmentKind::kClose, grasp, close_time + options.grip_settle, true));
-  plan.segments.push_back(MoveSegment("lift", grasp, lifted, z_limits, 1.0, true));
-  plan.segments.push_back(StillSegment("hold", SegmentKind::kWait, lifted, options.hold, true));
-  plan.segments.push_back(MoveSegment("transfer", lifted, over_drop, limits, scale, false));
-  plan.segments.push_back(StillSegment("release", SegmentKind::kOpen, release, close_time, false));
-  for (const Segment& s : plan.segments) {
-    const std::string why = CheckMove(model, limits, s.move);
-    if (!why.empty()) {
-      plan.reason = s.name + ": " + why;
-      plan.segments.clear();
-      return plan;
-    }
-    plan.cycle_time += s.duration;
-  }
-  plan.ok = true;
+  AddSegments(model, limits, options, cell, {from, approach, grasp, lifted, over_drop}, &plan);
   return plan;
 }
 
