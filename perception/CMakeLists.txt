@@ -2,6 +2,10 @@ add_library(traytwin_perception
   camera.cc
   cell_thresholds.cc
   coarse_pose.cc
+  dataset_bop.cc
+  dataset_coco.cc
+  dataset_files.cc
+  dataset_voc.cc
   datasets.cc
   detection_metrics.cc
   depth_to_cloud.cc
