@@ -31,6 +31,35 @@ T Pick(const std::optional<T>& given, bool paper, T paper_value, T derived) {
   return paper ? paper_value : derived;
 }
 
+// How many of an empty hole's samples pass the clearance (`false_points`), the fewest that tell a
+// part (`min_found_points`), and how many a part standing in the hole gives (`expected_points`),
+// from the sensor's figures `t` already holds at this hole.
+void ResolvePointCounts(const PerceptionOptions& o, bool paper, const CellModel& cell,
+                        double exposed, HoleThresholds* out) {
+  HoleThresholds& t = *out;
+  const PartDims& part = cell.part;
+  const double fx = cell.camera.intrinsics.fx;
+  const double hole_radius = 0.5 * cell.tray.hole_diameter;
+  const double view_sin = std::sqrt(std::max(0.0, 1 - t.view_cos * t.view_cos));
+  const double k = kNoiseSigmas;
+  // an empty hole: the tray's samples in the ring around its rim that its volume reaches
+  // (noise along the surface, and the volume widening with height) pass the clearance with
+  // the normal tail probability
+  const double width = k * t.sigma_horizontal + t.surface_clearance * std::tan(cell.max_lean);
+  const double ring_area = 2 * M_PI * hole_radius * width + M_PI * width * width;
+  // pixels of an area A facing the line of sight at `range`: A fx^2 / (z range)
+  const double per_area = fx * fx / (t.depth * t.range);
+  const double tail = t.sigma_height > 0 ? NormalTail(t.surface_clearance / t.sigma_height) : 0.0;
+  t.false_points = ring_area * t.view_cos * per_area * tail;
+  t.min_found_points = Pick(o.segmentation.min_found_points, paper, PaperPreset::min_found_points,
+                            PoissonThreshold(t.false_points, kEmptyHoleFalseRate, 3));
+  // the part above the clearance: its side (2r wide, foreshortened by the view) and its top
+  const double shown = std::max(0.0, exposed - t.surface_clearance);
+  t.expected_points =
+      (2 * part.radius * shown * view_sin + M_PI * part.radius * part.radius * t.view_cos) *
+      per_area;
+}
+
 HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell,
                        const Eigen::Vector3d& hole_W) {
   const bool paper = o.thresholds == ThresholdPreset::kPaper;
@@ -98,23 +127,7 @@ HoleThresholds Resolve(const PerceptionOptions& o, const CellModel& cell,
       Pick(o.acceptance.max_bottom_offset, paper, PaperPreset::max_bottom_offset,
            k * std::hypot(std::max(t.prior_sigma, t.prior_vertical_sigma), t.sigma_lateral));
   t.min_points = Pick(o.segmentation.min_points, paper, PaperPreset::min_points, kPoseUnknowns + 3);
-
-  // an empty hole: the tray's samples in the ring around its rim that its volume reaches
-  // (noise along the surface, and the volume widening with height) pass the clearance with
-  // the normal tail probability
-  const double width = k * t.sigma_horizontal + t.surface_clearance * std::tan(cell.max_lean);
-  const double ring_area = 2 * M_PI * hole_radius * width + M_PI * width * width;
-  // pixels of an area A facing the line of sight at `range`: A fx^2 / (z range)
-  const double per_area = fx * fx / (t.depth * t.range);
-  const double tail = t.sigma_height > 0 ? NormalTail(t.surface_clearance / t.sigma_height) : 0.0;
-  t.false_points = ring_area * t.view_cos * per_area * tail;
-  t.min_found_points = Pick(o.segmentation.min_found_points, paper, PaperPreset::min_found_points,
-                            PoissonThreshold(t.false_points, kEmptyHoleFalseRate, 3));
-  // the part above the clearance: its side (2r wide, foreshortened by the view) and its top
-  const double shown = std::max(0.0, exposed - t.surface_clearance);
-  t.expected_points =
-      (2 * part.radius * shown * view_sin + M_PI * part.radius * part.radius * t.view_cos) *
-      per_area;
+  ResolvePointCounts(o, paper, cell, exposed, &t);
   return t;
 }
 

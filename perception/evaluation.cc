@@ -112,14 +112,42 @@ double Mssd(const ModelCloud& model, const Eigen::Isometry3d& est, const Eigen::
 
 }  // namespace
 
-Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model) {
-  Evaluation e;
-  // the diameter of the model (BOP): the largest distance between two of its points
+namespace {
+
+// The diameter of the model (BOP): the largest distance between two of its points (of every
+// seventh point, which a part's dense cloud allows).
+double ModelDiameter(const ModelCloud& model) {
+  double diameter = 0;
   for (size_t i = 0; i < model.points.size(); i += 7) {
     for (size_t j = i + 1; j < model.points.size(); j += 7) {
-      e.diameter = std::max(e.diameter, (model.points[i] - model.points[j]).norm());
+      diameter = std::max(diameter, (model.points[i] - model.points[j]).norm());
     }
   }
+  return diameter;
+}
+
+// The tray's pose in the camera against the truth's, where both are known, and the detections:
+// greedy by score at IoU 0.5 against the visible true boxes.
+void ScoreTrayAndDetections(const PosesFile& poses, const GroundTruth& truth, Evaluation* e) {
+  if (poses.X_CT && truth.has_poses) {
+    const Eigen::Isometry3d X_CT_true = truth.X_WC.inverse() * truth.X_WT;
+    const Eigen::Isometry3d off = X_CT_true.inverse() * *poses.X_CT;
+    e->tray_scored = true;
+    e->tray_position_error = off.translation().norm();
+    e->tray_rotation_error = Eigen::AngleAxisd(off.linear()).angle();
+  }
+  const std::vector<cv::Rect> truth_boxes = VisibleBoxes(truth);
+  for (int m : MatchDetections(poses.detections, truth_boxes)) e->detection_tp += m >= 0;
+  e->detections = static_cast<int>(poses.detections.size());
+  e->detection_recall = RateOf(e->detection_tp, static_cast<int>(truth_boxes.size()));
+  e->detection_precision = RateOf(e->detection_tp, e->detections);
+}
+
+}  // namespace
+
+Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model) {
+  Evaluation e;
+  e.diameter = ModelDiameter(model);
   e.thresholds = {1e-3, 2e-3, 3e-3};
   for (int k = 1; k <= 10; ++k) e.thresholds.push_back(0.05 * k * e.diameter);
 
@@ -188,20 +216,7 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
     e.bop_mssd_recall = 0.0;
     for (int k = 0; k < 10; ++k) *e.bop_mssd_recall += *e.mssd_recall[3 + k] / 10;
   }
-  if (poses.X_CT && truth.has_poses) {
-    const Eigen::Isometry3d X_CT_true = truth.X_WC.inverse() * truth.X_WT;
-    const Eigen::Isometry3d off = X_CT_true.inverse() * *poses.X_CT;
-    e.tray_scored = true;
-    e.tray_position_error = off.translation().norm();
-    e.tray_rotation_error = Eigen::AngleAxisd(off.linear()).angle();
-  }
-
-  // detection: greedy by score at IoU 0.5 against the visible true boxes
-  const std::vector<cv::Rect> truth_boxes = VisibleBoxes(truth);
-  for (int m : MatchDetections(poses.detections, truth_boxes)) e.detection_tp += m >= 0;
-  e.detections = static_cast<int>(poses.detections.size());
-  e.detection_recall = RateOf(e.detection_tp, static_cast<int>(truth_boxes.size()));
-  e.detection_precision = RateOf(e.detection_tp, e.detections);
+  ScoreTrayAndDetections(poses, truth, &e);
   return e;
 }
 

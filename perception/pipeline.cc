@@ -120,26 +120,28 @@ Pipeline::Segmentation Pipeline::Segment(const Frame& frame, const TrayPrior& tr
   return seg;
 }
 
-double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const TrayPrior& tray,
-                              const ReachCheck& reach, std::vector<PartResult>* parts) const {
-  const PartDims& part = part_.shape;
-  const Eigen::Vector3d up = tray.X_WT.linear().col(2);
-  const Eigen::Vector3d diagonal = tray.X_WT.linear() * Eigen::Vector3d(1, 1, 0).normalized();
-  const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - up * up.transpose();
-  // the larger standard deviation of a point's covariance across the vertical
-  auto HorizontalSigma = [&](const Eigen::Matrix3d& covariance) {
-    const Eigen::Matrix3d c = across * covariance * across;
-    return std::sqrt(
-        std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c, Eigen::EigenvaluesOnly)
-                          .eigenvalues()
-                          .maxCoeff()));
-  };
-  // every posed part is an obstacle to the others; any other hole's segment that holds as many
-  // points as a part must show to be found is one by its points (a part not posed, or whose
-  // points the hole's volume took from a neighbour leaning into it)
-  const std::vector<PartResult>& all = *parts;
+namespace {
+
+// The larger standard deviation of a point's covariance across the vertical (`across`
+// projects onto the horizontal plane).
+double HorizontalSigma(const Eigen::Matrix3d& across, const Eigen::Matrix3d& covariance) {
+  const Eigen::Matrix3d c = across * covariance * across;
+  return std::sqrt(
+      std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c, Eigen::EigenvaluesOnly)
+                        .eigenvalues()
+                        .maxCoeff()));
+}
+
+// Every posed part is an obstacle to the others; any other hole's segment that holds as many
+// points as a part must show to be found is one by its points (a part not posed, or whose
+// points the hole's volume took from a neighbour leaning into it). `obstacle_of` gives each
+// hole's index among the obstacles' parts, -1 for none.
+GraspObstacles ObstaclesOf(const std::vector<PartResult>& all,
+                           const std::vector<HoleSegment>& holes,
+                           const std::vector<HoleThresholds>& thresholds, const PartDims& part,
+                           const Eigen::Matrix3d& across, std::vector<int>* obstacle_of) {
   GraspObstacles around;
-  std::vector<int> obstacle_of(all.size(), -1);
+  obstacle_of->assign(all.size(), -1);
   for (size_t h = 0; h < all.size(); ++h) {
     const PartResult& r = all[h];
     if (r.status == PartStatus::kOk) {
@@ -147,15 +149,48 @@ double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const
       n.bottom_W = r.X_WP * Eigen::Vector3d(0, 0, -0.5 * part.length);
       n.top_W = r.X_WP * Eigen::Vector3d(0, 0, 0.5 * part.length);
       n.radius = part.radius;
-      n.sigma = HorizontalSigma(UncertaintyAt(r.covariance, r.X_WP, n.top_W).point_covariance);
-      obstacle_of[h] = static_cast<int>(around.parts.size());
+      n.sigma =
+          HorizontalSigma(across, UncertaintyAt(r.covariance, r.X_WP, n.top_W).point_covariance);
+      (*obstacle_of)[h] = static_cast<int>(around.parts.size());
       around.parts.push_back(n);
-    } else if (static_cast<int>(seg.holes[h].points_W.size()) >=
-               seg.thresholds[h].min_found_points) {
-      around.points_W.insert(around.points_W.end(), seg.holes[h].points_W.begin(),
-                             seg.holes[h].points_W.end());
+    } else if (static_cast<int>(holes[h].points_W.size()) >= thresholds[h].min_found_points) {
+      around.points_W.insert(around.points_W.end(), holes[h].points_W.begin(),
+                             holes[h].points_W.end());
     }
   }
+  return around;
+}
+
+// A part whose chosen grasp cannot be used: the status and reason that say why.
+void RefuseGrasp(const GraspChoice& choice, bool jaw_clearance_derived, PartResult* res) {
+  res->reason = choice.reason;
+  if (!choice.grasp.fits) {
+    res->status = PartStatus::kDoesNotFit;
+    if (jaw_clearance_derived) {
+      const double sigma_closing = res->uncertainty.SigmaAlong(choice.grasp.closing_W);
+      res->reason += Format(" (the pose is uncertain by %.2f mm along the closing direction",
+                            sigma_closing * 1e3) +
+                     Format(": three of those and the pads' %.2f mm landing tolerance)",
+                            kPadLandingTolerance * 1e3);
+    }
+  } else if (choice.clear > 0) {
+    res->status = PartStatus::kOutOfReach;
+  } else {
+    res->status = PartStatus::kNoClearGrasp;
+  }
+}
+
+}  // namespace
+
+double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const TrayPrior& tray,
+                              const ReachCheck& reach, std::vector<PartResult>* parts) const {
+  const PartDims& part = part_.shape;
+  const Eigen::Vector3d up = tray.X_WT.linear().col(2);
+  const Eigen::Vector3d diagonal = tray.X_WT.linear() * Eigen::Vector3d(1, 1, 0).normalized();
+  const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - up * up.transpose();
+  std::vector<int> obstacle_of;
+  GraspObstacles around =
+      ObstaclesOf(*parts, seg.holes, seg.thresholds, part, across, &obstacle_of);
   const Eigen::Vector3d camera = frame.camera.X_WC.translation();
   const Eigen::Vector3d optical_axis = frame.camera.X_WC.linear().col(2);
   double obstacle_reach = 0;
@@ -179,7 +214,7 @@ double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const
       return JawClearance(options_, At(p_W).SigmaAlong(c));
     };
     const GraspSigma sigma = [&](const Eigen::Vector3d& p_W) {
-      return HorizontalSigma(At(p_W).point_covariance);
+      return HorizontalSigma(across, At(p_W).point_covariance);
     };
     around.self = obstacle_of[h];
     // a sample's noise: along its line of sight (the larger) and across it
@@ -196,25 +231,27 @@ double Pipeline::ChooseGrasps(const Segmentation& seg, const Frame& frame, const
     res.neighbour_clearance_needed = choice.clearance_needed;
     res.grasp_candidates = choice.candidates;
     res.clear_grasps = choice.clear;
-    if (choice.feasible) continue;
-    res.reason = choice.reason;
-    if (!choice.grasp.fits) {
-      res.status = PartStatus::kDoesNotFit;
-      if (JawClearanceIsDerived(options_)) {
-        const double sigma_closing = res.uncertainty.SigmaAlong(choice.grasp.closing_W);
-        res.reason += Format(" (the pose is uncertain by %.2f mm along the closing direction",
-                             sigma_closing * 1e3) +
-                      Format(": three of those and the pads' %.2f mm landing tolerance)",
-                             kPadLandingTolerance * 1e3);
-      }
-    } else if (choice.clear > 0) {
-      res.status = PartStatus::kOutOfReach;
-    } else {
-      res.status = PartStatus::kNoClearGrasp;
-    }
+    if (!choice.feasible) RefuseGrasp(choice, JawClearanceIsDerived(options_), &res);
   }
   return obstacle_reach;
 }
+
+namespace {
+
+// Every hole's part fails for the tray's reason; the poses are the ones given.
+void ReportTrayNotFound(const Frame& given, const TrayPrior& given_tray, FrameResult* out) {
+  for (const TrayHole& h : given_tray.holes) {
+    PartResult r;
+    r.hole = h.hole;
+    r.status = PartStatus::kTrayNotFound;
+    r.reason = "the tray was not found in the frame: " + out->tray_found.reason;
+    out->parts.push_back(r);
+  }
+  out->X_WC = given.camera.X_WC;
+  out->X_WT = given_tray.X_WT;
+}
+
+}  // namespace
 
 FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const Detector& detector,
                           const ReachCheck& reach, const FrameScope& scope) const {
@@ -242,15 +279,7 @@ FrameResult Pipeline::Run(const Frame& given, const TrayPrior& given_tray, const
                            options_.tray.localisation);
     out.timing_ms["tray"] = Ms(t);
     if (!out.tray_found.ok) {
-      for (const TrayHole& h : given_tray.holes) {
-        PartResult r;
-        r.hole = h.hole;
-        r.status = PartStatus::kTrayNotFound;
-        r.reason = "the tray was not found in the frame: " + out.tray_found.reason;
-        out.parts.push_back(r);
-      }
-      out.X_WC = given.camera.X_WC;
-      out.X_WT = given_tray.X_WT;
+      ReportTrayNotFound(given, given_tray, &out);
       out.timing_ms["total"] = Ms(start);
       return out;
     }

@@ -51,6 +51,67 @@ nlohmann::json TrayJson(const FrameResult& result) {
   return t;
 }
 
+// One part's entry of poses.json.
+nlohmann::json PartJson(const PartResult& r, const FrameResult& result, const TrayPrior& tray) {
+  nlohmann::json p;
+  p["hole"] = {r.hole[0], r.hole[1]};
+  p["found"] = r.found;
+  p["detected"] = r.detected;
+  p["status"] = StatusName(r.status);
+  p["reason"] = r.reason;
+  p["points"] = r.points;
+  const bool posed = r.status == PartStatus::kOk || r.status == PartStatus::kDoesNotFit ||
+                     r.status == PartStatus::kOutOfReach || r.status == PartStatus::kNoClearGrasp;
+  const bool ok = r.status == PartStatus::kOk;
+  p["grasp_W"] = ok ? VectorToJson(r.grasp.p_W) : nlohmann::json();
+  p["closing_W"] = ok ? VectorToJson(r.grasp.closing_W) : nlohmann::json();
+  p["yaw_rad"] = ok ? nlohmann::json(r.grasp.yaw) : nlohmann::json();
+  // a pose that only failed at the grasp is still a measured pose
+  p["axis_W"] = posed ? VectorToJson(r.axis_W) : nlohmann::json();
+  p["X_WP"] = posed ? PoseToJson(r.X_WP) : nlohmann::json();
+  p["tilt_deg"] = posed ? nlohmann::json(r.tilt * kDegPerRad) : nlohmann::json();
+  p["grasp_width_mm"] = posed ? nlohmann::json(r.grasp.width * 1e3) : nlohmann::json();
+  p["grasp_depth_below_top_mm"] =
+      posed ? nlohmann::json(r.grasp.depth_below_top * 1e3) : nlohmann::json();
+  const bool fitted =
+      posed || r.status == PartStatus::kFitTooPoor || r.status == PartStatus::kIcpDiverged;
+  const bool by_depth = fitted && r.posed_by != PosedBy::kOutline;
+  p["posed_by"] = posed ? nlohmann::json(PosedByName(r.posed_by)) : nlohmann::json();
+  p["outline_rms_px"] =
+      posed && r.posed_by != PosedBy::kDepth ? nlohmann::json(r.outline_rms_px) : nlohmann::json();
+  p["rmse_mm"] =
+      by_depth && std::isfinite(r.rmse) ? nlohmann::json(r.rmse * 1e3) : nlohmann::json();
+  p["inlier_fraction"] = by_depth ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
+  p["icp_iterations"] = r.icp_iterations;
+  p["icp_stop"] = r.icp_stop;
+  p["ray_shift_mm"] = by_depth ? nlohmann::json(r.ray_shift * 1e3) : nlohmann::json();
+  // how far the pose may be off: one standard deviation of the grasp point along the jaws'
+  // closing direction, across it and vertically, and of the axis direction
+  if (posed) {
+    const Eigen::Vector3d up = tray.X_WT.linear().col(2);
+    const Eigen::Vector3d c = r.grasp.closing_W;
+    p["grasp_sigma_mm"] = {r.uncertainty.SigmaAlong(c) * 1e3,
+                           r.uncertainty.SigmaAlong(up.cross(c).normalized()) * 1e3,
+                           r.uncertainty.SigmaAlong(up) * 1e3};
+    p["axis_sigma_deg"] = r.uncertainty.axis_sigma * kDegPerRad;
+    p["grasp_clearance_mm"] = r.grasp_clearance * 1e3;
+    // the chosen grasp's pads from the nearest neighbour, and what it needed
+    const bool near = std::isfinite(r.neighbour_clearance);
+    p["neighbour_clearance_mm"] =
+        near ? nlohmann::json(r.neighbour_clearance * 1e3) : nlohmann::json();
+    p["neighbour_clearance_needed_mm"] =
+        near ? nlohmann::json(r.neighbour_clearance_needed * 1e3) : nlohmann::json();
+    p["grasp_candidates"] = r.grasp_candidates;
+    p["clear_grasps"] = r.clear_grasps;
+  } else {
+    p["grasp_sigma_mm"] = p["axis_sigma_deg"] = p["grasp_clearance_mm"] = nullptr;
+    p["neighbour_clearance_mm"] = p["neighbour_clearance_needed_mm"] = nullptr;
+    p["grasp_candidates"] = p["clear_grasps"] = 0;
+  }
+  p["thresholds"] = ThresholdsDifferingFrom(r.thresholds, result.thresholds);
+  return p;
+}
+
 }  // namespace
 
 void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
@@ -59,65 +120,7 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
   j["detector"] = detector;
   j["model"] = {{"radius", part.radius}, {"length", part.length}, {"mesh", mesh_path}};
   nlohmann::json parts = nlohmann::json::array();
-  for (const PartResult& r : result.parts) {
-    nlohmann::json p;
-    p["hole"] = {r.hole[0], r.hole[1]};
-    p["found"] = r.found;
-    p["detected"] = r.detected;
-    p["status"] = StatusName(r.status);
-    p["reason"] = r.reason;
-    p["points"] = r.points;
-    const bool posed = r.status == PartStatus::kOk || r.status == PartStatus::kDoesNotFit ||
-                       r.status == PartStatus::kOutOfReach || r.status == PartStatus::kNoClearGrasp;
-    const bool ok = r.status == PartStatus::kOk;
-    p["grasp_W"] = ok ? VectorToJson(r.grasp.p_W) : nlohmann::json();
-    p["closing_W"] = ok ? VectorToJson(r.grasp.closing_W) : nlohmann::json();
-    p["yaw_rad"] = ok ? nlohmann::json(r.grasp.yaw) : nlohmann::json();
-    // a pose that only failed at the grasp is still a measured pose
-    p["axis_W"] = posed ? VectorToJson(r.axis_W) : nlohmann::json();
-    p["X_WP"] = posed ? PoseToJson(r.X_WP) : nlohmann::json();
-    p["tilt_deg"] = posed ? nlohmann::json(r.tilt * kDegPerRad) : nlohmann::json();
-    p["grasp_width_mm"] = posed ? nlohmann::json(r.grasp.width * 1e3) : nlohmann::json();
-    p["grasp_depth_below_top_mm"] =
-        posed ? nlohmann::json(r.grasp.depth_below_top * 1e3) : nlohmann::json();
-    const bool fitted =
-        posed || r.status == PartStatus::kFitTooPoor || r.status == PartStatus::kIcpDiverged;
-    const bool by_depth = fitted && r.posed_by != PosedBy::kOutline;
-    p["posed_by"] = posed ? nlohmann::json(PosedByName(r.posed_by)) : nlohmann::json();
-    p["outline_rms_px"] = posed && r.posed_by != PosedBy::kDepth ? nlohmann::json(r.outline_rms_px)
-                                                                 : nlohmann::json();
-    p["rmse_mm"] =
-        by_depth && std::isfinite(r.rmse) ? nlohmann::json(r.rmse * 1e3) : nlohmann::json();
-    p["inlier_fraction"] = by_depth ? nlohmann::json(r.inlier_fraction) : nlohmann::json();
-    p["icp_iterations"] = r.icp_iterations;
-    p["icp_stop"] = r.icp_stop;
-    p["ray_shift_mm"] = by_depth ? nlohmann::json(r.ray_shift * 1e3) : nlohmann::json();
-    // how far the pose may be off: one standard deviation of the grasp point along the jaws'
-    // closing direction, across it and vertically, and of the axis direction
-    if (posed) {
-      const Eigen::Vector3d up = tray.X_WT.linear().col(2);
-      const Eigen::Vector3d c = r.grasp.closing_W;
-      p["grasp_sigma_mm"] = {r.uncertainty.SigmaAlong(c) * 1e3,
-                             r.uncertainty.SigmaAlong(up.cross(c).normalized()) * 1e3,
-                             r.uncertainty.SigmaAlong(up) * 1e3};
-      p["axis_sigma_deg"] = r.uncertainty.axis_sigma * kDegPerRad;
-      p["grasp_clearance_mm"] = r.grasp_clearance * 1e3;
-      // the chosen grasp's pads from the nearest neighbour, and what it needed
-      const bool near = std::isfinite(r.neighbour_clearance);
-      p["neighbour_clearance_mm"] =
-          near ? nlohmann::json(r.neighbour_clearance * 1e3) : nlohmann::json();
-      p["neighbour_clearance_needed_mm"] =
-          near ? nlohmann::json(r.neighbour_clearance_needed * 1e3) : nlohmann::json();
-      p["grasp_candidates"] = r.grasp_candidates;
-      p["clear_grasps"] = r.clear_grasps;
-    } else {
-      p["grasp_sigma_mm"] = p["axis_sigma_deg"] = p["grasp_clearance_mm"] = nullptr;
-      p["neighbour_clearance_mm"] = p["neighbour_clearance_needed_mm"] = nullptr;
-      p["grasp_candidates"] = p["clear_grasps"] = 0;
-    }
-    p["thresholds"] = ThresholdsDifferingFrom(r.thresholds, result.thresholds);
-    parts.push_back(p);
-  }
+  for (const PartResult& r : result.parts) parts.push_back(PartJson(r, result, tray));
   j["parts"] = parts;
   nlohmann::json detections = nlohmann::json::array();
   for (size_t i = 0; i < result.detections.size(); ++i) {

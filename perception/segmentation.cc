@@ -170,6 +170,55 @@ bool CropsByMask(const std::vector<int>& mine, const std::vector<Detection>& det
          std::all_of(mine.begin(), mine.end(), [&](int i) { return !detections[i].mask.empty(); });
 }
 
+namespace {
+
+// Region growing over the pixels `in` marks 1 within `area`, from the one nearest the hole's
+// axis through `centre` (tray frame): a neighbour within `radius` pixels joins when its point
+// lies within `grow_distance` of the one it is reached from. The segment's pixels are marked 2
+// and their points (world frame) added to `seg`.
+void GrowFromNearestToAxis(const TrayPointImage& points, const cv::Rect& area,
+                           const Eigen::Vector3d& centre, int radius, double grow_distance,
+                           const Eigen::Isometry3d& X_WT, cv::Mat* in, HoleSegment* seg) {
+  int seed_u = -1, seed_v = -1;
+  double best = std::numeric_limits<double>::infinity();
+  for (int v = area.y; v < area.y + area.height; ++v) {
+    for (int u = area.x; u < area.x + area.width; ++u) {
+      if (!in->at<uint8_t>(v - area.y, u - area.x)) continue;
+      const Eigen::Vector3d p = points.At(u, v);
+      const double dist = std::hypot(p.x() - centre.x(), p.y() - centre.y());
+      if (dist < best) {
+        best = dist;
+        seed_u = u;
+        seed_v = v;
+      }
+    }
+  }
+  if (seed_u < 0) return;
+  seg->seed_offset = best;
+  const double grow2 = grow_distance * grow_distance;
+  std::vector<cv::Point> stack = {{seed_u, seed_v}};
+  in->at<uint8_t>(seed_v - area.y, seed_u - area.x) = 2;  // 2: in the segment
+  while (!stack.empty()) {
+    const cv::Point q = stack.back();
+    stack.pop_back();
+    const Eigen::Vector3d pq = points.At(q.x, q.y);
+    seg->points_W.push_back(X_WT * pq);
+    for (int dv = -radius; dv <= radius; ++dv) {
+      for (int du = -radius; du <= radius; ++du) {
+        const int u = q.x + du, v = q.y + dv;
+        if (!area.contains({u, v})) continue;
+        uint8_t& flag = in->at<uint8_t>(v - area.y, u - area.x);
+        if (flag != 1) continue;
+        if ((points.At(u, v) - pq).squaredNorm() > grow2) continue;
+        flag = 2;
+        stack.push_back({u, v});
+      }
+    }
+  }
+}
+
+}  // namespace
+
 HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const PartDims& part,
                         double max_lean, const TrayPointImage& points,
                         const std::vector<Detection>& detections,
@@ -218,45 +267,8 @@ HoleSegment SegmentHole(int h, const Frame& frame, const TrayPrior& tray, const 
     }
   }
 
-  // region growing from the point nearest the hole's axis
-  int seed_u = -1, seed_v = -1;
-  double best = std::numeric_limits<double>::infinity();
-  for (int v = area.y; v < area.y + area.height; ++v) {
-    for (int u = area.x; u < area.x + area.width; ++u) {
-      if (!in.at<uint8_t>(v - area.y, u - area.x)) continue;
-      const Eigen::Vector3d p = points.At(u, v);
-      const double dist = std::hypot(p.x() - centre.x(), p.y() - centre.y());
-      if (dist < best) {
-        best = dist;
-        seed_u = u;
-        seed_v = v;
-      }
-    }
-  }
-  if (seed_u < 0) return seg;
-  seg.seed_offset = best;
-  const int radius = options.grow_radius_px;
-  const double grow2 = thresholds.grow_distance * thresholds.grow_distance;
-  std::vector<cv::Point> stack = {{seed_u, seed_v}};
-  in.at<uint8_t>(seed_v - area.y, seed_u - area.x) = 2;  // 2: in the segment
-  const Eigen::Isometry3d& X_WT = tray.X_WT;
-  while (!stack.empty()) {
-    const cv::Point q = stack.back();
-    stack.pop_back();
-    const Eigen::Vector3d pq = points.At(q.x, q.y);
-    seg.points_W.push_back(X_WT * pq);
-    for (int dv = -radius; dv <= radius; ++dv) {
-      for (int du = -radius; du <= radius; ++du) {
-        const int u = q.x + du, v = q.y + dv;
-        if (!area.contains({u, v})) continue;
-        uint8_t& flag = in.at<uint8_t>(v - area.y, u - area.x);
-        if (flag != 1) continue;
-        if ((points.At(u, v) - pq).squaredNorm() > grow2) continue;
-        flag = 2;
-        stack.push_back({u, v});
-      }
-    }
-  }
+  GrowFromNearestToAxis(points, area, centre, options.grow_radius_px, thresholds.grow_distance,
+                        tray.X_WT, &in, &seg);
   return seg;
 }
 
