@@ -83,6 +83,61 @@ double VolumeDepth(const Eigen::Vector3d& p_T, const Eigen::Vector3d& ray_T,
   return std::max({depth_at(closest), depth_at(-along), depth_at(along)});
 }
 
+namespace {
+
+// A first cylinder fit per hole from the samples nearest its axis, for the holes that share
+// samples with another (not fitted: the others).
+std::vector<CylinderAxis> FirstFits(const std::vector<Sample>& samples, const TrayPrior& tray,
+                                    const PartDims& part,
+                                    const std::vector<HoleThresholds>& thresholds) {
+  const size_t n = tray.holes.size();
+  const Eigen::Vector3d up = tray.X_WT.linear().col(2);
+  std::vector<char> shares(n, 0);
+  for (const Sample& s : samples) {
+    if (s.count < 2) continue;
+    for (int c = 0; c < s.count; ++c) shares[s.holes[c]] = 1;
+  }
+  std::vector<std::vector<Eigen::Vector3d>> first(n);
+  for (const Sample& s : samples) {
+    if (shares[s.best]) first[s.best].push_back(tray.X_WT * s.p_T);
+  }
+  std::vector<CylinderAxis> fits(n);
+  for (size_t h = 0; h < n; ++h) {
+    if (static_cast<int>(first[h].size()) < thresholds[h].min_points) continue;
+    fits[h] = FitCylinderAxis(first[h], part.radius, up, tray.holes[h].p_W - tray.hole_depth * up);
+  }
+  return fits;
+}
+
+// Of a shared sample's candidate holes, the one whose part's first fit explains it best, within
+// the noise: moved along its line of sight by t, off the fitted surface by d across it, in
+// standard deviations; the sample's deepest volume where no fit does.
+int BestExplained(const Sample& s, const Eigen::Vector3d& p_W, const Eigen::Vector3d& camera_W,
+                  const std::vector<CylinderAxis>& fits,
+                  const std::vector<HoleThresholds>& thresholds, const PartDims& part) {
+  int hole = s.best;
+  const Eigen::Vector3d ray_W = (p_W - camera_W).normalized();
+  double nearest = kNoiseSigmas;
+  for (int c = 0; c < s.count; ++c) {
+    const int h = s.holes[c];
+    if (!fits[h].ok) continue;
+    const HoleThresholds& t = thresholds[h];
+    for (double k = -kNoiseSigmas; k <= kNoiseSigmas; k += 1) {
+      const double along = k * t.sigma_ray;
+      const double off =
+          std::hypot(OutsideCylinder(p_W + along * ray_W, fits[h], part.radius) / t.sigma_lateral,
+                     along / t.sigma_ray);
+      if (off < nearest) {
+        nearest = off;
+        hole = h;
+      }
+    }
+  }
+  return hole;
+}
+
+}  // namespace
+
 std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& tray,
                                           const PartDims& part, double max_lean,
                                           const TrayPointImage& points,
@@ -143,22 +198,7 @@ std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& t
     }
   }
 
-  // a first cylinder fit per hole from the samples nearest its axis, for the shared ones
-  const Eigen::Vector3d up = tray.X_WT.linear().col(2);
-  std::vector<char> shares(n, 0);
-  for (const Sample& s : samples) {
-    if (s.count < 2) continue;
-    for (int c = 0; c < s.count; ++c) shares[s.holes[c]] = 1;
-  }
-  std::vector<std::vector<Eigen::Vector3d>> first(n);
-  for (const Sample& s : samples) {
-    if (shares[s.best]) first[s.best].push_back(tray.X_WT * s.p_T);
-  }
-  std::vector<CylinderAxis> fits(n);
-  for (size_t h = 0; h < n; ++h) {
-    if (static_cast<int>(first[h].size()) < thresholds[h].min_points) continue;
-    fits[h] = FitCylinderAxis(first[h], part.radius, up, tray.holes[h].p_W - tray.hole_depth * up);
-  }
+  const std::vector<CylinderAxis> fits = FirstFits(samples, tray, part, thresholds);
 
   std::vector<HoleSegment> segs(n);
   for (size_t h = 0; h < n; ++h) {
@@ -166,29 +206,10 @@ std::vector<HoleSegment> SegmentByVolumes(const Frame& frame, const TrayPrior& t
     segs[h].detections = mine[h];
   }
   for (const Sample& s : samples) {
-    int hole = s.best;
     const Eigen::Vector3d p_W = tray.X_WT * s.p_T;
-    if (s.count > 1) {
-      // the part whose fit explains it best, within the noise: moved along its line of sight by
-      // t, off the fitted surface by d across it, in standard deviations
-      const Eigen::Vector3d ray_W = (p_W - frame.camera.X_WC.translation()).normalized();
-      double nearest = kNoiseSigmas;
-      for (int c = 0; c < s.count; ++c) {
-        const int h = s.holes[c];
-        if (!fits[h].ok) continue;
-        const HoleThresholds& t = thresholds[h];
-        for (double k = -kNoiseSigmas; k <= kNoiseSigmas; k += 1) {
-          const double along = k * t.sigma_ray;
-          const double off = std::hypot(
-              OutsideCylinder(p_W + along * ray_W, fits[h], part.radius) / t.sigma_lateral,
-              along / t.sigma_ray);
-          if (off < nearest) {
-            nearest = off;
-            hole = h;
-          }
-        }
-      }
-    }
+    const int hole =
+        s.count > 1 ? BestExplained(s, p_W, frame.camera.X_WC.translation(), fits, thresholds, part)
+                    : s.best;
     HoleSegment& seg = segs[hole];
     seg.points_W.push_back(p_W);
     const double offset = (s.p_T.head<2>() - centres[hole]).norm();

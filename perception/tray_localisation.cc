@@ -228,6 +228,99 @@ yaml::FieldError TrayLocalisationOptions::Validate() const {
   return {};
 }
 
+namespace {
+
+// How far any point of the tray may be from where the given poses put it ...
+double MaxOffset(const TrayShape& shape, const Eigen::Isometry3d& X_CT_given,
+                 const DepthNoise& noise, double fx, const TrayLocalisationOptions& o) {
+  const double distance = X_CT_given.translation().norm();
+  // ... and never less than a sample's own noise, inlier_sigmas of the sensor's at the tray
+  // across and along the line of sight, so that a calibration trusted exactly still finds its
+  // tray (the tilt's noise is allowed for where planes are fitted)
+  const double z = std::max(X_CT_given.translation().z(), 1e-3);
+  return std::max(
+      2 * o.max_position_error + o.max_rotation_error * (distance + 2 * shape.HalfDiagonal()),
+      o.inlier_sigmas * std::hypot(noise.AxialSigma(z, fx), noise.LateralSigma(z, fx)));
+}
+
+// Step 1 of LocaliseTray: the top face's plane, from the depth points where the given tray's
+// face lies, and the given pose turned and moved the least that puts its top face on it; a
+// reason instead where too few points lie on a plane or the plane lies too far.
+struct TopFaceStep {
+  std::string reason;
+  std::vector<DepthPoint>
+      points;  ///< a quarter of the points around the tray, for the coarse steps
+  Eigen::Isometry3d X_CT_plane = Eigen::Isometry3d::Identity();
+};
+
+TopFaceStep FindTopFace(const Frame& frame, const DepthNoise& noise, const TrayShape& shape,
+                        const Eigen::Isometry3d& X_CT_given, double max_offset, double max_turn,
+                        const TrayLocalisationOptions& o) {
+  const CameraIntrinsics& k = frame.camera.intrinsics;
+  TopFaceStep step;
+  const cv::Rect around = ImageBox(shape, X_CT_given, k, max_offset + shape.pitch);
+  // a quarter of the points for the coarse steps: the final fit takes them all
+  const int stride = StrideFor(around, o.max_points / 4);
+  step.points = CollectPoints(frame, noise, around, stride);
+  const std::vector<DepthPoint>& points = step.points;
+  const int expected = ExpectedFacePoints(shape, X_CT_given, k, around, stride);
+  std::vector<DepthPoint> on_given;
+  const Eigen::Isometry3f X_TC_given = X_CT_given.inverse().cast<float>();
+  for (const DepthPoint& p : points) {
+    const Eigen::Vector3f q = X_TC_given * p.p_C;
+    if (std::abs(q.x()) <= shape.half.x() && std::abs(q.y()) <= shape.half.y())
+      on_given.push_back(p);
+  }
+  const double face_area =
+      4 * shape.half.prod() - shape.rows * shape.cols * M_PI * shape.radius * shape.radius;
+  const double share = 0.5 * face_area / (4 * shape.half.prod());
+  const Eigen::Vector3d normal_given = X_CT_given.linear().col(2);
+  const TopPlane plane = FitTopPlane(on_given, normal_given, max_turn, share, o);
+  const int needed = std::max(3, static_cast<int>(std::ceil(o.min_plane_fraction * expected)));
+  if (!plane.ok || plane.inliers < needed) {
+    step.reason = Format(
+        "only %.0f depth points lie on a plane near the calibrated tray top "
+        "(at least %.0f needed)",
+        plane.ok ? plane.inliers : 0, needed);
+    return step;
+  }
+  const double lift = plane.normal.dot(X_CT_given.translation()) - plane.offset;
+  if (std::abs(lift) > max_offset) {
+    step.reason = Format(
+        "the top face found lies %.1f mm from the calibrated one (at most %.1f mm "
+        "expected)",
+        1e3 * std::abs(lift), 1e3 * max_offset);
+    return step;
+  }
+  // the given pose turned and moved the least that puts its top face on the plane
+  Eigen::Isometry3d& X_CT_plane = step.X_CT_plane;
+  X_CT_plane = X_CT_given;
+  X_CT_plane.linear() =
+      Eigen::Quaterniond::FromTwoVectors(normal_given, plane.normal).toRotationMatrix() *
+      X_CT_given.linear();
+  X_CT_plane.translation() -= lift * plane.normal;
+  return step;
+}
+
+// The tray found: the precise fit's pose `X_WT` and what it measured.
+void TakeFit(const PoseFit& fit, const Eigen::Isometry3d& X_WT, const TrayPrior& given,
+             TrayLocalisation* out) {
+  out->ok = true;
+  out->X_WT = X_WT;
+  out->covariance = fit.covariance;
+  std::tie(out->position_sigma, out->rotation_sigma) = PoseSigmas(fit.covariance);
+  out->correction_translation = X_WT.translation() - given.X_WT.translation();
+  out->correction_angle =
+      Eigen::AngleAxisd(given.X_WT.linear().transpose() * X_WT.linear()).angle();
+  out->plane_points = fit.plane_points;
+  out->plane_rms = fit.plane_rms;
+  out->rim_points = fit.rim_points;
+  out->outline_points = fit.outline_points;
+  out->edge_rms_px = fit.edge_rms_px;
+}
+
+}  // namespace
+
 TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const DepthNoise& noise,
                               const TrayLocalisationOptions& o) {
   const auto start = std::chrono::steady_clock::now();
@@ -255,55 +348,14 @@ TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const 
                "(at least %.0f %% needed)",
                100 * visible, 100 * o.min_visible_fraction));
   }
-  // how far any point of the tray may be from where the given poses put it
-  const double distance = X_CT_given.translation().norm();
-  // ... and never less than a sample's own noise, inlier_sigmas of the sensor's at the tray
-  // across and along the line of sight, so that a calibration trusted exactly still finds its
-  // tray (the tilt's noise is allowed for where planes are fitted)
-  const double z = std::max(X_CT_given.translation().z(), 1e-3);
-  const double max_offset = std::max(
-      2 * o.max_position_error + o.max_rotation_error * (distance + 2 * shape.HalfDiagonal()),
-      o.inlier_sigmas * std::hypot(noise.AxialSigma(z, k.fx), noise.LateralSigma(z, k.fx)));
+  const double max_offset = MaxOffset(shape, X_CT_given, noise, k.fx, o);
   const double max_turn = 2 * o.max_rotation_error;
 
   // 1. the top face's plane, from the points where the given tray's face lies
-  const cv::Rect around = ImageBox(shape, X_CT_given, k, max_offset + shape.pitch);
-  // a quarter of the points for the coarse steps: the final fit takes them all
-  const int stride = StrideFor(around, o.max_points / 4);
-  const std::vector<DepthPoint> points = CollectPoints(frame, noise, around, stride);
-  const int expected = ExpectedFacePoints(shape, X_CT_given, k, around, stride);
-  std::vector<DepthPoint> on_given;
-  const Eigen::Isometry3f X_TC_given = X_CT_given.inverse().cast<float>();
-  for (const DepthPoint& p : points) {
-    const Eigen::Vector3f q = X_TC_given * p.p_C;
-    if (std::abs(q.x()) <= shape.half.x() && std::abs(q.y()) <= shape.half.y())
-      on_given.push_back(p);
-  }
-  const double face_area =
-      4 * shape.half.prod() - shape.rows * shape.cols * M_PI * shape.radius * shape.radius;
-  const double share = 0.5 * face_area / (4 * shape.half.prod());
-  const Eigen::Vector3d normal_given = X_CT_given.linear().col(2);
-  const TopPlane plane = FitTopPlane(on_given, normal_given, max_turn, share, o);
-  const int needed = std::max(3, static_cast<int>(std::ceil(o.min_plane_fraction * expected)));
-  if (!plane.ok || plane.inliers < needed) {
-    return refuse(
-        Format("only %.0f depth points lie on a plane near the calibrated tray top "
-               "(at least %.0f needed)",
-               plane.ok ? plane.inliers : 0, needed));
-  }
-  const double lift = plane.normal.dot(X_CT_given.translation()) - plane.offset;
-  if (std::abs(lift) > max_offset) {
-    return refuse(
-        Format("the top face found lies %.1f mm from the calibrated one (at most %.1f mm "
-               "expected)",
-               1e3 * std::abs(lift), 1e3 * max_offset));
-  }
-  // the given pose turned and moved the least that puts its top face on the plane
-  Eigen::Isometry3d X_CT_plane = X_CT_given;
-  X_CT_plane.linear() =
-      Eigen::Quaterniond::FromTwoVectors(normal_given, plane.normal).toRotationMatrix() *
-      X_CT_given.linear();
-  X_CT_plane.translation() -= lift * plane.normal;
+  const TopFaceStep top = FindTopFace(frame, noise, shape, X_CT_given, max_offset, max_turn, o);
+  if (!top.reason.empty()) return refuse(top.reason);
+  const std::vector<DepthPoint>& points = top.points;
+  const Eigen::Isometry3d& X_CT_plane = top.X_CT_plane;
 
   // 2. the grid's place in the plane
   // the folded points' bins: a pixel's footprint, but no finer than a 24th of the pitch (a
@@ -345,17 +397,7 @@ TrayLocalisation LocaliseTray(const Frame& frame, const TrayPrior& given, const 
   if (!X_WT.matrix().allFinite() || !fit.covariance.allFinite()) {
     return refuse("the fit did not converge to a finite pose");
   }
-  out.ok = true;
-  out.X_WT = X_WT;
-  out.covariance = fit.covariance;
-  std::tie(out.position_sigma, out.rotation_sigma) = PoseSigmas(fit.covariance);
-  out.correction_translation = X_WT.translation() - given.X_WT.translation();
-  out.correction_angle = Eigen::AngleAxisd(given.X_WT.linear().transpose() * X_WT.linear()).angle();
-  out.plane_points = fit.plane_points;
-  out.plane_rms = fit.plane_rms;
-  out.rim_points = fit.rim_points;
-  out.outline_points = fit.outline_points;
-  out.edge_rms_px = fit.edge_rms_px;
+  TakeFit(fit, X_WT, given, &out);
   out.milliseconds = Milliseconds(start);
   return out;
 }
