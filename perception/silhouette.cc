@@ -151,84 +151,140 @@ std::vector<cv::Point2f> PredictSilhouette(const Eigen::Isometry3d& X_WP, const 
   return hull;
 }
 
-SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
-                                          const SilhouetteInputs& in, int iterations) {
-  SilhouetteRefinement out;
-  out.X_WP = X_WP_start;
-  const double inv_sigma = 1.0 / in.outline_sigma_px;
-  const double max2 = in.max_correspondence * in.max_correspondence;
+namespace {
 
-  std::vector<DepthPair> pairs;
-  auto residuals = [&](const Eigen::Isometry3d& X, std::vector<double>* r) {
+// The refinement's least squares: the outline's pixels, the depth samples matched to the
+// model at a pose (fixed for one step) and the bottom's anchor, each residual in standard
+// deviations.
+class OutlineProblem {
+ public:
+  explicit OutlineProblem(const SilhouetteInputs& in)
+      : in_(in),
+        inv_sigma_(1.0 / in.outline_sigma_px),
+        max2_(in.max_correspondence * in.max_correspondence),
+        hints_(in.points_W.size(), -1) {}
+
+  const std::vector<DepthPair>& pairs() const { return pairs_; }
+  /// The residuals of the last Jacobian, at its pose.
+  const std::vector<double>& r0() const { return r0_; }
+
+  void Residuals(const Eigen::Isometry3d& X, std::vector<double>* r) const {
     r->clear();
     std::vector<cv::Point2f> hull;
-    PredictOutline(X, in.part, in.camera, in.X_WT, in.hole_W, in.hole_radius, &hull);
+    PredictOutline(X, in_.part, in_.camera, in_.X_WT, in_.hole_W, in_.hole_radius, &hull);
     if (hull.size() < 3) return;
     // observed outline pixels onto the predicted outline: the centre of a boundary pixel lies
     // half a pixel inside the true outline; through Cauchy's robust loss, so pixels far off it
     // (a neighbour's shadow, a cut by the box) count little, while an outline the pose misses
     // by several pixels still pulls it back
-    for (const cv::Point2f& o : in.observed.contour) {
-      const double z = inv_sigma * (SignedDistance(o, hull) - 0.5);
+    for (const cv::Point2f& o : in_.observed.contour) {
+      const double z = inv_sigma_ * (SignedDistance(o, hull) - 0.5);
       r->push_back(CauchyResidual(z));
     }
     // depth points on the model, in their noise along the normal, through Cauchy's robust loss
     // (as ICP weighs them: a sample from behind the outline hardly counts)
     const Eigen::Isometry3d X_PW = X.inverse();
-    for (const DepthPair& d : pairs) {
+    for (const DepthPair& d : pairs_) {
       const Eigen::Vector3d q = X_PW * d.s_W;
       const double z = d.sqrt_w * (q - d.m.point).dot(d.m.normal);
       r->push_back(CauchyResidual(z));
     }
     // the bottom over the hole
-    if (in.anchor) {
-      const Eigen::Vector3d a = in.anchor->Residuals(X);
-      r->insert(r->end(), {a.x(), a.y(), a.z(), in.anchor->LeanResidual(X)});
+    if (in_.anchor) {
+      const Eigen::Vector3d a = in_.anchor->Residuals(X);
+      r->insert(r->end(), {a.x(), a.y(), a.z(), in_.anchor->LeanResidual(X)});
     }
-  };
+  }
 
-  // depth correspondences at a pose, fixed for one step; each search starts from the sample's
-  // last match
-  std::vector<int> hints(in.points_W.size(), -1);
-  std::vector<Eigen::Vector3d> blended;
-  auto match = [&](const Eigen::Isometry3d& X) {
-    pairs.clear();
+  // Depth correspondences at a pose, fixed for one step; each search starts from the sample's
+  // last match.
+  void Match(const Eigen::Isometry3d& X) {
+    pairs_.clear();
     const Eigen::Isometry3d X_PW = X.inverse();
     // where the matcher's window puts each sample's surface, at this pose, as ICP has it
-    if (in.sensor.blend) in.sensor.blend->Offsets(X, in.points_W, &blended);
-    for (size_t i = 0; i < in.points_W.size(); ++i) {
-      const Eigen::Vector3d b = in.sensor.blend ? blended[i] : Eigen::Vector3d::Zero();
-      const Eigen::Vector3d s = in.points_W[i] - b;
+    if (in_.sensor.blend) in_.sensor.blend->Offsets(X, in_.points_W, &blended_);
+    for (size_t i = 0; i < in_.points_W.size(); ++i) {
+      const Eigen::Vector3d b = in_.sensor.blend ? blended_[i] : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d s = in_.points_W[i] - b;
       double d2 = 0;
       SurfacePoint m;
-      if (!in.model.Nearest(X_PW * s, max2, &hints[i], &m, &d2)) continue;
+      if (!in_.model.Nearest(X_PW * s, max2_, &hints_[i], &m, &d2)) continue;
       // weighted by the sensor's noise along the normal, as ICP weighs it
-      const IcpSensor::Expectation e = in.sensor.Expect(s, m, X, b);
-      pairs.push_back({s - e.offset_W, m, 1.0 / std::sqrt(e.normal_variance),
-                       std::log(e.normal_variance / (e.normal_variance - e.blend_variance))});
+      const IcpSensor::Expectation e = in_.sensor.Expect(s, m, X, b);
+      pairs_.push_back({s - e.offset_W, m, 1.0 / std::sqrt(e.normal_variance),
+                        std::log(e.normal_variance / (e.normal_variance - e.blend_variance))});
     }
-  };
-  std::vector<double> r0, r1;
-  // the residuals at X and their numeric Jacobian for a turn about `pivot` and a shift
-  auto jacobian = [&](const Eigen::Isometry3d& X, const Eigen::Vector3d& pivot,
-                      Eigen::MatrixXd* J) {
-    residuals(X, &r0);
-    if (r0.empty()) return false;
-    J->resize(r0.size(), 6);
+  }
+
+  // The residuals at X (r0) and their numeric Jacobian for a turn about `pivot` and a shift.
+  bool Jacobian(const Eigen::Isometry3d& X, const Eigen::Vector3d& pivot, Eigen::MatrixXd* J) {
+    Residuals(X, &r0_);
+    if (r0_.empty()) return false;
+    J->resize(r0_.size(), 6);
     for (int k = 0; k < 6; ++k) {
       Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
       d[k] = k < 3 ? 1e-4 : 1e-5;  // radians, metres
-      residuals(Perturb(X, d, pivot), &r1);
-      if (r1.size() != r0.size()) return false;
-      for (size_t i = 0; i < r0.size(); ++i) (*J)(i, k) = (r1[i] - r0[i]) / d[k];
+      Residuals(Perturb(X, d, pivot), &r1_);
+      if (r1_.size() != r0_.size()) return false;
+      for (size_t i = 0; i < r0_.size(); ++i) (*J)(i, k) = (r1_[i] - r0_[i]) / d[k];
     }
     return true;
-  };
+  }
+
+ private:
+  const SilhouetteInputs& in_;
+  const double inv_sigma_;
+  const double max2_;
+  std::vector<DepthPair> pairs_;
+  std::vector<int> hints_;
+  std::vector<Eigen::Vector3d> blended_;
+  std::vector<double> r0_, r1_;
+};
+
+// The covariance at the end: residuals are in standard deviations, so J^T J is the
+// information; widened by their robust spread where it exceeds 1. A turn about the pivot (the
+// top) and a shift, moved to a motion about the part's origin. And the fit's cost.
+void FinishRefinement(const SilhouetteInputs& in, OutlineProblem* problem,
+                      SilhouetteRefinement* out) {
+  Eigen::MatrixXd J;
+  problem->Match(out->X_WP);
+  const Eigen::Vector3d pivot = out->X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
+  if (!problem->Jacobian(out->X_WP, pivot, &J)) return;
+  const std::vector<double>& r0 = problem->r0();
+  const std::vector<DepthPair>& pairs = problem->pairs();
+  double sum2 = 0, weight = 0;
+  for (double x : r0) sum2 += x * x;
+  for (const DepthPair& d : pairs) weight += d.sqrt_w;
+  const double gate = pairs.empty() ? 3 * kCauchy : in.max_correspondence * weight / pairs.size();
+  const double unmatched = double(in.points_W.size() - pairs.size());
+  // the variances depend on the pose (a pose that puts more of the tray in the samples'
+  // windows widens their blend): the likelihood's log-variance term keeps such a pose from
+  // winning by the doubt it casts on its own samples
+  double log_variance = 0;
+  for (const DepthPair& d : pairs) log_variance += d.log_blend;
+  out->cost = sum2 + log_variance +
+              unmatched * kCauchy * kCauchy * std::log1p(gate * gate / (kCauchy * kCauchy));
+  Eigen::Matrix<double, 6, 6> cov = InvertInformation(J.transpose() * J);
+  cov *= std::max(1.0, std::pow(RobustSpread(r0), 2));
+  Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();
+  T.bottomLeftCorner<3, 3>() = -Skew(out->X_WP.translation() - pivot);
+  out->covariance = T * cov * T.transpose();
+}
+
+}  // namespace
+
+SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
+                                          const SilhouetteInputs& in, int iterations) {
+  SilhouetteRefinement out;
+  out.X_WP = X_WP_start;
+  OutlineProblem problem(in);
+  std::vector<double> r1;
   Eigen::MatrixXd J;
   for (int it = 0; it < iterations; ++it) {
-    match(out.X_WP);
+    problem.Match(out.X_WP);
     const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
-    if (!jacobian(out.X_WP, pivot, &J)) break;
+    if (!problem.Jacobian(out.X_WP, pivot, &J)) break;
+    const std::vector<double>& r0 = problem.r0();
     const Eigen::Map<const Eigen::VectorXd> r(r0.data(), r0.size());
     Eigen::Matrix<double, 6, 6> A = J.transpose() * J;
     // rotation about the part's own axis is not observable: damp it, and every step a little
@@ -243,7 +299,7 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     for (int half = 0; half < 5 && !lower; ++half) {
       if (half > 0) step *= 0.5;
       next = Perturb(out.X_WP, step, pivot);
-      residuals(next, &r1);
+      problem.Residuals(next, &r1);
       double after = 0;
       for (double x : r1) after += x * x;
       lower = !r1.empty() && r1.size() == r0.size() && after <= before;
@@ -253,30 +309,7 @@ SilhouetteRefinement RefineWithSilhouette(const Eigen::Isometry3d& X_WP_start,
     out.iterations = it + 1;
     if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-6) break;
   }
-  // the covariance at the end: residuals are in standard deviations, so J^T J is the
-  // information; widened by their robust spread where it exceeds 1. A turn about the pivot (the
-  // top) and a shift, moved to a motion about the part's origin.
-  match(out.X_WP);
-  const Eigen::Vector3d pivot = out.X_WP * Eigen::Vector3d(0, 0, 0.5 * in.part.length);
-  if (jacobian(out.X_WP, pivot, &J)) {
-    double sum2 = 0, weight = 0;
-    for (double x : r0) sum2 += x * x;
-    for (const DepthPair& d : pairs) weight += d.sqrt_w;
-    const double gate = pairs.empty() ? 3 * kCauchy : in.max_correspondence * weight / pairs.size();
-    const double unmatched = double(in.points_W.size() - pairs.size());
-    // the variances depend on the pose (a pose that puts more of the tray in the samples'
-    // windows widens their blend): the likelihood's log-variance term keeps such a pose from
-    // winning by the doubt it casts on its own samples
-    double log_variance = 0;
-    for (const DepthPair& d : pairs) log_variance += d.log_blend;
-    out.cost = sum2 + log_variance +
-               unmatched * kCauchy * kCauchy * std::log1p(gate * gate / (kCauchy * kCauchy));
-    Eigen::Matrix<double, 6, 6> cov = InvertInformation(J.transpose() * J);
-    cov *= std::max(1.0, std::pow(RobustSpread(r0), 2));
-    Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();
-    T.bottomLeftCorner<3, 3>() = -Skew(out.X_WP.translation() - pivot);
-    out.covariance = T * cov * T.transpose();
-  }
+  FinishRefinement(in, &problem, &out);
   // report the outline agreement alone
   const std::vector<cv::Point2f> hull =
       PredictSilhouette(out.X_WP, in.part, in.camera, in.X_WT, in.hole_W, in.hole_radius);
