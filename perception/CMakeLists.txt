@@ -23,6 +23,7 @@ add_library(traytwin_perception
   onnx_detector.cc
   options.cc
   pipeline.cc
+  pipeline_checks.cc
   pipeline_fit.cc
   poses_io.cc
   segmentation.cc

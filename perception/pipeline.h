@@ -170,6 +170,17 @@ class Pipeline {
                             const TrayLocalisation* world_from_tray, StageTimes* times,
                             PartResult rejected,
                             const std::vector<Eigen::Vector3d>& points_W) const;
+  std::optional<PartResult> RefuseBeforeFit(size_t h, const HoleSegment& seg, const Frame& frame,
+                                            const TrayPrior& tray,
+                                            const std::vector<Detection>& detections,
+                                            const CellModel& cell, const HoleThresholds& thresholds,
+                                            const TrayLocalisation* world_from_tray,
+                                            StageTimes* times, PartResult* out) const;
+  PartResult ConcludeFit(size_t h, const HoleSegment& seg, const Frame& frame,
+                         const TrayPrior& tray, const std::vector<Detection>& detections,
+                         const CellModel& cell, const HoleThresholds& thresholds,
+                         const TrayLocalisation* world_from_tray, const HoleModel& hm,
+                         const IcpResult& best, StageTimes* times, PartResult res) const;
   double RmseBound(const HoleThresholds& thresholds, const HoleModel& hm,
                    const Eigen::Isometry3d& X, const std::vector<Eigen::Vector3d>& points_W) const;
   bool RefineByOutline(size_t h, const HoleSegment& seg, const Frame& frame, const TrayPrior& tray,
