@@ -16,6 +16,7 @@ add_library(traytwin_perception
   hole_volumes.cc
   ground_truth.cc
   icp.cc
+  icp_terms.cc
   json_io.cc
   json_reader.cc
   kd_tree.cc
