@@ -327,12 +327,7 @@ Campaign Campaign::FromJson(const nlohmann::json& j, const std::string& file) {
     c.kind = kind == CampaignKindName(CampaignKind::kStress) ? CampaignKind::kStress
                                                              : CampaignKind::kSweep;
     c.source = j.at("source");
-    const std::string scorer = j.at("scorer");
-    const std::optional<sim::Scorer> named = sim::ScorerNamed(scorer);
-    if (!named)
-      throw InputError(file, 0, "scorer",
-                       "'" + Excerpt(scorer) + "' is not one of: physics, geometric");
-    c.scorer = *named;
+    c.scorer = sim::ParseScorer(j.at("scorer").get<std::string>(), file, 0, "scorer");
     c.base_seed = j.at("base_seed");
     c.configs_per_cell = j.at("configs_per_cell");
     c.swept_keys = j.at("swept_keys").get<std::vector<std::string>>();

@@ -109,8 +109,8 @@ std::string FlowYaml(const YAML::Node& node) {
 }  // namespace
 
 int Stress(const StressArgs& args) {
-  const sim::Scorer scorer =
-      args.campaign.scorer.empty() ? sim::Scorer::kGeometric : ScorerFlag(args.campaign.scorer);
+  const sim::Scorer scorer = args.campaign.scorer.empty() ? sim::Scorer::kGeometric
+                                                          : sim::ParseScorer(args.campaign.scorer);
   if (args.configs < 1 || args.configs > 10000000) {
     throw InputError("", 0, "--configs",
                      std::to_string(args.configs) + " is out of range; allowed [1, 10000000]");
@@ -149,9 +149,10 @@ Campaign LoadSweep(const std::string& file, const std::string& scorer_flag) {
   c.kind = CampaignKind::kSweep;
   c.source = file;
   if (!scorer_flag.empty()) {
-    c.scorer = ScorerFlag(scorer_flag);
+    c.scorer = sim::ParseScorer(scorer_flag);
   } else if (const YAML::Node s = root["scorer"]) {
-    c.scorer = ScorerFlag(s.IsScalar() ? s.Scalar() : "(not a name)", file, Line(s), "scorer");
+    c.scorer =
+        sim::ParseScorer(s.IsScalar() ? s.Scalar() : "(not a name)", file, Line(s), "scorer");
   }
   c.configs_per_cell = root["configs_per_cell"] ? root["configs_per_cell"].as<int>() : 10;
   if (c.configs_per_cell < 1 || c.configs_per_cell > 1000000) {

@@ -25,11 +25,6 @@ void ApplySeed(const std::optional<int>& seed, sim::Scene* scene);
 /// set. Throws InputError naming --gl or TRAYTWIN_GL otherwise.
 sim::GlBackend GlBackendFlag(const std::string& value);
 
-/// The scorer `name` names; throws InputError naming `file`, `line` and `key` (the --scorer flag
-/// where there is no file) for any other name.
-sim::Scorer ScorerFlag(const std::string& name, const std::string& file = "", int line = 0,
-                       const std::string& key = "--scorer");
-
 /// Throws InputError naming `flag` when `path` is no place to write an output to (a FIFO, a
 /// directory, ...: CheckOutputPath), so that it is refused before the work.
 void CheckOutputFlag(const std::string& flag, const std::string& path);

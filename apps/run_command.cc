@@ -36,7 +36,7 @@ int RunCell(const RunArgs& args_in) {
   ApplySeed(args.seed, &scene);
   ApplyDetector(args.detector, &scene.perception.detector);
   sim::RunOptions options;
-  options.scorer = ScorerFlag(args.scorer);
+  options.scorer = sim::ParseScorer(args.scorer);
   options.record_failures = !args.no_video;
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 

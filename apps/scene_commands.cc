@@ -20,12 +20,6 @@ void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
   scene->seed = *seed;
 }
 
-sim::Scorer ScorerFlag(const std::string& name, const std::string& file, int line,
-                       const std::string& key) {
-  if (const std::optional<sim::Scorer> scorer = sim::ScorerNamed(name)) return *scorer;
-  throw InputError(file, line, key, "'" + Excerpt(name) + "' is not one of: physics, geometric");
-}
-
 sim::GlBackend GlBackendFlag(const std::string& value) {
   if (value != "auto" && value != "egl" && value != "osmesa") {
     throw InputError("", 0, "--gl", "'" + Excerpt(value) + "' is not one of: auto, egl, osmesa");

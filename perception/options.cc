@@ -197,7 +197,8 @@ yaml::FieldError SensorOptions::Validate() const { return yaml::CheckFields(*thi
 
 yaml::FieldError TrayOptions::Validate() const {
   if (yaml::FieldError e = yaml::CheckFields(*this)) return e;
-  if (yaml::FieldError e = localisation.Validate()) return {"localisation." + e.key, e.why};
+  // the ranges are this field list's already
+  if (yaml::FieldError e = localisation.CheckTogether()) return {"localisation." + e.key, e.why};
   return {};
 }
 
@@ -209,7 +210,9 @@ yaml::FieldError PerceptionOptions::Validate() const {
             yaml::FormatNumber(*w) +
                 " has no centre pixel; allowed: odd whole numbers in [1, 31], or auto"};
   }
-  if (yaml::FieldError e = tray.Validate()) return {"tray." + e.key, e.why};
+  if (yaml::FieldError e = tray.localisation.CheckTogether()) {
+    return {"tray.localisation." + e.key, e.why};
+  }
   return {};
 }
 

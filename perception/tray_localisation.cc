@@ -215,6 +215,10 @@ double TopFaceShareClear(const TrayPrior& tray, double reach) {
 
 yaml::FieldError TrayLocalisationOptions::Validate() const {
   if (yaml::FieldError e = yaml::CheckFields(*this)) return e;
+  return CheckTogether();
+}
+
+yaml::FieldError TrayLocalisationOptions::CheckTogether() const {
   // under Gaussian noise the top face's band of inlier_sigmas holds erf(inlier_sigmas / sqrt 2)
   // of its points at most (the dropout and what the parts hide take more)
   const double band_share = ShareWithinSigmas(inlier_sigmas);

@@ -72,6 +72,9 @@ struct TrayLocalisationOptions {
   /// `min_plane_fraction` lies below the share of the top face's points that the band of
   /// `inlier_sigmas` holds under Gaussian noise; else the first field that does not.
   yaml::FieldError Validate() const;
+  /// The rule between fields alone (`min_plane_fraction` against the band's share), for a
+  /// caller whose own field list has checked the ranges already.
+  yaml::FieldError CheckTogether() const;
 };
 
 }  // namespace traytwin::perception

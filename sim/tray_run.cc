@@ -6,6 +6,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "common/errors.h"
+#include "common/input_checks.h"
 #include "perception/cell_thresholds.h"
 #include "perception/model_cloud.h"
 #include "perception/poses_io.h"
@@ -70,11 +72,12 @@ const char* ScorerName(Scorer scorer) {
   return scorer == Scorer::kPhysics ? "physics" : "geometric";
 }
 
-std::optional<Scorer> ScorerNamed(const std::string& name) {
+Scorer ParseScorer(const std::string& name, const std::string& file, int line,
+                   const std::string& key) {
   for (Scorer s : {Scorer::kPhysics, Scorer::kGeometric}) {
     if (name == ScorerName(s)) return s;
   }
-  return std::nullopt;
+  throw InputError(file, line, key, "'" + Excerpt(name) + "' is not one of: physics, geometric");
 }
 
 control::PickCell PickCellOf(const Scene& scene, const Layout& layout) {

@@ -21,8 +21,10 @@ namespace traytwin::sim {
 
 enum class Scorer { kPhysics, kGeometric };
 const char* ScorerName(Scorer scorer);
-/// The scorer `name` names ("physics", "geometric"); none for any other text.
-std::optional<Scorer> ScorerNamed(const std::string& name);
+/// The scorer `name` names ("physics", "geometric"); throws InputError naming `file`, `line`
+/// and `key` (the --scorer flag where there is no file) for any other text.
+Scorer ParseScorer(const std::string& name, const std::string& file = "", int line = 0,
+                   const std::string& key = "--scorer");
 
 struct RunOptions {
   Scorer scorer = Scorer::kPhysics;
