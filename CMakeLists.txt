@@ -49,11 +49,12 @@ find_package(Threads REQUIRED)
 add_subdirectory(common)
 add_subdirectory(control)
 add_subdirectory(perception)
+add_subdirectory(io)
 add_subdirectory(sim)
 add_subdirectory(apps)
 
 include(cmake/layering.cmake)
-foreach(core traytwin_common traytwin_control traytwin_perception)
+foreach(core traytwin_common traytwin_control traytwin_perception traytwin_io)
   traytwin_forbid_simulator(${core})
 endforeach()
 

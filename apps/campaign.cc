@@ -27,9 +27,9 @@
 #include "apps/run_results.h"
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/rng.h"
-#include "perception/json_io.h"
 #include "sim/cell.h"
 #include "sim/gl_context.h"
 #include "sim/renderer.h"
@@ -476,7 +476,7 @@ void PrepareCampaignDir(const Campaign& c, const std::string& dir) {
   const fs::path manifest = fs::path(dir) / "campaign.json";
   const nlohmann::json j = c.ToJson();
   if (fs::exists(manifest)) {
-    const nlohmann::json old = perception::ReadJsonFile(manifest.string());
+    const nlohmann::json old = ReadJsonFile(manifest.string());
     if (old != j) {
       throw InputError(
           manifest.string(), 0, "",
@@ -496,7 +496,7 @@ void PrepareCampaignDir(const Campaign& c, const std::string& dir) {
 
 Campaign ReadCampaign(const std::string& dir) {
   const std::string file = (fs::path(dir) / "campaign.json").string();
-  return Campaign::FromJson(perception::ReadJsonFile(file), file);
+  return Campaign::FromJson(ReadJsonFile(file), file);
 }
 
 nlohmann::json RunConfiguration(const Campaign& c, int config, sim::GlBackend gl) {

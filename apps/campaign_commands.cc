@@ -17,9 +17,9 @@
 #include "apps/report.h"
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/yaml_document.h"
-#include "perception/json_io.h"
 
 namespace traytwin::apps {
 

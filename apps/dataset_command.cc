@@ -12,12 +12,12 @@
 #include "apps/commands.h"
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/json_io.h"
 #include "common/rng.h"
 #include "common/timing.h"
 #include "common/units.h"
-#include "perception/datasets.h"
-#include "perception/detection_metrics.h"
-#include "perception/json_io.h"
+#include "io/datasets.h"
+#include "io/detection_metrics.h"
 #include "perception/onnx_detector.h"
 #include "perception/pipeline.h"
 #include "sim/capture.h"
@@ -86,9 +86,9 @@ Rendered RenderFrame(const sim::Scene& scene, bool silhouettes) {
 }
 
 /// A rendered frame with its labels, in the true camera (calibration errors do not apply).
-perception::LabelledImage Labelled(const Rendered& r) {
+io::LabelledImage Labelled(const Rendered& r) {
   const perception::Frame& f = r.capture.frame;
-  perception::LabelledImage image;
+  io::LabelledImage image;
   image.rgb = f.rgb;
   image.depth = f.depth;
   image.camera = f.camera;
@@ -96,13 +96,13 @@ perception::LabelledImage Labelled(const Rendered& r) {
   const Eigen::Isometry3d X_CW = r.X_WC_true.inverse();
   for (size_t k = 0; k < r.capture.truth.parts.size(); ++k) {
     const perception::PartTruth& t = r.capture.truth.parts[k];
-    perception::LabelledPart p;
+    io::LabelledPart p;
     p.X_CP = X_CW * t.X_WP;
-    p.box_visib = perception::VisibleBox(t);
+    p.box_visib = io::VisibleBox(t);
     if (!p.box_visib.empty()) p.mask_visib = f.mask(p.box_visib) == t.mask_id;
     p.box_obj = r.capture.silhouettes.at(k).box;
     p.mask_obj = r.capture.silhouettes.at(k).mask;
-    p.px_count_valid = perception::ValidDepthPixels(p.box_obj, p.mask_obj, image.depth);
+    p.px_count_valid = io::ValidDepthPixels(p.box_obj, p.mask_obj, image.depth);
     image.parts.push_back(std::move(p));
   }
   return image;
@@ -120,33 +120,32 @@ void CheckCount(int n, const char* key, int lo, int hi) {
 
 int Dataset(const DatasetArgs& args) {
   const sim::Scene base = sim::LoadScene(args.scene);
-  const perception::DatasetFormat format = perception::ParseDatasetFormat(args.format);
+  const io::DatasetFormat format = io::ParseDatasetFormat(args.format);
   CheckCount(args.images, "--images", 1, 1000000);
   CheckCount(args.augment, "--augment", 0, 1000);
   CheckCount(args.first_seed, "--first-seed", 0, 2147483647 - args.images);
   const sim::GlBackend backend = GlBackendFlag(args.gl);
 
-  perception::DatasetModel model;
+  io::DatasetModel model;
   {
     const sim::Cell cell(base);
     const sim::PartGeometry& g = cell.part_geometry();
-    model.mesh = g.mesh ? *g.mesh : perception::CylinderMesh(g.dims.radius, g.dims.length);
+    model.mesh = g.mesh ? *g.mesh : CylinderMesh(g.dims.radius, g.dims.length);
   }
-  auto writer = perception::MakeDatasetWriter(format, args.out, model);
+  auto writer = io::MakeDatasetWriter(format, args.out, model);
   auto gl = sim::GlContext::Create(backend);
   const auto t0 = std::chrono::steady_clock::now();
   int written = 0, boxes = 0;
   for (int i = 0; i < args.images; ++i) {
     const int seed = args.first_seed + i;
     const Rendered r = RenderFrame(FrameScene(args.scene, base, seed, args.randomize), true);
-    const perception::LabelledImage image = Labelled(r);
+    const io::LabelledImage image = Labelled(r);
     writer->Add(image);
     ++written;
     for (const auto& p : image.parts) boxes += !p.box_visib.empty();
     Rng rng(DeriveSeed(static_cast<uint64_t>(seed), static_cast<uint64_t>(RngStream::kAugment)));
     for (int a = 0; a < args.augment; ++a) {
-      const perception::LabelledImage copy =
-          perception::Augment(image, perception::AugmentOptions{}, rng);
+      const io::LabelledImage copy = io::Augment(image, io::AugmentOptions{}, rng);
       writer->Add(copy);
       ++written;
       for (const auto& p : copy.parts) boxes += !p.box_visib.empty();
@@ -158,7 +157,7 @@ int Dataset(const DatasetArgs& args) {
   }
   writer->Finish();
   json manifest = {{"scene", args.scene},
-                   {"format", perception::DatasetFormatName(format)},
+                   {"format", io::DatasetFormatName(format)},
                    {"rendered_frames", args.images},
                    {"first_seed", args.first_seed},
                    {"last_seed", args.first_seed + args.images - 1},
@@ -166,12 +165,12 @@ int Dataset(const DatasetArgs& args) {
                    {"augmented_copies_per_frame", args.augment},
                    {"images", written},
                    {"boxes", boxes}};
-  perception::WriteJsonFile((fs::path(args.out) / "dataset.json").string(), manifest);
+  WriteJsonFile((fs::path(args.out) / "dataset.json").string(), manifest);
   std::printf(
       "traytwin dataset: %d images (%d rendered, seeds %d-%d, %d augmented copies each), %d boxes, "
       "%s format, %.1f s\n  wrote %s/\n",
       written, args.images, args.first_seed, args.first_seed + args.images - 1, args.augment, boxes,
-      perception::DatasetFormatName(format), SecondsSince(t0), args.out.c_str());
+      io::DatasetFormatName(format), SecondsSince(t0), args.out.c_str());
   return kOk;
 }
 
@@ -220,15 +219,15 @@ int DetectEval(const DetectEvalArgs& args) {
   }
 
   auto gl = sim::GlContext::Create(backend);
-  std::map<perception::DetectorKind, perception::DetectionMetrics> metrics;
+  std::map<perception::DetectorKind, io::DetectionMetrics> metrics;
   std::map<perception::DetectorKind, double> seconds;
   // the oracle works from each frame's ground truth; the others are made once
   std::map<perception::DetectorKind, std::unique_ptr<perception::Detector>> detectors;
-  for (auto kind : kinds) metrics.emplace(kind, perception::DetectionMetrics(operating[kind]));
+  for (auto kind : kinds) metrics.emplace(kind, io::DetectionMetrics(operating[kind]));
   for (int i = 0; i < args.images; ++i) {
     const int seed = args.first_seed + i;
     const Rendered r = RenderFrame(FrameScene(args.scene, base, seed, args.randomize), false);
-    const std::vector<cv::Rect> truth = perception::VisibleBoxes(r.capture.truth);
+    const std::vector<cv::Rect> truth = io::VisibleBoxes(r.capture.truth);
     std::vector<bool> difficult;
     for (const perception::PartTruth& t : r.capture.truth.parts) {
       if (t.bbox[0] >= 0) difficult.push_back(t.visible_fraction < kDifficultVisibleFraction);
@@ -266,7 +265,7 @@ int DetectEval(const DetectEvalArgs& args) {
               {"detectors", json::object()}};
   if (training_seeds) out["model_training_seeds"] = *training_seeds;
   for (auto kind : kinds) {
-    const perception::DetectionScores s = metrics.at(kind).Scores();
+    const io::DetectionScores s = metrics.at(kind).Scores();
     const double ms = 1e3 * seconds[kind] / args.images;
     std::printf("  %-10s %7.4f %7.4f %9.4f %6d %10.2f %9.1f\n", detectors.at(kind)->name(), s.ap50,
                 s.recall, s.precision, s.truths, operating[kind], ms);
@@ -280,7 +279,7 @@ int DetectEval(const DetectEvalArgs& args) {
                                                     {"ms_per_frame", ms}};
   }
   if (!args.out.empty()) {
-    perception::WriteJsonFile(args.out, out);
+    WriteJsonFile(args.out, out);
     std::printf("  wrote %s\n", args.out.c_str());
   }
   return kOk;

@@ -7,12 +7,15 @@
 
 #include "apps/commands.h"
 #include "common/errors.h"
+#include "common/json_io.h"
 #include "control/scara_model.h"
-#include "perception/evaluation.h"
+#include "io/evaluation.h"
+#include "io/frame_io.h"
+#include "io/ground_truth_io.h"
+#include "io/poses_io.h"
+#include "io/tray_prior_io.h"
 #include "perception/frame.h"
-#include "perception/json_io.h"
 #include "perception/pipeline.h"
-#include "perception/poses_io.h"
 #include "sim/part_geometry.h"
 #include "sim/scene.h"
 
@@ -34,11 +37,11 @@ int Perceive(const PerceiveArgs& args) {
   sim::Scene scene = sim::LoadScene(args.scene);
   perception::PerceptionOptions options = sim::PerceptionOptionsOf(scene);
   ApplyDetector(args.detector, &options.detector);
-  const perception::Frame frame = perception::ReadFrame(args.frame);
-  const perception::TrayPrior tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
+  const perception::Frame frame = io::ReadFrame(args.frame);
+  const perception::TrayPrior tray = io::ReadTrayPrior(InFrame(args.frame, "tray.json"));
   std::optional<perception::GroundTruth> truth;
   if (options.detector.kind == perception::DetectorKind::kOracle) {
-    truth = perception::ReadGroundTruth(InFrame(args.frame, "gt.json"));
+    truth = io::ReadGroundTruth(InFrame(args.frame, "gt.json"));
     if (frame.mask.empty())
       throw InputError(InFrame(args.frame, "mask.png"), 0, "", "the oracle detector needs it");
   }
@@ -56,7 +59,7 @@ int Perceive(const PerceiveArgs& args) {
     return control::GraspReachProblem(scara, grasp_W, yaw, scene.gripper.pad_height);
   };
   const perception::FrameResult result = pipeline.Run(frame, tray, *detector, reach);
-  perception::WritePoses(out, result, tray, detector->name(), part.shape, geometry.mesh_path);
+  io::WritePoses(out, result, tray, detector->name(), part.shape, geometry.mesh_path);
 
   std::map<std::string, int> by_status;
   for (const auto& r : result.parts) ++by_status[perception::StatusName(r.status)];
@@ -102,11 +105,10 @@ int Evaluate(const EvalArgs& args) {
   std::optional<perception::TrayPrior> tray;
   std::error_code ec;
   if (fs::exists(InFrame(args.frame, "tray.json"), ec))
-    tray = perception::ReadTrayPrior(InFrame(args.frame, "tray.json"));
+    tray = io::ReadTrayPrior(InFrame(args.frame, "tray.json"));
   const perception::TrayPrior* bounds = tray ? &*tray : nullptr;
-  const perception::PosesFile poses = perception::ReadPoses(args.poses, bounds);
-  const perception::GroundTruth truth =
-      perception::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
+  const io::PosesFile poses = io::ReadPoses(args.poses, bounds);
+  const perception::GroundTruth truth = io::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
   perception::ModelCloud model;
   if (poses.mesh_path.empty()) {
     model = perception::SampleCylinder(poses.part.radius, poses.part.length, 2000, 1);
@@ -118,16 +120,16 @@ int Evaluate(const EvalArgs& args) {
     const sim::PartGeometry g = sim::ResolvePartGeometry(config, "");
     model = perception::SampleMesh(*g.mesh, 2000, 1);
   }
-  const perception::Evaluation e = perception::Evaluate(poses, truth, model);
-  nlohmann::json j = perception::EvaluationToJson(e);
+  const io::Evaluation e = io::Evaluate(poses, truth, model);
+  nlohmann::json j = io::EvaluationToJson(e);
   j["frame"] = args.frame;
   j["poses"] = args.poses;
   j["detector"] = poses.detector;
   j["timing_ms"] = poses.timing_ms;
-  perception::WriteJsonFile(out, j);
+  WriteJsonFile(out, j);
   std::printf("traytwin eval: %s against %s (%s detector)\n%s  wrote %s\n", args.poses.c_str(),
               InFrame(args.frame, "gt.json").c_str(), poses.detector.c_str(),
-              perception::EvaluationSummary(e).c_str(), out.c_str());
+              io::EvaluationSummary(e).c_str(), out.c_str());
   return kOk;
 }
 

@@ -12,9 +12,12 @@
 #include "apps/commands.h"
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
+#include "io/frame_io.h"
+#include "io/ground_truth_io.h"
+#include "io/tray_prior_io.h"
 #include "perception/frame.h"
-#include "perception/json_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "sim/gl_context.h"
@@ -56,15 +59,15 @@ int Render(const RenderArgs& args) {
   sim::Renderer renderer(cell.model());
   const sim::Capture cap = sim::CaptureFrame(cell, renderer, &settle);
 
-  perception::WriteFrame(args.out, cap.frame);
-  perception::WriteGroundTruth((fs::path(args.out) / "gt.json").string(), cap.truth);
-  perception::WriteTrayPrior((fs::path(args.out) / "tray.json").string(), cap.tray);
+  io::WriteFrame(args.out, cap.frame);
+  io::WriteGroundTruth((fs::path(args.out) / "gt.json").string(), cap.truth);
+  io::WriteTrayPrior((fs::path(args.out) / "tray.json").string(), cap.tray);
   WriteOutputFile((fs::path(args.out) / "scene.yaml").string(), sim::SaveScene(scene));
   const bool stereo = scene.camera.depth_model == sim::DepthModel::kStereo;
   if (stereo) {
     // the IR pair as the imagers read it, 10 bits in 16-bit PNGs
-    perception::WriteImageFile((fs::path(args.out) / "ir_left.png").string(), cap.stereo.left_ir);
-    perception::WriteImageFile((fs::path(args.out) / "ir_right.png").string(), cap.stereo.right_ir);
+    io::WriteImageFile((fs::path(args.out) / "ir_left.png").string(), cap.stereo.left_ir);
+    io::WriteImageFile((fs::path(args.out) / "ir_right.png").string(), cap.stereo.right_ir);
   }
 
   nlohmann::json info;
@@ -91,7 +94,7 @@ int Render(const RenderArgs& args) {
                     {"all_at_rest", settle.all_at_rest},
                     {"all_in_hole", settle.all_in_hole},
                     {"warnings", settle.warnings}};
-  perception::WriteJsonFile((fs::path(args.out) / "render_info.json").string(), info);
+  WriteJsonFile((fs::path(args.out) / "render_info.json").string(), info);
 
   // summary for the person at the terminal
   int tilted = 0;

@@ -14,8 +14,8 @@
 #include "apps/campaign.h"
 #include "apps/commands.h"
 #include "apps/report_cells.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
-#include "perception/json_io.h"
 #include "sim/pick.h"
 
 namespace traytwin::apps {

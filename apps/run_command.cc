@@ -13,10 +13,13 @@
 #include "apps/run_results.h"
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/units.h"
-#include "perception/json_io.h"
-#include "perception/poses_io.h"
+#include "io/frame_io.h"
+#include "io/ground_truth_io.h"
+#include "io/poses_io.h"
+#include "io/tray_prior_io.h"
 #include "sim/cell.h"
 #include "sim/gl_context.h"
 #include "sim/pick_video.h"
@@ -47,14 +50,13 @@ int RunCell(const RunArgs& args_in) {
 
   // the frame, as render writes it, and what perception made of it
   const fs::path out(args.out);
-  perception::WriteFrame(args.out, rep.capture.frame);
-  perception::WriteGroundTruth((out / "gt.json").string(), rep.capture.truth);
-  perception::WriteTrayPrior((out / "tray.json").string(), rep.capture.tray);
+  io::WriteFrame(args.out, rep.capture.frame);
+  io::WriteGroundTruth((out / "gt.json").string(), rep.capture.truth);
+  io::WriteTrayPrior((out / "tray.json").string(), rep.capture.tray);
   WriteOutputFile((out / "scene.yaml").string(), sim::SaveScene(scene));
   const sim::PartGeometry& geometry = cell.part_geometry();
-  perception::WritePoses((out / "poses.json").string(), rep.perception, rep.capture.tray,
-                         rep.detector, {geometry.dims.radius, geometry.dims.length},
-                         geometry.mesh_path);
+  io::WritePoses((out / "poses.json").string(), rep.perception, rep.capture.tray, rep.detector,
+                 {geometry.dims.radius, geometry.dims.length}, geometry.mesh_path);
 
   std::map<int, std::string> videos;
   for (const sim::PartRun& p : rep.parts) {
@@ -67,8 +69,7 @@ int RunCell(const RunArgs& args_in) {
     const sim::PickVideo v = sim::WritePickVideo(cell, *p.recording, p.tool_yaw, stem, caption);
     videos[p.part] = fs::relative(v.path, out).string();
   }
-  perception::WriteJsonFile((out / "results.json").string(),
-                            RunResultsJson(rep, scene, args.scene, videos));
+  WriteJsonFile((out / "results.json").string(), RunResultsJson(rep, scene, args.scene, videos));
 
   // the summary for the person at the terminal
   const int n = static_cast<int>(rep.parts.size());

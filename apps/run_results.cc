@@ -66,7 +66,7 @@ nlohmann::json SummaryJson(const sim::RunReport& rep) {
 nlohmann::json CellFacts(const sim::RunReport& rep) {
   // the cell as perception saw it at the tray's centre: what the sensor gives a part there
   const perception::FrameResult& result = rep.perception;
-  const nlohmann::json t = perception::ThresholdsToJson(result.thresholds);
+  const nlohmann::json t = io::ThresholdsToJson(result.thresholds);
   nlohmann::json facts;
   for (const char* key : {"depth_mm", "sigma_z_mm", "footprint_mm", "expected_points",
                           "surface_clearance_mm", "max_correspondence_mm", "min_points"}) {

@@ -11,9 +11,9 @@
 #include "apps/commands.h"
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/units.h"
-#include "perception/json_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "sim/depth_sensor.h"
@@ -276,7 +276,7 @@ int SensorReport(const SensorReportArgs& args) {
                                {"part_within_3_sigma", f.part_within_3_sigma}};
   }
   fs::create_directories(args.out);
-  perception::WriteJsonFile((fs::path(args.out) / "sensor_report.json").string(), out);
+  WriteJsonFile((fs::path(args.out) / "sensor_report.json").string(), out);
   WriteOutputFile((fs::path(args.out) / "rms_vs_distance.svg").string(), RmsPlot(models));
 
   std::ostringstream md;

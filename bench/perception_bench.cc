@@ -18,9 +18,9 @@
 #include <vector>
 
 #include "bench/pcl_baseline.h"
-#include "perception/evaluation.h"
+#include "io/evaluation.h"
+#include "io/poses_io.h"
 #include "perception/pipeline.h"
-#include "perception/poses_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "sim/gl_context.h"
@@ -43,7 +43,7 @@ struct Tally {
   std::vector<double> frame_ms, pose_ms;  // per frame: the whole, and the pose stages alone
   int parts = 0, posed = 0;
   std::vector<double> grasp, axis;
-  void Add(const perception::Evaluation& e) {
+  void Add(const io::Evaluation& e) {
     parts += e.present;
     posed += e.posed;
     for (const auto& p : e.parts) {
@@ -118,8 +118,8 @@ int main(int argc, char** argv) {
         }
       }
     }
-    ours.Add(perception::Evaluate(perception::PosesOf(result, detector->name(), part.shape),
-                                  cap.truth, eval_model));
+    ours.Add(
+        io::Evaluate(io::PosesOf(result, detector->name(), part.shape), cap.truth, eval_model));
 
     // PCL, on the same detections and segments, for the parts traytwin fitted or tried to
     const bench::PclBaseline baseline(pipeline.model().model);
@@ -171,8 +171,7 @@ int main(int argc, char** argv) {
       pcl.pose_ms.push_back(Ms(pose_start));
       pcl.frame_ms.push_back(Ms(start));
     }
-    pcl.Add(perception::Evaluate(perception::PosesOf(base, "classical", part.shape), cap.truth,
-                                 eval_model));
+    pcl.Add(io::Evaluate(io::PosesOf(base, "classical", part.shape), cap.truth, eval_model));
   }
 
   const double parts_per_frame = 64;

@@ -11,7 +11,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 
-#include "perception/detection_metrics.h"
+#include "io/detection_metrics.h"
 #include "perception/pipeline.h"
 #include "perception/tray_localisation.h"
 #include "sim/capture.h"
@@ -162,9 +162,9 @@ void BM_Detect(benchmark::State& state) {
   std::vector<perception::Detection> found = detector->Detect(cap.frame, cap.tray);  // warm-up
   for (auto _ : state) found = detector->Detect(cap.frame, cap.tray);
   cv::setNumThreads(threads);
-  const std::vector<cv::Rect> truth = perception::VisibleBoxes(cap.truth);
+  const std::vector<cv::Rect> truth = io::VisibleBoxes(cap.truth);
   int hits = 0;
-  for (int m : perception::MatchDetections(found, truth)) hits += m >= 0;
+  for (int m : io::MatchDetections(found, truth)) hits += m >= 0;
   state.counters["found"] = hits;
   state.counters["visible"] = static_cast<double>(truth.size());
   state.SetLabel(std::string(detector->name()) + ", one core");

@@ -1,5 +1,5 @@
-# The layering the code follows (README, "Layout"): apps -> sim -> perception, control -> common.
-# perception and control never see the simulator: neither they nor anything they link, however
+# The layering the code follows (README, "Layout"): apps -> sim -> io -> perception, control ->
+# common. perception, io and control never see the simulator: neither they nor anything they link, however
 # indirectly, may be MuJoCo, OpenGL (EGL, OSMesa, GLX) or traytwin_sim. Checked when CMake
 # configures, so that a link line that breaks it fails the build rather than a later test.
 set(TRAYTWIN_SIMULATOR_LIBS "mujoco|EGL|OSMesa|OpenGL|GLX|glfw|traytwin_sim|(^|[/:])(lib)?GL(\\.so.*)?$")

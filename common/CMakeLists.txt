@@ -4,6 +4,8 @@ add_library(traytwin_common
   field_check.cc
   gripper_shape.cc
   input_checks.cc
+  json_io.cc
+  json_reader.cc
   lean.cc
   mesh.cc
   output_file.cc
@@ -14,4 +16,4 @@ add_library(traytwin_common
 target_include_directories(traytwin_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(traytwin_common PRIVATE
   TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
-target_link_libraries(traytwin_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
+target_link_libraries(traytwin_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp)

@@ -13,6 +13,7 @@
 #include "common/errors.h"
 #include "common/input_checks.h"
 #include "common/output_file.h"
+#include "common/units.h"
 
 namespace traytwin {
 namespace {
@@ -249,6 +250,26 @@ void SaveObj(const TriangleMesh& mesh, const std::string& path) {
   for (const auto& f : mesh.faces)
     out << "f " << f[0] + 1 << " " << f[1] + 1 << " " << f[2] + 1 << "\n";
   WriteOutputFile(path, out.str());
+}
+
+TriangleMesh CylinderMesh(double radius, double length, int segments) {
+  TriangleMesh m;
+  const double h = 0.5 * length;
+  m.vertices.push_back({0, 0, -h});
+  m.vertices.push_back({0, 0, h});
+  for (int i = 0; i < segments; ++i) {
+    const double a = 2 * kPi * i / segments;
+    m.vertices.push_back({radius * std::cos(a), radius * std::sin(a), -h});
+    m.vertices.push_back({radius * std::cos(a), radius * std::sin(a), h});
+  }
+  for (int i = 0; i < segments; ++i) {
+    const int b0 = 2 + 2 * i, t0 = b0 + 1, b1 = 2 + 2 * ((i + 1) % segments), t1 = b1 + 1;
+    m.faces.push_back({0, b1, b0});  // bottom cap, facing -z
+    m.faces.push_back({1, t0, t1});  // top cap
+    m.faces.push_back({b0, b1, t1});
+    m.faces.push_back({b0, t1, t0});
+  }
+  return m;
 }
 
 }  // namespace traytwin

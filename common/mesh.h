@@ -39,4 +39,7 @@ TriangleMesh ParseMesh(const std::string& data, const std::string& name, double 
 /// it cannot be written.
 void SaveObj(const TriangleMesh& mesh, const std::string& path);
 
+/// A closed cylinder mesh along z, centred on the origin, with `segments` around.
+TriangleMesh CylinderMesh(double radius, double length, int segments = 48);
+
 }  // namespace traytwin

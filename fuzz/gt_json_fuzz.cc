@@ -3,11 +3,10 @@
 #include <cstdint>
 
 #include "fuzz/fuzz_input.h"
-#include "perception/ground_truth.h"
+#include "io/ground_truth_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  traytwin::fuzz::ReadAsFile(data, size, "gt.json", [](const std::string& path) {
-    traytwin::perception::ReadGroundTruth(path);
-  });
+  traytwin::fuzz::ReadAsFile(data, size, "gt.json",
+                             [](const std::string& path) { traytwin::io::ReadGroundTruth(path); });
   return 0;
 }

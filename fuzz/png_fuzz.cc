@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "fuzz/fuzz_input.h"
-#include "perception/frame.h"
+#include "io/frame_io.h"
 
 namespace {
 
@@ -45,7 +45,7 @@ void FixChunkCrcs(std::vector<uint8_t>* png) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  using traytwin::perception::ReadImageFile;
+  using traytwin::io::ReadImageFile;
   std::vector<uint8_t> png(data, data + size);
   FixChunkCrcs(&png);
   traytwin::fuzz::ReadAsFile(png.data(), png.size(), "rgb.png", [](const std::string& path) {

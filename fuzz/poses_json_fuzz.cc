@@ -3,11 +3,10 @@
 #include <cstdint>
 
 #include "fuzz/fuzz_input.h"
-#include "perception/poses_io.h"
+#include "io/poses_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  traytwin::fuzz::ReadAsFile(data, size, "poses.json", [](const std::string& path) {
-    traytwin::perception::ReadPoses(path);
-  });
+  traytwin::fuzz::ReadAsFile(data, size, "poses.json",
+                             [](const std::string& path) { traytwin::io::ReadPoses(path); });
   return 0;
 }

@@ -3,9 +3,9 @@
 #include <cstdint>
 
 #include "fuzz/fuzz_input.h"
-#include "perception/tray_prior.h"
+#include "io/tray_prior_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  traytwin::fuzz::ReadAsFile(data, size, "tray.json", traytwin::perception::ReadTrayPrior);
+  traytwin::fuzz::ReadAsFile(data, size, "tray.json", traytwin::io::ReadTrayPrior);
   return 0;
 }

@@ -178,33 +178,4 @@ DepthNoise ResolveSensor(const SensorOptions& options, const DepthNoise& fallbac
   return n;
 }
 
-nlohmann::json ThresholdsToJson(const HoleThresholds& t) {
-  return {{"depth_mm", t.depth * 1e3},
-          {"sigma_z_mm", t.sigma_z * 1e3},
-          {"sigma_lateral_mm", t.sigma_lateral * 1e3},
-          {"footprint_mm", t.footprint * 1e3},
-          {"expected_points", t.expected_points},
-          {"surface_clearance_mm", t.surface_clearance * 1e3},
-          {"grow_distance_mm", t.grow_distance * 1e3},
-          {"line_inlier_mm", t.line_inlier * 1e3},
-          {"plane_inlier_mm", t.plane_inlier * 1e3},
-          {"max_correspondence_mm", t.max_correspondence * 1e3},
-          {"mse_change_mm2", t.mse_change * 1e6},
-          {"transformation_epsilon", t.transformation_epsilon},
-          {"max_rmse_mm", t.max_rmse * 1e3},
-          {"max_bottom_offset_mm", t.max_bottom_offset * 1e3},
-          {"min_found_points", t.min_found_points},
-          {"min_points", t.min_points}};
-}
-
-nlohmann::json ThresholdsDifferingFrom(const HoleThresholds& t, const HoleThresholds& frame) {
-  const nlohmann::json a = ThresholdsToJson(t), b = ThresholdsToJson(frame);
-  nlohmann::json out = nlohmann::json::object();
-  for (auto it = a.begin(); it != a.end(); ++it) {
-    const double x = it.value().get<double>(), y = b.at(it.key()).get<double>();
-    if (std::fabs(x - y) > 0.01 * std::max(std::fabs(x), std::fabs(y))) out[it.key()] = it.value();
-  }
-  return out;
-}
-
 }  // namespace traytwin::perception

@@ -8,7 +8,6 @@
 /// every `auto` the paper's fixed number. Each rule is documented on its field and in the
 /// README ("Thresholds from the cell").
 
-#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "perception/camera.h"
@@ -100,10 +99,5 @@ int PoissonThreshold(double lambda, double rate, int floor);
 /// and the frame's depth unit.
 DepthNoise ResolveSensor(const SensorOptions& options, const DepthNoise& fallback,
                          double depth_unit);
-
-/// Lengths in millimetres, keys named with their unit (`surface_clearance_mm`).
-nlohmann::json ThresholdsToJson(const HoleThresholds& t);
-/// The keys of `t` whose values differ from `frame`'s by more than 1 % (for per-hole output).
-nlohmann::json ThresholdsDifferingFrom(const HoleThresholds& t, const HoleThresholds& frame);
 
 }  // namespace traytwin::perception

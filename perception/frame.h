@@ -1,6 +1,7 @@
 #pragma once
-/// One RGB-D frame on disk, the exchange format between the simulator, perception and users'
-/// own tools (and what a real D415 capture is converted to). A frame directory holds:
+/// One RGB-D frame, the exchange format between the simulator, perception and users' own tools
+/// (and what a real D415 capture is converted to); io/frame_io.h reads and writes it. On disk a
+/// frame directory holds:
 ///  - rgb.png: 8-bit colour;
 ///  - depth.png: 16-bit depth, metres = value * depth_scale, 0 = no depth;
 ///  - mask.png (optional): 16-bit instance ids, 0 = no part;
@@ -10,7 +11,6 @@
 /// In memory, rgb is CV_8UC3 in RGB order (not OpenCV's BGR), depth and mask CV_16UC1.
 
 #include <opencv2/core.hpp>
-#include <optional>
 #include <string>
 
 #include "perception/camera.h"
@@ -26,31 +26,5 @@ struct Frame {
   /// Depth in metres at a pixel; NaN where there is none.
   double DepthAt(int u, int v) const;
 };
-
-/// Reads a frame directory. Throws InputError naming the file for a missing or unreadable file,
-/// a wrong image type, or images whose size disagrees with camera.json. mask.png is optional.
-Frame ReadFrame(const std::string& dir);
-
-/// Writes rgb.png, depth.png, camera.json and, when the frame has one, mask.png into `dir`
-/// (created if needed). Each file is written as WriteOutputFile does (common/output_file.h): a
-/// reader never sees a half-written file. Throws IoError when writing fails.
-void WriteFrame(const std::string& dir, const Frame& frame);
-
-/// Reads one PNG file (OpenCV's imread `flags`). Throws InputError naming the file when it is
-/// missing, no PNG, unreadable, not of `type` (`what` says what it must be: "an 8-bit colour
-/// image"), larger than kMaxImageSide a side or, when `size` is given, of another size. The size
-/// is checked from the file's header, before the image is decoded.
-cv::Mat ReadImageFile(const std::string& path, int flags, int type, const char* what,
-                      std::optional<cv::Size> size = std::nullopt);
-/// Writes an image (format by the path's extension) as WriteOutputFile does. Throws IoError
-/// naming the file when it cannot be encoded or written.
-void WriteImageFile(const std::string& path, const cv::Mat& image);
-
-/// Reads camera.json. Throws InputError naming the file, the key and the allowed range for
-/// anything missing or impossible: width and height in [1, kMaxImageSide] px, fx and fy in
-/// [kMinFocalPx, kMaxFocalPx] px, cx and cy within half an image of the image, depth_scale in
-/// [1e-6, 1] m, a rigid X_WC.
-CameraInfo ReadCameraJson(const std::string& path);
-void WriteCameraJson(const std::string& path, const CameraInfo& camera);
 
 }  // namespace traytwin::perception

@@ -7,8 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "perception/tray_prior.h"
-
 namespace traytwin::perception {
 
 struct PartTruth {
@@ -37,13 +35,5 @@ struct GroundTruth {
   bool has_poses = false;
   std::vector<PartTruth> parts;
 };
-
-/// Reads gt.json. Throws InputError naming the file and the dotted key (`parts[3].hole`) with
-/// what is allowed, for anything missing or impossible: a hole outside `tray` (when given; any
-/// row and column below kMaxTraySide otherwise) or listed twice, a mask id outside [1, 65535]
-/// or given twice, a pose that is not rigid, an axis that is not a unit vector, a tilt outside
-/// [0, 180] deg, a visible fraction outside [0, 1], a box that is not one.
-GroundTruth ReadGroundTruth(const std::string& path, const TrayPrior* tray = nullptr);
-void WriteGroundTruth(const std::string& path, const GroundTruth& gt);
 
 }  // namespace traytwin::perception

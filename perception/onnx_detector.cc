@@ -9,7 +9,7 @@
 
 #include "common/assets.h"
 #include "common/errors.h"
-#include "perception/json_io.h"
+#include "common/json_io.h"
 
 namespace traytwin::perception {
 

@@ -26,5 +26,5 @@ add_library(traytwin_sim
 )
 target_include_directories(traytwin_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin_sim
-  PUBLIC traytwin_common traytwin_perception traytwin_control mujoco::mujoco Eigen3::Eigen
+  PUBLIC traytwin_common traytwin_perception traytwin_io traytwin_control mujoco::mujoco Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d ${CMAKE_DL_LIBS})

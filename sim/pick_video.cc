@@ -10,6 +10,7 @@
 
 #include "common/errors.h"
 #include "common/output_file.h"
+#include "io/frame_io.h"
 #include "perception/frame.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/renderer.h"
@@ -74,7 +75,7 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
     } else {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04zu.png", f);
-      perception::WriteImageFile((fs::path(stem) / name).string(), bgr);
+      io::WriteImageFile((fs::path(stem) / name).string(), bgr);
     }
     ++video.frames;
   }

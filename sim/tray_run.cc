@@ -8,9 +8,9 @@
 
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "io/poses_io.h"
 #include "perception/cell_thresholds.h"
 #include "perception/model_cloud.h"
-#include "perception/poses_io.h"
 #include "sim/geometric_scorer.h"
 
 namespace traytwin::sim {
@@ -50,15 +50,14 @@ bool ClearYawExisted(const Cell& cell, const PickSimulator& picker, int k) {
 }
 
 // What perception said of the part `pr` stands for, and how far its pose was off.
-void TakePerception(const perception::PartResult& r, const perception::Evaluation& scored,
-                    PartRun* pr) {
+void TakePerception(const perception::PartResult& r, const io::Evaluation& scored, PartRun* pr) {
   pr->perception_status = perception::StatusName(r.status);
   pr->perception_reason = r.reason;
   pr->points = r.points;
   pr->posed = r.status == perception::PartStatus::kOk;
   pr->grasp_depth_below_top = r.grasp.depth_below_top;
   pr->grasp_error = pr->axis_error = 0;
-  for (const perception::PartError& e : scored.parts) {
+  for (const io::PartError& e : scored.parts) {
     if (e.hole == pr->hole && e.posed) {
       pr->grasp_error = e.grasp_error;
       pr->axis_error = e.axis_error;
@@ -146,8 +145,8 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
       geometry.mesh
           ? perception::SampleMesh(*geometry.mesh, 2000, 1)
           : perception::SampleCylinder(geometry.dims.radius, geometry.dims.length, 2000, 1);
-  rep.evaluation = perception::Evaluate(
-      perception::PosesOf(rep.perception, detector->name(), part_model.shape, geometry.mesh_path),
+  rep.evaluation = io::Evaluate(
+      io::PosesOf(rep.perception, detector->name(), part_model.shape, geometry.mesh_path),
       rep.capture.truth, cloud);
 
   const int n = cell.num_parts();
@@ -195,9 +194,9 @@ RunReport RunTray(Cell& cell, Renderer& renderer, const RunOptions& options) {
     }
     const perception::FrameResult again =
         pipeline.Run(cap.frame, cap.tray, *again_detector, reach, scope);
-    const perception::Evaluation scored = perception::Evaluate(
-        perception::PosesOf(again, again_detector->name(), part_model.shape, geometry.mesh_path),
-        cap.truth, cloud);
+    const io::Evaluation scored = io::Evaluate(
+        io::PosesOf(again, again_detector->name(), part_model.shape, geometry.mesh_path), cap.truth,
+        cloud);
     for (size_t i = 0; i < layout.holes.size(); ++i) {
       if (picked[i] || (!scope.holes.empty() && !scope.holes[i])) continue;
       rep.perception.parts[i] = again.parts[i];

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "perception/evaluation.h"
+#include "io/evaluation.h"
 #include "perception/pipeline.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
@@ -80,7 +80,7 @@ struct RunReport {
   Capture capture;
   perception::FrameResult perception;
   std::string detector;  ///< the detector's name
-  perception::Evaluation evaluation;
+  io::Evaluation evaluation;
   std::vector<PartRun> parts;  ///< one per part in the cell, in cell order
   std::vector<PhantomPick> phantoms;
   // wall-clock seconds

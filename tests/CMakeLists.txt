@@ -1,11 +1,11 @@
 # One line per test program; every TEST in it becomes a ctest test (gtest_discover_tests).
 # LINKS names the project's libraries it tests (default: all of them, the simulator included);
-# the unit tests of common, control and perception link theirs alone, so that they build and
+# the unit tests of common, control, perception and io link theirs alone, so that they build and
 # run without MuJoCo or OpenGL.
 function(traytwin_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LABELS;ENV_VARIANTS;LINKS" ${ARGN})
   if(NOT T_LINKS)
-    set(T_LINKS traytwin_sim traytwin_perception traytwin_control)
+    set(T_LINKS traytwin_sim traytwin_io traytwin_perception traytwin_control)
   endif()
   add_executable(${name} ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
@@ -31,10 +31,11 @@ traytwin_test(common_test SOURCES common/yaml_fields_test.cc common/field_check_
               LINKS traytwin_common LABELS unit)
 traytwin_test(control_test SOURCES control/scara_model_test.cc control/trajectory_test.cc
                            control/pick_plan_test.cc LINKS traytwin_control LABELS unit)
-traytwin_test(perception_test SOURCES perception/frame_test.cc perception/geometry_test.cc
-              perception/grasp_evaluation_test.cc perception/grasp_candidates_test.cc perception/datasets_test.cc
+traytwin_test(perception_test SOURCES perception/geometry_test.cc perception/grasp_candidates_test.cc
               perception/cell_thresholds_test.cc perception/window_blend_test.cc perception/options_test.cc
               LINKS traytwin_perception LABELS unit)
+traytwin_test(io_test SOURCES io/frame_test.cc io/grasp_evaluation_test.cc io/datasets_test.cc
+              LINKS traytwin_io LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
@@ -63,7 +64,7 @@ traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc LABELS corner
 # which does, shows that the check can tell (cmake/layering.cmake checks the link lines).
 add_test(NAME Layering.CoreUnitTestsLoadNoSimulatorLibrary
          COMMAND ${PROJECT_SOURCE_DIR}/tests/link_check.sh $<TARGET_FILE:common_test> $<TARGET_FILE:control_test>
-                 $<TARGET_FILE:perception_test> --simulator $<TARGET_FILE:render_test>)
+                 $<TARGET_FILE:perception_test> $<TARGET_FILE:io_test> --simulator $<TARGET_FILE:render_test>)
 set_tests_properties(Layering.CoreUnitTestsLoadNoSimulatorLibrary PROPERTIES LABELS unit)
 
 # Every C++ file follows .clang-format.

@@ -1,7 +1,7 @@
 #!/bin/sh
 # The shared libraries each program loads directly (its ELF NEEDED entries), checked against
 # the simulator's: link_check.sh CORE... --simulator SIM...
-# Every CORE program (the unit tests of common, control and perception) must load none of
+# Every CORE program (the unit tests of common, control, perception and io) must load none of
 # MuJoCo, EGL, OSMesa or GL; every SIM program must load MuJoCo, which shows that the check
 # reads what it should.
 set -u

@@ -9,9 +9,12 @@
 #include <regex>
 #include <sstream>
 
+#include "common/json_io.h"
+#include "io/frame_io.h"
+#include "io/ground_truth_io.h"
+#include "io/tray_prior_io.h"
 #include "perception/frame.h"
 #include "perception/ground_truth.h"
-#include "perception/json_io.h"
 #include "perception/tray_prior.h"
 #include "tests/apps/cli_helpers.h"
 
@@ -31,12 +34,12 @@ TEST(Cli, RenderWritesAFrameThatReadsBack) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(std::regex_search(r.out, std::regex("64 parts in 64 holes; 32 tilted"))) << r.out;
   EXPECT_TRUE(std::regex_search(r.out, std::regex("all parts at rest in their holes"))) << r.out;
-  const perception::Frame f = perception::ReadFrame((dir / "frame").string());
+  const perception::Frame f = io::ReadFrame((dir / "frame").string());
   EXPECT_EQ(f.rgb.cols, 1280);
   EXPECT_EQ(f.rgb.rows, 720);
   EXPECT_FALSE(f.mask.empty());
-  EXPECT_EQ(perception::ReadGroundTruth((dir / "frame/gt.json").string()).parts.size(), 64u);
-  EXPECT_EQ(perception::ReadTrayPrior((dir / "frame/tray.json").string()).holes.size(), 64u);
+  EXPECT_EQ(io::ReadGroundTruth((dir / "frame/gt.json").string()).parts.size(), 64u);
+  EXPECT_EQ(io::ReadTrayPrior((dir / "frame/tray.json").string()).holes.size(), 64u);
   EXPECT_TRUE(fs::exists(dir / "frame/scene.yaml"));
   // the saved scene reproduces the frame
   const CliRun again = Traytwin("render --scene " + (dir / "frame/scene.yaml").string() +

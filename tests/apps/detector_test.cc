@@ -9,10 +9,11 @@
 #include <fstream>
 #include <regex>
 
-#include "perception/datasets.h"
-#include "perception/detection_metrics.h"
+#include "common/json_io.h"
+#include "io/datasets.h"
+#include "io/detection_metrics.h"
+#include "io/ground_truth_io.h"
 #include "perception/ground_truth.h"
-#include "perception/json_io.h"
 #include "tests/apps/cli_helpers.h"
 
 namespace traytwin {
@@ -39,7 +40,7 @@ TEST(Detector, OnnxModelFindsThePartsOfHeldOutFrames) {
                    (dir / "eval.json").string(),
                dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  const nlohmann::json j = perception::ReadJsonFile((dir / "eval.json").string());
+  const nlohmann::json j = ReadJsonFile((dir / "eval.json").string());
   const nlohmann::json& onnx = j["detectors"]["onnx"];
   EXPECT_EQ(onnx["truths"].get<int>(), 128);
   // boxes decoded a cell or a scale off miss IoU 0.5 on 10 x 15 pixel parts: recall collapses
@@ -58,7 +59,7 @@ TEST(Detector, OnnxDetectorFeedsPerceptionEveryPart) {
   ASSERT_EQ(p.status, 0) << p.err;
   const CliRun e = Traytwin("eval --frame " + frame + " --poses " + frame + "/poses.json", dir);
   ASSERT_EQ(e.status, 0) << e.err;
-  const nlohmann::json j = perception::ReadJsonFile(frame + "/eval.json");
+  const nlohmann::json j = ReadJsonFile(frame + "/eval.json");
   EXPECT_EQ(j["detector"], "onnx");
   // with the virtual boxes of the hole array united with the detections, none is lost
   EXPECT_TRUE(std::regex_search(e.out, std::regex(R"(64 present, 64 found)"))) << e.out;
@@ -108,13 +109,13 @@ perception::GroundTruth RenderTruth(const fs::path& dir, int seed) {
   const CliRun r = Traytwin(
       "render --scene scenes/default.yaml --seed " + std::to_string(seed) + " --out " + frame, dir);
   EXPECT_EQ(r.status, 0) << r.err;
-  return perception::ReadGroundTruth(frame + "/gt.json");
+  return io::ReadGroundTruth(frame + "/gt.json");
 }
 
 TEST(Detector, EachExportFormatReadsBackAsTheRenderedGroundTruth) {
   const fs::path dir = Scratch("dataset_formats");
   const perception::GroundTruth gt = RenderTruth(dir, 5);
-  const std::vector<cv::Rect> truth = perception::VisibleBoxes(gt);
+  const std::vector<cv::Rect> truth = io::VisibleBoxes(gt);
   ASSERT_EQ(truth.size(), 64u);
   for (const char* format : {"voc", "coco", "bop"}) {
     SCOPED_TRACE(format);
@@ -125,8 +126,7 @@ TEST(Detector, EachExportFormatReadsBackAsTheRenderedGroundTruth) {
             format + " --out " + out.string(),
         dir);
     ASSERT_EQ(r.status, 0) << r.err;
-    const auto images =
-        perception::ReadDataset(perception::ParseDatasetFormat(format), out.string());
+    const auto images = io::ReadDataset(io::ParseDatasetFormat(format), out.string());
     ASSERT_EQ(images.size(), 1u);
     std::vector<cv::Rect> boxes;
     for (const auto& p : images[0].parts)
@@ -157,11 +157,10 @@ TEST(Dataset, AugmentedCopiesAndAManifest) {
       "dataset --scene scenes/default.yaml --images 2 --augment 2 --out " + (dir / "d").string(),
       dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  const nlohmann::json m = perception::ReadJsonFile((dir / "d/dataset.json").string());
+  const nlohmann::json m = ReadJsonFile((dir / "d/dataset.json").string());
   EXPECT_EQ(m["images"].get<int>(), 6);
   EXPECT_EQ(m["first_seed"].get<int>(), 1000);
-  EXPECT_EQ(perception::ReadDataset(perception::DatasetFormat::kCoco, (dir / "d").string()).size(),
-            6u);
+  EXPECT_EQ(io::ReadDataset(io::DatasetFormat::kCoco, (dir / "d").string()).size(), 6u);
   const CliRun bad =
       Traytwin("dataset --scene scenes/default.yaml --images 0 --out " + (dir / "e").string(), dir);
   EXPECT_EQ(bad.status, 2);

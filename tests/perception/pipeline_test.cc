@@ -12,17 +12,23 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
 
+#include "common/json_io.h"
 #include "common/lean.h"
 #include "common/units.h"
-#include "perception/evaluation.h"
-#include "perception/json_io.h"
-#include "perception/poses_io.h"
+#include "io/evaluation.h"
+#include "io/poses_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
 
 namespace traytwin::perception {
+
+using io::Evaluate;
+using io::Evaluation;
+using io::PartError;
+using io::PosesOf;
+using io::WritePoses;
 namespace {
 
 // A rendered, settled tray and the perception set up for it.

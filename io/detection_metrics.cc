@@ -1,9 +1,13 @@
-#include "perception/detection_metrics.h"
+#include "io/detection_metrics.h"
 
 #include <algorithm>
 #include <numeric>
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::Detection;
+using perception::GroundTruth;
+using perception::PartTruth;
 
 double Iou(const cv::Rect& a, const cv::Rect& b) {
   const double inter = (a & b).area();
@@ -90,4 +94,4 @@ DetectionScores DetectionMetrics::Scores() const {
   return s;
 }
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

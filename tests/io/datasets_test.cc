@@ -1,7 +1,7 @@
 // The dataset exports: each format read back gives what was written; RLE; augmentation keeps
 // every label true to the image.
 
-#include "perception/datasets.h"
+#include "io/datasets.h"
 
 #include <gtest/gtest.h>
 
@@ -13,9 +13,13 @@
 
 #include "common/errors.h"
 #include "common/rng.h"
-#include "perception/detection_metrics.h"
+#include "io/detection_metrics.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::CameraInfo;
+using perception::CameraIntrinsics;
+using perception::Detection;
 namespace {
 
 namespace fs = std::filesystem;
@@ -272,4 +276,4 @@ TEST(DetectionMetrics, DifficultTruthsCountNeitherWay) {
 }
 
 }  // namespace
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

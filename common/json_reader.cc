@@ -1,4 +1,4 @@
-#include "perception/json_reader.h"
+#include "common/json_reader.h"
 
 #include <cmath>
 #include <cstdint>
@@ -8,10 +8,10 @@
 
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "common/json_io.h"
 #include "common/yaml_fields.h"
-#include "perception/json_io.h"
 
-namespace traytwin::perception {
+namespace traytwin {
 namespace {
 
 using json = nlohmann::json;
@@ -232,4 +232,4 @@ void HoleList::Add(const JsonReader& item, const char* key, const std::array<int
   if (!first) item.Fail(key, HoleName(hole) + " is listed twice (first at " + it->second + ")");
 }
 
-}  // namespace traytwin::perception
+}  // namespace traytwin

@@ -12,13 +12,16 @@
 #include <sstream>
 
 #include "common/errors.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/units.h"
-#include "perception/dataset_files.h"
-#include "perception/frame.h"
-#include "perception/json_io.h"
+#include "io/dataset_files.h"
+#include "io/frame_io.h"
 
-namespace traytwin::perception::dataset_files {
+namespace traytwin::io::dataset_files {
+
+using perception::CameraInfo;
+using perception::CameraIntrinsics;
 namespace {
 
 void WritePly(const TriangleMesh& mesh, const fs::path& path) {
@@ -184,4 +187,4 @@ std::vector<LabelledImage> ReadBop(const fs::path& dir) {
   return out;
 }
 
-}  // namespace traytwin::perception::dataset_files
+}  // namespace traytwin::io::dataset_files

@@ -16,11 +16,11 @@
 #include <string>
 #include <vector>
 
+#include "io/poses_io.h"
 #include "perception/ground_truth.h"
-#include "perception/poses_io.h"
 #include "perception/tray_prior.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
 
 struct PartError {
   std::array<int, 2> hole{};
@@ -70,11 +70,12 @@ struct Evaluation {
 /// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's). Every part of
 /// `truth` counts as present; one the poses do not list is missed. Throws InputError when the
 /// poses or the truth list a hole twice.
-Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model);
+Evaluation Evaluate(const PosesFile& poses, const perception::GroundTruth& truth,
+                    const perception::ModelCloud& model);
 
 nlohmann::json EvaluationToJson(const Evaluation& e);
 
 /// A few lines for a terminal.
 std::string EvaluationSummary(const Evaluation& e);
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

@@ -12,13 +12,13 @@
 #include <sstream>
 
 #include "common/errors.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/units.h"
-#include "perception/dataset_files.h"
-#include "perception/frame.h"
-#include "perception/json_io.h"
+#include "io/dataset_files.h"
+#include "io/frame_io.h"
 
-namespace traytwin::perception::dataset_files {
+namespace traytwin::io::dataset_files {
 namespace {
 
 class CocoWriter : public DatasetWriter {
@@ -116,4 +116,4 @@ std::vector<LabelledImage> ReadCoco(const fs::path& dir) {
   return out;
 }
 
-}  // namespace traytwin::perception::dataset_files
+}  // namespace traytwin::io::dataset_files

@@ -9,14 +9,27 @@
 #include <regex>
 
 #include "common/errors.h"
+#include "common/json_io.h"
+#include "io/frame_io.h"
+#include "io/ground_truth_io.h"
+#include "io/tray_prior_io.h"
 #include "perception/depth_to_cloud.h"
 #include "perception/ground_truth.h"
-#include "perception/json_io.h"
 #include "perception/segmentation.h"
 #include "perception/tray_prior.h"
 #include "tests/common/input_errors.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::BackProject;
+using perception::Frame;
+using perception::GroundTruth;
+using perception::IntrinsicsFromFovy;
+using perception::kMaxFocalPx;
+using perception::PartTruth;
+using perception::SegmentationOptions;
+using perception::TrayPrior;
+using perception::VirtualBoxesFootprint;
 namespace {
 
 namespace fs = std::filesystem;
@@ -359,4 +372,4 @@ TEST(Frame, VirtualBoxFootprintOfAHugeFocalLengthIsClampedToTheImage) {
 }
 
 }  // namespace
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

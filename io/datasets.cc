@@ -1,4 +1,4 @@
-#include "perception/datasets.h"
+#include "io/datasets.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,13 +12,15 @@
 #include <sstream>
 
 #include "common/errors.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/units.h"
-#include "perception/dataset_files.h"
-#include "perception/frame.h"
-#include "perception/json_io.h"
+#include "io/dataset_files.h"
+#include "io/frame_io.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::CameraIntrinsics;
 
 namespace {
 
@@ -106,26 +108,6 @@ int LabelledPart::PixelsVisible() const {
 double LabelledPart::VisibleFraction() const {
   const int all = PixelsAll();
   return all > 0 ? std::min(1.0, double(PixelsVisible()) / all) : 0.0;
-}
-
-TriangleMesh CylinderMesh(double radius, double length, int segments) {
-  TriangleMesh m;
-  const double h = 0.5 * length;
-  m.vertices.push_back({0, 0, -h});
-  m.vertices.push_back({0, 0, h});
-  for (int i = 0; i < segments; ++i) {
-    const double a = 2 * kPi * i / segments;
-    m.vertices.push_back({radius * std::cos(a), radius * std::sin(a), -h});
-    m.vertices.push_back({radius * std::cos(a), radius * std::sin(a), h});
-  }
-  for (int i = 0; i < segments; ++i) {
-    const int b0 = 2 + 2 * i, t0 = b0 + 1, b1 = 2 + 2 * ((i + 1) % segments), t1 = b1 + 1;
-    m.faces.push_back({0, b1, b0});  // bottom cap, facing -z
-    m.faces.push_back({1, t0, t1});  // top cap
-    m.faces.push_back({b0, b1, t1});
-    m.faces.push_back({b0, t1, t0});
-  }
-  return m;
 }
 
 std::unique_ptr<DatasetWriter> MakeDatasetWriter(DatasetFormat format, const std::string& dir,
@@ -229,4 +211,4 @@ cv::Mat DecodeRle(const std::vector<int>& counts, int height, int width) {
   return mask;
 }
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

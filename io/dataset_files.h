@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "perception/datasets.h"
+#include "io/datasets.h"
 
-namespace traytwin::perception::dataset_files {
+namespace traytwin::io::dataset_files {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -48,4 +48,4 @@ std::vector<LabelledImage> ReadCoco(const fs::path& dir);
 std::unique_ptr<DatasetWriter> MakeBopWriter(const fs::path& dir, const DatasetModel& model);
 std::vector<LabelledImage> ReadBop(const fs::path& dir);
 
-}  // namespace traytwin::perception::dataset_files
+}  // namespace traytwin::io::dataset_files

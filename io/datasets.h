@@ -24,7 +24,7 @@
 #include "common/rng.h"
 #include "perception/camera.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
 
 enum class DatasetFormat { kVoc, kCoco, kBop };
 
@@ -49,7 +49,7 @@ struct LabelledPart {
 struct LabelledImage {
   cv::Mat rgb;    ///< CV_8UC3, RGB order
   cv::Mat depth;  ///< CV_16UC1, metres = value * camera.depth_scale, 0 = none
-  CameraInfo camera;
+  perception::CameraInfo camera;
   std::vector<LabelledPart> parts;
 };
 
@@ -59,9 +59,6 @@ struct DatasetModel {
   TriangleMesh mesh;
   bool symmetric_about_axis = true;
 };
-
-/// A closed cylinder mesh along z, centred on the origin, with `segments` around.
-TriangleMesh CylinderMesh(double radius, double length, int segments = 48);
 
 /// Writes images as they come; Finish() writes the files that index all of them. Images are
 /// numbered from 0 in the order added.
@@ -102,4 +99,4 @@ LabelledImage Augment(const LabelledImage& image, const AugmentOptions& options,
 std::vector<int> EncodeRle(const cv::Mat& mask);
 cv::Mat DecodeRle(const std::vector<int>& counts, int height, int width);
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

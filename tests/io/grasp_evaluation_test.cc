@@ -12,13 +12,25 @@
 #include "common/errors.h"
 #include "common/rng.h"
 #include "common/units.h"
-#include "perception/evaluation.h"
+#include "io/evaluation.h"
+#include "io/poses_io.h"
 #include "perception/grasp.h"
 #include "perception/model_cloud.h"
-#include "perception/poses_io.h"
 #include "tests/common/input_errors.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::FrameResult;
+using perception::Grasp;
+using perception::GraspOptions;
+using perception::GroundTruth;
+using perception::ModelCloud;
+using perception::PartResult;
+using perception::PartStatus;
+using perception::PartTruth;
+using perception::PlanGrasp;
+using perception::SampleCylinder;
+using perception::TrayPrior;
 namespace {
 
 const PartDims kPart{0.005, 0.030};
@@ -296,4 +308,4 @@ TEST(Evaluation, NoTruePartGivesNoRecallRatherThanZero) {
 }
 
 }  // namespace
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

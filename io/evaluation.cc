@@ -1,4 +1,4 @@
-#include "perception/evaluation.h"
+#include "io/evaluation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,12 +7,20 @@
 #include <set>
 
 #include "common/errors.h"
+#include "common/json_reader.h"
 #include "common/units.h"
-#include "perception/detection_metrics.h"
-#include "perception/json_reader.h"
+#include "io/detection_metrics.h"
 #include "perception/kd_tree.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::GroundTruth;
+using perception::KdTree3;
+using perception::ModelCloud;
+using perception::PartResult;
+using perception::PartStatus;
+using perception::PartTruth;
+using perception::StatusName;
 namespace {
 
 Summary3 Summarise(std::vector<double> v) {
@@ -298,4 +306,4 @@ std::string EvaluationSummary(const Evaluation& e) {
   return out;
 }
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

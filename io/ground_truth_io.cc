@@ -1,15 +1,21 @@
-#include "perception/ground_truth.h"
+#include "io/ground_truth_io.h"
 
 #include <cmath>
 #include <limits>
 #include <map>
 
 #include "common/errors.h"
+#include "common/json_io.h"
+#include "common/json_reader.h"
 #include "perception/camera.h"
-#include "perception/json_io.h"
-#include "perception/json_reader.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::GroundTruth;
+using perception::kMaxImageSide;
+using perception::kMaxTraySide;
+using perception::PartTruth;
+using perception::TrayPrior;
 
 GroundTruth ReadGroundTruth(const std::string& path, const TrayPrior* tray) {
   const nlohmann::json j = ReadJsonDocument(path);
@@ -90,4 +96,4 @@ void WriteGroundTruth(const std::string& path, const GroundTruth& gt) {
   WriteJsonFile(path, j);
 }
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

@@ -1,11 +1,15 @@
-#include "perception/tray_prior.h"
+#include "io/tray_prior_io.h"
 
 #include "common/errors.h"
+#include "common/json_io.h"
+#include "common/json_reader.h"
 #include "common/yaml_fields.h"
-#include "perception/json_io.h"
-#include "perception/json_reader.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
+
+using perception::kMaxTraySide;
+using perception::TrayHole;
+using perception::TrayPrior;
 
 TrayPrior ReadTrayPrior(const std::string& path) {
   const nlohmann::json j = ReadJsonDocument(path);
@@ -60,4 +64,4 @@ void WriteTrayPrior(const std::string& path, const TrayPrior& t) {
   WriteJsonFile(path, j);
 }
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

@@ -1,4 +1,4 @@
-#include "perception/dataset_files.h"
+#include "io/dataset_files.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,12 +12,12 @@
 #include <sstream>
 
 #include "common/errors.h"
+#include "common/json_io.h"
 #include "common/output_file.h"
 #include "common/units.h"
-#include "perception/frame.h"
-#include "perception/json_io.h"
+#include "io/frame_io.h"
 
-namespace traytwin::perception::dataset_files {
+namespace traytwin::io::dataset_files {
 
 std::string Numbered(int i, const char* ext, int digits) {
   char buf[32];
@@ -94,4 +94,4 @@ Eigen::Vector3d Vector3(const json& v, const std::string& where) {
   return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
 }
 
-}  // namespace traytwin::perception::dataset_files
+}  // namespace traytwin::io::dataset_files

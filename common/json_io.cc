@@ -1,4 +1,4 @@
-#include "perception/json_io.h"
+#include "common/json_io.h"
 
 #include <cmath>
 #include <fstream>
@@ -7,7 +7,7 @@
 #include "common/input_checks.h"
 #include "common/output_file.h"
 
-namespace traytwin::perception {
+namespace traytwin {
 
 nlohmann::json PoseToJson(const Eigen::Isometry3d& X) {
   nlohmann::json rows = nlohmann::json::array();
@@ -99,4 +99,4 @@ Eigen::Vector3d GetVector(const nlohmann::json& j, const std::string& key,
   return out;
 }
 
-}  // namespace traytwin::perception
+}  // namespace traytwin

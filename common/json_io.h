@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-namespace traytwin::perception {
+namespace traytwin {
 
 nlohmann::json PoseToJson(const Eigen::Isometry3d& X);
 nlohmann::json VectorToJson(const Eigen::Vector3d& v);
@@ -24,4 +24,4 @@ int GetInt(const nlohmann::json& j, const std::string& key, const std::string& f
 Eigen::Isometry3d GetPose(const nlohmann::json& j, const std::string& key, const std::string& file);
 Eigen::Vector3d GetVector(const nlohmann::json& j, const std::string& key, const std::string& file);
 
-}  // namespace traytwin::perception
+}  // namespace traytwin

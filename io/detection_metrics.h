@@ -9,18 +9,18 @@
 
 #include "perception/detector.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
 
 double Iou(const cv::Rect& a, const cv::Rect& b);
 
 /// A part's visible box from the ground truth (whose bbox corners are inclusive); empty when
 /// none of the part shows.
-cv::Rect VisibleBox(const PartTruth& part);
+cv::Rect VisibleBox(const perception::PartTruth& part);
 /// The visible boxes of a frame's parts, in order, leaving out parts out of view.
-std::vector<cv::Rect> VisibleBoxes(const GroundTruth& truth);
+std::vector<cv::Rect> VisibleBoxes(const perception::GroundTruth& truth);
 
 /// For each detection, the index of the true box it matched, or -1.
-std::vector<int> MatchDetections(const std::vector<Detection>& detections,
+std::vector<int> MatchDetections(const std::vector<perception::Detection>& detections,
                                  const std::vector<cv::Rect>& truth, double min_iou = 0.5);
 
 struct DetectionScores {
@@ -37,7 +37,7 @@ class DetectionMetrics {
  public:
   explicit DetectionMetrics(double operating_threshold) : threshold_(operating_threshold) {}
   /// One frame. A detection matched to a `difficult` true box counts neither way (VOC).
-  void Add(const std::vector<Detection>& detections, const std::vector<cv::Rect>& truth,
+  void Add(const std::vector<perception::Detection>& detections, const std::vector<cv::Rect>& truth,
            const std::vector<bool>& difficult);
   DetectionScores Scores() const;
 
@@ -47,4 +47,4 @@ class DetectionMetrics {
   std::vector<std::pair<double, bool>> ranked_;  ///< score, true positive
 };
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

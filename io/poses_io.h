@@ -19,23 +19,32 @@
 ///  "timing_ms": {"total", "detection", "segmentation", "coarse", "icp", "silhouette", "grasp"}}
 /// Pose keys are null unless status is "ok"; no value is ever NaN.
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "perception/pipeline.h"
 
-namespace traytwin::perception {
+namespace traytwin::io {
 
-void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
-                const std::string& detector, const PartDims& part, const std::string& mesh_path);
+/// The thresholds of poses.json: lengths in millimetres, keys named with their unit
+/// (`surface_clearance_mm`).
+nlohmann::json ThresholdsToJson(const perception::HoleThresholds& t);
+/// The keys of `t` whose values differ from `frame`'s by more than 1 % (for per-hole output).
+nlohmann::json ThresholdsDifferingFrom(const perception::HoleThresholds& t,
+                                       const perception::HoleThresholds& frame);
+
+void WritePoses(const std::string& path, const perception::FrameResult& result,
+                const perception::TrayPrior& tray, const std::string& detector,
+                const PartDims& part, const std::string& mesh_path);
 
 /// What evaluation needs back from a poses.json.
 struct PosesFile {
   std::string detector;
   PartDims part;
   std::string mesh_path;  ///< empty for a cylinder
-  std::vector<PartResult> parts;
-  std::vector<Detection> detections;  ///< boxes and scores only
+  std::vector<perception::PartResult> parts;
+  std::vector<perception::Detection> detections;  ///< boxes and scores only
   std::map<std::string, double> timing_ms;
   /// The tray relative to the camera as the frame showed it, when it was found.
   std::optional<Eigen::Isometry3d> X_CT;
@@ -45,10 +54,10 @@ struct PosesFile {
 /// malformed or impossible: a hole outside `tray` (when given; any row and column below
 /// kMaxTraySide otherwise) or listed twice, an unknown status, status ok without its pose, a
 /// pose that is not rigid, an axis that is not a unit vector, a number that is not finite.
-PosesFile ReadPoses(const std::string& path, const TrayPrior* tray = nullptr);
+PosesFile ReadPoses(const std::string& path, const perception::TrayPrior* tray = nullptr);
 
 /// The same content as writing `result` and reading it back, without the file.
-PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartDims& part,
-                  const std::string& mesh_path = "");
+PosesFile PosesOf(const perception::FrameResult& result, const std::string& detector,
+                  const PartDims& part, const std::string& mesh_path = "");
 
-}  // namespace traytwin::perception
+}  // namespace traytwin::io

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace traytwin::perception {
+namespace traytwin {
 
 /// Reads a JSON file for the readers below: a regular file only (a FIFO is refused, never
 /// waited on), valid JSON, no key twice in one object. Throws InputError naming the file.
@@ -82,4 +82,4 @@ class HoleList {
   std::map<std::array<int, 2>, std::string> first_;  // where each hole was first listed
 };
 
-}  // namespace traytwin::perception
+}  // namespace traytwin
