@@ -16,5 +16,4 @@ add_executable(traytwin
 target_include_directories(traytwin PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin PRIVATE traytwin_sim traytwin_perception traytwin_io CLI11::CLI11)
 target_link_libraries(traytwin PRIVATE yaml-cpp)
-# the report runs scripts/plot_report.py from the source tree
-target_compile_definitions(traytwin PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(traytwin PRIVATE TRAYTWIN_VERSION="${PROJECT_VERSION}")

@@ -6,8 +6,10 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "apps/commands.h"
+#include "common/assets.h"
 #include "common/errors.h"
 #include "sim/mujoco_runtime.h"
 
@@ -18,6 +20,12 @@ int main(int argc, char** argv) {
       "traytwin: a digital twin of a vision-guided SCARA cell picking small dark parts "
       "from an 8x8 charging tray"};
   app.require_subcommand(1);
+  // the version, and where this program finds its shipped files (common/assets.h): under its
+  // install prefix once installed, the source tree's otherwise
+  app.set_version_flag("--version", [] {
+    return std::string("traytwin ") + TRAYTWIN_VERSION + "\nassets: " + traytwin::AssetsDir() +
+           "\nscripts: " + traytwin::ScriptsDir();
+  });
 
   traytwin::apps::RunArgs run;
   CLI::App* run_cmd = app.add_subcommand(

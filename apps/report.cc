@@ -14,6 +14,7 @@
 #include "apps/campaign.h"
 #include "apps/commands.h"
 #include "apps/report_cells.h"
+#include "common/assets.h"
 #include "common/json_io.h"
 #include "common/output_file.h"
 #include "sim/pick.h"
@@ -296,7 +297,7 @@ int WriteReport(const std::string& dir, bool plots) {
   std::string plot_note;
   std::vector<std::string> images;
   if (plots) {
-    const std::string script = std::string(TRAYTWIN_SOURCE_DIR) + "/scripts/plot_report.py";
+    const std::string script = ScriptsDir() + "/plot_report.py";
     // Debian's interpreter, the one python3-matplotlib is installed for
     const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
     const std::string cmd = python + " '" + script + "' '" + dir + "'";

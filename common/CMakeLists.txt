@@ -13,7 +13,11 @@ add_library(traytwin_common
   yaml_document.cc
   yaml_fields.cc
 )
-target_include_directories(traytwin_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(traytwin_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/traytwin>)
+set_target_properties(traytwin_common PROPERTIES EXPORT_NAME common)
+add_library(traytwin::common ALIAS traytwin_common)
 target_compile_definitions(traytwin_common PRIVATE
-  TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+  TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
+  TRAYTWIN_SOURCE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 target_link_libraries(traytwin_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp)

@@ -13,7 +13,6 @@ add_library(traytwin_fuzz_campaign STATIC
   ${PROJECT_SOURCE_DIR}/apps/run_results.cc
   ${PROJECT_SOURCE_DIR}/apps/report.cc ${PROJECT_SOURCE_DIR}/apps/report_cells.cc)
 target_include_directories(traytwin_fuzz_campaign PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(traytwin_fuzz_campaign PRIVATE TRAYTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(traytwin_fuzz_campaign PUBLIC traytwin_sim)
 
 function(traytwin_fuzz name)

@@ -70,3 +70,20 @@ set_tests_properties(Layering.CoreUnitTestsLoadNoSimulatorLibrary PROPERTIES LAB
 # Every C++ file follows .clang-format.
 add_test(NAME Format.EveryCppFileFollowsClangFormat COMMAND ${PROJECT_SOURCE_DIR}/tests/format_check.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(Format.EveryCppFileFollowsClangFormat PROPERTIES LABELS unit)
+
+# The committed fixture frames (tests/fixtures/) are what `traytwin render` makes today.
+add_test(NAME Fixtures.MatchWhatTheSimulatorRenders
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/fixture_check.sh $<TARGET_FILE:traytwin> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/fixture_check)
+set_tests_properties(Fixtures.MatchWhatTheSimulatorRenders PROPERTIES LABELS render)
+
+# cmake --install, the installed tool, and a program of another project built against the
+# package (find_package(traytwin)) perceiving a fixture frame. Not in the sanitizer build: its
+# instrumented libraries need the consumer built with the same flags, and the check is of the
+# package, which the Release suite covers.
+if(NOT TRAYTWIN_SANITIZE AND NOT TRAYTWIN_BUILD_FUZZ)
+  add_test(NAME Install.PackageBuildsAConsumerThatPerceivesAFixture
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/install_check.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/install_check)
+  set_tests_properties(Install.PackageBuildsAConsumerThatPerceivesAFixture PROPERTIES LABELS install)
+endif()
