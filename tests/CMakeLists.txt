@@ -37,6 +37,9 @@ traytwin_test(perception_test SOURCES perception/geometry_test.cc perception/gra
 traytwin_test(io_test SOURCES io/frame_test.cc io/grasp_evaluation_test.cc io/datasets_test.cc
               LINKS traytwin_io LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
+# the pipeline on the committed fixture frame, without the simulator
+traytwin_test(perception_frame_test SOURCES perception/pipeline_fixture_test.cc LINKS traytwin_io
+              LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
                          sim/cell_limits_test.cc LABELS unit)
@@ -64,7 +67,8 @@ traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc LABELS corner
 # which does, shows that the check can tell (cmake/layering.cmake checks the link lines).
 add_test(NAME Layering.CoreUnitTestsLoadNoSimulatorLibrary
          COMMAND ${PROJECT_SOURCE_DIR}/tests/link_check.sh $<TARGET_FILE:common_test> $<TARGET_FILE:control_test>
-                 $<TARGET_FILE:perception_test> $<TARGET_FILE:io_test> --simulator $<TARGET_FILE:render_test>)
+                 $<TARGET_FILE:perception_test> $<TARGET_FILE:io_test>
+                 $<TARGET_FILE:perception_frame_test> --simulator $<TARGET_FILE:render_test>)
 set_tests_properties(Layering.CoreUnitTestsLoadNoSimulatorLibrary PROPERTIES LABELS unit)
 
 # Every C++ file follows .clang-format.

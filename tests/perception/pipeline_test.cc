@@ -1,5 +1,6 @@
-// The perception pipeline on rendered frames of the default cell, with the d415 noise model:
-// the accuracy targets, the union rule, empty holes, and frames that lack depth.
+// The perception pipeline on frames rendered here, for what the committed fixture frame
+// (pipeline_fixture_test.cc) cannot show: other seeds, a sparse tray, stereo depth, a far
+// camera, few samples, and the same result whatever the thread count.
 
 #include "perception/pipeline.h"
 
@@ -13,12 +14,12 @@
 #include <opencv2/core/utility.hpp>
 
 #include "common/json_io.h"
-#include "common/lean.h"
 #include "common/units.h"
 #include "io/evaluation.h"
 #include "io/poses_io.h"
 #include "sim/capture.h"
 #include "sim/cell.h"
+#include "tests/perception/pipeline_expectations.h"
 #include "tests/sim/test_gl.h"
 #include "tests/sim/test_scenes.h"
 
@@ -54,10 +55,7 @@ Rendered Render(const std::string& scene_file, int seed,
   return r;
 }
 
-struct Outcome {
-  FrameResult result;
-  Evaluation eval;
-};
+using test_expect::Outcome;
 
 // The sensor's noise, where the options leave it auto, is the scene camera's.
 Outcome Perceive(const Rendered& r, PerceptionOptions options) {
@@ -82,67 +80,17 @@ class DefaultTray : public ::testing::TestWithParam<int> {};
 
 TEST_P(DefaultTray, ClassicalDetectorMeetsTheAccuracyTargets) {
   const Rendered r = Render("default.yaml", GetParam());
-  const Outcome o = Perceive(r, r.scene.perception);
-  const Evaluation& e = o.eval;
-  EXPECT_GE(e.posed, 63) << "of 64";
-  EXPECT_EQ(e.false_found, 0);
-  EXPECT_LE(e.grasp_error.median, 1.0e-3);
-  EXPECT_LE(e.grasp_error.p95, 3.0e-3);
-  EXPECT_LE(e.axis_error.median, 1.5 * kRadPerDeg);
-  EXPECT_GE(e.detection_recall, 0.95);
-  EXPECT_GE(e.detection_precision, 0.95);
-  for (const PartResult& p : o.result.parts) {
-    if (p.status != PartStatus::kOk) continue;
-    ASSERT_TRUE(p.X_WP.matrix().allFinite());
-    ASSERT_TRUE(p.grasp.p_W.allFinite());
-  }
+  test_expect::ExpectAccuracyTargets(Perceive(r, r.scene.perception));
 }
 
 TEST_P(DefaultTray, UnionRuleFindsThePartsTheDetectorMisses) {
   const Rendered r = Render("default.yaml", GetParam());
-  PerceptionOptions options = r.scene.perception;
-  options.detector.kind = DetectorKind::kOracle;
-  options.detector.oracle.miss_rate = 0.2;
-  const Outcome with_union = Perceive(r, options);
-  int missed = 0;
-  for (const PartResult& p : with_union.result.parts) missed += !p.detected;
-  EXPECT_GE(missed, 6);  // about 13 of 64 boxes dropped
-  EXPECT_EQ(with_union.eval.found, 64);
-  EXPECT_GE(with_union.eval.posed, 63);
-  // without the virtual boxes the missed parts are lost
-  options.segmentation.use_virtual_boxes = false;
-  const Outcome boxes_only = Perceive(r, options);
-  EXPECT_LE(boxes_only.eval.found, 64 - missed);
+  test_expect::ExpectUnionRuleFindsMissedParts(
+      [&](const PerceptionOptions& o) { return Perceive(r, o); }, r.scene.perception);
 }
 
-INSTANTIATE_TEST_SUITE_P(Seeds, DefaultTray, ::testing::Values(1, 2, 3));
-
-TEST(Pipeline, EachStepBeyondThePaperPaysItsWay) {
-  const Rendered r = Render("default.yaml", 1);
-  // the paper's fixed thresholds and region growing, each step added to them in turn
-  PerceptionOptions full = r.scene.perception;
-  full.thresholds = ThresholdPreset::kPaper;
-  full.segmentation.grouping = GroupingKind::kRegionGrowing;
-  PerceptionOptions no_outline = full;
-  no_outline.refine.silhouette = false;
-  PerceptionOptions centred_only = no_outline;
-  centred_only.coarse.tray_normal_start = centred_only.coarse.fit_cylinder = false;
-  centred_only.icp.hole_prior = centred_only.icp.sensor_weights = false;
-  PerceptionOptions paper = centred_only;
-  paper.coarse.centre_origin = false;
-  const Evaluation e_full = Perceive(r, full).eval;
-  const Evaluation e_no_outline = Perceive(r, no_outline).eval;
-  const Evaluation e_centred = Perceive(r, centred_only).eval;
-  const Evaluation e_paper = Perceive(r, paper).eval;
-  // from the centroid, 4 mm in front of the axis, ICP's 2 mm reach poses almost nothing
-  EXPECT_LT(e_paper.posed, 16);
-  // centred, most fits fail or lean wrongly without the upright start, the weights and the prior
-  EXPECT_LT(e_centred.posed, 48);
-  EXPECT_GE(e_no_outline.posed, 63);
-  // the outline refinement halves the axis error
-  EXPECT_GT(e_no_outline.axis_error.median, 1.5 * e_full.axis_error.median);
-  EXPECT_GT(e_no_outline.grasp_error.median, 1.5 * e_full.grasp_error.median);
-}
+// seed 1 is the fixture frame (pipeline_fixture_test.cc)
+INSTANTIATE_TEST_SUITE_P(Seeds, DefaultTray, ::testing::Values(2, 3));
 
 TEST(Pipeline, SameFrameSameResultWhateverTheThreadCount) {
   const Rendered r = Render("default.yaml", 2);
@@ -168,88 +116,6 @@ TEST(Pipeline, EmptyHolesAreNotReportedAsParts) {
   int not_found = 0;
   for (const PartResult& p : o.result.parts) not_found += p.status == PartStatus::kNotFound;
   EXPECT_EQ(not_found, 64 - o.eval.present);
-}
-
-TEST(Pipeline, MissingDepthGivesAReasonPerPartAndNoPose) {
-  Rendered r = Render("default.yaml", 1);
-  r.cap.frame.depth.setTo(0);
-  const Outcome o = Perceive(r, r.scene.perception);
-  for (const PartResult& p : o.result.parts) {
-    EXPECT_NE(p.status, PartStatus::kOk);
-    if (p.detected) {
-      EXPECT_EQ(p.status, PartStatus::kTooFewPoints);
-      EXPECT_NE(p.reason.find("depth points"), std::string::npos) << p.reason;
-    }
-  }
-  EXPECT_EQ(o.eval.posed, 0);
-  // a band of missing depth across the tray: only the parts in it fail
-  Rendered band = Render("default.yaml", 1);
-  band.cap.frame.depth(cv::Rect(0, 340, 1280, 40)).setTo(0);
-  const Outcome b = Perceive(band, band.scene.perception);
-  EXPECT_GT(b.eval.posed, 40);
-  EXPECT_LT(b.eval.posed, 64);
-  EXPECT_LE(b.eval.grasp_error.p95, 3.0e-3);
-}
-
-// A window matcher can draw a small part's samples into the tray around it, so that the depth
-// shows the tray where the image shows the part: the outline and the hole then pose it, within
-// the uncertainty the pose states and the room the jaws have beside the part.
-TEST(Pipeline, APartWhoseDepthShowsOnlyTheTrayIsPosedByItsOutline) {
-  Rendered r = Render("default.yaml", 1);
-  cv::Mat& depth = r.cap.frame.depth;
-  const cv::Mat& mask = r.cap.frame.mask;
-  int changed = 0;
-  std::vector<std::array<int, 2>> flattened;
-  for (const PartTruth& t : r.cap.truth.parts) {
-    if (t.tilt_deg > 1 || t.hole[0] < 2 || t.hole[0] > 5 || t.hole[1] < 2 || t.hole[1] > 5)
-      continue;
-    if (flattened.size() == 3) break;
-    // each of its pixels takes the depth of the tray's face 8 px right of the part on its row:
-    // past the 2 mm of play to the hole's rim, short of the neighbour's rim 12 mm on
-    const int right = t.bbox[2] + 8;
-    for (int v = t.bbox[1]; v <= t.bbox[3]; ++v) {
-      for (int u = t.bbox[0]; u <= t.bbox[2]; ++u) {
-        if (mask.at<uint16_t>(v, u) != t.mask_id) continue;
-        depth.at<uint16_t>(v, u) = depth.at<uint16_t>(v, right);
-        ++changed;
-      }
-    }
-    flattened.push_back(t.hole);
-  }
-  ASSERT_EQ(flattened.size(), 3u);
-  ASSERT_GT(changed, 150);
-  const Outcome o = Perceive(r, r.scene.perception);
-  const double jaw_room = 0.5 * (r.scene.gripper.opening - r.scene.part.diameter);
-  const double max_lean = MaxLean(0.5 * r.scene.tray.hole_diameter, r.scene.tray.hole_depth,
-                                  0.5 * r.scene.part.diameter);
-  for (const std::array<int, 2>& hole : flattened) {
-    const PartResult* p = nullptr;
-    for (const PartResult& q : o.result.parts) p = q.hole == hole ? &q : p;
-    ASSERT_NE(p, nullptr);
-    ASSERT_EQ(p->status, PartStatus::kOk) << p->reason;
-    EXPECT_EQ(p->posed_by, PosedBy::kOutline);
-    for (const PartError& e : o.eval.parts) {
-      if (e.hole != hole) continue;
-      const Eigen::Vector3d c = p->grasp.closing_W, across = Eigen::Vector3d::UnitZ().cross(c);
-      const double bound =
-          3 * std::hypot(p->uncertainty.SigmaAlong(c), p->uncertainty.SigmaAlong(across));
-      EXPECT_LE(e.grasp_error, bound) << hole[0] << "," << hole[1];
-      EXPECT_LT(bound, jaw_room);
-      // upright told from leaning: within half the lean the hole allows
-      EXPECT_LT(e.axis_error, 0.5 * max_lean) << hole[0] << "," << hole[1];
-    }
-  }
-  // without the outline's fallback those parts have too few samples
-  PerceptionOptions depth_only = r.scene.perception;
-  depth_only.refine.outline_only = false;
-  const Outcome d = Perceive(r, depth_only);
-  for (const PartResult& q : d.result.parts) {
-    for (const std::array<int, 2>& hole : flattened) {
-      if (q.hole == hole) {
-        EXPECT_NE(q.status, PartStatus::kOk);
-      }
-    }
-  }
 }
 
 // Depth from the stereo model: a 9 px matching window over a 9 px part blends the part's
