@@ -26,3 +26,7 @@ if(PCL_FOUND)
 else()
   message(STATUS "PCL not found: traytwin_perception_bench (the PCL baseline) is not built")
 endif()
+
+# planning one pick, and the share its input checks take
+add_executable(traytwin_control_bench control_bench.cc)
+target_link_libraries(traytwin_control_bench PRIVATE traytwin_control benchmark::benchmark)
