@@ -18,6 +18,11 @@ namespace traytwin::apps {
 /// user gave that cannot be used, the command line included.
 enum ExitStatus { kOk = 0, kFailure = 1, kBadInput = 2, kNotSettled = 3 };
 
+/// The scene `file` with each --set KEY=VALUE applied (a scene key in the file's unit,
+/// camera.noise.dropout=0.05). Throws InputError naming --set for an item that is not KEY=VALUE,
+/// and naming the key for one the scene refuses.
+sim::Scene LoadSceneWithSetFlags(const std::string& file, const std::vector<std::string>& set);
+
 /// Overrides the scene's seed from --seed; throws InputError for a negative one.
 void ApplySeed(const std::optional<int>& seed, sim::Scene* scene);
 
@@ -39,6 +44,7 @@ struct RenderArgs {
   std::optional<int> seed;
   std::string gl = "auto";
   std::optional<std::string> depth_model;
+  std::vector<std::string> overrides;  ///< --set KEY=VALUE
   bool strict = false;
 };
 int Render(const RenderArgs& args);

@@ -146,6 +146,9 @@ int main(int argc, char** argv) {
                          "or $TRAYTWIN_GL)");
   render_cmd->add_option("--depth-model", render.depth_model,
                          "Override camera.depth_model: ideal, d415 or stereo");
+  render_cmd->add_option("--set", render.overrides,
+                         "KEY=VALUE: a scene key changed for this frame, in the file's unit "
+                         "(calibration.camera_position_error_mm=3); repeatable");
   render_cmd->add_flag("--strict", render.strict, "Exit with status 3 when a part does not settle");
 
   traytwin::apps::SensorReportArgs sensor;

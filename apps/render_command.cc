@@ -41,7 +41,7 @@ double PeakRssMb() {
 
 int Render(const RenderArgs& args) {
   // everything that can be wrong with the input is checked before anything is written
-  sim::Scene scene = sim::LoadScene(args.scene);
+  sim::Scene scene = LoadSceneWithSetFlags(args.scene, args.overrides);
   ApplySeed(args.seed, &scene);
   if (args.depth_model) {
     const std::optional<sim::DepthModel> model = sim::DepthModelNamed(*args.depth_model);

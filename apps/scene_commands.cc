@@ -12,6 +12,20 @@
 
 namespace traytwin::apps {
 
+sim::Scene LoadSceneWithSetFlags(const std::string& file, const std::vector<std::string>& set) {
+  std::vector<sim::SceneOverride> overrides;
+  for (const std::string& kv : set) {
+    const size_t eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw InputError("", 0, "--set",
+                       "'" + Excerpt(kv) + "' is not KEY=VALUE (camera.noise.dropout=0.05)");
+    }
+    overrides.push_back({kv.substr(0, eq), kv.substr(eq + 1)});
+  }
+  return overrides.empty() ? sim::LoadScene(file)
+                           : sim::LoadSceneWithOverrides(file, overrides, file);
+}
+
 void ApplySeed(const std::optional<int>& seed, sim::Scene* scene) {
   if (!seed) return;
   if (*seed < 0)

@@ -113,15 +113,6 @@ std::string Num(double v, int decimals) {
 }  // namespace
 
 int SensorReport(const SensorReportArgs& args) {
-  std::vector<sim::SceneOverride> overrides;
-  for (const std::string& kv : args.overrides) {
-    const size_t eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw InputError("", 0, "--set",
-                       "'" + Excerpt(kv) + "' is not KEY=VALUE (camera.noise.dropout=0.05)");
-    }
-    overrides.push_back({kv.substr(0, eq), kv.substr(eq + 1)});
-  }
   std::vector<sim::DepthModel> measured;
   for (const std::string& name : args.models) {
     const std::optional<sim::DepthModel> model = sim::DepthModelNamed(name);
@@ -131,9 +122,7 @@ int SensorReport(const SensorReportArgs& args) {
     measured.push_back(*model);
   }
   if (measured.empty()) measured = {sim::DepthModel::kD415, sim::DepthModel::kStereo};
-  sim::Scene scene = overrides.empty()
-                         ? sim::LoadScene(args.scene)
-                         : sim::LoadSceneWithOverrides(args.scene, overrides, args.scene);
+  sim::Scene scene = LoadSceneWithSetFlags(args.scene, args.overrides);
   ApplySeed(args.seed, &scene);
   for (double z : args.distances_m) {
     if (!(z >= 0.2 && z <= 5.0)) {

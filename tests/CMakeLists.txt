@@ -38,8 +38,8 @@ traytwin_test(io_test SOURCES io/frame_test.cc io/grasp_evaluation_test.cc io/da
               LINKS traytwin_io LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 # the pipeline on the committed fixture frame, without the simulator
-traytwin_test(perception_frame_test SOURCES perception/pipeline_fixture_test.cc LINKS traytwin_io
-              LABELS perception)
+traytwin_test(perception_frame_test SOURCES perception/pipeline_fixture_test.cc
+              perception/tray_localisation_fixture_test.cc LINKS traytwin_io LABELS perception)
 traytwin_test(tray_localisation_test SOURCES perception/tray_localisation_test.cc LABELS perception)
 traytwin_test(scene_test SOURCES sim/scene_test.cc sim/tilt_geometry_test.cc sim/calibration_test.cc
                          sim/cell_limits_test.cc LABELS unit)

@@ -1,8 +1,8 @@
 #pragma once
-// The committed fixture frame (tests/fixtures/default_seed1: `traytwin render --scene
-// scenes/default.yaml --seed 1`, kept byte for byte what the simulator renders by
-// tests/fixture_check.sh) and perception set up for it as the default scene sets it up, without
-// the simulator: the scene has no `perception:` section, its camera is a D415 (the sensor
+// The committed fixture frames (tests/fixtures/: `traytwin render` of the default scene with the
+// arguments tests/fixtures/fixtures.sh names, kept byte for byte what the simulator renders by
+// tests/fixture_check.sh) and perception set up for them as the default scene sets it up,
+// without the simulator: the scene has no `perception:` section, its camera is a D415 (the sensor
 // options' auto values) and its gripper the default pads.
 
 #include <string>
@@ -11,6 +11,7 @@
 #include "io/ground_truth_io.h"
 #include "io/tray_prior_io.h"
 #include "perception/pipeline.h"
+#include "perception/sensor_noise.h"
 
 namespace traytwin::perception::test_fixture {
 
@@ -22,6 +23,8 @@ struct FixtureFrame {
   /// length_mm); the fixture's files do not carry it.
   PartModel part{PartDims{0.005, 0.030}, {}};
   GripperShape gripper;
+  /// The noise perception assumes for the camera, a D415's, with the frame's depth unit.
+  DepthNoise noise;
   uint64_t seed = 1;
 };
 
@@ -31,6 +34,7 @@ inline FixtureFrame ReadFixture(const std::string& name = "default_seed1") {
   f.frame = io::ReadFrame(dir);
   f.tray = io::ReadTrayPrior(dir + "/tray.json");
   f.truth = io::ReadGroundTruth(dir + "/gt.json", &f.tray);
+  f.noise.depth_unit = f.frame.camera.depth_scale;
   return f;
 }
 
