@@ -24,6 +24,7 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
   cmake -S . -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only" \
     -DTRAYTWIN_SANITIZE=ON -DTRAYTWIN_BUILD_FUZZ=ON -DTRAYTWIN_BUILD_BENCH=OFF \
+    -DTRAYTWIN_WERROR="${TRAYTWIN_WERROR:-OFF}" \
     ${TRAYTWIN_CMAKE_ARGS:-} >/dev/null
 fi
 [[ "${1:-}" == "--configure-only" ]] && exit 0

@@ -52,9 +52,9 @@ for p in "${phases[@]}"; do
   case "$p" in
     build) phase "Release build" env TRAYTWIN_WERROR=ON scripts/setup.sh ;;
     release) phase "Release suite" release_suite ;;
-    sanitize_build) phase "sanitizer build" scripts/sanitize.sh --build-only ;;
+    sanitize_build) phase "sanitizer build" env TRAYTWIN_WERROR=ON scripts/sanitize.sh --build-only ;;
     sanitize) phase "sanitizer suite" scripts/sanitize.sh ${ctest_args[@]+"${ctest_args[@]}"} ;;
-    fuzz_build) phase "fuzz build" scripts/fuzz.sh --build-only ;;
+    fuzz_build) phase "fuzz build" env TRAYTWIN_WERROR=ON scripts/fuzz.sh --build-only ;;
     fuzz) phase "fuzzing" scripts/fuzz.sh ;;
   esac
 done
