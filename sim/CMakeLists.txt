@@ -13,6 +13,8 @@ add_library(traytwin_sim
   perception_limits.cc
   part_geometry.cc
   pick.cc
+  pick_failure.cc
+  pick_model.cc
   pick_video.cc
   plane_cylinder.cc
   renderer.cc
