@@ -1,5 +1,7 @@
 add_executable(traytwin
   campaign.cc
+  campaign_run.cc
+  campaign_worker.cc
   campaign_commands.cc
   campaign_records.cc
   dataset_command.cc
