@@ -19,6 +19,7 @@ add_library(traytwin_sim
   plane_cylinder.cc
   renderer.cc
   scene.cc
+  scene_checks.cc
   sensor_bench.cc
   settle.cc
   stereo_depth.cc
