@@ -10,6 +10,8 @@ add_library(traytwin_common
   rng.cc
   yaml_document.cc
   yaml_fields.cc
+  yaml_override.cc
+  yaml_units.cc
 )
 target_include_directories(traytwin_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(traytwin_common PRIVATE
