@@ -23,6 +23,7 @@ add_library(traytwin_sim
   sensor_bench.cc
   settle.cc
   stereo_depth.cc
+  stereo_match.cc
   tilt_geometry.cc
   tray_run.cc
   tray_mesh.cc

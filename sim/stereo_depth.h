@@ -79,6 +79,9 @@ cv::Mat IrSignal(const IrView& view, const cv::Mat& projector_depth, const DotPa
 /// at `stereo.exposure_level` of full scale.
 double AutoExposure(const cv::Mat& signal, const StereoConfig& stereo);
 
+/// The full scale of the imagers' 10-bit readout, DN.
+inline constexpr int kIrFullScale = 1023;
+
 /// The 10-bit image (CV_16UC1, 0-1023) an imager reads for `signal` at `gain`: shot and read
 /// noise, counter-based on (key, pixel).
 cv::Mat ExposeIr(const cv::Mat& signal, double gain, const StereoConfig& stereo, uint64_t key);
