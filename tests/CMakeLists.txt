@@ -57,7 +57,8 @@ target_link_libraries(exit_code_test PRIVATE GTest::gmock)
 traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
 target_link_libraries(grasp_test PRIVATE opencv_videoio)
 traytwin_test(robustness_test SOURCES sim/robustness_test.cc LABELS robustness)
-traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc LABELS corners)
+traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc sim/range_corners_exceptions.cc
+              LABELS corners)
 
 # The core's unit tests load nothing of the simulator (their ELF NEEDED entries); render_test,
 # which does, shows that the check can tell (cmake/layering.cmake checks the link lines).

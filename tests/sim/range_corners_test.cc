@@ -1,15 +1,14 @@
 // Every numeric key of the scene schema at the lowest and at the highest value its range
 // allows, the others at their defaults: the scene must build, render, settle and have every
 // part picked by the physics, or be refused at load, or have its parts refused by perception,
-// for a reason this file names (the cell's, said as such in the message). The keys are taken
-// from the schema itself, so a key added later is covered, and is expected to work at both
-// ends until its exception is written here.
+// for a reason range_corners_exceptions.cc names (the cell's, said as such in the message). The
+// keys are taken from the schema itself, so a key added later is covered, and is expected to
+// work at both ends until its exception is written there.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -20,11 +19,14 @@
 #include "sim/cell_limits.h"
 #include "sim/renderer.h"
 #include "sim/tray_run.h"
+#include "tests/sim/range_corners_exceptions.h"
 #include "tests/sim/test_gl.h"
 
 namespace traytwin::sim {
 namespace {
 
+using range_corners::Exceptions;
+using range_corners::Instead;
 using yaml::FieldVisitor;
 using yaml::Range;
 using yaml::Unit;
@@ -81,202 +83,6 @@ std::vector<Corner> AllCorners() {
   CornerCollector collector("", &corners);
   defaults.Fields(collector);
   return corners;
-}
-
-// What a corner is allowed to do instead of working: be refused at load with a message that
-// holds `why`, or run and settle, and have parts not picked, each for a reason that holds it
-// (every other part picked).
-enum class Instead { kRefusedAtLoad, kNotPicked };
-struct Exception {
-  Instead instead;
-  std::string why;
-};
-
-// The corners that do not work, and why. Refusals at load name the relation that a value at
-// the end of its own range breaks with the defaults of the others (the cell's geometry, reach,
-// view, physics); perception refusals are options set past what any frame of the cell gives.
-const std::map<std::string, Exception>& Exceptions() {
-  static const std::map<std::string, Exception> table = {
-      // the tray: too big for the camera's view and the arm's reach, walls, floor, clearance
-      {"tray.rows=32", {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"tray.cols=32", {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"tray.pitch_mm=5", {Instead::kRefusedAtLoad, "leaves walls under 2 mm between 14 mm holes"}},
-      {"tray.pitch_mm=200", {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"tray.hole_diameter_mm=2",
-       {Instead::kRefusedAtLoad, "leaves no clearance for a 10 mm part"}},
-      {"tray.hole_diameter_mm=150",
-       {Instead::kRefusedAtLoad, "leaves walls under 2 mm between 150 mm holes"}},
-      {"tray.hole_depth_mm=1", {Instead::kRefusedAtLoad, "is shallower than the part's radius"}},
-      {"tray.hole_depth_mm=200",
-       {Instead::kRefusedAtLoad, "leaves a floor under 2 mm in a 22 mm tray"}},
-      {"tray.thickness_mm=2",
-       {Instead::kRefusedAtLoad, "leaves a floor under 2 mm in a 2 mm tray"}},
-      {"tray.position_mm=[-5000, -5000, -5000]",
-       {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"tray.position_mm=[5000, 5000, 5000]",
-       {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      // the part: too small to see, too big for the hole, too long for the stroke, too light
-      // for the squeeze; too heavy for the pads' friction, which the failed picks say
-      {"part.diameter_mm=1", {Instead::kRefusedAtLoad, "makes the pads sink"}},
-      {"part.diameter_mm=100", {Instead::kRefusedAtLoad, "leaves no clearance for a 100 mm part"}},
-      {"part.length_mm=2", {Instead::kRefusedAtLoad, "too little to grip"}},
-      {"part.length_mm=300", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"part.mass_g=0.01",
-       {Instead::kRefusedAtLoad, "makes the pads sink 125 mm into each side of the part"}},
-      {"part.mass_g=10000",
-       {Instead::kNotPicked, "is more than the pads' friction holds, 2 mu F = 30.00 N"}},
-      {"occupancy.position_jitter_mm=50",
-       {Instead::kRefusedAtLoad, "would push parts into the hole wall"}},
-      {"tilt.min_deg=60", {Instead::kRefusedAtLoad, "is above max_deg 12"}},
-      {"tilt.max_deg=0", {Instead::kRefusedAtLoad, "tilt.min_deg: 1 is above max_deg 0"}},
-      {"tilt.max_deg=60", {Instead::kRefusedAtLoad, "leans at most 15.1 deg"}},
-      // the camera: the tray out of view, or parts it cannot resolve above the tray's noise
-      {"camera.width=16", {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"camera.height=16", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      {"camera.fovy_deg=5", {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"camera.fovy_deg=150", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      {"camera.distance_mm=50", {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"camera.distance_mm=5000", {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"camera.target_mm=[-5000, -5000, -5000]",
-       {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"camera.target_mm=[5000, 5000, 5000]",
-       {Instead::kRefusedAtLoad, "the tray is not wholly in view"}},
-      {"camera.znear_mm=10000", {Instead::kRefusedAtLoad, "must be beyond znear_mm"}},
-      {"camera.zfar_mm=20", {Instead::kRefusedAtLoad, "must be beyond znear_mm"}},
-      {"camera.zfar_mm=20000", {Instead::kRefusedAtLoad, "a 16-bit depth.png cannot hold zfar"}},
-      {"camera.depth_unit_mm=0.01",
-       {Instead::kRefusedAtLoad, "a 16-bit depth.png cannot hold zfar"}},
-      {"camera.depth_unit_mm=10", {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      {"camera.noise.baseline_mm=1",
-       {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      {"camera.noise.subpixel_px=2",
-       {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      // a camera that drops every match gives no depth to find the tray in
-      {"camera.noise.dropout=1", {Instead::kNotPicked, "the tray was not found in the frame"}},
-      // the robot: reach, stroke, parked pose within the limits
-      {"robot.base_position_mm=[-5000, -5000, -5000]",
-       {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"robot.base_position_mm=[5000, 5000, 5000]",
-       {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"robot.base_yaw_deg=-180", {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"robot.base_yaw_deg=180", {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"robot.link1_mm=50", {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"robot.link1_mm=2000", {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"robot.link2_mm=50", {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"robot.link2_mm=2000", {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"robot.column_height_mm=50", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"robot.column_height_mm=3000", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"robot.tool_length_mm=10",
-       {Instead::kRefusedAtLoad, "leaves under 10 mm of quill above the gripper"}},
-      {"robot.tool_length_mm=1000", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"robot.z_stroke_mm=10", {Instead::kRefusedAtLoad, "the finger tips travel from"}},
-      {"robot.j1_limit_deg=10",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      {"robot.j2_limit_deg=10",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      {"robot.park_j1_deg=-180",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      {"robot.park_j1_deg=180",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      {"robot.park_j2_deg=-170",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      {"robot.park_j2_deg=170",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      {"robot.park_j4_deg=-720",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      {"robot.park_j4_deg=720",
-       {Instead::kRefusedAtLoad, "the parked pose lies outside the joint limits"}},
-      // the gripper: an opening narrower than the part, pads taller than the tool, a squeeze so
-      // hard that the soft contacts give way; too weak to hold the part, which the picks say
-      {"gripper.opening_mm=2", {Instead::kRefusedAtLoad, "does not open over a 10 mm part"}},
-      {"gripper.pad_height_mm=100",
-       {Instead::kRefusedAtLoad, "leaves under 10 mm of quill above the gripper"}},
-      {"gripper.force_n=0.1",
-       {Instead::kNotPicked, "is more than the pads' friction holds, 2 mu F = 0.20 N"}},
-      {"gripper.force_n=1000",
-       {Instead::kRefusedAtLoad, "makes the pads sink 4.5 mm into each side of the part"}},
-      // the physics: a step above the contacts' time constant, contacts stiffer than the step
-      // resolves, softer than the parts' weight allows, a settling shorter than its window
-      {"physics.timestep_ms=10", {Instead::kRefusedAtLoad, "4 is below twice the timestep"}},
-      {"physics.contact_timeconst_ms=0.2",
-       {Instead::kRefusedAtLoad, "0.2 is below twice the timestep"}},
-      {"physics.contact_timeconst_ms=20", {Instead::kRefusedAtLoad, "makes the pads sink"}},
-      {"physics.settle_hold_s=10",
-       {Instead::kRefusedAtLoad, "10 s is longer than settle_max_s 3 s"}},
-      {"physics.settle_max_s=0.01", {Instead::kRefusedAtLoad, "settling ends before one window"}},
-      // perception: a sensor believed so noisy that the parts vanish in it, a band around the
-      // top face deeper than the parts stand, clearances and point counts no part could meet,
-      // a grasp off the part or wider than the jaws
-      {"perception.sensor.baseline_mm=1",
-       {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      {"perception.sensor.subpixel_px=2",
-       {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      {"perception.tray.localisation.inlier_sigmas=20",
-       {Instead::kRefusedAtLoad, "the top face's band would take in the parts"}},
-      {"perception.segmentation.surface_clearance_mm=0",
-       {Instead::kRefusedAtLoad, "is below one sigma of the tray's height noise"}},
-      {"perception.segmentation.surface_clearance_mm=100",
-       {Instead::kRefusedAtLoad, "no part could be told from the tray"}},
-      {"perception.segmentation.min_found_points=100000",
-       {Instead::kRefusedAtLoad, "perception needs 100000"}},
-      {"perception.segmentation.min_points=100000",
-       {Instead::kRefusedAtLoad, "perception needs 100000"}},
-      {"perception.grasp.depth_below_top_mm=1000",
-       {Instead::kRefusedAtLoad, "puts the grasp below the tray's top"}},
-      {"perception.grasp.min_depth_below_top_mm=1000",
-       {Instead::kRefusedAtLoad, "is deeper than the deepest grasp tried"}},
-      {"perception.grasp.clearance_mm=100",
-       {Instead::kRefusedAtLoad, "of room for each jaw does not fit"}},
-      // the pick: a drop-off out of reach, a carrying height above the quill's, pads kept above
-      // the parts, a success margin above the lift
-      {"pick.dropoff_mm=[-5000, -5000, -5000]",
-       {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"pick.dropoff_mm=[5000, 5000, 5000]",
-       {Instead::kRefusedAtLoad, "is out of the arm's reach"}},
-      {"pick.travel_clearance_mm=200",
-       {Instead::kRefusedAtLoad, "would carry the part higher than the quill lifts"}},
-      {"pick.floor_clearance_mm=50", {Instead::kRefusedAtLoad, "keeps the pads' bottom too high"}},
-      {"pick.success_margin_mm=500",
-       {Instead::kRefusedAtLoad, "is more than the lift raises the part"}},
-      // calibration errors beyond the tray localisation's search
-      {"calibration.camera_position_error_mm=100",
-       {Instead::kRefusedAtLoad, "is beyond the 5 mm the tray localisation searches"}},
-      {"calibration.camera_rotation_error_deg=10",
-       {Instead::kRefusedAtLoad, "is beyond the 1 deg the tray localisation searches"}},
-      {"calibration.tray_position_error_mm=100",
-       {Instead::kRefusedAtLoad, "is beyond the 5 mm the tray localisation searches"}},
-      {"calibration.tray_rotation_error_deg=10",
-       {Instead::kRefusedAtLoad, "is beyond the 1 deg the tray localisation searches"}},
-      // perception told to expect a sensor other than the camera, so that the top face's band
-      // (the believed depth noise) or what lies clear of the rims (the believed lateral noise)
-      // cannot hold the share of the face's points the localisation requires, or told to require
-      // more than the band holds under Gaussian noise; a camera whose lateral noise leaves no
-      // face clear of the rims
-      {"camera.noise.lateral_px=5",
-       {Instead::kRefusedAtLoad, "lies that far clear of the holes and the outline"}},
-      {"perception.sensor.subpixel_px=0",
-       {Instead::kRefusedAtLoad, "the top face's band of 3 sigma holds 4.5 %"}},
-      {"perception.sensor.lateral_px=5",
-       {Instead::kRefusedAtLoad, "lies that far clear of the holes and the outline"}},
-      {"perception.tray.localisation.min_plane_fraction=1",
-       {Instead::kRefusedAtLoad, "must be below erf(inlier_sigmas / sqrt 2)"}},
-      // the same short of the load's necessary bounds, or a search with fewer points than the
-      // frame needs: the tray's localisation says what it found short of what it requires
-      {"perception.sensor.baseline_mm=500", {Instead::kNotPicked, "tray not found"}},
-      {"perception.tray.localisation.max_points=100", {Instead::kNotPicked, "tray not found"}},
-      {"perception.tray.localisation.min_edge_fraction=1",
-       {Instead::kNotPicked, "of the predicted rim and outline samples"}},
-      // fit tolerances set below the sensor's noise: even a perfect fit leaves an RMS of the
-      // smaller of its sigmas, and has too few samples that close
-      {"perception.icp.max_correspondence_mm=0.01",
-       {Instead::kRefusedAtLoad, "of a perfect fit's samples"}},
-      {"perception.acceptance.max_rmse_mm=0.01",
-       {Instead::kRefusedAtLoad, "RMS the sensor's noise leaves on a perfect fit"}},
-      // the bottom's tolerance below what the fit can tell
-      {"perception.acceptance.max_bottom_offset_mm=0.01",
-       {Instead::kNotPicked, "(at most 0.0 mm allowed)"}},
-  };
-  return table;
 }
 
 // What a corner did.
