@@ -173,18 +173,8 @@ void CheckPick(const Scene& s, const PartDims& part, const yaml::SourceMap& src)
   }
 }
 
-}  // namespace
-
-void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
-  const TrayConfig& t = s.tray;
-  const std::string file = src.file();
-  const int mesh_line =
-      src.LineOf("part.mesh") ? src.LineOf("part.mesh") : src.LineOf("part.shape");
-  const PartGeometry geometry = ResolvePartGeometry(s.part, s.base_dir, file, mesh_line);
-  const PartDims& part = geometry.dims;
-  const double d = 2 * part.radius;
-
-  if (const yaml::FieldError e = s.perception.Validate()) Refuse(src, "perception." + e.key, e.why);
+// The windows that must have a centre pixel: odd sides.
+void CheckOddWindows(const Scene& s, const yaml::SourceMap& src) {
   struct OddKey {
     const char* key;
     int side;
@@ -200,6 +190,13 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
              std::to_string(k.side) + " has no centre pixel; allowed: odd values in " + k.range);
     }
   }
+}
+
+// The hole must take the part with clearance and leave walls and a floor; the part must stand
+// out of it far enough to grip; the gripper must open over it.
+void CheckHoles(const Scene& s, const PartDims& part, const yaml::SourceMap& src) {
+  const TrayConfig& t = s.tray;
+  const double d = 2 * part.radius;
   if (t.hole_diameter < d + 2e-4 - kLengthTolerance) {
     Refuse(src, "tray.hole_diameter_mm",
            Mm(t.hole_diameter) + " leaves no clearance for a " + Mm(d) + " mm part; allowed [" +
@@ -231,6 +228,12 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
            Mm(s.gripper.opening) + " does not open over a " + Mm(d) +
                " mm part with 0.5 mm to spare on each side; allowed >= " + Mm(d + 1e-3));
   }
+}
+
+// The parts' jitter must keep them off the hole wall, and the filled and empty holes must be
+// in the tray, each named once.
+void CheckOccupancy(const Scene& s, const PartDims& part, const yaml::SourceMap& src) {
+  const TrayConfig& t = s.tray;
   const double clearance = t.hole_diameter / 2 - part.radius - kRimGap;
   if (s.occupancy.position_jitter > clearance + kLengthTolerance) {
     Refuse(src, "occupancy.position_jitter_mm",
@@ -242,7 +245,12 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
   }
   CheckCellLists(
       s, src, {{"occupancy.filled", &s.occupancy.filled}, {"occupancy.empty", &s.occupancy.empty}});
+}
 
+// The tilt's range must be one a part can lean at in its hole, on a seat within its cell.
+void CheckTilt(const Scene& s, const PartDims& part, const yaml::SourceMap& src) {
+  const TrayConfig& t = s.tray;
+  const double d = 2 * part.radius;
   if (s.tilt.min > s.tilt.max) {
     Refuse(src, "tilt.min_deg", Deg(s.tilt.min) + " is above max_deg " + Deg(s.tilt.max));
   }
@@ -261,6 +269,22 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
            Deg(s.tilt.max) + " needs a seat wider than the walls between holes allow at pitch " +
                Mm(t.pitch) + " mm");
   }
+}
+
+}  // namespace
+
+void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
+  const std::string file = src.file();
+  const int mesh_line =
+      src.LineOf("part.mesh") ? src.LineOf("part.mesh") : src.LineOf("part.shape");
+  const PartGeometry geometry = ResolvePartGeometry(s.part, s.base_dir, file, mesh_line);
+  const PartDims& part = geometry.dims;
+
+  if (const yaml::FieldError e = s.perception.Validate()) Refuse(src, "perception." + e.key, e.why);
+  CheckOddWindows(s, src);
+  CheckHoles(s, part, src);
+  CheckOccupancy(s, part, src);
+  CheckTilt(s, part, src);
   if (s.physics.contact_timeconst < 2 * s.physics.timestep) {
     Refuse(src, "physics.contact_timeconst_ms",
            yaml::FormatNumber(s.physics.contact_timeconst * 1000) +
