@@ -46,22 +46,14 @@ class MeshWriter {
   std::map<std::tuple<long long, long long, long long>, int> index_;
 };
 
-}  // namespace
-
-Eigen::Vector2d TrayHalfExtents(const TrayConfig& tray) {
-  return {0.5 * tray.cols * tray.pitch + tray.margin, 0.5 * tray.rows * tray.pitch + tray.margin};
-}
-
-TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
-  TT_DEMAND(segments >= 8 && segments % 8 == 0);
-  TriangleMesh mesh;
-  MeshWriter w(&mesh);
-  const double R = tray.hole_diameter / 2, D = tray.hole_depth, h = tray.pitch / 2;
-  const Eigen::Vector2d half = TrayHalfExtents(tray);
-  const double gx = half.x() - tray.margin, gy = half.y() - tray.margin;  // grid edge
-
-  // top surface of every cell: the ring between the hole circle and the cell square
-  std::vector<double> xs_top, ys_side;  // grid-boundary vertex positions for the margin
+// The top surface of every cell: the ring between the hole circle and the cell square. Gives
+// the positions of the grid boundary's vertices along its top (+y) and side (-x) edges.
+void AddCellTops(const TrayConfig& tray, int segments, MeshWriter* writer,
+                 std::vector<double>* xs_top_out, std::vector<double>* ys_side_out) {
+  MeshWriter& w = *writer;
+  std::vector<double>& xs_top = *xs_top_out;
+  std::vector<double>& ys_side = *ys_side_out;
+  const double R = tray.hole_diameter / 2, h = tray.pitch / 2;
   for (int r = 0; r < tray.rows; ++r) {
     for (int c = 0; c < tray.cols; ++c) {
       const Eigen::Vector3d o = HoleCentreInTray(tray, r, c);
@@ -85,7 +77,14 @@ TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
       }
     }
   }
-  // margin around the grid, sharing the grid boundary's vertices
+}
+
+// The margin around the grid, sharing the grid boundary's vertices (`xs_top`, `ys_side`).
+void AddMargin(const TrayConfig& tray, std::vector<double> xs_top, std::vector<double> ys_side,
+               MeshWriter* writer) {
+  MeshWriter& w = *writer;
+  const Eigen::Vector2d half = TrayHalfExtents(tray);
+  const double gx = half.x() - tray.margin, gy = half.y() - tray.margin;  // grid edge
   if (tray.margin > 0) {
     std::sort(xs_top.begin(), xs_top.end());
     xs_top.erase(std::unique(xs_top.begin(), xs_top.end(),
@@ -122,7 +121,12 @@ TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
       }
     }
   }
-  // hole walls (facing the axis) and floors (facing up), each its own smooth surface
+}
+
+// The hole walls (facing the axis) and floors (facing up), each its own smooth surface.
+void AddHoles(const TrayConfig& tray, int segments, MeshWriter* writer) {
+  MeshWriter& w = *writer;
+  const double R = tray.hole_diameter / 2, D = tray.hole_depth;
   for (int r = 0; r < tray.rows; ++r) {
     for (int c = 0; c < tray.cols; ++c) {
       const Eigen::Vector3d o = HoleCentreInTray(tray, r, c);
@@ -146,7 +150,12 @@ TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
       for (int i = 0; i < segments; ++i) w.Triangle(centre, floor[i], floor[(i + 1) % segments]);
     }
   }
-  // sides and bottom of the block
+}
+
+// The sides and bottom of the block.
+void AddBlock(const TrayConfig& tray, MeshWriter* writer) {
+  MeshWriter& w = *writer;
+  const Eigen::Vector2d half = TrayHalfExtents(tray);
   w.NewSurface();
   const double T = tray.thickness;
   const double X = half.x(), Y = half.y();
@@ -156,6 +165,23 @@ TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
   w.Quad(V(-X, Y, -T), V(-X, -Y, -T), V(-X, -Y, 0), V(-X, Y, 0));  // -x side
   w.Quad(V(X, -Y, -T), V(X, Y, -T), V(X, Y, 0), V(X, -Y, 0));      // +x side
   w.Quad(V(-X, -Y, -T), V(-X, Y, -T), V(X, Y, -T), V(X, -Y, -T));  // bottom
+}
+
+}  // namespace
+
+Eigen::Vector2d TrayHalfExtents(const TrayConfig& tray) {
+  return {0.5 * tray.cols * tray.pitch + tray.margin, 0.5 * tray.rows * tray.pitch + tray.margin};
+}
+
+TriangleMesh BuildTrayMesh(const TrayConfig& tray, int segments) {
+  TT_DEMAND(segments >= 8 && segments % 8 == 0);
+  TriangleMesh mesh;
+  MeshWriter w(&mesh);
+  std::vector<double> xs_top, ys_side;  // grid-boundary vertex positions for the margin
+  AddCellTops(tray, segments, &w, &xs_top, &ys_side);
+  AddMargin(tray, std::move(xs_top), std::move(ys_side), &w);
+  AddHoles(tray, segments, &w);
+  AddBlock(tray, &w);
   return mesh;
 }
 
