@@ -209,12 +209,9 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
   out << "            </body>\n          </body>\n        </body>\n      </body>\n    </body>\n";
 }
 
-}  // namespace
-
-std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeometry& geometry,
-                      const MjcfOptions& options) {
-  const TrayConfig& tray = scene.tray;
-  const PartConfig& part = scene.part;
+// The model's opening: its name, the solver's options and buffer sizes, and the offscreen
+// rendering's size, field of view, clipping planes and headlight.
+void WriteHeader(std::ostream& out, const Scene& scene, const Layout& layout) {
   const CameraConfig& cam = scene.camera;
   const PhysicsConfig& phys = scene.physics;
   const int n_parts = static_cast<int>(layout.parts.size());
@@ -227,7 +224,6 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   // linear in the parts overflowed past about 220 of them
   const long nv = 6L * n_parts + 6;
   const long nstack = 6 * nv * nv + 20L * njmax + 500000;
-  std::ostringstream out;
   out << "<mujoco model=\"traytwin\">\n"
       << "  <compiler angle=\"radian\"/>\n"
       << "  <option timestep=\"" << Num(phys.timestep)
@@ -246,7 +242,13 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "\" diffuse=\"" << Vec(Eigen::Vector3d::Constant(scene.lighting.headlight))
       << "\" specular=\"0.1 0.1 0.1\"/>\n"
       << "  </visual>\n";
+}
 
+// The geom classes: the tray's collision and seat geoms, the visual-only ones, the arm's and
+// the pads' (their friction and soft contact).
+void WriteDefaults(std::ostream& out, const Scene& scene) {
+  const PartConfig& part = scene.part;
+  const PhysicsConfig& phys = scene.physics;
   out << "  <default>\n"
       << "    <geom solref=\"" << Num(phys.contact_timeconst) << " 1\" condim=\"3\"/>\n"
       << "    <default class=\"tray_collision\"><geom group=\"" << kGroupCollision
@@ -264,7 +266,13 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << Num(kPadImpedance[1]) << " " << Num(kPadImpedance[2]) << "\" solmix=\"" << Num(kPadSolmix)
       << "\"/></default>\n"
       << "  </default>\n";
+}
 
+// The materials, and the meshes of the tray (when drawn) and of a mesh part.
+void WriteAssets(std::ostream& out, const Scene& scene, const PartGeometry& geometry,
+                 const MjcfOptions& options) {
+  const TrayConfig& tray = scene.tray;
+  const PartConfig& part = scene.part;
   out << "  <asset>\n"
       << "    <material name=\"tray\" rgba=\"" << Rgba(tray.color)
       << "\" specular=\"0.2\" shininess=\"0.2\"/>\n"
@@ -276,29 +284,14 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   if (options.tray_visual) out << MeshAsset("tray", BuildTrayMesh(tray));
   if (geometry.mesh) out << MeshAsset("part", *geometry.mesh);
   out << "  </asset>\n";
+}
 
-  out << "  <worldbody>\n"
-      << "    <light name=\"overhead\" directional=\"true\" pos=\"0 0 2\" dir=\"0.2 0.3 -1\" "
-         "diffuse=\""
-      << Vec(Eigen::Vector3d::Constant(scene.lighting.diffuse))
-      << "\" specular=\"0.2 0.2 0.2\" castshadow=\"false\"/>\n";
-  const Eigen::Isometry3d X_WT = layout.X_WT;
-  if (options.tray_visual) {
-    const Eigen::Vector3d table_top = layout.X_WT * Eigen::Vector3d(0, 0, -tray.thickness);
-    out << "    <geom name=\"table\" class=\"visual\" type=\"box\" size=\"2 2 0.01\" pos=\""
-        << Vec(table_top - Eigen::Vector3d(0, 0, 0.0101)) << "\" material=\"table\"/>\n"
-        << "    <geom name=\"tray\" class=\"visual\" type=\"mesh\" mesh=\"tray\" material=\"tray\" "
-        << PoseAttrs(X_WT) << "/>\n";
-  }
-
-  // every hole floor lies in one plane: an analytic plane contact for each part standing in one
-  const Eigen::Vector2d half = TrayHalfExtents(tray);
-  out << "    <body name=\"tray_floor\" " << PoseAttrs(X_WT) << ">\n"
-      << "      <geom name=\"hole_floor\" class=\"tray_collision\" type=\"plane\" size=\""
-      << Num(half.x()) << " " << Num(half.y()) << " 0.001\" pos=\"0 0 " << Num(-layout.hole.depth)
-      << "\"/>\n    </body>\n";
-  for (const HolePlacement& hole : layout.holes) WriteHoleBody(out, scene, layout, hole);
-
+// A free body per part where the layout put it, and the static parts drawn without joints or
+// contacts.
+void WriteParts(std::ostream& out, const Scene& scene, const Layout& layout,
+                const PartGeometry& geometry, const MjcfOptions& options) {
+  const PartConfig& part = scene.part;
+  const int n_parts = static_cast<int>(layout.parts.size());
   const std::string part_shape = geometry.mesh
                                      ? "type=\"mesh\" mesh=\"part\"/>\n"
                                      : "type=\"cylinder\" size=\"" + Num(layout.part.radius) + " " +
@@ -316,7 +309,11 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
     out << "    <geom class=\"visual\" group=\"" << kGroupParts << "\" material=\"part\" "
         << PoseAttrs(X) << " " << part_shape;
   }
+}
 
+// The colour camera and, for a stereo depth model, the IR imagers and the projector.
+void WriteCameras(std::ostream& out, const Scene& scene, const Layout& layout) {
+  const CameraConfig& cam = scene.camera;
   // MuJoCo cameras look along -z with y up: x = image right, y = image up
   const Eigen::Isometry3d X_WC = CameraPose(cam, layout.X_WT);
   const Eigen::Vector3d x_axis = X_WC.linear().col(0), y_up = -X_WC.linear().col(1);
@@ -337,10 +334,12 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
           << "\"/>\n";
     }
   }
-  WriteRobot(out, scene);
-  out << "  </worldbody>\n";
+}
 
-  WriteExcludes(out, layout);
+// The fingers' coupling, the arm's servos and the gripper's motor, the parked start state, and
+// the model's end.
+void WriteControls(std::ostream& out, const Scene& scene) {
+  const PhysicsConfig& phys = scene.physics;
   const RobotConfig& r = scene.robot;
   out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 "
          "0 0\" solref=\""
@@ -364,6 +363,46 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
       << "\"/>\n"
       << "  </keyframe>\n"
       << "</mujoco>\n";
+}
+
+}  // namespace
+
+std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeometry& geometry,
+                      const MjcfOptions& options) {
+  const TrayConfig& tray = scene.tray;
+  std::ostringstream out;
+  WriteHeader(out, scene, layout);
+  WriteDefaults(out, scene);
+  WriteAssets(out, scene, geometry, options);
+
+  out << "  <worldbody>\n"
+      << "    <light name=\"overhead\" directional=\"true\" pos=\"0 0 2\" dir=\"0.2 0.3 -1\" "
+         "diffuse=\""
+      << Vec(Eigen::Vector3d::Constant(scene.lighting.diffuse))
+      << "\" specular=\"0.2 0.2 0.2\" castshadow=\"false\"/>\n";
+  const Eigen::Isometry3d X_WT = layout.X_WT;
+  if (options.tray_visual) {
+    const Eigen::Vector3d table_top = layout.X_WT * Eigen::Vector3d(0, 0, -tray.thickness);
+    out << "    <geom name=\"table\" class=\"visual\" type=\"box\" size=\"2 2 0.01\" pos=\""
+        << Vec(table_top - Eigen::Vector3d(0, 0, 0.0101)) << "\" material=\"table\"/>\n"
+        << "    <geom name=\"tray\" class=\"visual\" type=\"mesh\" mesh=\"tray\" material=\"tray\" "
+        << PoseAttrs(X_WT) << "/>\n";
+  }
+
+  // every hole floor lies in one plane: an analytic plane contact for each part standing in one
+  const Eigen::Vector2d half = TrayHalfExtents(tray);
+  out << "    <body name=\"tray_floor\" " << PoseAttrs(X_WT) << ">\n"
+      << "      <geom name=\"hole_floor\" class=\"tray_collision\" type=\"plane\" size=\""
+      << Num(half.x()) << " " << Num(half.y()) << " 0.001\" pos=\"0 0 " << Num(-layout.hole.depth)
+      << "\"/>\n    </body>\n";
+  for (const HolePlacement& hole : layout.holes) WriteHoleBody(out, scene, layout, hole);
+  WriteParts(out, scene, layout, geometry, options);
+  WriteCameras(out, scene, layout);
+  WriteRobot(out, scene);
+  out << "  </worldbody>\n";
+
+  WriteExcludes(out, layout);
+  WriteControls(out, scene);
   return out.str();
 }
 
