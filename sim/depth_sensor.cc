@@ -223,6 +223,68 @@ perception::DepthNoise PerceivedDepthNoise(const CameraConfig& camera) {
   return noise;
 }
 
+namespace {
+
+// Edges of the exact depth: a step over `jump` to a 4-neighbour, or no depth there (CV_8UC1,
+// 1 on an edge).
+cv::Mat DepthEdges(const cv::Mat& depth, float jump) {
+  const int W = depth.cols, H = depth.rows;
+  cv::Mat edge(H, W, CV_8UC1, cv::Scalar(0));
+  for (int r = 0; r < H; ++r) {
+    const float* z = depth.ptr<float>(r);
+    const float* below = r + 1 < H ? depth.ptr<float>(r + 1) : nullptr;
+    uint8_t* e = edge.ptr<uint8_t>(r);
+    uint8_t* e_below = below ? edge.ptr<uint8_t>(r + 1) : nullptr;
+    for (int c = 0; c + 1 < W; ++c) {
+      const bool step = !(z[c] > 0) || !(z[c + 1] > 0) || std::fabs(z[c + 1] - z[c]) > jump;
+      e[c] |= step;
+      e[c + 1] |= step;
+    }
+    if (below) {
+      for (int c = 0; c < W; ++c) {
+        const bool step = !(z[c] > 0) || !(below[c] > 0) || std::fabs(below[c] - z[c]) > jump;
+        e[c] |= step;
+        e_below[c] |= step;
+      }
+    }
+  }
+  return edge;
+}
+
+// keep[edge][luminance]: a pixel keeps its depth while a 28-bit uniform stays under it.
+void FillKeep(const DepthNoiseConfig& n, uint32_t keep[2][256]) {
+  for (int y = 0; y < 256; ++y) {
+    const double p_dark = n.dark_luminance > 0
+                              ? n.dark_dropout * std::max(0.0, 1.0 - y / 255.0 / n.dark_luminance)
+                              : 0.0;
+    for (int e = 0; e < 2; ++e) {
+      const double p_keep = (1 - n.dropout) * (1 - p_dark) * (e ? 1 - n.edge_dropout : 1.0);
+      keep[e][y] = static_cast<uint32_t>(std::lround(p_keep * (1u << 28)));
+    }
+  }
+}
+
+// The axial noise shared over correlation_px: 12 bits of each pixel's draw (the same draw as
+// the pixel loop's), a normal each, shared over the window.
+cv::Mat SharedAxialNoise(int H, int W, uint64_t key, int correlation_px) {
+  const auto& normal = NormalTable();
+  cv::Mat axial;
+  axial.create(H, W, CV_32FC1);
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+    for (int r = rows.start; r < rows.end; ++r) {
+      float* a = axial.ptr<float>(r);
+      for (int c = 0; c < W; ++c) {
+        const uint64_t bits =
+            SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
+        a[c] = normal[(bits >> 24) & kNormalMask];
+      }
+    }
+  });
+  return ShareOverWindow(axial, correlation_px);
+}
+
+}  // namespace
+
 cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConfig& camera,
                       double fx, uint64_t seed) {
   TT_DEMAND(depth.type() == CV_32FC1);
@@ -245,58 +307,15 @@ cv::Mat SimulateDepth(const cv::Mat& depth, const cv::Mat& rgb, const CameraConf
   const double axial_scale = n.subpixel_px / (fx * n.baseline);
   const float lateral = static_cast<float>(n.lateral_px);
 
-  // edges of the exact depth: a step over edge_jump to a 4-neighbour, or no depth there
-  cv::Mat edge(H, W, CV_8UC1, cv::Scalar(0));
-  for (int r = 0; r < H; ++r) {
-    const float* z = depth.ptr<float>(r);
-    const float* below = r + 1 < H ? depth.ptr<float>(r + 1) : nullptr;
-    uint8_t* e = edge.ptr<uint8_t>(r);
-    uint8_t* e_below = below ? edge.ptr<uint8_t>(r + 1) : nullptr;
-    for (int c = 0; c + 1 < W; ++c) {
-      const bool step = !(z[c] > 0) || !(z[c + 1] > 0) || std::fabs(z[c + 1] - z[c]) > jump;
-      e[c] |= step;
-      e[c + 1] |= step;
-    }
-    if (below) {
-      for (int c = 0; c < W; ++c) {
-        const bool step = !(z[c] > 0) || !(below[c] > 0) || std::fabs(below[c] - z[c]) > jump;
-        e[c] |= step;
-        e_below[c] |= step;
-      }
-    }
-  }
-  // keep a pixel's depth while a 28-bit uniform stays under keep[edge][luminance]
+  const cv::Mat edge = DepthEdges(depth, jump);
   cv::Mat grey;
   cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
   uint32_t keep[2][256];
-  for (int y = 0; y < 256; ++y) {
-    const double p_dark = n.dark_luminance > 0
-                              ? n.dark_dropout * std::max(0.0, 1.0 - y / 255.0 / n.dark_luminance)
-                              : 0.0;
-    for (int e = 0; e < 2; ++e) {
-      const double p_keep = (1 - n.dropout) * (1 - p_dark) * (e ? 1 - n.edge_dropout : 1.0);
-      keep[e][y] = static_cast<uint32_t>(std::lround(p_keep * (1u << 28)));
-    }
-  }
-
+  FillKeep(n, keep);
   // the axial noise: 12 bits of each pixel's draw, shared over correlation_px when above 1
   // (independent noise is drawn in the pixel loop below)
   const bool shared = n.correlation_px > 1;
-  cv::Mat axial;
-  if (shared) {
-    axial.create(H, W, CV_32FC1);
-    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
-      for (int r = rows.start; r < rows.end; ++r) {
-        float* a = axial.ptr<float>(r);
-        for (int c = 0; c < W; ++c) {
-          const uint64_t bits =
-              SplitMix64(key + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(r) * W + c));
-          a[c] = normal[(bits >> 24) & kNormalMask];
-        }
-      }
-    });
-    axial = ShareOverWindow(axial, n.correlation_px);
-  }
+  const cv::Mat axial = shared ? SharedAxialNoise(H, W, key, n.correlation_px) : cv::Mat();
   const cv::Mat blended =
       BlendOverWindow(depth, edge, n.window_px, n.texture_px, fx * n.baseline,
                       DeriveSeed(key, static_cast<uint64_t>(RngStream::kDepthTexture)));
