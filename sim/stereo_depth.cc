@@ -32,6 +32,20 @@ cv::Vec3d Point(double c, double r, double z, double fx, double cx, double cy) {
   return {(c - cx) / fx * z, (r - cy) / fx * z, z};
 }
 
+// Each geom's IR albedo, the luminance of its colour, by instance id (the geom's index + 1; 0
+// where no geom is seen); `geom_id` gets each geom's instance id, for the renderer.
+std::vector<float> IrAlbedos(const mjModel* m, std::vector<uint16_t>* geom_id) {
+  geom_id->resize(m->ngeom);
+  std::vector<float> albedo_of(m->ngeom + 1, 0.0f);
+  for (int g = 0; g < m->ngeom; ++g) {
+    (*geom_id)[g] = static_cast<uint16_t>(g + 1);
+    const float* rgba =
+        m->geom_matid[g] >= 0 ? m->mat_rgba + 4 * m->geom_matid[g] : m->geom_rgba + 4 * g;
+    albedo_of[g + 1] = 0.2126f * rgba[0] + 0.7152f * rgba[1] + 0.0722f * rgba[2];
+  }
+  return albedo_of;
+}
+
 }  // namespace
 
 DotPattern::DotPattern(cv::Size size, double spacing_px, double sigma_px) {
@@ -223,15 +237,8 @@ cv::Mat SimulateStereoDepth(const mjModel* m, mjData* d, Renderer& renderer,
   StereoFrame local;
   StereoFrame& f = frame ? *frame : local;
 
-  // each geom's IR albedo: the luminance of its colour
-  std::vector<uint16_t> geom_id(m->ngeom);
-  std::vector<float> albedo_of(m->ngeom + 1, 0.0f);
-  for (int g = 0; g < m->ngeom; ++g) {
-    geom_id[g] = static_cast<uint16_t>(g + 1);
-    const float* rgba =
-        m->geom_matid[g] >= 0 ? m->mat_rgba + 4 * m->geom_matid[g] : m->geom_rgba + 4 * g;
-    albedo_of[g + 1] = 0.2126f * rgba[0] + 0.7152f * rgba[1] + 0.0722f * rgba[2];
-  }
+  std::vector<uint16_t> geom_id;
+  const std::vector<float> albedo_of = IrAlbedos(m, &geom_id);
   auto t0 = std::chrono::steady_clock::now();
   IrView views[2];
   cv::Mat ids, projector_depth;
