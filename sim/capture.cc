@@ -80,6 +80,37 @@ perception::TrayPrior TrayPriorOf(const Scene& scene, const Layout& layout) {
   return t;
 }
 
+namespace {
+
+// The truth of part k: its hole, mask id and pose, its axis, top and bottom, its tilt, its box
+// in the mask with `visible` of its pixels seen (`alone` when no other part hides it), and how
+// it settled.
+perception::PartTruth PartTruthOf(const Cell& cell, int k, int visible,
+                                  const std::array<int, 4>& box, int alone,
+                                  const SettleReport* settle) {
+  const Layout& layout = cell.layout();
+  const PartPlacement& p = layout.parts[k];
+  perception::PartTruth t;
+  t.hole = {p.row, p.col};
+  t.mask_id = k + 1;
+  t.X_WP = cell.PartPose(k);
+  t.axis_W = t.X_WP.linear().col(2);
+  t.top_W = t.X_WP * Eigen::Vector3d(0, 0, 0.5 * layout.part.length);
+  t.bottom_W = t.X_WP * Eigen::Vector3d(0, 0, -0.5 * layout.part.length);
+  const Eigen::Vector3d hole_axis = layout.holes[p.hole_index].X_WH.linear().col(2);
+  t.tilt_deg = std::acos(std::clamp(t.axis_W.dot(hole_axis), -1.0, 1.0)) * 180 / kPi;
+  t.requested_tilt_deg = p.requested_tilt * 180 / kPi;
+  if (visible > 0) t.bbox = box;
+  t.visible_fraction = alone > 0 ? std::min(1.0, double(visible) / alone) : 0.0;
+  if (settle) {
+    t.settled = settle->parts[k].at_rest;
+    t.in_hole = settle->parts[k].in_hole;
+  }
+  return t;
+}
+
+}  // namespace
+
 Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle, bool with_truth,
                      bool with_silhouettes) {
   const Scene& scene = cell.scene();
@@ -145,25 +176,8 @@ Capture CaptureFrame(Cell& cell, Renderer& renderer, const SettleReport* settle,
   cap.truth.X_WT = cell.layout().X_WT;
   cap.truth.has_poses = true;
   for (int k = 0; k < n; ++k) {
-    const PartPlacement& p = layout.parts[k];
-    perception::PartTruth t;
-    t.hole = {p.row, p.col};
-    t.mask_id = k + 1;
-    t.X_WP = cell.PartPose(k);
-    t.axis_W = t.X_WP.linear().col(2);
-    t.top_W = t.X_WP * Eigen::Vector3d(0, 0, 0.5 * layout.part.length);
-    t.bottom_W = t.X_WP * Eigen::Vector3d(0, 0, -0.5 * layout.part.length);
-    const Eigen::Vector3d hole_axis = layout.holes[p.hole_index].X_WH.linear().col(2);
-    t.tilt_deg = std::acos(std::clamp(t.axis_W.dot(hole_axis), -1.0, 1.0)) * 180 / kPi;
-    t.requested_tilt_deg = p.requested_tilt * 180 / kPi;
-    if (visible[k + 1] > 0) t.bbox = box[k + 1];
-    t.visible_fraction =
-        alone[k + 1] > 0 ? std::min(1.0, double(visible[k + 1]) / alone[k + 1]) : 0.0;
-    if (settle) {
-      t.settled = settle->parts[k].at_rest;
-      t.in_hole = settle->parts[k].in_hole;
-    }
-    cap.truth.parts.push_back(t);
+    cap.truth.parts.push_back(
+        PartTruthOf(cell, k, visible[k + 1], box[k + 1], alone[k + 1], settle));
   }
   cap.timing.truth = SecondsSince(t0);
   return cap;
