@@ -47,17 +47,11 @@ double GripFriction(const Scene& scene) {
   return std::max(scene.gripper.friction, scene.part.friction);
 }
 
-std::optional<LimitViolation> CheckCellLimits(const Scene& s, const PartDims& part) {
-  const TrayConfig& t = s.tray;
-  if (t.rows * t.cols > kMaxHoles) {
-    return Violation(
-        "tray.rows",
-        "a " + std::to_string(t.rows) + " x " + std::to_string(t.cols) + " tray has " +
-            std::to_string(t.rows * t.cols) + " holes; at most " + std::to_string(kMaxHoles) +
-            " (the physics' memory grows with the square of the parts: 0.5 GB at 256)");
-  }
+namespace {
 
-  // the soft contacts must hold the part where its surface is
+// The soft contacts must hold the part where its surface is: under its own weight, and in
+// the pads' squeeze.
+std::optional<LimitViolation> CheckSoftContacts(const Scene& s, const PartDims& part) {
   const double max_sink = kMaxSinkOfRadius * part.radius;
   const double tc = s.physics.contact_timeconst;
   const double resting = RestingSink(tc);
@@ -93,6 +87,22 @@ std::optional<LimitViolation> CheckCellLimits(const Scene& s, const PartDims& pa
                                         why + "allowed >= " + Num(lightest * 1e3) +
                                         " g (or lower gripper.force_n)");
   }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<LimitViolation> CheckCellLimits(const Scene& s, const PartDims& part) {
+  const TrayConfig& t = s.tray;
+  if (t.rows * t.cols > kMaxHoles) {
+    return Violation(
+        "tray.rows",
+        "a " + std::to_string(t.rows) + " x " + std::to_string(t.cols) + " tray has " +
+            std::to_string(t.rows * t.cols) + " holes; at most " + std::to_string(kMaxHoles) +
+            " (the physics' memory grows with the square of the parts: 0.5 GB at 256)");
+  }
+
+  if (std::optional<LimitViolation> v = CheckSoftContacts(s, part)) return v;
 
   const PhysicsConfig& p = s.physics;
   if (p.settle_hold > p.settle_max) {
