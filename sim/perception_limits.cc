@@ -54,6 +54,42 @@ std::string NoiseKey(const Scene& s) {
                                                                           : "camera";
 }
 
+// A fit's residuals at a hole whose thresholds are `t`: a perfect fit must leave enough of
+// its samples within max_correspondence, and an RMS under max_rmse.
+std::optional<LimitViolation> CheckFitResiduals(const perception::PerceptionOptions& o,
+                                                const perception::HoleThresholds& t,
+                                                const std::string& where) {
+  // a fit's residuals: a sample's noise along any surface normal has at least the smaller of
+  // its standard deviations along and across the line of sight, so only erf(d / (sqrt 2 sigma))
+  // of a perfect fit's samples lie within d of the surface, and those within max_correspondence
+  // leave an RMS of sigma's Gaussian truncated there
+  const double sigma_min = std::min(t.sigma_ray, t.sigma_lateral);
+  const auto noise = [&] {
+    return " (the smaller of the sensor's sigma along the line of sight, " + Mm2(t.sigma_ray) +
+           " mm, and across it, " + Mm2(t.sigma_lateral) + " mm)";
+  };
+  const std::string preset = "perception.thresholds";
+  const double within = perception::ShareWithinSigmas(t.max_correspondence / sigma_min);
+  if (within < o.acceptance.min_inlier_fraction) {
+    return LimitViolation{
+        o.icp.max_correspondence ? "perception.icp.max_correspondence_mm" : preset,
+        "within " + Mm2(t.max_correspondence) + " mm of the part's surface lie at most " +
+            Percent(within) + " % of a perfect fit's samples" + where + noise() + ", under the " +
+            Percent(o.acceptance.min_inlier_fraction) +
+            " % perception.acceptance.min_inlier_fraction requires: no fit could be trusted"};
+  }
+  const double rms_floor = perception::TruncatedRms(sigma_min, t.max_correspondence);
+  if (t.max_rmse < rms_floor) {
+    return LimitViolation{
+        o.acceptance.max_rmse ? "perception.acceptance.max_rmse_mm" : preset,
+        Mm2(t.max_rmse) + " mm is below the " + Mm2(rms_floor) +
+            " mm RMS the sensor's noise leaves on a perfect fit's correspondences within " +
+            Mm2(t.max_correspondence) + " mm" + where + noise() +
+            ": no fit could be trusted; allowed >= " + Mm2(rms_floor)};
+  }
+  return std::nullopt;
+}
+
 std::optional<LimitViolation> CheckHole(const Scene& s, const perception::PerceptionOptions& o,
                                         const perception::CellModel& cell, size_t h) {
   const perception::HoleThresholds t = perception::ResolveHoleThresholds(o, cell, h);
@@ -104,34 +140,7 @@ std::optional<LimitViolation> CheckHole(const Scene& s, const perception::Percep
                  " depth pixels above the tray's clearance" + where + "; " + what +
                  "; bring the camera closer, narrow its field of view or raise its resolution"};
   }
-  // a fit's residuals: a sample's noise along any surface normal has at least the smaller of
-  // its standard deviations along and across the line of sight, so only erf(d / (sqrt 2 sigma))
-  // of a perfect fit's samples lie within d of the surface, and those within max_correspondence
-  // leave an RMS of sigma's Gaussian truncated there
-  const double sigma_min = std::min(t.sigma_ray, t.sigma_lateral);
-  const auto noise = [&] {
-    return " (the smaller of the sensor's sigma along the line of sight, " + Mm2(t.sigma_ray) +
-           " mm, and across it, " + Mm2(t.sigma_lateral) + " mm)";
-  };
-  const std::string preset = "perception.thresholds";
-  const double within = perception::ShareWithinSigmas(t.max_correspondence / sigma_min);
-  if (within < o.acceptance.min_inlier_fraction) {
-    return LimitViolation{
-        o.icp.max_correspondence ? "perception.icp.max_correspondence_mm" : preset,
-        "within " + Mm2(t.max_correspondence) + " mm of the part's surface lie at most " +
-            Percent(within) + " % of a perfect fit's samples" + where + noise() + ", under the " +
-            Percent(o.acceptance.min_inlier_fraction) +
-            " % perception.acceptance.min_inlier_fraction requires: no fit could be trusted"};
-  }
-  const double rms_floor = perception::TruncatedRms(sigma_min, t.max_correspondence);
-  if (t.max_rmse < rms_floor) {
-    return LimitViolation{
-        o.acceptance.max_rmse ? "perception.acceptance.max_rmse_mm" : preset,
-        Mm2(t.max_rmse) + " mm is below the " + Mm2(rms_floor) +
-            " mm RMS the sensor's noise leaves on a perfect fit's correspondences within " +
-            Mm2(t.max_correspondence) + " mm" + where + noise() +
-            ": no fit could be trusted; allowed >= " + Mm2(rms_floor)};
-  }
+  if (std::optional<LimitViolation> v = CheckFitResiduals(o, t, where)) return v;
   // a band around the top face as deep as the parts stand out takes their tops for the tray
   const perception::TrayLocalisationOptions& loc = o.tray.localisation;
   if (o.tray.localise && loc.inlier_sigmas * t.sigma_height >= stands_out) {
