@@ -15,7 +15,7 @@ namespace {
 // about 0.1 mm. Each joint's damping is its loop's derivative term (MuJoCo integrates joint
 // damping implicitly, so it stays stable); the commanded position leads the reference by
 // damping / kp times the reference velocity, which makes the pair a PD loop on the trajectory
-// (see sim/pick.cc). J1, J2, J4 in N m/rad and N m s/rad, J3 in N/m and N s/m.
+// (see sim/pick_model.cc). J1, J2, J4 in N m/rad and N m s/rad, J3 in N/m and N s/m.
 struct Servo {
   double kp, damping;
 };
