@@ -12,6 +12,8 @@ add_library(traytwin_common
   rng.cc
   yaml_document.cc
   yaml_fields.cc
+  yaml_override.cc
+  yaml_units.cc
 )
 target_include_directories(traytwin_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/traytwin>)

@@ -13,13 +13,17 @@ add_library(traytwin_sim
   perception_limits.cc
   part_geometry.cc
   pick.cc
+  pick_failure.cc
+  pick_model.cc
   pick_video.cc
   plane_cylinder.cc
   renderer.cc
   scene.cc
+  scene_checks.cc
   sensor_bench.cc
   settle.cc
   stereo_depth.cc
+  stereo_match.cc
   tilt_geometry.cc
   tray_run.cc
   tray_mesh.cc

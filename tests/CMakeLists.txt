@@ -52,7 +52,7 @@ traytwin_test(cli_test SOURCES apps/cli_test.cc LABELS cli)
 add_dependencies(cli_test traytwin)
 traytwin_test(detector_test SOURCES apps/detector_test.cc LABELS detector)
 add_dependencies(detector_test traytwin)
-traytwin_test(campaign_test SOURCES apps/campaign_test.cc LABELS campaign)
+traytwin_test(campaign_test SOURCES apps/campaign_test.cc apps/campaign_sweep_test.cc LABELS campaign)
 add_dependencies(campaign_test traytwin)
 target_link_libraries(campaign_test PRIVATE GTest::gmock)
 traytwin_test(exit_code_test SOURCES apps/exit_code_test.cc LABELS cli)
@@ -61,7 +61,8 @@ target_link_libraries(exit_code_test PRIVATE GTest::gmock)
 traytwin_test(grasp_test SOURCES sim/grasp_test.cc LABELS grasp)
 target_link_libraries(grasp_test PRIVATE opencv_videoio)
 traytwin_test(robustness_test SOURCES sim/robustness_test.cc LABELS robustness)
-traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc LABELS corners)
+traytwin_test(range_corners_test SOURCES sim/range_corners_test.cc sim/range_corners_exceptions.cc
+              LABELS corners)
 
 # The core's unit tests load nothing of the simulator (their ELF NEEDED entries); render_test,
 # which does, shows that the check can tell (cmake/layering.cmake checks the link lines).
