@@ -4,8 +4,19 @@
 
 namespace traytwin::sim {
 
+namespace {
+
+// The scene, refused before anything is built from it when it is not one LoadScene would
+// accept (a scene changed in code: a test's, a library user's).
+Scene Checked(Scene scene) {
+  CheckScene(scene);
+  return scene;
+}
+
+}  // namespace
+
 Cell::Cell(Scene scene)
-    : scene_(std::move(scene)),
+    : scene_(Checked(std::move(scene))),
       geometry_(ResolvePartGeometry(scene_.part, scene_.base_dir)),
       layout_(BuildLayout(scene_, geometry_.dims)),
       mjcf_(BuildMjcf(scene_, layout_, geometry_)),

@@ -14,7 +14,8 @@ namespace traytwin::sim {
 
 class Cell {
  public:
-  /// Builds the layout and model of a validated scene, in the parked start state.
+  /// Builds the layout and model of a scene, in the parked start state. A scene LoadScene would
+  /// refuse (one changed in code) is refused with the same message (CheckScene).
   explicit Cell(Scene scene);
 
   const Scene& scene() const { return scene_; }

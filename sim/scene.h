@@ -326,4 +326,9 @@ GripperShape GripperShapeOf(const Scene& scene);
 /// The checks that need several fields together; `source` gives lines for the messages.
 void ValidateScene(const Scene& scene, const yaml::SourceMap& source);
 
+/// A scene built or changed in code, checked as LoadScene checks a file: every field within the
+/// range of the schema table (the same field lists), then the checks between fields. Throws
+/// InputError naming the dotted key (no file, line 0) and what is allowed. Cell calls it.
+void CheckScene(const Scene& scene);
+
 }  // namespace traytwin::sim

@@ -312,4 +312,9 @@ void ValidateScene(const Scene& s, const yaml::SourceMap& src) {
     Refuse(src, v->key, v->message);
 }
 
+void CheckScene(const Scene& scene) {
+  if (const yaml::FieldError e = yaml::CheckFields(scene)) throw InputError("", 0, e.key, e.why);
+  ValidateScene(scene, yaml::SourceMap());
+}
+
 }  // namespace traytwin::sim

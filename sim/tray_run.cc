@@ -8,9 +8,9 @@
 
 #include "common/errors.h"
 #include "common/input_checks.h"
+#include "io/poses_io.h"
 #include "perception/cell_thresholds.h"
 #include "perception/model_cloud.h"
-#include "io/poses_io.h"
 #include "sim/geometric_scorer.h"
 
 namespace traytwin::sim {
@@ -50,8 +50,7 @@ bool ClearYawExisted(const Cell& cell, const PickSimulator& picker, int k) {
 }
 
 // What perception said of the part `pr` stands for, and how far its pose was off.
-void TakePerception(const perception::PartResult& r, const io::Evaluation& scored,
-                    PartRun* pr) {
+void TakePerception(const perception::PartResult& r, const io::Evaluation& scored, PartRun* pr) {
   pr->perception_status = perception::StatusName(r.status);
   pr->perception_reason = r.reason;
   pr->points = r.points;
@@ -242,8 +241,8 @@ void TrayRun::LookAgain(int next_hole) {
   const perception::FrameResult again =
       pipeline_.Run(cap.frame, cap.tray, *again_detector, reach_, scope);
   const io::Evaluation scored = io::Evaluate(
-      io::PosesOf(again, again_detector->name(), part_model_.shape, geometry_.mesh_path),
-      cap.truth, cloud_);
+      io::PosesOf(again, again_detector->name(), part_model_.shape, geometry_.mesh_path), cap.truth,
+      cloud_);
   for (size_t i = 0; i < layout_.holes.size(); ++i) {
     if (picked_[i] || (!scope.holes.empty() && !scope.holes[i])) continue;
     rep_.perception.parts[i] = again.parts[i];

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/errors.h"
+#include "sim/cell.h"
 #include "tests/common/input_errors.h"
 #include "tests/sim/test_scenes.h"
 
@@ -90,6 +91,22 @@ TEST(Scene, OutOfRangeGivesTheAllowedRange) {
                R"(^bad\.yaml:2: camera\.width: 5 is out of range; allowed \[16, 4096\]$)");
   EXPECT_ERROR("gripper:\n  opening_mm: -3\n",
                R"(gripper\.opening_mm: -3 is out of range; allowed \[2, 200\] mm)");
+}
+
+// A scene changed in code is refused as the same values in a file would be: a value out of its
+// range, and values wrong together.
+TEST(Scene, ASceneChangedInCodeIsCheckedAsAFileWouldBe) {
+  const Scene base = LoadScene(test_scenes::SceneFile("default.yaml"));
+  EXPECT_EQ(test_files::ErrorOf([&] { CheckScene(base); }), "no error");
+  Scene far = base;
+  far.camera.distance = 6;
+  EXPECT_THAT(test_files::ErrorOf([&] { Cell cell(far); }),
+              ::testing::HasSubstr("camera.distance_mm: 6000 is out of range; allowed"));
+  Scene short_settle = base;
+  short_settle.physics.settle_max = 0.02;
+  EXPECT_THAT(
+      test_files::ErrorOf([&] { Cell cell(short_settle); }),
+      ::testing::HasSubstr("physics.settle_max_s: 0.02 s: settling ends before one window"));
 }
 
 TEST(Scene, MissingFilesAreNamed) {

@@ -129,7 +129,9 @@ TEST(Settle, EverySceneLoadsAndSettles) {
 
 TEST(Settle, ReportsPartsThatCannotSettleInTime) {
   Scene scene = LoadScene(test_scenes::SceneFile("default.yaml"));
-  scene.physics.settle_max = 0.02;  // less than one rest window
+  // one rest window and no more (the shortest settling the scene allows): the tilted parts,
+  // still falling into their holes at the start, cannot have been at rest for all of it
+  scene.physics.settle_max = scene.physics.settle_hold;
   Cell cell(scene);
   const SettleReport r = cell.Settle();
   EXPECT_FALSE(r.all_at_rest);
