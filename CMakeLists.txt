@@ -47,6 +47,7 @@ find_package(mujoco REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
+include(cmake/library.cmake)
 add_subdirectory(common)
 add_subdirectory(control)
 add_subdirectory(perception)

@@ -15,10 +15,7 @@ add_library(traytwin_common
   yaml_override.cc
   yaml_units.cc
 )
-target_include_directories(traytwin_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/traytwin>)
-set_target_properties(traytwin_common PROPERTIES EXPORT_NAME common)
-add_library(traytwin::common ALIAS traytwin_common)
+traytwin_library_interface(common)
 target_compile_definitions(traytwin_common PRIVATE
   TRAYTWIN_SOURCE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
   TRAYTWIN_SOURCE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")

@@ -3,8 +3,5 @@ add_library(traytwin_control
   scara_model.cc
   trajectory.cc
 )
-target_include_directories(traytwin_control PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/traytwin>)
-set_target_properties(traytwin_control PROPERTIES EXPORT_NAME control)
-add_library(traytwin::control ALIAS traytwin_control)
+traytwin_library_interface(control)
 target_link_libraries(traytwin_control PUBLIC traytwin_common Eigen3::Eigen)

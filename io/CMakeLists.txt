@@ -15,10 +15,7 @@ add_library(traytwin_io
   poses_io.cc
   tray_prior_io.cc
 )
-target_include_directories(traytwin_io PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/traytwin>)
-set_target_properties(traytwin_io PROPERTIES EXPORT_NAME io)
-add_library(traytwin::io ALIAS traytwin_io)
+traytwin_library_interface(io)
 target_link_libraries(traytwin_io
   PUBLIC traytwin_perception traytwin_common opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs)

@@ -26,10 +26,7 @@ add_library(traytwin_perception
   tray_top_plane.cc
   window_blend.cc
 )
-target_include_directories(traytwin_perception PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/traytwin>)
-set_target_properties(traytwin_perception PROPERTIES EXPORT_NAME perception)
-add_library(traytwin::perception ALIAS traytwin_perception)
+traytwin_library_interface(perception)
 target_link_libraries(traytwin_perception
   PUBLIC traytwin_common Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_dnn)

@@ -28,10 +28,7 @@ add_library(traytwin_sim
   tray_run.cc
   tray_mesh.cc
 )
-target_include_directories(traytwin_sim PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/traytwin>)
-set_target_properties(traytwin_sim PROPERTIES EXPORT_NAME sim)
-add_library(traytwin::sim ALIAS traytwin_sim)
+traytwin_library_interface(sim)
 target_link_libraries(traytwin_sim
   PUBLIC traytwin_common traytwin_perception traytwin_io traytwin_control mujoco::mujoco Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d ${CMAKE_DL_LIBS})
