@@ -20,6 +20,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libpcl-dev                                                      # the PCL baseline benchmark
   python3-matplotlib                                              # campaign report plots
+  python3-dev pybind11-dev python3-numpy python3-pytest           # the Python module and its tests
+  chromium                                                        # the HTML report's browser test
   clang libclang-rt-14-dev llvm-14                                # fuzzing (scripts/fuzz.sh)
   clang-format-14                                                 # the format check (tests)
 )
