@@ -7,7 +7,7 @@
 #include "common/errors.h"
 #include "common/input_checks.h"
 #include "common/output_file.h"
-#include "sim/cell.h"
+#include "sim/mjcf_export.h"
 #include "sim/scene.h"
 
 namespace traytwin::apps {
@@ -70,11 +70,18 @@ int ExportMjcf(const ExportMjcfArgs& args) {
   CheckOutputFlag("--out", args.out);
   sim::Scene scene = sim::LoadScene(args.scene);
   ApplySeed(args.seed, &scene);
-  // compiling the model proves the file loads in MuJoCo before it is written
-  const sim::Cell cell(scene);
-  WriteOutputFile(args.out, cell.mjcf());
-  std::printf("wrote %s (%d bodies, %d geoms); view it with MuJoCo's simulate, keyframe 'park'\n",
-              args.out.c_str(), cell.model()->nbody, cell.model()->ngeom);
+  const sim::StockMjcf file = sim::ExportStockMjcf(scene);
+  WriteOutputFile(args.out, file.xml);
+  int resting = 0;
+  for (const sim::PartSettle& p : file.settle.parts) resting += p.at_rest && p.in_hole;
+  std::printf(
+      "wrote %s (%d bodies, %d geoms, %d keyframes) for stock MuJoCo 2.2.2\n"
+      "  parts: %d of %zu settled in their holes after %.2f s; the file starts there (qpos0)\n"
+      "  keyframes: 'settled' (qpos0, ctrl 0), 'park' (qpos0, gripper held open)\n"
+      "  arm: parked at qpos0; ctrl is each joint's target offset from park, 0 holds it\n"
+      "  open it: mujoco-simulate %s\n",
+      args.out.c_str(), file.nbody, file.ngeom, file.nkey, resting, file.settle.parts.size(),
+      file.settle.sim_time, args.out.c_str());
   return kOk;
 }
 

@@ -8,6 +8,7 @@ add_library(traytwin_sim
   gl_context.cc
   layout.cc
   mjcf_builder.cc
+  mjcf_export.cc
   mujoco_runtime.cc
   pad_contact.cc
   perception_limits.cc

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <stdexcept>
 
 #include "common/units.h"
 #include "sim/cell_limits.h"
@@ -22,6 +23,8 @@ struct Servo {
 constexpr Servo kServo[4] = {{20000, 250}, {10000, 100}, {20000, 300}, {50, 1.5}};
 // The gripper motor's inertia seen at each finger.
 constexpr double kFingerArmature = 0.1;
+// Half the thickness of a hole's floor box in a file for stock MuJoCo.
+constexpr double kFloorHalfThickness = 0.0025;
 
 std::string Num(double x) {
   char buf[32];
@@ -68,9 +71,9 @@ void Box(std::ostream& out, const char* cls, const Eigen::Vector3d& half,
 // One static body per hole: wall segments from the hole's radius out to half the pitch (their
 // tops are the tray's top surface), the posts filling the cell corners the walls leave open,
 // the tray border along outer cells, and the seat under a tilted part. The hole floors are one
-// plane (see BuildMjcf).
+// plane (see BuildMjcf), or for stock MuJoCo a box under each cell.
 void WriteHoleBody(std::ostream& out, const Scene& scene, const Layout& layout,
-                   const HolePlacement& hole) {
+                   const HolePlacement& hole, bool floor_box) {
   const TrayConfig& tray = scene.tray;
   const double R = layout.hole.radius, D = layout.hole.depth, h = 0.5 * tray.pitch;
   const int n = tray.wall_segments;
@@ -79,6 +82,10 @@ void WriteHoleBody(std::ostream& out, const Scene& scene, const Layout& layout,
   const char* cls = "tray_collision";
   out << "    <body name=\"hole_" << hole.row << "_" << hole.col << "\" " << PoseAttrs(hole.X_WH)
       << ">\n";
+  if (floor_box) {
+    const double t = kFloorHalfThickness;
+    Box(out, cls, {h, h, t}, {0, 0, -D - t});
+  }
   for (int k = 0; k < n; ++k) {
     const double a = 2 * kPi * k / n;
     const double r = R + 0.5 * wall;
@@ -211,13 +218,14 @@ void WriteRobot(std::ostream& out, const Scene& scene) {
 
 // The model's opening: its name, the solver's options and buffer sizes, and the offscreen
 // rendering's size, field of view, clipping planes and headlight.
-void WriteHeader(std::ostream& out, const Scene& scene, const Layout& layout) {
+void WriteHeader(std::ostream& out, const Scene& scene, const Layout& layout, bool stock) {
   const CameraConfig& cam = scene.camera;
   const PhysicsConfig& phys = scene.physics;
   const int n_parts = static_cast<int>(layout.parts.size());
   // MuJoCo 2.2.2 sizes its buffers from these and clears them at every reset; a part at rest
-  // holds 2-6 contacts, so this leaves room for transients without paying for njmax^2
-  const int nconmax = 6 * n_parts + 60;
+  // holds 2-6 contacts (about 7 on a box floor), so this leaves room for transients without
+  // paying for njmax^2
+  const int nconmax = (stock ? 12 : 6) * n_parts + 60;
   const int njmax = 3 * nconmax;
   // the Newton solver factorises a dense nv x nv Hessian: the stack it takes was measured at
   // 5.0 nv^2 numbers for 64, 256 and 400 parts (nv: 6 a part and 6 for the arm); a stack
@@ -296,10 +304,15 @@ void WriteParts(std::ostream& out, const Scene& scene, const Layout& layout,
                                      ? "type=\"mesh\" mesh=\"part\"/>\n"
                                      : "type=\"cylinder\" size=\"" + Num(layout.part.radius) + " " +
                                            Num(0.5 * layout.part.length) + "\"/>\n";
+  if (!options.part_poses.empty() && options.part_poses.size() != layout.parts.size()) {
+    throw std::invalid_argument("BuildMjcf: part_poses holds " +
+                                std::to_string(options.part_poses.size()) + " poses for " +
+                                std::to_string(n_parts) + " parts");
+  }
   for (int k = 0; k < n_parts; ++k) {
-    const PartPlacement& p = layout.parts[k];
-    out << "    <body name=\"" << mjcf_names::kPartPrefix << k << "\" " << PoseAttrs(p.X_WP)
-        << ">\n"
+    const Eigen::Isometry3d& X_WP =
+        options.part_poses.empty() ? layout.parts[k].X_WP : options.part_poses[k];
+    out << "    <body name=\"" << mjcf_names::kPartPrefix << k << "\" " << PoseAttrs(X_WP) << ">\n"
         << "      <freejoint/>\n"
         << "      <geom name=\"" << mjcf_names::kPartPrefix << k << "\" group=\"" << kGroupParts
         << "\" material=\"part\" mass=\"" << Num(part.mass) << "\" friction=\""
@@ -338,17 +351,25 @@ void WriteCameras(std::ostream& out, const Scene& scene, const Layout& layout) {
 
 // The fingers' coupling, the arm's servos and the gripper's motor, the parked start state, and
 // the model's end.
-void WriteControls(std::ostream& out, const Scene& scene) {
+void WriteControls(std::ostream& out, const Scene& scene, bool stock) {
   const PhysicsConfig& phys = scene.physics;
   const RobotConfig& r = scene.robot;
+  const double park[4] = {r.park_j1, r.park_j2, 0, r.park_j4};
   out << "  <equality>\n    <joint joint1=\"finger_right\" joint2=\"finger_left\" polycoef=\"0 1 0 "
          "0 0\" solref=\""
       << Num(2 * phys.timestep) << " 1\"/>\n"
       << "  </equality>\n"
       << "  <actuator>\n";
   for (int j = 0; j < 4; ++j) {
-    out << "    <position name=\"" << mjcf_names::kArmActuators[j] << "\" joint=\""
-        << mjcf_names::kJoints[j] << "\" kp=\"" << Num(kServo[j].kp) << "\"/>\n";
+    const double kp = kServo[j].kp;
+    if (stock) {  // force = kp (park + ctrl - q): ctrl is the target's offset from park
+      out << "    <general name=\"" << mjcf_names::kArmActuators[j] << "\" joint=\""
+          << mjcf_names::kJoints[j] << "\" gainprm=\"" << Num(kp) << "\" biastype=\"affine\" "
+          << "biasprm=\"" << Num(kp * park[j]) << " " << Num(-kp) << " 0\"/>\n";
+    } else {
+      out << "    <position name=\"" << mjcf_names::kArmActuators[j] << "\" joint=\""
+          << mjcf_names::kJoints[j] << "\" kp=\"" << Num(kp) << "\"/>\n";
+    }
   }
   out << "    <motor name=\"" << mjcf_names::kGripActuator
       << "\" joint=\"finger_left\" gear=\"2\" ctrllimited=\"true\" ctrlrange=\""
@@ -358,9 +379,11 @@ void WriteControls(std::ostream& out, const Scene& scene) {
   // joint's ref is its parked angle, so qpos0 is that state and the key only adds the controls
   // (a key's qpos lists 7 numbers a part, and MuJoCo 2.2.2's XML reader refuses an attribute
   // of over 1000 numbers: a tray of 143 parts would not load)
-  out << "  <keyframe>\n    <key name=\"" << mjcf_names::kParkKey << "\" ctrl=\"" << Num(r.park_j1)
-      << " " << Num(r.park_j2) << " 0 " << Num(r.park_j4) << " " << Num(-scene.gripper.force)
-      << "\"/>\n"
+  out << "  <keyframe>\n";
+  if (stock) out << "    <key name=\"" << mjcf_names::kSettledKey << "\"/>\n";
+  out << "    <key name=\"" << mjcf_names::kParkKey << "\" ctrl=\"";
+  for (double q : park) out << Num(stock ? 0.0 : q) << " ";
+  out << Num(-scene.gripper.force) << "\"/>\n"
       << "  </keyframe>\n"
       << "</mujoco>\n";
 }
@@ -371,7 +394,7 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
                       const MjcfOptions& options) {
   const TrayConfig& tray = scene.tray;
   std::ostringstream out;
-  WriteHeader(out, scene, layout);
+  WriteHeader(out, scene, layout, options.stock_mujoco);
   WriteDefaults(out, scene);
   WriteAssets(out, scene, geometry, options);
 
@@ -390,19 +413,23 @@ std::string BuildMjcf(const Scene& scene, const Layout& layout, const PartGeomet
   }
 
   // every hole floor lies in one plane: an analytic plane contact for each part standing in one
-  const Eigen::Vector2d half = TrayHalfExtents(tray);
-  out << "    <body name=\"tray_floor\" " << PoseAttrs(X_WT) << ">\n"
-      << "      <geom name=\"hole_floor\" class=\"tray_collision\" type=\"plane\" size=\""
-      << Num(half.x()) << " " << Num(half.y()) << " 0.001\" pos=\"0 0 " << Num(-layout.hole.depth)
-      << "\"/>\n    </body>\n";
-  for (const HolePlacement& hole : layout.holes) WriteHoleBody(out, scene, layout, hole);
+  if (!options.stock_mujoco) {
+    const Eigen::Vector2d half = TrayHalfExtents(tray);
+    out << "    <body name=\"tray_floor\" " << PoseAttrs(X_WT) << ">\n"
+        << "      <geom name=\"hole_floor\" class=\"tray_collision\" type=\"plane\" size=\""
+        << Num(half.x()) << " " << Num(half.y()) << " 0.001\" pos=\"0 0 " << Num(-layout.hole.depth)
+        << "\"/>\n    </body>\n";
+  }
+  for (const HolePlacement& hole : layout.holes) {
+    WriteHoleBody(out, scene, layout, hole, options.stock_mujoco);
+  }
   WriteParts(out, scene, layout, geometry, options);
   WriteCameras(out, scene, layout);
   WriteRobot(out, scene);
   out << "  </worldbody>\n";
 
   WriteExcludes(out, layout);
-  WriteControls(out, scene);
+  WriteControls(out, scene, options.stock_mujoco);
   return out.str();
 }
 

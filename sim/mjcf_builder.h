@@ -34,6 +34,8 @@ inline constexpr const char* kGripActuator = "a_grip";
 inline constexpr const char* kPads[2] = {"pad_left", "pad_right"};
 inline constexpr const char* kToolSite = "tool";  ///< between the finger tips
 inline constexpr const char* kParkKey = "park";   ///< keyframe: start poses, arm parked
+/// Keyframe of an exported file (MjcfOptions::stock_mujoco): the parts settled, ctrl 0.
+inline constexpr const char* kSettledKey = "settled";
 }  // namespace mjcf_names
 
 inline constexpr int kGroupTray = 0;
@@ -46,6 +48,15 @@ struct MjcfOptions {
   bool tray_visual = true;
   /// Parts drawn at these poses without joints or contacts.
   std::vector<Eigen::Isometry3d> static_parts;
+  /// The parts' start poses in the world, one per layout part (a settled state); empty: the
+  /// layout's.
+  std::vector<Eigen::Isometry3d> part_poses;
+  /// A file for stock MuJoCo 2.2.2, which has no run-time collision patch: each hole's floor is
+  /// a box in the hole's body instead of the one plane under all holes (whose stock contact with
+  /// an upright cylinder fails, sim/plane_cylinder.h); the arm's servos take their targets as
+  /// offsets from the parked angles, so ctrl 0 holds the arm parked; keyframes `settled` (ctrl 0)
+  /// and `park` (the gripper held open), both at qpos0.
+  bool stock_mujoco = false;
 };
 
 /// The MJCF document of the holes and parts in `layout` (a cell's whole layout, or the part of

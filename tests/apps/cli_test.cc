@@ -299,6 +299,9 @@ TEST(Cli, ExportMjcfAndScene) {
       Traytwin("export-mjcf --scene scenes/default.yaml --out " + (dir / "cell.xml").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(Slurp(dir / "cell.xml").find("<mujoco model=\"traytwin\">"), std::string::npos);
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(parts: 64 of 64 settled in their holes)")))
+      << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(keyframes: 'settled' .*'park')"))) << r.out;
 
   const CliRun scene = Traytwin("scene --scene scenes/sparse_tray.yaml", dir);
   ASSERT_EQ(scene.status, 0) << scene.err;

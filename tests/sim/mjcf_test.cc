@@ -7,6 +7,7 @@
 #include "control/scara_model.h"
 #include "sim/cell.h"
 #include "sim/mjcf_builder.h"
+#include "sim/mjcf_export.h"
 #include "sim/mujoco_runtime.h"
 #include "sim/tray_mesh.h"
 #include "tests/sim/test_scenes.h"
@@ -48,6 +49,63 @@ TEST(Mjcf, ATrayOf144PartsStartsWithEveryPartWhereTheLayoutPutsIt) {
   cell.Reset();
   EXPECT_LT((cell.PartPose(0).translation() - X_W0.translation()).norm(), 1e-12);
   EXPECT_TRUE(TakeMujocoWarnings().empty());
+}
+
+// the file for stock MuJoCo (scripts/stock_mujoco_check.sh steps it there) opens where
+// traytwin's parts came to rest, with no plane under them and the arm held parked at ctrl 0
+TEST(Mjcf, StockExportStartsSettledWithTheArmHeldParkedAtZeroControl) {
+  const StockMjcf file = ExportStockMjcf(LoadScene(test_scenes::SceneFile("default.yaml")));
+  ASSERT_TRUE(file.settle.all_in_hole);
+  ASSERT_EQ(file.part_poses.size(), 64u);
+  const ModelPtr model = LoadModelFromXml(file.xml);
+  const mjModel* m = model.get();
+  const int keys[2] = {RequireId(m, mjOBJ_KEY, mjcf_names::kSettledKey),
+                       RequireId(m, mjOBJ_KEY, mjcf_names::kParkKey)};
+  for (int k = 0; k < 64; ++k) {
+    const int body = RequireId(m, mjOBJ_BODY, mjcf_names::kPartPrefix + std::to_string(k));
+    const int adr = m->jnt_qposadr[m->body_jntadr[body]];
+    const Eigen::Isometry3d& X = file.part_poses[k];
+    for (int key : keys) {
+      const mjtNum* q = m->key_qpos + key * m->nq + adr;
+      EXPECT_LT((Eigen::Vector3d(q[0], q[1], q[2]) - X.translation()).norm(), 1e-9) << k;
+      const Eigen::Quaterniond quat(q[3], q[4], q[5], q[6]);
+      // the file's 9 significant digits
+      EXPECT_LT(quat.angularDistance(Eigen::Quaterniond(X.linear())), 1e-8) << k;
+    }
+  }
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (m->geom_type[g] != mjGEOM_PLANE) continue;
+    EXPECT_EQ(m->geom_contype[g] | m->geom_conaffinity[g], 0) << "a plane that collides: " << g;
+  }
+  // a second of stepping at ctrl 0 from `settled`: the arm stays parked (J3 sags under gravity
+  // by what its servo's stiffness allows)
+  const DataPtr data = MakeData(m);
+  mjData* d = data.get();
+  mj_resetDataKeyframe(m, d, keys[0]);
+  while (d->time < 1.0) mj_step(m, d);
+  const RobotConfig& r = LoadScene(test_scenes::SceneFile("default.yaml")).robot;
+  const double park[4] = {r.park_j1, r.park_j2, 0, r.park_j4};
+  for (int j = 0; j < 4; ++j) {
+    const double q = d->qpos[m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, mjcf_names::kJoints[j])]];
+    EXPECT_NEAR(q, park[j], j == 2 ? 1e-3 : 1e-4) << mjcf_names::kJoints[j];
+  }
+  EXPECT_TRUE(TakeMujocoWarnings().empty());
+}
+
+TEST(Mjcf, RefusesStartPosesThatDoNotMatchTheParts) {
+  const Cell cell(LoadScene(test_scenes::SceneFile("default.yaml")));
+  MjcfOptions options;
+  options.part_poses.assign(3, Eigen::Isometry3d::Identity());
+  EXPECT_THROW(
+      {
+        try {
+          BuildMjcf(cell.scene(), cell.layout(), cell.part_geometry(), options);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_STREQ(e.what(), "BuildMjcf: part_poses holds 3 poses for 64 parts");
+          throw;
+        }
+      },
+      std::invalid_argument);
 }
 
 TEST(Mjcf, ArmReachesEveryHoleWhereTheKinematicsSays) {
