@@ -92,3 +92,18 @@ if(NOT TRAYTWIN_SANITIZE AND NOT TRAYTWIN_BUILD_FUZZ)
                    ${CMAKE_CURRENT_BINARY_DIR}/install_check)
   set_tests_properties(Install.PackageBuildsAConsumerThatPerceivesAFixture PROPERTIES LABELS install)
 endif()
+
+# The exported MJCF in stock MuJoCo: stock_mujoco_step links MuJoCo alone (no traytwin code, so
+# none of its run-time collision patches) and steps each scene's exported file 10 s from its
+# `settled` keyframe; every part must stay within 0.5 mm and 0.5 degrees. One seed a scene here
+# (about 10-20 s each); scripts/stock_mujoco_check.sh runs seeds 1 to 5.
+add_executable(stock_mujoco_step sim/stock_mujoco_step.cc)
+target_link_libraries(stock_mujoco_step PRIVATE mujoco::mujoco)
+file(GLOB stock_scenes RELATIVE ${PROJECT_SOURCE_DIR}/scenes ${PROJECT_SOURCE_DIR}/scenes/*.yaml)
+foreach(scene ${stock_scenes})
+  string(REPLACE ".yaml" "" name ${scene})
+  add_test(NAME StockMujoco.${name}.PartsStayInTheirHolesFor10s
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/stock_mujoco_check.sh --build ${PROJECT_BINARY_DIR}
+                   --seeds 1 scenes/${scene})
+  set_tests_properties(StockMujoco.${name}.PartsStayInTheirHolesFor10s PROPERTIES LABELS sim)
+endforeach()
