@@ -107,3 +107,8 @@ foreach(scene ${stock_scenes})
                    --seeds 1 scenes/${scene})
   set_tests_properties(StockMujoco.${name}.PartsStayInTheirHolesFor10s PROPERTIES LABELS sim)
 endforeach()
+# bad input is named, not a crash or MuJoCo's "Press Enter"
+add_test(NAME StockMujoco.StepperNamesAFileThatDoesNotLoad
+         COMMAND stock_mujoco_step ${PROJECT_SOURCE_DIR}/scenes/default.yaml)
+set_tests_properties(StockMujoco.StepperNamesAFileThatDoesNotLoad PROPERTIES LABELS sim
+                     PASS_REGULAR_EXPRESSION "default.yaml: does not load: XML parse error")
