@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
 
   traytwin::apps::ExportMjcfArgs mjcf;
   CLI::App* mjcf_cmd = app.add_subcommand(
-      "export-mjcf", "Write the scene's MuJoCo model as one MJCF file for MuJoCo's viewer");
+      "export-mjcf", "Settle the cell and write it as one MJCF file for stock MuJoCo (simulate)");
   mjcf_cmd->add_option("--scene", mjcf.scene, "Scene YAML file")->required();
   mjcf_cmd->add_option("--out", mjcf.out, "Output .xml file")->required();
   mjcf_cmd->add_option("--seed", mjcf.seed, "Override the scene's seed");
