@@ -18,6 +18,10 @@ namespace traytwin::apps {
 /// user gave that cannot be used, the command line included.
 enum ExitStatus { kOk = 0, kFailure = 1, kBadInput = 2, kNotSettled = 3 };
 
+/// The --set KEY=VALUE items as overrides; throws InputError naming --set for an item that is
+/// not KEY=VALUE.
+std::vector<sim::SceneOverride> ParseSetFlags(const std::vector<std::string>& set);
+
 /// The scene `file` with each --set KEY=VALUE applied (a scene key in the file's unit,
 /// camera.noise.dropout=0.05). Throws InputError naming --set for an item that is not KEY=VALUE,
 /// and naming the key for one the scene refuses.

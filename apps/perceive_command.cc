@@ -6,9 +6,9 @@
 #include <map>
 
 #include "apps/commands.h"
+#include "apps/frame_tasks.h"
 #include "common/errors.h"
 #include "common/json_io.h"
-#include "control/scara_model.h"
 #include "io/evaluation.h"
 #include "io/frame_io.h"
 #include "io/ground_truth_io.h"
@@ -16,7 +16,6 @@
 #include "io/tray_prior_io.h"
 #include "perception/frame.h"
 #include "perception/pipeline.h"
-#include "sim/part_geometry.h"
 #include "sim/scene.h"
 
 namespace traytwin::apps {
@@ -35,35 +34,24 @@ int Perceive(const PerceiveArgs& args) {
   const std::string out = args.out.empty() ? InFrame(args.frame, "poses.json") : args.out;
   CheckOutputFlag("--out", out);
   sim::Scene scene = sim::LoadScene(args.scene);
-  perception::PerceptionOptions options = sim::PerceptionOptionsOf(scene);
-  ApplyDetector(args.detector, &options.detector);
+  ApplyDetector(args.detector, &scene.perception.detector);
   const perception::Frame frame = io::ReadFrame(args.frame);
   const perception::TrayPrior tray = io::ReadTrayPrior(InFrame(args.frame, "tray.json"));
   std::optional<perception::GroundTruth> truth;
-  if (options.detector.kind == perception::DetectorKind::kOracle) {
+  if (scene.perception.detector.kind == perception::DetectorKind::kOracle) {
     truth = io::ReadGroundTruth(InFrame(args.frame, "gt.json"));
     if (frame.mask.empty())
       throw InputError(InFrame(args.frame, "mask.png"), 0, "", "the oracle detector needs it");
   }
-  const sim::PartGeometry geometry = sim::ResolvePartGeometry(scene.part, scene.base_dir);
-  perception::PartModel part;
-  part.shape = {geometry.dims.radius, geometry.dims.length};
-  part.mesh = geometry.mesh;
-  const GripperShape gripper = sim::GripperShapeOf(scene);
-  const perception::Pipeline pipeline(options, part, gripper, static_cast<uint64_t>(scene.seed));
-  const auto detector =
-      perception::MakeDetector(options.detector, part.shape, tray, truth ? &*truth : nullptr,
-                               static_cast<uint64_t>(scene.seed));
-  const control::ScaraModel scara = sim::ScaraModelOf(scene);
-  const perception::ReachCheck reach = [&](const Eigen::Vector3d& grasp_W, double yaw) {
-    return control::GraspReachProblem(scara, grasp_W, yaw, scene.gripper.pad_height);
-  };
-  const perception::FrameResult result = pipeline.Run(frame, tray, *detector, reach);
-  io::WritePoses(out, result, tray, detector->name(), part.shape, geometry.mesh_path);
+  const ScenePerception perceived =
+      PerceiveWithScene(scene, frame, tray, truth ? &*truth : nullptr, args.frame);
+  const perception::FrameResult& result = perceived.result;
+  io::WritePoses(out, result, tray, perceived.detector, perceived.part, perceived.mesh_path);
 
   std::map<std::string, int> by_status;
   for (const auto& r : result.parts) ++by_status[perception::StatusName(r.status)];
-  std::printf("traytwin perceive: %s with the %s detector\n", args.frame.c_str(), detector->name());
+  std::printf("traytwin perceive: %s with the %s detector\n", args.frame.c_str(),
+              perceived.detector.c_str());
   std::printf("  %zu holes:", result.parts.size());
   for (const auto& [status, n] : by_status) std::printf(" %d %s;", n, status.c_str());
   std::printf(" %zu detections\n", result.detections.size());
@@ -109,17 +97,7 @@ int Evaluate(const EvalArgs& args) {
   const perception::TrayPrior* bounds = tray ? &*tray : nullptr;
   const io::PosesFile poses = io::ReadPoses(args.poses, bounds);
   const perception::GroundTruth truth = io::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
-  perception::ModelCloud model;
-  if (poses.mesh_path.empty()) {
-    model = perception::SampleCylinder(poses.part.radius, poses.part.length, 2000, 1);
-  } else {
-    // the mesh as perception used it: centred on its bounding box, like the simulator's
-    sim::PartConfig config;
-    config.shape = sim::PartKind::kMesh;
-    config.mesh = poses.mesh_path;
-    const sim::PartGeometry g = sim::ResolvePartGeometry(config, "");
-    model = perception::SampleMesh(*g.mesh, 2000, 1);
-  }
+  const perception::ModelCloud model = EvaluationModel(poses.part, poses.mesh_path);
   const io::Evaluation e = io::Evaluate(poses, truth, model);
   nlohmann::json j = io::EvaluationToJson(e);
   j["frame"] = args.frame;

@@ -12,7 +12,7 @@
 
 namespace traytwin::apps {
 
-sim::Scene LoadSceneWithSetFlags(const std::string& file, const std::vector<std::string>& set) {
+std::vector<sim::SceneOverride> ParseSetFlags(const std::vector<std::string>& set) {
   std::vector<sim::SceneOverride> overrides;
   for (const std::string& kv : set) {
     const size_t eq = kv.find('=');
@@ -22,6 +22,11 @@ sim::Scene LoadSceneWithSetFlags(const std::string& file, const std::vector<std:
     }
     overrides.push_back({kv.substr(0, eq), kv.substr(eq + 1)});
   }
+  return overrides;
+}
+
+sim::Scene LoadSceneWithSetFlags(const std::string& file, const std::vector<std::string>& set) {
+  const std::vector<sim::SceneOverride> overrides = ParseSetFlags(set);
   return overrides.empty() ? sim::LoadScene(file)
                            : sim::LoadSceneWithOverrides(file, overrides, file);
 }

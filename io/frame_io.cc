@@ -26,8 +26,11 @@ using perception::kMinFocalPx;
 namespace fs = std::filesystem;
 
 CameraInfo ReadCameraJson(const std::string& path) {
-  const nlohmann::json j = ReadJsonDocument(path);
-  const JsonReader r(j, path);
+  return CameraFromJson(ReadJsonDocument(path), path);
+}
+
+CameraInfo CameraFromJson(const nlohmann::json& j, const std::string& name) {
+  const JsonReader r(j, name);
   CameraInfo cam;
   CameraIntrinsics& k = cam.intrinsics;
   k.width = r.Int("width", 1, kMaxImageSide);

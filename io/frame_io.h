@@ -2,6 +2,7 @@
 /// Reading and writing the frame directory of perception/frame.h: rgb.png, depth.png, the
 /// optional mask.png and camera.json.
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -35,6 +36,8 @@ void WriteImageFile(const std::string& path, const cv::Mat& image);
 /// [kMinFocalPx, kMaxFocalPx] px, cx and cy within half an image of the image, depth_scale in
 /// [1e-6, 1] m, a rigid X_WC.
 perception::CameraInfo ReadCameraJson(const std::string& path);
+/// The same checks on camera.json's content; messages name `name` for the file.
+perception::CameraInfo CameraFromJson(const nlohmann::json& j, const std::string& name);
 void WriteCameraJson(const std::string& path, const perception::CameraInfo& camera);
 
 }  // namespace traytwin::io

@@ -67,7 +67,7 @@ GroundTruth ReadGroundTruth(const std::string& path, const TrayPrior* tray) {
   return gt;
 }
 
-void WriteGroundTruth(const std::string& path, const GroundTruth& gt) {
+nlohmann::json GroundTruthJson(const GroundTruth& gt) {
   nlohmann::json j;
   j["seed"] = gt.seed;
   j["frame"] = "W: origin at the tray's top-surface centre (default scene), z up; metres";
@@ -93,7 +93,11 @@ void WriteGroundTruth(const std::string& path, const GroundTruth& gt) {
     parts.push_back(p);
   }
   j["parts"] = parts;
-  WriteJsonFile(path, j);
+  return j;
+}
+
+void WriteGroundTruth(const std::string& path, const GroundTruth& gt) {
+  WriteJsonFile(path, GroundTruthJson(gt));
 }
 
 }  // namespace traytwin::io

@@ -1,5 +1,6 @@
 #pragma once
 /// Reading and writing gt.json, the simulator's ground truth of perception/ground_truth.h.
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "perception/ground_truth.h"
@@ -14,6 +15,8 @@ namespace traytwin::io {
 /// [0, 180] deg, a visible fraction outside [0, 1], a box that is not one.
 perception::GroundTruth ReadGroundTruth(const std::string& path,
                                         const perception::TrayPrior* tray = nullptr);
+/// The content of gt.json.
+nlohmann::json GroundTruthJson(const perception::GroundTruth& gt);
 void WriteGroundTruth(const std::string& path, const perception::GroundTruth& gt);
 
 }  // namespace traytwin::io

@@ -158,8 +158,9 @@ nlohmann::json PartJson(const PartResult& r, const FrameResult& result, const Tr
 
 }  // namespace
 
-void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
-                const std::string& detector, const PartDims& part, const std::string& mesh_path) {
+nlohmann::json PosesJson(const FrameResult& result, const TrayPrior& tray,
+                         const std::string& detector, const PartDims& part,
+                         const std::string& mesh_path) {
   nlohmann::json j;
   j["detector"] = detector;
   j["model"] = {{"radius", part.radius}, {"length", part.length}, {"mesh", mesh_path}};
@@ -187,7 +188,12 @@ void WritePoses(const std::string& path, const FrameResult& result, const TrayPr
   j["tray"] = TrayJson(result);
   j["timing_ms"] = result.timing_ms;
   j["units"] = "metres and radians unless the key says otherwise";
-  WriteJsonFile(path, j);
+  return j;
+}
+
+void WritePoses(const std::string& path, const FrameResult& result, const TrayPrior& tray,
+                const std::string& detector, const PartDims& part, const std::string& mesh_path) {
+  WriteJsonFile(path, PosesJson(result, tray, detector, part, mesh_path));
 }
 
 PosesFile PosesOf(const FrameResult& result, const std::string& detector, const PartDims& part,

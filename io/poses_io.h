@@ -34,6 +34,10 @@ nlohmann::json ThresholdsToJson(const perception::HoleThresholds& t);
 nlohmann::json ThresholdsDifferingFrom(const perception::HoleThresholds& t,
                                        const perception::HoleThresholds& frame);
 
+/// The content of poses.json.
+nlohmann::json PosesJson(const perception::FrameResult& result, const perception::TrayPrior& tray,
+                         const std::string& detector, const PartDims& part,
+                         const std::string& mesh_path);
 void WritePoses(const std::string& path, const perception::FrameResult& result,
                 const perception::TrayPrior& tray, const std::string& detector,
                 const PartDims& part, const std::string& mesh_path);

@@ -276,7 +276,12 @@ std::vector<std::string> SceneKeys() {
 
 Scene LoadSceneWithOverrides(const std::string& file, const std::vector<SceneOverride>& overrides,
                              const std::string& name) {
-  std::string yaml = ReadRegularFile(file);
+  return LoadSceneTextWithOverrides(ReadRegularFile(file), overrides, name,
+                                    std::filesystem::path(file).parent_path().string());
+}
+
+Scene LoadSceneTextWithOverrides(std::string yaml, const std::vector<SceneOverride>& overrides,
+                                 const std::string& name, const std::string& base_dir) {
   const std::vector<std::string> keys = SceneKeys();
   for (const SceneOverride& o : overrides) {
     if (std::find(keys.begin(), keys.end(), o.key) == keys.end()) {
@@ -284,7 +289,7 @@ Scene LoadSceneWithOverrides(const std::string& file, const std::vector<SceneOve
     }
     yaml = yaml::Override(yaml, name, o.key, o.value);
   }
-  return LoadSceneText(yaml, name, std::filesystem::path(file).parent_path().string());
+  return LoadSceneText(yaml, name, base_dir);
 }
 
 std::string DescribeSceneSchema() {

@@ -303,6 +303,9 @@ struct SceneOverride {
 /// cell 3"); a key that is no scene key is refused before anything is loaded.
 Scene LoadSceneWithOverrides(const std::string& file, const std::vector<SceneOverride>& overrides,
                              const std::string& name);
+/// The same for YAML text; `base_dir` for relative paths.
+Scene LoadSceneTextWithOverrides(std::string yaml, const std::vector<SceneOverride>& overrides,
+                                 const std::string& name, const std::string& base_dir = "");
 
 /// Every dotted scene key.
 std::vector<std::string> SceneKeys();
