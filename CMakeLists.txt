@@ -15,6 +15,8 @@ include(GNUInstallDirs)
 
 option(TRAYTWIN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TRAYTWIN_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# python/: the pybind11 module, `import traytwin` with PYTHONPATH=build/python
+option(TRAYTWIN_BUILD_PYTHON "Build the Python module" ON)
 # scripts/sanitize.sh: the tool and the tests with AddressSanitizer (leaks included) and
 # UndefinedBehaviorSanitizer, any report fatal
 option(TRAYTWIN_SANITIZE "Build with -fsanitize=address,undefined" OFF)
@@ -56,6 +58,9 @@ add_subdirectory(perception)
 add_subdirectory(io)
 add_subdirectory(sim)
 add_subdirectory(apps)
+if(TRAYTWIN_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 include(cmake/layering.cmake)
 include(cmake/install.cmake)
