@@ -91,4 +91,16 @@ if(NOT TRAYTWIN_SANITIZE AND NOT TRAYTWIN_BUILD_FUZZ)
            COMMAND ${PROJECT_SOURCE_DIR}/tests/install_check.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/install_check)
   set_tests_properties(Install.PackageBuildsAConsumerThatPerceivesAFixture PROPERTIES LABELS install)
+  # The Python module (tests/python), with pytest on the interpreter the module was built for,
+  # one ctest test per file. Not in the sanitizer build either: an instrumented module cannot
+  # load into an uninstrumented interpreter.
+  if(TARGET traytwin_python)
+    foreach(file scene frame perceive_eval render run_campaign)
+      add_test(NAME Python.${file}
+               COMMAND ${TRAYTWIN_PYTHON} -m pytest -q -p no:cacheprovider
+                       ${PROJECT_SOURCE_DIR}/tests/python/test_${file}.py)
+      set_tests_properties(Python.${file} PROPERTIES LABELS python ENVIRONMENT
+        "PYTHONPATH=$<TARGET_FILE_DIR:traytwin_python>;TRAYTWIN_BINARY=$<TARGET_FILE:traytwin>;TRAYTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    endforeach()
+  endif()
 endif()
