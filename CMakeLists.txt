@@ -58,7 +58,8 @@ add_subdirectory(perception)
 add_subdirectory(io)
 add_subdirectory(sim)
 add_subdirectory(apps)
-if(TRAYTWIN_BUILD_PYTHON)
+# not with the sanitizers: an instrumented module cannot load into an uninstrumented interpreter
+if(TRAYTWIN_BUILD_PYTHON AND NOT TRAYTWIN_SANITIZE AND NOT TRAYTWIN_BUILD_FUZZ)
   add_subdirectory(python)
 endif()
 

@@ -109,3 +109,23 @@ def test_missing_files_name_the_file(tmp_path):
         (tmp_path / "camera.json").write_text('{"width": 4, "height": 4, "fx": 5, "fy": 5, '
                                               '"cx": 2, "cy": 2, "depth_scale": 0.001}')
         traytwin.read_camera(str(tmp_path / "camera.json"))
+
+
+def test_tray_prior_round_trips_through_disk(fixture_frame, tmp_path):
+    _, tray, _ = fixture_frame
+    tray.write(str(tmp_path / "tray.json"))
+    again = traytwin.read_tray(str(tmp_path / "tray.json"))
+    assert (again.rows, again.cols, again.pitch) == (tray.rows, tray.cols, tray.pitch)
+    np.testing.assert_allclose(again.X_WT, tray.X_WT, atol=1e-12)
+    assert again.hole_diameter == tray.hole_diameter and again.hole_depth == tray.hole_depth
+
+
+def test_failed_writes_raise_io_error_with_the_path(fixture_frame, tmp_path):
+    frame, tray, _ = fixture_frame
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    with pytest.raises(traytwin.IoError, match="cannot create the directory") as e:
+        frame.write(str(blocker / "frame"))
+    assert isinstance(e.value, OSError) and e.value.path == str(blocker / "frame")
+    with pytest.raises(traytwin.IoError):
+        tray.write(str(blocker / "tray.json"))

@@ -31,6 +31,11 @@ def test_poses_are_objects_with_rigid_numpy_poses(perceived, fixture_frame):
         np.testing.assert_allclose(p.R @ p.R.T, np.eye(3), atol=1e-9)
         np.testing.assert_allclose(p.X_WP[:3, 3], p.t)
         np.testing.assert_allclose(p.axis_W, p.R[:, 2], atol=1e-9)
+        # the jaws close horizontally, across the part (10 mm) within the 17 mm opening
+        assert abs(p.closing_W[2]) < 1e-9 and abs(np.linalg.norm(p.closing_W) - 1) < 1e-9
+        assert 9e-3 < p.grasp_width < 17e-3
+        # fit residuals of the order of the D415 model's depth noise at 1 m (about 1 mm)
+        assert 0 < p.rmse < 3e-3 and 0 < p.inlier_fraction <= 1
         # the part's centre within 2 mm of the truth (the grasp targets are 1 mm median)
         true_t = np.array(truth_by_hole[p.hole]["X_WP"])[:3, 3]
         assert np.linalg.norm(p.t - true_t) < 2e-3

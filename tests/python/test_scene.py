@@ -75,3 +75,11 @@ def test_scene_keys_are_the_overridable_keys():
     keys = traytwin.scene_keys()
     assert "tray.hole_diameter_mm" in keys and "camera.noise.dropout" in keys
     assert len(keys) == len(set(keys))
+
+
+def test_relative_paths_are_found_from_base_dir(scene):
+    assert scene.base_dir.endswith("scenes")
+    copy = traytwin.Scene.from_yaml(scene.yaml(), "copy.yaml", scene.base_dir)
+    assert copy.base_dir == scene.base_dir
+    copy.base_dir = "/elsewhere"
+    assert copy.base_dir == "/elsewhere"
