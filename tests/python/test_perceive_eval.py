@@ -133,3 +133,12 @@ def test_threads_perceive_at_once_with_the_same_results(scene, fixture_frame, pe
         for a, b in zip(r.parts, perceived.parts):
             if a.ok:
                 assert math.isclose(a.yaw, b.yaw, abs_tol=1e-12)
+
+
+def test_learned_detector_finds_its_model_from_any_directory(scene, fixture_frame, monkeypatch,
+                                                             tmp_path):
+    frame, tray, truth = fixture_frame
+    monkeypatch.chdir(tmp_path)  # assets/models/ is found by its built-in path, not the cwd
+    result = traytwin.perceive(scene, frame, tray, detector="onnx")
+    assert result.detector == "onnx"
+    assert traytwin.evaluate(result, truth)["parts_posed"] >= 63
