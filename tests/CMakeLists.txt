@@ -100,7 +100,7 @@ if(NOT TRAYTWIN_SANITIZE AND NOT TRAYTWIN_BUILD_FUZZ)
                COMMAND ${TRAYTWIN_PYTHON} -m pytest -q -p no:cacheprovider
                        ${PROJECT_SOURCE_DIR}/tests/python/test_${file}.py)
       set_tests_properties(Python.${file} PROPERTIES LABELS python ENVIRONMENT
-        "PYTHONPATH=$<TARGET_FILE_DIR:traytwin_python>;TRAYTWIN_BINARY=$<TARGET_FILE:traytwin>;TRAYTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+        "PYTHONPATH=$<TARGET_FILE_DIR:traytwin_python>;PYTHONDONTWRITEBYTECODE=1;TRAYTWIN_BINARY=$<TARGET_FILE:traytwin>;TRAYTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
     endforeach()
   endif()
 endif()
