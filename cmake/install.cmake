@@ -7,8 +7,8 @@
 #   <prefix>/lib/cmake/traytwin/        traytwinConfig.cmake and the exported targets
 #   <prefix>/share/traytwin/assets/     part meshes, the trained detector
 #   <prefix>/share/traytwin/scenes/     the example scenes and sweeps
-#   <prefix>/share/traytwin/scripts/    the report's plots, mesh generation, detector training,
-#                                       the depth model's fit
+#   <prefix>/share/traytwin/scripts/    the report's plots and its browser check, mesh
+#                                       generation, detector training, the depth model's fit
 #
 # A program of another project links them with
 #   find_package(traytwin REQUIRED)
@@ -42,6 +42,6 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/traytwinConfig.cmake
 set(TRAYTWIN_DATA_DIR ${CMAKE_INSTALL_DATADIR}/traytwin)
 install(DIRECTORY assets/ DESTINATION ${TRAYTWIN_DATA_DIR}/assets)
 install(DIRECTORY scenes/ DESTINATION ${TRAYTWIN_DATA_DIR}/scenes)
-install(PROGRAMS scripts/plot_report.py scripts/make_part_mesh.py scripts/train_detector.py
-                 scripts/fit_depth_model.py
+install(PROGRAMS scripts/plot_report.py scripts/check_report_html.py scripts/make_part_mesh.py
+                 scripts/train_detector.py scripts/fit_depth_model.py
         DESTINATION ${TRAYTWIN_DATA_DIR}/scripts)
