@@ -1,5 +1,8 @@
 #include "sim/pick_video.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +21,26 @@
 namespace traytwin::sim {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// OpenCV's FFmpeg writer says on stderr that the WebM format has no tag for VP8, then writes
+// VP8 all the same: that line is kept off stderr (an encoder that does not open is told apart
+// by isOpened, and the frames go to PNG files instead)
+void OpenVp8Quietly(cv::VideoWriter* writer, const std::string& path, double fps, cv::Size size) {
+  std::fflush(stderr);
+  const int saved = dup(STDERR_FILENO);
+  const int null = open("/dev/null", O_WRONLY | O_CLOEXEC);
+  if (saved >= 0 && null >= 0) dup2(null, STDERR_FILENO);
+  writer->open(path, cv::VideoWriter::fourcc('V', 'P', '8', '0'), fps, size);
+  if (saved >= 0) {
+    dup2(saved, STDERR_FILENO);
+    close(saved);
+  }
+  if (null >= 0) close(null);
+}
+
+}  // namespace
 
 PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, double tool_yaw,
                          const std::string& stem, const std::string& caption) {
@@ -47,15 +70,15 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
   const double fps = 0.5 / recording.frame_interval;  // half speed
   fs::create_directories(fs::path(stem).parent_path());
   cv::VideoWriter writer;
-  const std::string mp4 = stem + ".mp4";
+  const std::string webm = stem + ".webm";
   // the encoder writes a file of its own beside the video, moved into place when whole
   const std::string encoding =
-      (fs::path(stem).parent_path() / ("." + fs::path(stem).filename().string() + ".encoding.mp4"))
+      (fs::path(stem).parent_path() / ("." + fs::path(stem).filename().string() + ".encoding.webm"))
           .string();
-  writer.open(encoding, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, cv::Size(width, height));
-  video.mp4 = writer.isOpened();
-  video.path = video.mp4 ? mp4 : stem;
-  if (!video.mp4) fs::create_directories(stem);
+  OpenVp8Quietly(&writer, encoding, fps, cv::Size(width, height));
+  video.webm = writer.isOpened();
+  video.path = video.webm ? webm : stem;
+  if (!video.webm) fs::create_directories(stem);
 
   for (size_t f = 0; f < recording.qpos.size(); ++f) {
     std::copy(recording.qpos[f].begin(), recording.qpos[f].end(), data->qpos);
@@ -70,7 +93,7 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
                 cv::LINE_AA);
     cv::putText(bgr, stamp, {10, height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1,
                 cv::LINE_AA);
-    if (video.mp4) {
+    if (video.webm) {
       writer.write(bgr);
     } else {
       char name[32];
@@ -79,7 +102,7 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
     }
     ++video.frames;
   }
-  if (video.mp4) {
+  if (video.webm) {
     writer.release();
     // VideoWriter reports no failure of its own: a video that is not there, or empty, is one
     std::error_code ec;
@@ -87,15 +110,15 @@ PickVideo WritePickVideo(const Cell& cell, const PickRecording& recording, doubl
     if (ec || size == 0) {
       fs::remove(encoding, ec);
       throw IoError(
-          mp4, "the video encoder wrote nothing (a full disk, or no permission to write there?)");
+          webm, "the video encoder wrote nothing (a full disk, or no permission to write there?)");
     }
     std::ifstream in(encoding, std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const bool read = in.good() || in.eof();
     fs::remove(encoding, ec);
     if (!read || bytes.size() != size)
-      throw IoError(mp4, "cannot read back the encoded video from " + encoding);
-    WriteOutputFile(mp4, bytes);
+      throw IoError(webm, "cannot read back the encoded video from " + encoding);
+    WriteOutputFile(webm, bytes);
   }
   return video;
 }

@@ -196,8 +196,10 @@ TEST(PickVideo, AFailedPickIsFilmedWithThePartInView) {
   std::filesystem::remove_all(stem);
   const PickVideo video = WritePickVideo(cell, recording, target.yaw, stem, "test");
   EXPECT_EQ(video.frames, static_cast<int>(recording.qpos.size()));
+  // VP8 in WebM, which browsers play (Debian's FFmpeg encodes it with libvpx)
+  EXPECT_TRUE(video.webm) << "no VP8 encoder: the frames went to " << video.path;
   std::vector<cv::Mat> frames;
-  if (video.mp4) {
+  if (video.webm) {
     cv::VideoCapture in(video.path);
     for (cv::Mat f; in.read(f);) frames.push_back(f.clone());
   } else {
