@@ -10,6 +10,8 @@ add_executable(traytwin
   render_command.cc
   report.cc
   report_cells.cc
+  report_gallery.cc
+  report_html.cc
   run_command.cc
   run_results.cc
   scene_commands.cc

@@ -27,6 +27,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// the report at the end of a run or merge: report.html lists the failures without re-running
+// any (traytwin report DIR does, for their media)
+ReportOptions EndOfRunReport() {
+  ReportOptions options;
+  options.gallery.rerun = 0;
+  return options;
+}
+
 Shard ShardOf(const std::string& flag) {
   if (!flag.empty()) return ParseShard(flag);
   if (const auto env = ShardFromEnvironment()) return *env;
@@ -62,7 +70,7 @@ int RunAndReport(const Campaign& c, const CampaignArgs& args) {
   const CampaignRunSummary run = RunCampaign(c, args.out, options);
   int status = kOk;
   if (options.shard.whole()) {
-    status = WriteReport(args.out, true);
+    status = WriteReport(args.out, EndOfRunReport());
   } else {
     std::printf("shard %d/%d done: %s/%s; join the shards with traytwin merge\n",
                 options.shard.index, options.shard.count, args.out.c_str(),
@@ -355,7 +363,7 @@ int Merge(const MergeArgs& args) {
   WriteOutputFile((fs::path(args.out) / "results.jsonl").string(), text);
   std::printf("traytwin merge: %zu configurations from %zu directories into %s/results.jsonl\n",
               records.records().size(), args.dirs.size(), args.out.c_str());
-  return WriteReport(args.out, true);
+  return WriteReport(args.out, EndOfRunReport());
 }
 
 int Replay(const ReplayArgs& args) {
@@ -393,6 +401,12 @@ int Replay(const ReplayArgs& args) {
   return same ? kOk : kFailure;
 }
 
-int Report(const ReportArgs& args) { return WriteReport(args.dir, !args.no_plots); }
+int Report(const ReportArgs& args) {
+  ReportOptions options;
+  options.plots = !args.no_plots;
+  options.gallery.rerun = args.gallery;
+  options.gallery.gl = GlBackendFlag(args.gl);
+  return WriteReport(args.dir, options);
+}
 
 }  // namespace traytwin::apps

@@ -136,6 +136,8 @@ int Replay(const ReplayArgs& args);
 struct ReportArgs {
   std::string dir;
   bool no_plots = false;
+  int gallery = 3;  ///< configurations run again for report.html's media
+  std::string gl = "auto";
 };
 int Report(const ReportArgs& args);
 

@@ -93,9 +93,17 @@ int main(int argc, char** argv) {
 
   traytwin::apps::ReportArgs report;
   CLI::App* report_cmd = app.add_subcommand(
-      "report", "Write summary.csv, parts.csv, report.md and plots for a campaign directory");
+      "report",
+      "Write summary.csv, parts.csv, report.md, report.html and plots for a campaign directory");
   report_cmd->add_option("dir", report.dir, "Campaign directory")->required();
   report_cmd->add_flag("--no-plots", report.no_plots, "Skip the matplotlib plots");
+  report_cmd
+      ->add_option("--gallery", report.gallery,
+                   "Configurations with failures (the worst first) run again for report.html's "
+                   "frame crops and pick videos; 0: none")
+      ->default_val(3);
+  report_cmd->add_option("--gl", report.gl, "OpenGL backend of the re-runs: auto, egl or osmesa")
+      ->default_val("auto");
 
   traytwin::apps::DatasetArgs dataset;
   CLI::App* dataset_cmd = app.add_subcommand(

@@ -14,6 +14,7 @@
 #include "apps/campaign.h"
 #include "apps/commands.h"
 #include "apps/report_cells.h"
+#include "apps/report_html.h"
 #include "common/assets.h"
 #include "common/json_io.h"
 #include "common/output_file.h"
@@ -159,7 +160,7 @@ std::string TargetMarkdown(const Campaign& c, const std::vector<int>& own,
   return md.str();
 }
 
-int WriteReport(const std::string& dir, bool plots) {
+int WriteReport(const std::string& dir, const ReportOptions& options) {
   const Campaign c = ReadCampaign(dir);
   CampaignRecords read = RecordsOf(c);
   for (const std::string& w : read.ReadDirectory(dir))
@@ -296,7 +297,7 @@ int WriteReport(const std::string& dir, bool plots) {
 
   std::string plot_note;
   std::vector<std::string> images;
-  if (plots) {
+  if (options.plots) {
     const std::string script = ScriptsDir() + "/plot_report.py";
     // Debian's interpreter, the one python3-matplotlib is installed for
     const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
@@ -366,8 +367,11 @@ int WriteReport(const std::string& dir, bool plots) {
   if (worst.empty() || outcome[worst.front()].first >= 1)
     md << "Every part of every configuration was picked.\n";
   WriteOutputFile((fs::path(dir) / "report.md").string(), md.str());
+  HtmlReportInput html{&c, &records, &cells, own, images, {}, dir};
+  html.gallery = MakeGallery(c, dir, records, options.gallery);
+  WriteOutputFile((fs::path(dir) / "report.html").string(), HtmlReportText(html));
   std::printf("%s", table.str().c_str());
-  std::printf("wrote %s/: summary.csv parts.csv report.md%s\n", dir.c_str(),
+  std::printf("wrote %s/: summary.csv parts.csv report.md report.html%s\n", dir.c_str(),
               images.empty() ? "" : (" and " + std::to_string(images.size()) + " plots").c_str());
   return kOk;
 }

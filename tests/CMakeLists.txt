@@ -92,3 +92,14 @@ if(NOT TRAYTWIN_SANITIZE AND NOT TRAYTWIN_BUILD_FUZZ)
                    ${CMAKE_CURRENT_BINARY_DIR}/install_check)
   set_tests_properties(Install.PackageBuildsAConsumerThatPerceivesAFixture PROPERTIES LABELS install)
 endif()
+
+# report.html of a campaign with filmed failures, loaded in headless Chromium (Debian's
+# chromium): no console error, every image and video resolves, and the check fails when a crop
+# or a video is broken. Not in the sanitizer build: what it checks is the page in a browser;
+# the report code it runs is run there by the campaign tests (every run writes report.html).
+if(NOT TRAYTWIN_SANITIZE AND NOT TRAYTWIN_BUILD_FUZZ)
+  add_test(NAME Browser.ReportHtmlLoadsWithEveryImageAndVideo
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/report_html_check.sh $<TARGET_FILE:traytwin> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/report_html_check)
+  set_tests_properties(Browser.ReportHtmlLoadsWithEveryImageAndVideo PROPERTIES LABELS browser)
+endif()

@@ -56,9 +56,26 @@ TEST(Campaign, StressRecordsEveryConfigurationWithItsSeedAndReplaysOne) {
     seeds.insert(j.at("seed").get<int>());
   }
   EXPECT_EQ(seeds.size(), 6u);  // each configuration its own seed
-  for (const char* f :
-       {"summary.csv", "parts.csv", "report.md", "campaign.json", "scenes/cell_000.yaml"}) {
+  for (const char* f : {"summary.csv", "parts.csv", "report.md", "report.html", "campaign.json",
+                        "scenes/cell_000.yaml"}) {
     EXPECT_TRUE(fs::exists(dir / "a" / f)) << f;
+  }
+  // report.html's heat map: each hole's parts and successes as the records count them
+  std::map<std::pair<int, int>, std::pair<int, int>> holes;  // -> parts, picked
+  for (const auto& [config, j] : a) {
+    for (const auto& p : j.at("parts")) {
+      auto& [parts, picked] = holes[{p.at("hole")[0].get<int>(), p.at("hole")[1].get<int>()}];
+      ++parts;
+      picked += p.at("success").get<bool>() ? 1 : 0;
+    }
+  }
+  ASSERT_EQ(holes.size(), 9u);
+  const std::string html = Slurp(dir / "a/report.html");
+  for (const auto& [hole, counts] : holes) {
+    const std::string title = "[" + std::to_string(hole.first) + ", " +
+                              std::to_string(hole.second) + "]: " + std::to_string(counts.second) +
+                              " of " + std::to_string(counts.first) + " picked";
+    EXPECT_THAT(html, HasSubstr(title));
   }
   // one job gives the same records as two
   ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 6 --jobs 1 --out " +
