@@ -63,19 +63,36 @@ table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding
 th{background:#f2f2f2}td.l,th.l{text-align:left}
 table.heat td{width:3.2em;height:2.6em;text-align:center;font-size:11px;line-height:1.2}
 table.heat th{font-weight:normal;font-size:11px}
-.heats{display:flex;flex-wrap:wrap;gap:1.5em}.heats figure{margin:0}
+.heats{display:flex;flex-wrap:wrap;gap:1.5em;align-items:flex-start}.heats figure{margin:0}
+.heats figcaption{max-width:16em}td{white-space:nowrap}
 figcaption{font-size:12px;color:#555;max-width:40em}
 .plots img{max-width:100%;height:auto;margin:.5em 0;display:block}
 .gallery{display:grid;grid-template-columns:repeat(auto-fill,minmax(340px,1fr));gap:1em}
 .card{border:1px solid #ccc;border-radius:4px;padding:.5em}
 .card img,.card video{width:160px;height:auto;vertical-align:top;background:#eee}
+a.play{display:flex;align-items:center;justify-content:center;width:160px;height:120px;
+background:#333;color:#fff;text-decoration:none;border-radius:3px}
 .card .media{display:flex;gap:6px;flex-wrap:wrap}
 .card code{display:block;font-size:11px;word-break:break-all;background:#f6f6f6;padding:3px}
 .note{color:#a50;font-size:12px}.reason{font-weight:bold}
 svg text{font-size:11px}
 )";
 
+// a pick's video element is made when its link is followed: a page of many videos opens as
+// fast as one of none (each element costs the browser a media player, even unloaded)
 const char* kScript = R"(
+document.querySelectorAll('a.play').forEach(function (a) {
+  a.addEventListener('click', function (event) {
+    event.preventDefault();
+    var v = document.createElement('video');
+    v.src = a.dataset.video;
+    v.controls = true;
+    v.muted = true;
+    v.preload = 'metadata';
+    a.replaceWith(v);
+    v.play().catch(function () {});
+  });
+});
 document.querySelectorAll('button.copy').forEach(function (b) {
   b.addEventListener('click', function () {
     var text = b.previousElementSibling.textContent;
@@ -404,7 +421,8 @@ std::string HtmlReportText(const HtmlReportInput& in) {
       html << "<img src=\"" << UrlOf(e.crop) << "\" alt=\"frame around hole [" << e.hole[0] << ", "
            << e.hole[1] << "]\" loading=\"lazy\" decoding=\"async\">";
     if (!e.video.empty())
-      html << "<video src=\"" << UrlOf(e.video) << "\" controls muted preload=\"none\"></video>";
+      html << "<a class=\"play\" href=\"" << UrlOf(e.video) << "\" data-video=\"" << UrlOf(e.video)
+           << "\">&#9654; the pick</a>";
     html << "</div><div>" << Escape(e.detail) << "</div>";
     if (!e.note.empty()) html << "<div class=\"note\">" << Escape(e.note) << "</div>";
     html << "<code>" << Escape(e.replay) << "</code><button class=\"copy\">copy</button></div>\n";

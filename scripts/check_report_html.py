@@ -41,6 +41,8 @@ CHECK_MEDIA_JS = r"""
     try { await img.decode(); } catch (e) {}
     if (!(img.complete && img.naturalWidth > 0)) bad.push('image ' + img.getAttribute('src'));
   }));
+  // a link to a pick's video becomes its <video> when followed (report.html's script)
+  document.querySelectorAll('a[data-video]').forEach((a) => a.click());
   const videos = [...document.querySelectorAll('video')];
   await Promise.all(videos.map((v) => new Promise((resolve) => {
     let settled = false;
