@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "apps/report.h"
+#include "perception/tray_prior.h"
 #include "sim/pick.h"
 
 namespace traytwin::apps {
@@ -153,8 +154,15 @@ std::map<std::pair<int, int>, HoleCount> HoleCounts(const HtmlReportInput& in,
 
 std::string HeatMap(const std::map<std::pair<int, int>, HoleCount>& holes,
                     const std::string& caption) {
+  // a tray has at most perception::kMaxTraySide rows and columns; a record's hole beyond
+  // them is counted, not drawn
   int rows = 0, cols = 0;
+  long beyond = 0;
   for (const auto& [hole, h] : holes) {
+    if (hole.first >= perception::kMaxTraySide || hole.second >= perception::kMaxTraySide) {
+      ++beyond;
+      continue;
+    }
     rows = std::max(rows, hole.first + 1);
     cols = std::max(cols, hole.second + 1);
   }
@@ -180,7 +188,10 @@ std::string HeatMap(const std::map<std::pair<int, int>, HoleCount>& holes,
     }
     html << "</tr>";
   }
-  html << "</table><figcaption>" << Escape(caption) << "</figcaption></figure>";
+  html << "</table><figcaption>" << Escape(caption)
+       << (beyond ? "; " + std::to_string(beyond) + " hole(s) beyond the largest tray left out"
+                  : "")
+       << "</figcaption></figure>";
   return html.str();
 }
 

@@ -11,7 +11,8 @@ target_link_libraries(traytwin_fuzz_input PUBLIC traytwin_common)
 add_library(traytwin_fuzz_campaign STATIC
   ${PROJECT_SOURCE_DIR}/apps/campaign.cc ${PROJECT_SOURCE_DIR}/apps/campaign_records.cc
   ${PROJECT_SOURCE_DIR}/apps/run_results.cc
-  ${PROJECT_SOURCE_DIR}/apps/report.cc ${PROJECT_SOURCE_DIR}/apps/report_cells.cc)
+  ${PROJECT_SOURCE_DIR}/apps/report.cc ${PROJECT_SOURCE_DIR}/apps/report_cells.cc
+  ${PROJECT_SOURCE_DIR}/apps/report_gallery.cc ${PROJECT_SOURCE_DIR}/apps/report_html.cc)
 target_include_directories(traytwin_fuzz_campaign PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(traytwin_fuzz_campaign PUBLIC traytwin_sim)
 

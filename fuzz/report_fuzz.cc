@@ -1,6 +1,7 @@
-// The report of a campaign (traytwin report, without plots) over any results file. The campaign
-// is fuzz/report_campaign.json: the sweep the seeds come from (2 cells of 2 configurations, each
-// with a twin), its cells' scenes written short; its results.jsonl is the input.
+// The report of a campaign (traytwin report, without plots or re-runs: the CSV files, report.md
+// and report.html) over any results file. The campaign is fuzz/report_campaign.json: the sweep
+// the seeds come from (2 cells of 2 configurations, each with a twin), its cells' scenes
+// written short; its results.jsonl is the input.
 
 #include <cstdint>
 #include <cstdio>
@@ -18,8 +19,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return std::freopen("/dev/null", "w", stdout) != nullptr;
   }();
   TT_DEMAND(ready);
-  traytwin::fuzz::ReadAsFile(data, size, "results.jsonl", [](const std::string& path) {
-    traytwin::apps::WriteReport(fs::path(path).parent_path().string(), false);
+  // no plots, and no configuration run again for report.html's media
+  traytwin::apps::ReportOptions options;
+  options.plots = false;
+  options.gallery.rerun = 0;
+  traytwin::fuzz::ReadAsFile(data, size, "results.jsonl", [&options](const std::string& path) {
+    traytwin::apps::WriteReport(fs::path(path).parent_path().string(), options);
   });
   return 0;
 }
