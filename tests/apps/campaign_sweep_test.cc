@@ -258,7 +258,7 @@ TEST(Campaign, TargetGivesTheSmallestValueFromWhichOnEveryCellReachesTheRate) {
               << "\n";
     }
   }
-  const CliRun report = Traytwin("report " + out.string() + " --no-plots", dir);
+  const CliRun report = Traytwin("report " + out.string() + " --no-plots --gallery 0", dir);
   ASSERT_EQ(report.status, 0) << report.err;
   const std::string md = Slurp(out / "report.md");
   EXPECT_NE(md.find("## Smallest tray.pitch_mm reaching 99 %"), std::string::npos) << md;
@@ -315,7 +315,7 @@ TEST(Campaign, CampaignMadeBeforeComparisonsStillLoads) {
       << R"("perception_status":"fit too poor","grasp_error_mm":null,"axis_error_deg":null,"success":false,)"
       << R"("reason":"no_grasp","cycle_time_s":null,"detail":"perception: fit too poor: RMS error 0.41 mm, 62 % of the points matched"}]})"
       << "\n";
-  const CliRun report = Traytwin("report " + old.string() + " --no-plots", dir);
+  const CliRun report = Traytwin("report " + old.string() + " --no-plots --gallery 0", dir);
   ASSERT_EQ(report.status, 0) << report.err;
   const std::string md = Slurp(old / "report.md");
   EXPECT_NE(md.find("- `no_grasp` 1: perception gave no grasp"), std::string::npos) << md;
