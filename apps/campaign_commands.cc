@@ -402,6 +402,11 @@ int Replay(const ReplayArgs& args) {
 }
 
 int Report(const ReportArgs& args) {
+  // bad input is refused before anything is written
+  if (args.gallery < 0 || args.gallery > kMaxGalleryRerun)
+    throw InputError("", 0, "--gallery",
+                     std::to_string(args.gallery) + " is out of range; allowed [0, " +
+                         std::to_string(kMaxGalleryRerun) + "]");
   ReportOptions options;
   options.plots = !args.no_plots;
   options.gallery.rerun = args.gallery;

@@ -77,6 +77,12 @@ TEST(Campaign, StressRecordsEveryConfigurationWithItsSeedAndReplaysOne) {
                               " of " + std::to_string(counts.first) + " picked";
     EXPECT_THAT(html, HasSubstr(title));
   }
+  // a gallery out of range is refused before anything is written
+  const auto written = fs::last_write_time(dir / "a/report.html");
+  const CliRun bad = Traytwin("report " + (dir / "a").string() + " --gallery 1001", dir);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--gallery: 1001 is out of range; allowed [0, 1000]"));
+  EXPECT_EQ(fs::last_write_time(dir / "a/report.html"), written);
   // one job gives the same records as two
   ASSERT_EQ(Traytwin("stress --scene " + scene.string() + " --configs 6 --jobs 1 --out " +
                          (dir / "b").string(),
