@@ -24,6 +24,6 @@ start=$(date +%s)
 "$bin" report "$out/campaign" > "$out/report.log" 2>&1
 echo "report with its gallery: $(( $(date +%s) - start )) s; report.html $(stat -c %s "$out/campaign/report.html") bytes," \
   "$(grep -o '<img ' "$out/campaign/report.html" | wc -l) images," \
-  "$(grep -o '<video ' "$out/campaign/report.html" | wc -l) videos," \
+  "$(grep -o 'data-video=' "$out/campaign/report.html" | wc -l) videos," \
   "$(grep -o 'class="card"' "$out/campaign/report.html" | wc -l) failure cards"
 /usr/bin/python3 scripts/check_report_html.py "$out/campaign/report.html" --loads 10
