@@ -120,7 +120,11 @@ int Evaluate(const EvalArgs& args) {
     const sim::PartGeometry g = sim::ResolvePartGeometry(config, "");
     model = perception::SampleMesh(*g.mesh, 2000, 1);
   }
-  const io::Evaluation e = io::Evaluate(poses, truth, model);
+  // MSPD projects through the frame's camera, when the frame has one
+  std::optional<perception::CameraInfo> camera;
+  if (fs::exists(InFrame(args.frame, "camera.json"), ec))
+    camera = io::ScoringCamera(io::ReadCameraJson(InFrame(args.frame, "camera.json")), truth);
+  const io::Evaluation e = io::Evaluate(poses, truth, model, camera ? &*camera : nullptr);
   nlohmann::json j = io::EvaluationToJson(e);
   j["frame"] = args.frame;
   j["poses"] = args.poses;

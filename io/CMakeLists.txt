@@ -12,6 +12,7 @@ add_library(traytwin_io
   evaluation.cc
   frame_io.cc
   ground_truth_io.cc
+  pose_errors.cc
   poses_io.cc
   tray_prior_io.cc
 )

@@ -10,6 +10,7 @@
 #include "common/json_reader.h"
 #include "common/units.h"
 #include "io/detection_metrics.h"
+#include "io/pose_errors.h"
 #include "perception/kd_tree.h"
 
 namespace traytwin::io {
@@ -89,35 +90,6 @@ double AddS(const ModelCloud& model, const Eigen::Isometry3d& est, const Eigen::
   return sum / model.points.size();
 }
 
-// Largest point distance, minimised over rotations about the part's axis (1 degree steps).
-// Exact, without measuring every point at every rotation: the largest distance over every 32nd
-// point is a lower bound of a rotation's; rotations are measured over all points in the order
-// of that bound, until the bound of the next cannot beat the best found.
-double Mssd(const ModelCloud& model, const Eigen::Isometry3d& est, const Eigen::Isometry3d& gt) {
-  const std::vector<Eigen::Vector3d>& points = model.points;
-  auto worst_squared = [&](const Eigen::Isometry3d& sym, size_t stride, double enough) {
-    double worst = 0;
-    for (size_t i = 0; i < points.size() && worst < enough; i += stride) {
-      worst = std::max(worst, (est * points[i] - sym * points[i]).squaredNorm());
-    }
-    return worst;
-  };
-  std::vector<Eigen::Isometry3d> syms(360);
-  std::vector<std::pair<double, int>> bounds(360);
-  for (int k = 0; k < 360; ++k) {
-    syms[k] = gt * Eigen::AngleAxisd(k * M_PI / 180, Eigen::Vector3d::UnitZ());
-    bounds[k] = {worst_squared(syms[k], 32, INFINITY), k};
-  }
-  std::sort(bounds.begin(), bounds.end());
-  double best = INFINITY;
-  for (const auto& [bound, k] : bounds) {
-    if (bound >= best) break;
-    // stopped once it reaches the best: it cannot be the minimum then
-    best = std::min(best, worst_squared(syms[k], 1, best));
-  }
-  return std::sqrt(best);
-}
-
 }  // namespace
 
 namespace {
@@ -151,13 +123,89 @@ void ScoreTrayAndDetections(const PosesFile& poses, const GroundTruth& truth, Ev
   e->detection_precision = RateOf(e->detection_tp, e->detections);
 }
 
+// MSPD of a posed part through `camera` (true pose in the world); infinite when a model point
+// lies at or behind the camera's plane in either pose. `radius`: the largest distance of a model
+// point from the part frame's origin, which the symmetries (turns about the origin) keep.
+double PartMspd(const ModelCloud& model, double radius, const perception::CameraInfo& camera,
+                const Eigen::Isometry3d& X_WP_est, const Eigen::Isometry3d& X_WP_true,
+                const std::vector<Eigen::Isometry3d>& symmetries) {
+  const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
+  const Eigen::Isometry3d X_CP_est = X_CW * X_WP_est, X_CP_true = X_CW * X_WP_true;
+  if (X_CP_est.translation().z() <= radius || X_CP_true.translation().z() <= radius)
+    return INFINITY;
+  return Mspd(model.points, camera.intrinsics, X_CP_est, X_CP_true, symmetries);
+}
+
+// The recall at each threshold of `thresholds` over `present` parts, and the mean of those from
+// `first` on (BOP's average recall).
+void Recalls(const std::vector<double>& errors, const std::vector<double>& thresholds, int present,
+             size_t first, std::vector<Rate>* recall, Rate* average) {
+  for (double th : thresholds) {
+    const auto below =
+        std::count_if(errors.begin(), errors.end(), [&](double x) { return x < th; });
+    recall->push_back(RateOf(static_cast<int>(below), present));
+  }
+  if (present == 0) return;
+  double sum = 0;
+  for (size_t k = first; k < thresholds.size(); ++k) sum += *(*recall)[k];
+  *average = sum / (thresholds.size() - first);
+}
+
+// The errors of a posed part against its truth; MSPD when there is a camera.
+struct PartScorer {
+  const ModelCloud& model;
+  const perception::CameraInfo* camera;
+  std::vector<Eigen::Isometry3d> symmetries = AxisSymmetries();
+  double radius = 0;  // of the model about the part frame's origin
+
+  void Score(const PartResult& r, const PartTruth& t, PartError* pe) const {
+    pe->grasp_error = DistanceToLine(r.grasp.p_W, t.bottom_W, t.top_W);
+    pe->axis_error =
+        std::acos(std::clamp(r.axis_W.normalized().dot(t.axis_W.normalized()), -1.0, 1.0));
+    pe->add_s = AddS(model, r.X_WP, t.X_WP);
+    pe->mssd = Mssd(model.points, r.X_WP, t.X_WP, symmetries);
+    if (camera) pe->mspd = PartMspd(model, radius, *camera, r.X_WP, t.X_WP, symmetries);
+  }
+};
+
+// The summaries and recalls over the posed present parts.
+void SummariseParts(const std::vector<PartError>& parts, bool with_mspd, Evaluation* e) {
+  std::vector<double> grasp, axis, add_s, mssd, mspd;
+  for (const PartError& p : parts) {
+    if (!p.present || !p.posed) continue;
+    grasp.push_back(p.grasp_error);
+    axis.push_back(p.axis_error);
+    add_s.push_back(p.add_s);
+    mssd.push_back(p.mssd);
+    if (std::isfinite(p.mspd)) mspd.push_back(p.mspd);
+  }
+  e->grasp_error = Summarise(grasp);
+  e->axis_error = Summarise(axis);
+  e->mssd = Summarise(mssd);
+  Rate unused;
+  Recalls(add_s, e->thresholds, e->present, 3, &e->add_s_recall, &unused);
+  Recalls(mssd, e->thresholds, e->present, 3, &e->mssd_recall, &e->bop_mssd_recall);
+  if (!with_mspd) return;
+  e->mspd_scored = true;
+  e->mspd = Summarise(mspd);
+  Recalls(mspd, e->mspd_thresholds, e->present, 0, &e->mspd_recall, &e->bop_mspd_recall);
+}
+
 }  // namespace
 
-Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model) {
+Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model,
+                    const perception::CameraInfo* camera) {
   Evaluation e;
   e.diameter = ModelDiameter(model);
+  // BOP19: MSSD at 0.05..0.5 of the diameter, MSPD at 5r..50r px, r = image width / 640
   e.thresholds = {1e-3, 2e-3, 3e-3};
   for (int k = 1; k <= 10; ++k) e.thresholds.push_back(0.05 * k * e.diameter);
+  if (camera) {
+    for (int k = 1; k <= 10; ++k)
+      e.mspd_thresholds.push_back(5.0 * k * camera->intrinsics.width / 640);
+  }
+  PartScorer scorer{model, camera};
+  for (const Eigen::Vector3d& p : model.points) scorer.radius = std::max(scorer.radius, p.norm());
 
   std::map<std::array<int, 2>, const PartTruth*> by_hole;
   for (const PartTruth& t : truth.parts) {
@@ -165,7 +213,6 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
       throw InputError("", 0, "parts", HoleName(t.hole) + " holds two true parts");
   }
   std::set<std::array<int, 2>> listed;
-  std::vector<double> grasp, axis, add_s, mssd;
   int posed_any = 0;
   for (const PartResult& r : poses.parts) {
     if (!listed.insert(r.hole).second)
@@ -179,23 +226,11 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
     posed_any += pe.posed;
     if (!pe.present) {
       e.false_found += r.found;
-      e.parts.push_back(pe);
-      continue;
-    }
-    ++e.present;
-    e.found += r.found;
-    if (pe.posed) {
-      const PartTruth& t = *it->second;
-      ++e.posed;
-      pe.grasp_error = DistanceToLine(r.grasp.p_W, t.bottom_W, t.top_W);
-      pe.axis_error =
-          std::acos(std::clamp(r.axis_W.normalized().dot(t.axis_W.normalized()), -1.0, 1.0));
-      pe.add_s = AddS(model, r.X_WP, t.X_WP);
-      pe.mssd = Mssd(model, r.X_WP, t.X_WP);
-      grasp.push_back(pe.grasp_error);
-      axis.push_back(pe.axis_error);
-      add_s.push_back(pe.add_s);
-      mssd.push_back(pe.mssd);
+    } else {
+      ++e.present;
+      e.found += r.found;
+      e.posed += pe.posed;
+      if (pe.posed) scorer.Score(r, *it->second, &pe);
     }
     e.parts.push_back(pe);
   }
@@ -211,21 +246,16 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
   }
   e.recall = RateOf(e.posed, e.present);
   e.precision = RateOf(e.posed, posed_any);
-  e.grasp_error = Summarise(grasp);
-  e.axis_error = Summarise(axis);
-  for (double th : e.thresholds) {
-    auto below = [&](const std::vector<double>& v) {
-      return static_cast<int>(std::count_if(v.begin(), v.end(), [&](double x) { return x < th; }));
-    };
-    e.add_s_recall.push_back(RateOf(below(add_s), e.present));
-    e.mssd_recall.push_back(RateOf(below(mssd), e.present));
-  }
-  if (e.present) {
-    e.bop_mssd_recall = 0.0;
-    for (int k = 0; k < 10; ++k) *e.bop_mssd_recall += *e.mssd_recall[3 + k] / 10;
-  }
+  SummariseParts(e.parts, camera != nullptr, &e);
   ScoreTrayAndDetections(poses, truth, &e);
   return e;
+}
+
+perception::CameraInfo ScoringCamera(const perception::CameraInfo& frame,
+                                     const GroundTruth& truth) {
+  perception::CameraInfo camera = frame;
+  if (truth.has_poses) camera.X_WC = truth.X_WC;
+  return camera;
 }
 
 nlohmann::json EvaluationToJson(const Evaluation& e) {
@@ -253,6 +283,14 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
   j["add_s"] = add_s;
   j["mssd"] = mssd;
   j["bop_mssd_recall"] = JsonOf(e.bop_mssd_recall);
+  j["mssd_mm"] = JsonOf(e.mssd, 1e3);
+  // MSPD: null throughout without a camera
+  nlohmann::json mspd = nlohmann::json::array();
+  for (size_t i = 0; i < e.mspd_thresholds.size(); ++i)
+    mspd.push_back({{"threshold_px", e.mspd_thresholds[i]}, {"recall", JsonOf(e.mspd_recall[i])}});
+  j["mspd"] = e.mspd_scored ? mspd : nlohmann::json();
+  j["mspd_px"] = e.mspd_scored ? JsonOf(e.mspd, 1) : nlohmann::json();
+  j["bop_mspd_recall"] = JsonOf(e.bop_mspd_recall);
   j["tray_pose_error"] =
       e.tray_scored ? nlohmann::json({{"position_mm", e.tray_position_error * 1e3},
                                       {"rotation_deg", e.tray_rotation_error * kDegPerRad}})
@@ -266,6 +304,8 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
       pj["axis_error_deg"] = p.axis_error * kDegPerRad;
       pj["add_s_mm"] = p.add_s * 1e3;
       pj["mssd_mm"] = p.mssd * 1e3;
+      if (e.mspd_scored)
+        pj["mspd_px"] = std::isfinite(p.mspd) ? nlohmann::json(p.mspd) : nlohmann::json();
     }
     parts.push_back(pj);
   }
@@ -298,6 +338,13 @@ std::string EvaluationSummary(const Evaluation& e) {
                 rate(e.mssd_recall[1]).c_str(), rate(e.mssd_recall[2]).c_str(), e.diameter * 1e3,
                 rate(e.bop_mssd_recall).c_str());
   out += buf;
+  out += "  MSSD: " + Text(e.mssd, 1e3, "mm") + "\n";
+  if (e.mspd_scored) {
+    std::snprintf(buf, sizeof buf, "  MSPD: %s; BOP AR_MSPD (%.1f-%.1f px): %s\n",
+                  Text(e.mspd, 1, "px").c_str(), e.mspd_thresholds.front(),
+                  e.mspd_thresholds.back(), rate(e.bop_mspd_recall).c_str());
+    out += buf;
+  }
   if (e.tray_scored) {
     std::snprintf(buf, sizeof buf, "  tray found relative to the camera: %.3f mm, %.3f deg off\n",
                   e.tray_position_error * 1e3, e.tray_rotation_error * kDegPerRad);

@@ -4,11 +4,15 @@
 /// Per part: the distance from the grasp point to the true axis (the line through the part's
 /// true axis end points) and the angle between the axes; the BOP benchmark's symmetric pose
 /// errors for a part symmetric about its axis: ADD-S (mean distance from each model point in
-/// the estimated pose to the nearest model point in the true pose) and MSSD (the largest model
-/// point distance, minimised over rotations about the axis). The BOP thresholds are fractions
-/// of the object diameter (the largest distance between two model points, 31.6 mm for the
-/// 10 x 30 mm pin), too coarse for a 17 mm gripper, so the recalls are also given at 1, 2 and
-/// 3 mm. Detection: the detector's boxes against the visible ground-truth boxes at IoU 0.5.
+/// the estimated pose to the nearest model point in the true pose), MSSD (the largest model
+/// point distance) and MSPD (the largest distance between the model points' projections in the
+/// image, pixels), both minimised over the turns about the axis BOP samples (pose_errors.h).
+/// BOP19's recall thresholds: MSSD 0.05, 0.10 .. 0.50 of the object diameter (the largest
+/// distance between two model points, 31.6 mm for the 10 x 30 mm pin), MSPD 5r, 10r .. 50r px
+/// with r = image width / 640; the average recalls over each list are BOP's AR_MSSD and
+/// AR_MSPD. The MSSD thresholds are too coarse for a 17 mm gripper, so its recalls are also
+/// given at 1, 2 and 3 mm. Detection: the detector's boxes against the visible ground-truth
+/// boxes at IoU 0.5.
 
 #include <array>
 #include <nlohmann/json.hpp>
@@ -17,6 +21,7 @@
 #include <vector>
 
 #include "io/poses_io.h"
+#include "perception/camera.h"
 #include "perception/ground_truth.h"
 #include "perception/tray_prior.h"
 
@@ -31,6 +36,7 @@ struct PartError {
   double axis_error = 0;   ///< radians
   double add_s = 0;        ///< metres
   double mssd = 0;         ///< metres
+  double mspd = 0;         ///< pixels, when the evaluation had a camera; may be infinite
 };
 
 /// Median, 95th percentile and largest of a set of values; all 0 and `count` 0 for an empty
@@ -61,6 +67,14 @@ struct Evaluation {
   std::vector<double> thresholds;    ///< metres: 1, 2, 3 mm, then the BOP fractions of the diameter
   std::vector<Rate> add_s_recall, mssd_recall;  ///< per threshold, over the present parts
   Rate bop_mssd_recall;  ///< mean MSSD recall over 0.05..0.5 of the diameter (BOP's AR_MSSD)
+  Summary3 mssd;         ///< metres, over the posed present parts
+  /// MSPD, scored when the evaluation had a camera: pixels, its thresholds 5r..50r px (r = image
+  /// width / 640), the recall at each over the present parts, and their mean (BOP's AR_MSPD).
+  bool mspd_scored = false;
+  Summary3 mspd;                        ///< over the parts with a finite MSPD
+  std::vector<double> mspd_thresholds;  ///< pixels
+  std::vector<Rate> mspd_recall;
+  Rate bop_mspd_recall;
   /// How far off the tray's pose relative to the camera was found (when the poses hold one and
   /// the truth holds the true poses): the tray origin's distance, metres, and the angle, radians.
   bool tray_scored = false;
@@ -68,10 +82,19 @@ struct Evaluation {
 };
 
 /// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's). Every part of
-/// `truth` counts as present; one the poses do not list is missed. Throws InputError when the
-/// poses or the truth list a hole twice.
+/// `truth` counts as present; one the poses do not list is missed. `camera`: the frame's camera
+/// (its intrinsics, and its true pose in the world: the truth's X_WC where the truth has one);
+/// MSPD projects both poses through it, and is not scored without it; a part with a model point
+/// at or behind the camera's plane in either pose has no MSPD (infinite: above every threshold,
+/// null in the JSON). Throws InputError when the poses or the truth list a hole twice.
 Evaluation Evaluate(const PosesFile& poses, const perception::GroundTruth& truth,
-                    const perception::ModelCloud& model);
+                    const perception::ModelCloud& model,
+                    const perception::CameraInfo* camera = nullptr);
+
+/// The camera MSPD projects through: `frame`'s intrinsics, and the truth's camera pose where the
+/// truth has one (the frame's calibrated pose otherwise).
+perception::CameraInfo ScoringCamera(const perception::CameraInfo& frame,
+                                     const perception::GroundTruth& truth);
 
 nlohmann::json EvaluationToJson(const Evaluation& e);
 

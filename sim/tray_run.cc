@@ -201,9 +201,11 @@ void TrayRun::ScoreFirstFrame() {
   cloud_ = geometry_.mesh
                ? perception::SampleMesh(*geometry_.mesh, 2000, 1)
                : perception::SampleCylinder(geometry_.dims.radius, geometry_.dims.length, 2000, 1);
+  const perception::CameraInfo camera =
+      io::ScoringCamera(rep_.capture.frame.camera, rep_.capture.truth);
   rep_.evaluation = io::Evaluate(
       io::PosesOf(rep_.perception, rep_.detector, part_model_.shape, geometry_.mesh_path),
-      rep_.capture.truth, cloud_);
+      rep_.capture.truth, cloud_, &camera);
 
   const int n = cell_.num_parts();
   part_at_hole_.assign(layout_.holes.size(), -1);
@@ -240,9 +242,10 @@ void TrayRun::LookAgain(int next_hole) {
   }
   const perception::FrameResult again =
       pipeline_.Run(cap.frame, cap.tray, *again_detector, reach_, scope);
+  const perception::CameraInfo camera = io::ScoringCamera(cap.frame.camera, cap.truth);
   const io::Evaluation scored = io::Evaluate(
       io::PosesOf(again, again_detector->name(), part_model_.shape, geometry_.mesh_path), cap.truth,
-      cloud_);
+      cloud_, &camera);
   for (size_t i = 0; i < layout_.holes.size(); ++i) {
     if (picked_[i] || (!scope.holes.empty() && !scope.holes[i])) continue;
     rep_.perception.parts[i] = again.parts[i];

@@ -133,13 +133,15 @@ TEST(Evaluation, MeasuresGraspAndAxisErrorsAndCountsEmptyHoles) {
 }
 
 // MSSD as BOP defines it for a part symmetric about its axis: the largest distance between the
-// model's points under the two poses, minimised over turns about the axis (1 deg steps), here
-// measured at every point and every turn. Evaluate must give exactly this, poses near and far.
+// model's points under the two poses, minimised over turns about the axis (BOP's sampling:
+// ceil(pi / 0.01) = 315 turns), here measured at every point and every turn. Evaluate must give
+// this, poses near and far.
 double MssdByDefinition(const ModelCloud& m, const Eigen::Isometry3d& est,
                         const Eigen::Isometry3d& gt) {
   double best = INFINITY;
-  for (int k = 0; k < 360; ++k) {
-    const Eigen::Isometry3d sym = gt * Eigen::AngleAxisd(k * M_PI / 180, Eigen::Vector3d::UnitZ());
+  for (int k = 0; k < 315; ++k) {
+    const Eigen::Isometry3d sym =
+        gt * Eigen::AngleAxisd(k * 2 * M_PI / 315, Eigen::Vector3d::UnitZ());
     double worst = 0;
     for (const auto& p : m.points) worst = std::max(worst, (est * p - sym * p).squaredNorm());
     best = std::min(best, worst);
@@ -170,7 +172,8 @@ TEST(Evaluation, MssdIsExactlyTheLargestDistanceMinimisedOverTurnsAboutTheAxis) 
     poses.parts = {PosedAt(0, 0, est)};
     const Evaluation e = Evaluate(poses, gt, model);
     ASSERT_EQ(e.parts.size(), 1u);
-    EXPECT_EQ(e.parts[0].mssd, MssdByDefinition(model, est, truth)) << "trial " << trial;
+    // to a picometre: the same sums, composed in another order
+    EXPECT_NEAR(e.parts[0].mssd, MssdByDefinition(model, est, truth), 1e-12) << "trial " << trial;
   }
 }
 
