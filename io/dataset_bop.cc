@@ -24,16 +24,37 @@ using perception::CameraInfo;
 using perception::CameraIntrinsics;
 namespace {
 
+// Per vertex, the unit outward normal: the sum of its faces' normals weighted by their areas
+// (faces counter-clockwise from outside); +z for a vertex no face of any area touches.
+std::vector<Eigen::Vector3d> VertexNormals(const TriangleMesh& mesh) {
+  std::vector<Eigen::Vector3d> n(mesh.vertices.size(), Eigen::Vector3d::Zero());
+  for (const auto& f : mesh.faces) {
+    const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]],
+                          &c = mesh.vertices[f[2]];
+    const Eigen::Vector3d twice_area_normal = (b - a).cross(c - a);
+    for (int k : f) n[k] += twice_area_normal;
+  }
+  for (Eigen::Vector3d& v : n)
+    v = v.norm() > 0 ? Eigen::Vector3d(v.normalized()) : Eigen::Vector3d::UnitZ();
+  return n;
+}
+
+// ASCII PLY as the BOP toolkit's inout.load_ply and save_ply read and write it: x y z in
+// millimetres, nx ny nz, triangles as `vertex_indices`.
 void WritePly(const TriangleMesh& mesh, const fs::path& path) {
+  const std::vector<Eigen::Vector3d> normals = VertexNormals(mesh);
   std::ostringstream o;
   o << "ply\nformat ascii 1.0\ncomment traytwin part model, millimetres\n"
     << "element vertex " << mesh.vertices.size()
     << "\nproperty float x\nproperty float y\nproperty float z\n"
+    << "property float nx\nproperty float ny\nproperty float nz\n"
     << "element face " << mesh.faces.size()
     << "\nproperty list uchar int vertex_indices\nend_header\n";
-  char buf[96];
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f\n", 1e3 * v.x(), 1e3 * v.y(), 1e3 * v.z());
+  char buf[160];
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d &v = mesh.vertices[i], &n = normals[i];
+    std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.7f %.7f %.7f\n", 1e3 * v.x(), 1e3 * v.y(),
+                  1e3 * v.z(), n.x(), n.y(), n.z());
     o << buf;
   }
   for (const auto& f : mesh.faces) o << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
