@@ -144,6 +144,7 @@ struct DatasetArgs {
   int images = 0;
   std::string out;
   std::string format = "coco";
+  std::string voc_split = "8:1:1";  ///< TRAIN:VAL:TEST images per run (io::VocSplit)
   int first_seed = 1000;
   int augment = 0;  ///< augmented copies per rendered frame
   bool randomize = true;

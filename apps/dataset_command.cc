@@ -121,6 +121,7 @@ void CheckCount(int n, const char* key, int lo, int hi) {
 int Dataset(const DatasetArgs& args) {
   const sim::Scene base = sim::LoadScene(args.scene);
   const io::DatasetFormat format = io::ParseDatasetFormat(args.format);
+  const io::VocSplit split = io::ParseVocSplit(args.voc_split);
   CheckCount(args.images, "--images", 1, 1000000);
   CheckCount(args.augment, "--augment", 0, 1000);
   CheckCount(args.first_seed, "--first-seed", 0, 2147483647 - args.images);
@@ -132,7 +133,7 @@ int Dataset(const DatasetArgs& args) {
     const sim::PartGeometry& g = cell.part_geometry();
     model.mesh = g.mesh ? *g.mesh : CylinderMesh(g.dims.radius, g.dims.length);
   }
-  auto writer = io::MakeDatasetWriter(format, args.out, model);
+  auto writer = io::MakeDatasetWriter(format, args.out, model, split);
   auto gl = sim::GlContext::Create(backend);
   const auto t0 = std::chrono::steady_clock::now();
   int written = 0, boxes = 0;

@@ -107,6 +107,11 @@ int main(int argc, char** argv) {
   dataset_cmd->add_option("--out", dataset.out, "Dataset directory (created)")->required();
   dataset_cmd->add_option("--format", dataset.format, "voc, coco or bop")->default_val("coco");
   dataset_cmd
+      ->add_option("--voc-split", dataset.voc_split,
+                   "VOC image sets TRAIN:VAL:TEST: in each run of that many consecutive frames, "
+                   "the first TRAIN train, the next VAL validate, the last TEST test")
+      ->default_val("8:1:1");
+  dataset_cmd
       ->add_option("--first-seed", dataset.first_seed,
                    "Seed of the first frame; frame i uses first + i")
       ->default_val(1000);

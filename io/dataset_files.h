@@ -41,7 +41,7 @@ std::vector<double> RowMajor(const Eigen::Matrix3d& R);
 Eigen::Matrix3d Matrix3(const json& v, const std::string& where);
 Eigen::Vector3d Vector3(const json& v, const std::string& where);
 
-std::unique_ptr<DatasetWriter> MakeVocWriter(const fs::path& dir);
+std::unique_ptr<DatasetWriter> MakeVocWriter(const fs::path& dir, const VocSplit& split);
 std::vector<LabelledImage> ReadVoc(const fs::path& dir);
 std::unique_ptr<DatasetWriter> MakeCocoWriter(const fs::path& dir);
 std::vector<LabelledImage> ReadCoco(const fs::path& dir);

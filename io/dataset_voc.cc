@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 #include <sstream>
 
 #include "common/errors.h"
@@ -47,7 +48,7 @@ int IntElement(const std::string& xml, const std::string& tag, const std::string
 
 class VocWriter : public DatasetWriter {
  public:
-  explicit VocWriter(const fs::path& dir) : dir_(dir) {
+  VocWriter(const fs::path& dir, const VocSplit& split) : dir_(dir), split_(split) {
     for (const char* sub : {"JPEGImages", "Annotations", "ImageSets/Main"}) MakeDirs(dir_ / sub);
   }
   void Add(const LabelledImage& image) override {
@@ -76,32 +77,45 @@ class VocWriter : public DatasetWriter {
     }
     x << "</annotation>\n";
     WriteOutputFile((dir_ / "Annotations" / (stem + ".xml")).string(), x.str());
-    list_ << stem << "\n";
+    const int in_run = count_ % (split_.train + split_.val + split_.test);
+    const int set = in_run < split_.train ? 0 : in_run < split_.train + split_.val ? 1 : 2;
+    lists_[set] << stem << "\n";
+    if (set < 2) lists_[3] << stem << "\n";
     ++count_;
   }
   void Finish() override {
-    WriteOutputFile((dir_ / "ImageSets/Main/default.txt").string(), list_.str());
+    const char* names[4] = {"train", "val", "test", "trainval"};
+    for (int k = 0; k < 4; ++k) {
+      WriteOutputFile((dir_ / "ImageSets/Main" / (std::string(names[k]) + ".txt")).string(),
+                      lists_[k].str());
+    }
   }
 
  private:
   fs::path dir_;
+  VocSplit split_;
   int count_ = 0;
-  std::ostringstream list_;
+  std::ostringstream lists_[4];  // train, val, test, trainval
 };
 
 }  // namespace
 
-std::unique_ptr<DatasetWriter> MakeVocWriter(const fs::path& dir) {
-  return std::make_unique<VocWriter>(dir);
+std::unique_ptr<DatasetWriter> MakeVocWriter(const fs::path& dir, const VocSplit& split) {
+  return std::make_unique<VocWriter>(dir, split);
 }
 
 std::vector<LabelledImage> ReadVoc(const fs::path& dir) {
-  const fs::path list = dir / "ImageSets/Main/default.txt";
-  std::ifstream in(list);
-  if (!in) throw InputError(list.string(), 0, "", "no such file (not a traytwin VOC export?)");
+  // every image: trainval's and test's, in the order of their numbers
+  std::set<std::string> stems;
+  for (const char* name : {"trainval.txt", "test.txt"}) {
+    const fs::path list = dir / "ImageSets/Main" / name;
+    std::ifstream in(list);
+    if (!in) throw InputError(list.string(), 0, "", "no such file (not a traytwin VOC export?)");
+    for (std::string stem; std::getline(in, stem);)
+      if (!stem.empty()) stems.insert(stem);
+  }
   std::vector<LabelledImage> out;
-  for (std::string stem; std::getline(in, stem);) {
-    if (stem.empty()) continue;
+  for (const std::string& stem : stems) {
     const fs::path file = dir / "Annotations" / (stem + ".xml");
     std::ifstream xf(file);
     if (!xf) throw InputError(file.string(), 0, "", "no such file");

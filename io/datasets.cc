@@ -110,11 +110,35 @@ double LabelledPart::VisibleFraction() const {
   return all > 0 ? std::min(1.0, double(PixelsVisible()) / all) : 0.0;
 }
 
+VocSplit ParseVocSplit(const std::string& text, const std::string& key) {
+  std::vector<std::string> fields(1);
+  for (char c : text) {
+    if (c == ':')
+      fields.emplace_back();
+    else
+      fields.back() += c;
+  }
+  auto count = [](const std::string& f, int lowest) {
+    const bool digits = !f.empty() && f.size() <= 4 && f.find_first_not_of("0123456789") == f.npos;
+    const int n = digits ? std::stoi(f) : -1;
+    return n >= lowest && n <= 1000 ? n : -1;
+  };
+  VocSplit split;
+  if (fields.size() == 3) split = {count(fields[0], 1), count(fields[1], 0), count(fields[2], 0)};
+  if (fields.size() != 3 || split.train < 0 || split.val < 0 || split.test < 0) {
+    throw InputError("", 0, key,
+                     "'" + text +
+                         "' is not TRAIN:VAL:TEST (three whole numbers, train 1-1000, val and "
+                         "test 0-1000; e.g. 8:1:1)");
+  }
+  return split;
+}
+
 std::unique_ptr<DatasetWriter> MakeDatasetWriter(DatasetFormat format, const std::string& dir,
-                                                 const DatasetModel& model) {
+                                                 const DatasetModel& model, const VocSplit& split) {
   switch (format) {
     case DatasetFormat::kVoc:
-      return dataset_files::MakeVocWriter(dir);
+      return dataset_files::MakeVocWriter(dir, split);
     case DatasetFormat::kCoco:
       return dataset_files::MakeCocoWriter(dir);
     case DatasetFormat::kBop:

@@ -3,7 +3,7 @@
 /// formats users' tools read:
 ///  - `voc`: Pascal VOC, as LabelImg writes it: JPEGImages/NNNNNN.png, Annotations/NNNNNN.xml
 ///    (one <object> with a <bndbox> per visible part, 1-based inclusive pixel corners),
-///    ImageSets/Main/default.txt;
+///    ImageSets/Main/{train,val,trainval,test}.txt, the image sets the VOC devkit reads (VocSplit);
 ///  - `coco`: images/NNNNNN.png and annotations.json (COCO object detection: boxes [x, y, w, h]
 ///    in pixels, area, and each instance's visible mask as uncompressed RLE, column-major);
 ///  - `bop`: the BOP benchmark's layout: camera.json, models/ (models_info.json and
@@ -60,6 +60,20 @@ struct DatasetModel {
   bool symmetric_about_axis = true;
 };
 
+/// How a VOC export splits its images among ImageSets/Main/train.txt, val.txt and test.txt
+/// (trainval.txt lists train and val): in each run of train + val + test consecutive image
+/// indices, the first `train` go to train, the next `val` to val, the last `test` to test, so
+/// an image's set depends on its index only and every set spans the whole sequence.
+struct VocSplit {
+  int train = 8;  ///< images per run, >= 1
+  int val = 1;    ///< >= 0
+  int test = 1;   ///< >= 0
+};
+
+/// "TRAIN:VAL:TEST", e.g. "8:1:1"; throws InputError naming `key` unless three whole numbers,
+/// train 1-1000, val and test 0-1000.
+VocSplit ParseVocSplit(const std::string& text, const std::string& key = "--voc-split");
+
 /// Writes images as they come; Finish() writes the files that index all of them. Images are
 /// numbered from 0 in the order added.
 class DatasetWriter {
@@ -69,9 +83,10 @@ class DatasetWriter {
   virtual void Finish() = 0;
 };
 
-/// `dir` is created. Throws InputError when it cannot be written.
+/// `dir` is created. `split`: VOC only. Throws InputError when it cannot be written.
 std::unique_ptr<DatasetWriter> MakeDatasetWriter(DatasetFormat format, const std::string& dir,
-                                                 const DatasetModel& model);
+                                                 const DatasetModel& model,
+                                                 const VocSplit& split = {});
 
 /// What a dataset holds, read back. Fields a format does not carry stay at their defaults:
 /// VOC has boxes only; COCO boxes and visible masks; BOP everything but rgb-only frames.

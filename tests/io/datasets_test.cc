@@ -148,6 +148,46 @@ TEST(Datasets, VocRoundTripGivesTheBoxes) {
   }
 }
 
+// The devkit's image sets: runs of train + val + test indices, trainval = train and val.
+TEST(Datasets, VocImageSetsAreTheDevkitsSplitByIndex) {
+  const fs::path dir = Scratch("voc_split");
+  auto writer = MakeDatasetWriter(DatasetFormat::kVoc, dir.string(), TestModel(), {2, 1, 1});
+  const LabelledImage im = SyntheticImage(1);
+  for (int i = 0; i < 9; ++i) writer->Add(im);
+  writer->Finish();
+  auto list = [&](const char* name) {
+    std::ifstream in(dir / "ImageSets" / "Main" / name);
+    std::string all, line;
+    while (std::getline(in, line)) all += line + " ";
+    return all;
+  };
+  EXPECT_EQ(list("train.txt"), "000000 000001 000004 000005 000008 ");
+  EXPECT_EQ(list("val.txt"), "000002 000006 ");
+  EXPECT_EQ(list("test.txt"), "000003 000007 ");
+  EXPECT_EQ(list("trainval.txt"), "000000 000001 000002 000004 000005 000006 000008 ");
+  EXPECT_FALSE(fs::exists(dir / "ImageSets" / "Main" / "default.txt"));
+  EXPECT_EQ(ReadDataset(DatasetFormat::kVoc, dir.string()).size(), 9u);
+}
+
+TEST(Datasets, VocSplitIsParsedOrRefusedNamingTheFlag) {
+  const VocSplit s = ParseVocSplit("7:2:1");
+  EXPECT_EQ(s.train, 7);
+  EXPECT_EQ(s.val, 2);
+  EXPECT_EQ(s.test, 1);
+  EXPECT_EQ(ParseVocSplit("1:0:0").train, 1);
+  for (const char* bad : {"0:1:1", "8:1", "8:1:1:1", "a:1:1", "8:-1:1", "8:1:1001", "", "8::1"}) {
+    try {
+      ParseVocSplit(bad);
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--voc-split: '" + std::string(bad) +
+                                           "' is not TRAIN:VAL:TEST"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(Datasets, CocoRoundTripGivesTheBoxesAndMasks) {
   const auto written = TwoImages();
   const auto read = WriteAndRead(DatasetFormat::kCoco, written);
