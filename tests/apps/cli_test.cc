@@ -101,6 +101,11 @@ TEST(Cli, PerceiveThenEvalScoreAFrame) {
   EXPECT_TRUE(
       std::regex_search(e.out, std::regex(R"(grasp point to true axis: median \d\.\d\d mm)")))
       << e.out;
+  // BOP19's MSPD through the frame's camera, thresholds 5r..50r px with r = 1280 / 640
+  EXPECT_TRUE(std::regex_search(
+      e.out,
+      std::regex(R"(MSPD: median \d+\.\d\d px, .*BOP AR_MSPD \(10\.0-100\.0 px\): [01]\.\d{3})")))
+      << e.out;
   EXPECT_TRUE(fs::exists(dir / "frame/eval.json"));
   // the oracle detector needs the ground truth; a real capture has none
   fs::remove(dir / "frame/gt.json");

@@ -132,6 +132,12 @@ TEST(Detector, EachExportFormatReadsBackAsTheRenderedGroundTruth) {
     for (const auto& p : images[0].parts)
       if (!p.box_visib.empty()) boxes.push_back(p.box_visib);
     EXPECT_EQ(boxes, truth);
+    if (std::string(format) == "voc") {
+      // one frame: the first of a run, so train (and trainval); val and test are empty
+      for (const char* set : {"train", "val", "trainval", "test"})
+        EXPECT_TRUE(fs::exists(out / "ImageSets/Main" / (std::string(set) + ".txt"))) << set;
+      EXPECT_EQ(fs::file_size(out / "ImageSets/Main/val.txt"), 0u);
+    }
     if (std::string(format) != "bop") continue;
     // poses: the model frame in the camera, back in the world, is the part's true pose
     ASSERT_EQ(images[0].parts.size(), gt.parts.size());
