@@ -123,9 +123,10 @@ void ScoreTrayAndDetections(const PosesFile& poses, const GroundTruth& truth, Ev
   e->detection_precision = RateOf(e->detection_tp, e->detections);
 }
 
-// MSPD of a posed part through `camera` (true pose in the world); infinite when a model point
-// lies at or behind the camera's plane in either pose. `radius`: the largest distance of a model
-// point from the part frame's origin, which the symmetries (turns about the origin) keep.
+// MSPD of a posed part through `camera` (true pose in the world); infinite when the part frame's
+// origin lies less than `radius` in front of the camera's plane in either pose, where a model
+// point may be behind the camera. `radius`: the largest distance of a model point from the
+// origin, which the symmetries (turns about the origin) keep.
 double PartMspd(const ModelCloud& model, double radius, const perception::CameraInfo& camera,
                 const Eigen::Isometry3d& X_WP_est, const Eigen::Isometry3d& X_WP_true,
                 const std::vector<Eigen::Isometry3d>& symmetries) {

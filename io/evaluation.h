@@ -84,9 +84,11 @@ struct Evaluation {
 /// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's). Every part of
 /// `truth` counts as present; one the poses do not list is missed. `camera`: the frame's camera
 /// (its intrinsics, and its true pose in the world: the truth's X_WC where the truth has one);
-/// MSPD projects both poses through it, and is not scored without it; a part with a model point
-/// at or behind the camera's plane in either pose has no MSPD (infinite: above every threshold,
-/// null in the JSON). Throws InputError when the poses or the truth list a hole twice.
+/// MSPD projects both poses through it, and is not scored without it; a part whose frame origin
+/// lies, in either pose, less than the model's radius about it (the largest distance of a model
+/// point from the origin) in front of the camera's plane, where a point may be behind the
+/// camera, has no MSPD (infinite: above every threshold, null in the JSON). Throws InputError when
+/// the poses or the truth list a hole twice.
 Evaluation Evaluate(const PosesFile& poses, const perception::GroundTruth& truth,
                     const perception::ModelCloud& model,
                     const perception::CameraInfo* camera = nullptr);
