@@ -7,10 +7,10 @@
 ///  - `coco`: images/NNNNNN.png and annotations.json (COCO object detection: boxes [x, y, w, h]
 ///    in pixels, area, and each instance's visible mask as uncompressed RLE, column-major);
 ///  - `bop`: the BOP benchmark's layout: camera.json, models/ (models_info.json and
-///    obj_000001.ply in millimetres), and one scene folder train/000000/ with rgb/, depth/
-///    (16-bit, millimetres = value * depth_scale), mask/ (whole silhouettes), mask_visib/,
-///    scene_camera.json, scene_gt.json (model-to-camera poses, millimetres) and
-///    scene_gt_info.json (boxes, pixel counts, visible fraction).
+///    obj_000001.ply in millimetres with unit outward vertex normals), and one scene folder
+///    train/000000/ with rgb/, depth/ (16-bit, millimetres = value * depth_scale), mask/ (whole
+///    silhouettes), mask_visib/, scene_camera.json, scene_gt.json (model-to-camera poses,
+///    millimetres) and scene_gt_info.json (boxes, pixel counts, visible fraction).
 /// Every format is read back by the same module, for the round-trip tests and for tools that
 /// want the labels in memory.
 
