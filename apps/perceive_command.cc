@@ -98,7 +98,11 @@ int Evaluate(const EvalArgs& args) {
   const io::PosesFile poses = io::ReadPoses(args.poses, bounds);
   const perception::GroundTruth truth = io::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
   const perception::ModelCloud model = EvaluationModel(poses.part, poses.mesh_path);
-  const io::Evaluation e = io::Evaluate(poses, truth, model);
+  // MSPD projects through the frame's camera, when the frame has one
+  std::optional<perception::CameraInfo> camera;
+  if (fs::exists(InFrame(args.frame, "camera.json"), ec))
+    camera = io::ScoringCamera(io::ReadCameraJson(InFrame(args.frame, "camera.json")), truth);
+  const io::Evaluation e = io::Evaluate(poses, truth, model, camera ? &*camera : nullptr);
   nlohmann::json j = io::EvaluationToJson(e);
   j["frame"] = args.frame;
   j["poses"] = args.poses;

@@ -4,6 +4,7 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <variant>
 
 #include "apps/commands.h"
@@ -105,7 +106,7 @@ using PosesArg = std::variant<const PerceptionResult*, std::string>;
 using TruthArg = std::variant<const perception::GroundTruth*, std::string>;
 
 py::dict Evaluate(const PosesArg& poses_arg, const TruthArg& truth_arg,
-                  const perception::TrayPrior* tray) {
+                  const perception::TrayPrior* tray, const perception::CameraInfo* camera) {
   if (poses_arg.index() == 0 && !std::get<0>(poses_arg))
     throw InputError("", 0, "poses", "give a Perception or the path of a poses.json, not None");
   if (truth_arg.index() == 0 && !std::get<0>(truth_arg))
@@ -120,7 +121,10 @@ py::dict Evaluate(const PosesArg& poses_arg, const TruthArg& truth_arg,
                                               ? *std::get<0>(truth_arg)
                                               : io::ReadGroundTruth(std::get<1>(truth_arg), tray);
     const perception::ModelCloud model = apps::EvaluationModel(poses.part, poses.mesh_path);
-    j = io::EvaluationToJson(io::Evaluate(poses, truth, model));
+    // MSPD projects through the frame's camera, placed where the truth says it was
+    std::optional<perception::CameraInfo> scoring;
+    if (camera) scoring = io::ScoringCamera(*camera, truth);
+    j = io::EvaluationToJson(io::Evaluate(poses, truth, model, scoring ? &*scoring : nullptr));
     j["detector"] = poses.detector;
     j["timing_ms"] = poses.timing_ms;
   }
@@ -146,9 +150,11 @@ void BindPerception(py::module_& m) {
         "`traytwin perceive`; `detector` overrides the scene's (classical, oracle, onnx; the "
         "oracle needs the frame's GroundTruth and mask).");
   m.def("evaluate", &Evaluate, py::arg("poses"), py::arg("truth"), py::arg("tray") = nullptr,
+        py::arg("camera") = nullptr,
         "Scores poses (a Perception, or the path of a poses.json) against the ground truth (a "
         "GroundTruth, or the path of a gt.json) as `traytwin eval` does; the eval.json content "
-        "as a dict (metres and radians unless a key says otherwise).");
+        "as a dict (metres and radians unless a key says otherwise). With the frame's Camera, "
+        "MSPD (pixels) as well, as `traytwin eval` gives it for a frame with a camera.json.");
 }
 
 }  // namespace traytwin::python

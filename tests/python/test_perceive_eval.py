@@ -65,13 +65,14 @@ def scores(e):
 
 
 def test_evaluation_matches_traytwin_eval(perceived, fixture_frame, tmp_path):
-    _, tray, truth = fixture_frame
+    frame, tray, truth = fixture_frame
     poses = tmp_path / "poses.json"
     perceived.write(str(poses))
     run_cli("eval", "--frame", FIXTURE, "--poses", str(poses), "--out", str(tmp_path / "eval.json"))
     cli = json.loads((tmp_path / "eval.json").read_text())
-    from_objects = traytwin.evaluate(perceived, truth)
-    from_files = traytwin.evaluate(str(poses), FIXTURE + "/gt.json", tray)
+    from_objects = traytwin.evaluate(perceived, truth, camera=frame.camera)
+    from_files = traytwin.evaluate(str(poses), FIXTURE + "/gt.json", tray, frame.camera)
+    assert cli["mspd_px"]["median"] > 0 and from_objects["mspd_px"] == cli["mspd_px"]
     assert scores(from_files) == scores(cli)
     # written and read back, the poses lose nothing eval uses
     assert json.dumps(scores(from_objects), sort_keys=True) == json.dumps(scores(cli), sort_keys=True)
