@@ -13,6 +13,7 @@ add_library(traytwin_io
   frame_io.cc
   ground_truth_io.cc
   pose_errors.cc
+  vsd.cc
   poses_io.cc
   tray_prior_io.cc
 )

@@ -35,7 +35,7 @@ traytwin_test(perception_test SOURCES perception/geometry_test.cc perception/gra
               perception/cell_thresholds_test.cc perception/window_blend_test.cc perception/options_test.cc
               LINKS traytwin_perception LABELS unit)
 traytwin_test(io_test SOURCES io/frame_test.cc io/grasp_evaluation_test.cc io/datasets_test.cc
-              io/pose_errors_test.cc io/bop_model_test.cc
+              io/pose_errors_test.cc io/bop_model_test.cc io/vsd_test.cc
               LINKS traytwin_io LABELS unit)
 traytwin_test(perception_pipeline_test SOURCES perception/pipeline_test.cc LABELS perception)
 # the pipeline on the committed fixture frame, without the simulator
