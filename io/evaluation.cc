@@ -11,6 +11,7 @@
 #include "common/units.h"
 #include "io/detection_metrics.h"
 #include "io/pose_errors.h"
+#include "io/vsd.h"
 #include "perception/kd_tree.h"
 
 namespace traytwin::io {
@@ -152,10 +153,14 @@ void Recalls(const std::vector<double>& errors, const std::vector<double>& thres
   *average = sum / (thresholds.size() - first);
 }
 
-// The errors of a posed part against its truth; MSPD when there is a camera.
+// The errors of a posed part against its truth; MSPD when there is a camera, VSD when there is
+// the frame's depth as well.
 struct PartScorer {
   const ModelCloud& model;
   const perception::CameraInfo* camera;
+  const VsdFrame* vsd_frame;
+  std::vector<double> vsd_taus;  // fractions of the diameter
+  double diameter = 0;
   std::vector<Eigen::Isometry3d> symmetries = AxisSymmetries();
   double radius = 0;  // of the model about the part frame's origin
 
@@ -166,8 +171,43 @@ struct PartScorer {
     pe->add_s = AddS(model, r.X_WP, t.X_WP);
     pe->mssd = Mssd(model.points, r.X_WP, t.X_WP, symmetries);
     if (camera) pe->mspd = PartMspd(model, radius, *camera, r.X_WP, t.X_WP, symmetries);
+    if (vsd_frame) {
+      const Eigen::Isometry3d X_CW = camera->X_WC.inverse();
+      pe->vsd = Vsd(*vsd_frame->mesh, camera->intrinsics, X_CW * r.X_WP, X_CW * t.X_WP,
+                    *vsd_frame->depth, camera->depth_scale, kBopVsdDelta, vsd_taus, diameter);
+    }
   }
 };
+
+// VSD's recall at each threshold, averaged over the taus, over the present parts (a part without
+// a pose counts as wrong), and their mean (AR_VSD).
+void VsdRecalls(const std::vector<PartError>& parts, Evaluation* e) {
+  std::vector<double> mean_errors;
+  for (const PartError& p : parts) {
+    if (!p.present || !p.posed) continue;
+    double sum = 0;
+    for (double x : p.vsd) sum += x;
+    mean_errors.push_back(sum / static_cast<double>(p.vsd.size()));
+  }
+  e->vsd = Summarise(mean_errors);
+  if (e->present == 0) {
+    e->vsd_recall.assign(e->vsd_thresholds.size(), Rate());
+    return;
+  }
+  double total = 0;
+  for (double theta : e->vsd_thresholds) {
+    long correct = 0;
+    for (const PartError& p : parts) {
+      if (!p.present || !p.posed) continue;
+      for (double x : p.vsd) correct += x < theta;
+    }
+    const double recall =
+        static_cast<double>(correct) / (static_cast<double>(e->vsd_taus.size()) * e->present);
+    e->vsd_recall.push_back(recall);
+    total += recall;
+  }
+  e->bop_vsd_recall = total / static_cast<double>(e->vsd_thresholds.size());
+}
 
 // The summaries and recalls over the posed present parts.
 void SummariseParts(const std::vector<PartError>& parts, bool with_mspd, Evaluation* e) {
@@ -195,7 +235,7 @@ void SummariseParts(const std::vector<PartError>& parts, bool with_mspd, Evaluat
 }  // namespace
 
 Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const ModelCloud& model,
-                    const perception::CameraInfo* camera) {
+                    const perception::CameraInfo* camera, const VsdFrame* vsd_frame) {
   Evaluation e;
   e.diameter = ModelDiameter(model);
   // BOP19: MSSD at 0.05..0.5 of the diameter, MSPD at 5r..50r px, r = image width / 640
@@ -205,7 +245,23 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
     for (int k = 1; k <= 10; ++k)
       e.mspd_thresholds.push_back(5.0 * k * camera->intrinsics.width / 640);
   }
-  PartScorer scorer{model, camera};
+  PartScorer scorer{model, camera, camera ? vsd_frame : nullptr, {}, e.diameter};
+  if (scorer.vsd_frame) {
+    const cv::Mat& depth = *vsd_frame->depth;
+    const perception::CameraIntrinsics& K = camera->intrinsics;
+    if (depth.type() != CV_16UC1 || depth.cols != K.width || depth.rows != K.height)
+      throw InputError("", 0, "depth",
+                       "the depth image is not 16-bit of the camera's " + std::to_string(K.width) +
+                           " x " + std::to_string(K.height) + " px");
+    // BOP19: delta 15 mm; tau and theta 0.05..0.5 (tau of the diameter)
+    e.vsd_scored = true;
+    e.vsd_delta = kBopVsdDelta;
+    for (int k = 1; k <= 10; ++k) {
+      e.vsd_taus.push_back(k / 20.0);
+      e.vsd_thresholds.push_back(k / 20.0);
+    }
+    scorer.vsd_taus = e.vsd_taus;
+  }
   for (const Eigen::Vector3d& p : model.points) scorer.radius = std::max(scorer.radius, p.norm());
 
   std::map<std::array<int, 2>, const PartTruth*> by_hole;
@@ -248,6 +304,7 @@ Evaluation Evaluate(const PosesFile& poses, const GroundTruth& truth, const Mode
   e.recall = RateOf(e.posed, e.present);
   e.precision = RateOf(e.posed, posed_any);
   SummariseParts(e.parts, camera != nullptr, &e);
+  if (e.vsd_scored) VsdRecalls(e.parts, &e);
   ScoreTrayAndDetections(poses, truth, &e);
   return e;
 }
@@ -292,6 +349,16 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
   j["mspd"] = e.mspd_scored ? mspd : nlohmann::json();
   j["mspd_px"] = e.mspd_scored ? JsonOf(e.mspd, 1) : nlohmann::json();
   j["bop_mspd_recall"] = JsonOf(e.bop_mspd_recall);
+  // VSD: null throughout without the frame's depth
+  nlohmann::json vsd_recall = nlohmann::json::array();
+  for (size_t i = 0; i < e.vsd_thresholds.size(); ++i)
+    vsd_recall.push_back({{"threshold", e.vsd_thresholds[i]}, {"recall", JsonOf(e.vsd_recall[i])}});
+  j["vsd"] = e.vsd_scored ? nlohmann::json({{"delta_mm", e.vsd_delta * 1e3},
+                                            {"taus", e.vsd_taus},
+                                            {"recall", vsd_recall},
+                                            {"mean_error", JsonOf(e.vsd, 1)}})
+                          : nlohmann::json();
+  j["bop_vsd_recall"] = JsonOf(e.bop_vsd_recall);
   j["tray_pose_error"] =
       e.tray_scored ? nlohmann::json({{"position_mm", e.tray_position_error * 1e3},
                                       {"rotation_deg", e.tray_rotation_error * kDegPerRad}})
@@ -307,6 +374,7 @@ nlohmann::json EvaluationToJson(const Evaluation& e) {
       pj["mssd_mm"] = p.mssd * 1e3;
       if (e.mspd_scored)
         pj["mspd_px"] = std::isfinite(p.mspd) ? nlohmann::json(p.mspd) : nlohmann::json();
+      if (e.vsd_scored) pj["vsd"] = p.vsd;
     }
     parts.push_back(pj);
   }
@@ -344,6 +412,16 @@ std::string EvaluationSummary(const Evaluation& e) {
     std::snprintf(buf, sizeof buf, "  MSPD: %s; BOP AR_MSPD (%.1f-%.1f px): %s\n",
                   Text(e.mspd, 1, "px").c_str(), e.mspd_thresholds.front(),
                   e.mspd_thresholds.back(), rate(e.bop_mspd_recall).c_str());
+    out += buf;
+  }
+  if (e.vsd_scored) {
+    char spread[96] = "n/a (no part posed)";
+    if (e.vsd.count)
+      std::snprintf(spread, sizeof spread, "median %.3f, p95 %.3f, max %.3f", e.vsd.median,
+                    e.vsd.p95, e.vsd.max);
+    std::snprintf(buf, sizeof buf,
+                  "  VSD (delta %.0f mm, mean over tau 0.05-0.5 x diameter): %s; BOP AR_VSD: %s\n",
+                  e.vsd_delta * 1e3, spread, rate(e.bop_vsd_recall).c_str());
     out += buf;
   }
   if (e.tray_scored) {

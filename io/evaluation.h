@@ -16,10 +16,12 @@
 
 #include <array>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "common/mesh.h"
 #include "io/poses_io.h"
 #include "perception/camera.h"
 #include "perception/ground_truth.h"
@@ -37,6 +39,8 @@ struct PartError {
   double add_s = 0;        ///< metres
   double mssd = 0;         ///< metres
   double mspd = 0;         ///< pixels, when the evaluation had a camera; may be infinite
+  /// VSD at each of Evaluation::vsd_taus, when the evaluation had the frame's depth (1: all wrong).
+  std::vector<double> vsd;
 };
 
 /// Median, 95th percentile and largest of a set of values; all 0 and `count` 0 for an empty
@@ -75,10 +79,27 @@ struct Evaluation {
   std::vector<double> mspd_thresholds;  ///< pixels
   std::vector<Rate> mspd_recall;
   Rate bop_mspd_recall;
+  /// VSD, scored when the evaluation had the frame's depth and the part's mesh (BOP19: delta
+  /// 15 mm, tau 0.05..0.5 of the diameter, correct below each threshold theta 0.05..0.5):
+  /// `vsd_recall[i]` is the recall at theta i averaged over the taus, their mean BOP's AR_VSD,
+  /// and `vsd` the per-part mean of the errors over the taus.
+  bool vsd_scored = false;
+  double vsd_delta = 0;                          ///< metres
+  std::vector<double> vsd_taus, vsd_thresholds;  ///< fractions of the diameter; errors
+  std::vector<Rate> vsd_recall;
+  Rate bop_vsd_recall;
+  Summary3 vsd;  ///< over the posed present parts
   /// How far off the tray's pose relative to the camera was found (when the poses hold one and
   /// the truth holds the true poses): the tray origin's distance, metres, and the angle, radians.
   bool tray_scored = false;
   double tray_position_error = 0, tray_rotation_error = 0;
+};
+
+/// What VSD needs besides the camera: the frame's depth (CV_16UC1 of the camera's size, in
+/// units of its depth_scale, 0 where there is none) and the part's surface in the part frame.
+struct VsdFrame {
+  const cv::Mat* depth = nullptr;
+  const TriangleMesh* mesh = nullptr;
 };
 
 /// `model`: the part's model cloud in the part frame (a mesh's or a cylinder's). Every part of
@@ -87,11 +108,13 @@ struct Evaluation {
 /// MSPD projects both poses through it, and is not scored without it; a part whose frame origin
 /// lies, in either pose, less than the model's radius about it (the largest distance of a model
 /// point from the origin) in front of the camera's plane, where a point may be behind the
-/// camera, has no MSPD (infinite: above every threshold, null in the JSON). Throws InputError when
-/// the poses or the truth list a hole twice.
+/// camera, has no MSPD (infinite: above every threshold, null in the JSON). `vsd_frame`, with the
+/// camera: VSD as well (io/vsd.h); a depth image of another size than the camera's is refused
+/// (InputError). Throws InputError when the poses or the truth list a hole twice.
 Evaluation Evaluate(const PosesFile& poses, const perception::GroundTruth& truth,
                     const perception::ModelCloud& model,
-                    const perception::CameraInfo* camera = nullptr);
+                    const perception::CameraInfo* camera = nullptr,
+                    const VsdFrame* vsd_frame = nullptr);
 
 /// The camera MSPD projects through: `frame`'s intrinsics, and the truth's camera pose where the
 /// truth has one (the frame's calibrated pose otherwise).
