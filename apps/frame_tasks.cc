@@ -35,13 +35,25 @@ ScenePerception PerceiveWithScene(const sim::Scene& scene, const perception::Fra
   return out;
 }
 
-perception::ModelCloud EvaluationModel(const PartDims& part, const std::string& mesh_path) {
-  if (mesh_path.empty()) return perception::SampleCylinder(part.radius, part.length, 2000, 1);
+namespace {
+
+// The mesh as perception used it: centred on its bounding box, like the simulator's.
+TriangleMesh CentredMesh(const std::string& mesh_path) {
   sim::PartConfig config;
   config.shape = sim::PartKind::kMesh;
   config.mesh = mesh_path;
-  const sim::PartGeometry g = sim::ResolvePartGeometry(config, "");
-  return perception::SampleMesh(*g.mesh, 2000, 1);
+  return *sim::ResolvePartGeometry(config, "").mesh;
+}
+
+}  // namespace
+
+perception::ModelCloud EvaluationModel(const PartDims& part, const std::string& mesh_path) {
+  if (mesh_path.empty()) return perception::SampleCylinder(part.radius, part.length, 2000, 1);
+  return perception::SampleMesh(CentredMesh(mesh_path), 2000, 1);
+}
+
+TriangleMesh EvaluationMesh(const PartDims& part, const std::string& mesh_path) {
+  return mesh_path.empty() ? CylinderMesh(part.radius, part.length, 96) : CentredMesh(mesh_path);
 }
 
 }  // namespace traytwin::apps

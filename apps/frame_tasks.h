@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "common/mesh.h"
 #include "common/part_dims.h"
 #include "perception/frame.h"
 #include "perception/ground_truth.h"
@@ -34,5 +35,9 @@ ScenePerception PerceiveWithScene(const sim::Scene& scene, const perception::Fra
 /// The model cloud `traytwin eval` scores poses with: the mesh as perception used it (centred on
 /// its bounding box, like the simulator's), or the cylinder `part` when `mesh_path` is empty.
 perception::ModelCloud EvaluationModel(const PartDims& part, const std::string& mesh_path);
+
+/// The surface VSD renders: the same mesh, or the cylinder `part` with 96 sides (its flats lie
+/// within 3 um of the circle of a 5 mm radius).
+TriangleMesh EvaluationMesh(const PartDims& part, const std::string& mesh_path);
 
 }  // namespace traytwin::apps

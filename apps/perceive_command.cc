@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
 
 #include "apps/commands.h"
 #include "apps/frame_tasks.h"
@@ -98,11 +99,23 @@ int Evaluate(const EvalArgs& args) {
   const io::PosesFile poses = io::ReadPoses(args.poses, bounds);
   const perception::GroundTruth truth = io::ReadGroundTruth(InFrame(args.frame, "gt.json"), bounds);
   const perception::ModelCloud model = EvaluationModel(poses.part, poses.mesh_path);
-  // MSPD projects through the frame's camera, when the frame has one
+  // MSPD projects through the frame's camera, when the frame has one; VSD needs its depth too
   std::optional<perception::CameraInfo> camera;
-  if (fs::exists(InFrame(args.frame, "camera.json"), ec))
+  cv::Mat depth;
+  TriangleMesh surface;
+  std::optional<io::VsdFrame> vsd;
+  if (fs::exists(InFrame(args.frame, "camera.json"), ec)) {
     camera = io::ScoringCamera(io::ReadCameraJson(InFrame(args.frame, "camera.json")), truth);
-  const io::Evaluation e = io::Evaluate(poses, truth, model, camera ? &*camera : nullptr);
+    if (fs::exists(InFrame(args.frame, "depth.png"), ec)) {
+      const perception::CameraIntrinsics& K = camera->intrinsics;
+      depth = io::ReadImageFile(InFrame(args.frame, "depth.png"), cv::IMREAD_UNCHANGED, CV_16UC1,
+                                "a 16-bit depth image", cv::Size(K.width, K.height));
+      surface = EvaluationMesh(poses.part, poses.mesh_path);
+      vsd = io::VsdFrame{&depth, &surface};
+    }
+  }
+  const io::Evaluation e =
+      io::Evaluate(poses, truth, model, camera ? &*camera : nullptr, vsd ? &*vsd : nullptr);
   nlohmann::json j = io::EvaluationToJson(e);
   j["frame"] = args.frame;
   j["poses"] = args.poses;

@@ -106,7 +106,9 @@ using PosesArg = std::variant<const PerceptionResult*, std::string>;
 using TruthArg = std::variant<const perception::GroundTruth*, std::string>;
 
 py::dict Evaluate(const PosesArg& poses_arg, const TruthArg& truth_arg,
-                  const perception::TrayPrior* tray, const perception::CameraInfo* camera) {
+                  const perception::TrayPrior* tray, const perception::CameraInfo* camera,
+                  const perception::Frame* frame) {
+  if (frame && !camera) camera = &frame->camera;
   if (poses_arg.index() == 0 && !std::get<0>(poses_arg))
     throw InputError("", 0, "poses", "give a Perception or the path of a poses.json, not None");
   if (truth_arg.index() == 0 && !std::get<0>(truth_arg))
@@ -124,7 +126,15 @@ py::dict Evaluate(const PosesArg& poses_arg, const TruthArg& truth_arg,
     // MSPD projects through the frame's camera, placed where the truth says it was
     std::optional<perception::CameraInfo> scoring;
     if (camera) scoring = io::ScoringCamera(*camera, truth);
-    j = io::EvaluationToJson(io::Evaluate(poses, truth, model, scoring ? &*scoring : nullptr));
+    // VSD: the frame's depth and the part's surface
+    TriangleMesh surface;
+    std::optional<io::VsdFrame> vsd;
+    if (frame && !frame->depth.empty()) {
+      surface = apps::EvaluationMesh(poses.part, poses.mesh_path);
+      vsd = io::VsdFrame{&frame->depth, &surface};
+    }
+    j = io::EvaluationToJson(
+        io::Evaluate(poses, truth, model, scoring ? &*scoring : nullptr, vsd ? &*vsd : nullptr));
     j["detector"] = poses.detector;
     j["timing_ms"] = poses.timing_ms;
   }
@@ -150,11 +160,12 @@ void BindPerception(py::module_& m) {
         "`traytwin perceive`; `detector` overrides the scene's (classical, oracle, onnx; the "
         "oracle needs the frame's GroundTruth and mask).");
   m.def("evaluate", &Evaluate, py::arg("poses"), py::arg("truth"), py::arg("tray") = nullptr,
-        py::arg("camera") = nullptr,
+        py::arg("camera") = nullptr, py::arg("frame") = nullptr,
         "Scores poses (a Perception, or the path of a poses.json) against the ground truth (a "
         "GroundTruth, or the path of a gt.json) as `traytwin eval` does; the eval.json content "
         "as a dict (metres and radians unless a key says otherwise). With the frame's Camera, "
-        "MSPD (pixels) as well, as `traytwin eval` gives it for a frame with a camera.json.");
+        "MSPD (pixels) as well; with the Frame itself (its camera and depth), MSPD and VSD, as "
+        "`traytwin eval` gives them for a frame directory.");
 }
 
 }  // namespace traytwin::python

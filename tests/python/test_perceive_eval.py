@@ -70,9 +70,13 @@ def test_evaluation_matches_traytwin_eval(perceived, fixture_frame, tmp_path):
     perceived.write(str(poses))
     run_cli("eval", "--frame", FIXTURE, "--poses", str(poses), "--out", str(tmp_path / "eval.json"))
     cli = json.loads((tmp_path / "eval.json").read_text())
-    from_objects = traytwin.evaluate(perceived, truth, camera=frame.camera)
-    from_files = traytwin.evaluate(str(poses), FIXTURE + "/gt.json", tray, frame.camera)
+    from_objects = traytwin.evaluate(perceived, truth, frame=frame)
+    from_files = traytwin.evaluate(str(poses), FIXTURE + "/gt.json", tray, frame=frame)
     assert cli["mspd_px"]["median"] > 0 and from_objects["mspd_px"] == cli["mspd_px"]
+    assert cli["vsd"]["mean_error"]["median"] > 0 and from_objects["vsd"] == cli["vsd"]
+    # with the camera alone: MSPD, no VSD
+    camera_only = traytwin.evaluate(perceived, truth, camera=frame.camera)
+    assert camera_only["mspd_px"] == cli["mspd_px"] and camera_only["vsd"] is None
     assert scores(from_files) == scores(cli)
     # written and read back, the poses lose nothing eval uses
     assert json.dumps(scores(from_objects), sort_keys=True) == json.dumps(scores(cli), sort_keys=True)
