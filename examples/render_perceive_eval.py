@@ -35,7 +35,7 @@ def main():
     t1 = time.perf_counter()
     result = traytwin.perceive(scene, shot)
     t2 = time.perf_counter()
-    score = traytwin.evaluate(result, shot.truth)
+    score = traytwin.evaluate(result, shot.truth, frame=shot.frame)
     t3 = time.perf_counter()
 
     cam = shot.camera
@@ -54,6 +54,8 @@ def main():
     g = score["grasp_error_mm"]
     print(f"grasp error median {g['median']:.2f} mm, p95 {g['p95']:.2f} mm; "
           f"axis error median {score['axis_error_deg']['median']:.2f} deg")
+    print(f"MSPD median {score['mspd_px']['median']:.2f} px, "
+          f"VSD median {score['vsd']['mean_error']['median']:.3f}, AR_VSD {score['bop_vsd_recall']:.3f}")
     print(f"render {t1 - t0:.2f} s, perceive {t2 - t1:.2f} s, evaluate {t3 - t2:.2f} s")
     if args.out:
         shot.frame.write(args.out)

@@ -29,7 +29,7 @@ WORK = """
 import sys, traytwin
 scene = traytwin.Scene.load(sys.argv[1])
 shot = traytwin.render(scene, gl=sys.argv[2])
-traytwin.evaluate(traytwin.perceive(scene, shot), shot.truth)
+traytwin.evaluate(traytwin.perceive(scene, shot), shot.truth, frame=shot.frame)
 """
 
 
@@ -68,7 +68,7 @@ def main():
 
     def in_process():
         shot = traytwin.render(scene, gl=args.gl)
-        traytwin.evaluate(traytwin.perceive(scene, shot), shot.truth)
+        traytwin.evaluate(traytwin.perceive(scene, shot), shot.truth, frame=shot.frame)
 
     times = {"cli": [], "python": [], "in-proc": []}
     with tempfile.TemporaryDirectory() as tmp:
