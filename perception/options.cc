@@ -8,8 +8,8 @@ using yaml::FieldVisitor;
 using yaml::Unit;
 
 void ClassicalDetectorOptions::Fields(FieldVisitor& v) {
-  v.Number("dark_threshold", &dark_threshold, Unit::kNone, {0.01, 0.99},
-           "grey level (0-1) below which a pixel may be a part");
+  v.Enum("polarity", &polarity, {"auto", "dark", "bright"},
+         "part darker or brighter than the tray (auto: from the frame)");
   v.Integer("open_radius_px", &open_radius_px, {0, 10}, "opening that removes specks");
   v.Number("min_area_ratio", &min_area_ratio, Unit::kNone, {0, 100},
            "smallest blob, in expected part areas");

@@ -19,10 +19,16 @@ namespace traytwin::perception {
 
 enum class DetectorKind { kClassical, kOracle, kOnnx };
 
-/// Dark parts against a light tray, found by thresholding (OpenCV only, no training).
+/// Which way a part differs from the tray in grey level.
+enum class Polarity { kAuto, kDark, kBright };
+
+/// Parts found against the tray by their grey level and their height above it (OpenCV only, no
+/// training): the tray's grey level and the noise of its grey and height come from the frame
+/// (perception/classical_detector.cc).
 struct ClassicalDetectorOptions {
-  /// Grey level (0-1) below which a pixel may belong to a part.
-  double dark_threshold = 0.14;
+  /// `auto`: the side of the tray's grey level the pixels standing out of the tray lie on;
+  /// `dark` or `bright` fixes it.
+  Polarity polarity = Polarity::kAuto;
   /// Radius of the morphological opening that removes specks, pixels.
   int open_radius_px = 1;
   /// Connected components smaller than the first multiple of a part's expected image area are

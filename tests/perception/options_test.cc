@@ -54,9 +54,9 @@ TEST(PerceptionOptions, ThePipelineAndTheDetectorsRefuseInvalidOptions) {
         0u)
         << e.what();
   }
-  ClassicalDetectorOptions dark;
-  dark.dark_threshold = 1.5;  // a grey level above white
-  EXPECT_THROW(MakeClassicalDetector(dark, PartDims{}, 0.01), std::invalid_argument);
+  ClassicalDetectorOptions blobs;
+  blobs.min_area_ratio = -1;  // a blob smaller than nothing
+  EXPECT_THROW(MakeClassicalDetector(blobs, PartDims{}, 0.01), std::invalid_argument);
   OracleDetectorOptions oracle;
   oracle.miss_rate = -0.1;
   EXPECT_THROW(MakeOracleDetector(oracle, GroundTruth{}, 1), std::invalid_argument);
