@@ -1,6 +1,7 @@
 add_library(traytwin_perception
   camera.cc
   cell_thresholds.cc
+  classical_detector.cc
   coarse_pose.cc
   depth_to_cloud.cc
   detector.cc

@@ -1,6 +1,7 @@
 #pragma once
 /// 2D part detection behind one small interface: boxes (and masks where the detector has them)
-/// with scores. `classical` thresholds dark parts against the tray; `oracle` turns the ground
+/// with scores. `classical` tells parts from the tray by grey level and height, either polarity,
+/// levels from the frame (classical_detector.cc); `oracle` turns the ground
 /// truth into detections through an error model, to study how detector quality moves the rest.
 
 #include <memory>
