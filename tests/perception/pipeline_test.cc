@@ -15,6 +15,7 @@
 
 #include "common/json_io.h"
 #include "common/units.h"
+#include "io/detection_metrics.h"
 #include "io/evaluation.h"
 #include "io/poses_io.h"
 #include "sim/capture.h"
@@ -268,6 +269,115 @@ TEST(FewPoints, PosesFromAFewSamplesStayWithinTheirStatedBound) {
   EXPECT_GE(within, 0.9 * few) << within << " of " << few;
   EXPECT_EQ(o.eval.false_found, 0);
 }
+
+// The classical detector takes the tray's grey level, its noise and the side the parts lie on
+// from each frame: bright, dark, coloured and grey parts on light and dark trays, near and far,
+// thin pins on a yawed tray seen from the side, a sparse tray, and stereo depth. Each part seen
+// at least a quarter is found at IoU 0.5, bar 5 % of them, with no more than 5 % false boxes.
+struct DetectorCell {
+  const char* name;
+  std::function<void(sim::Scene*)> change;
+};
+
+void PrintTo(const DetectorCell& cell, std::ostream* os) { *os << cell.name; }
+
+void BrightOnDark(sim::Scene* s) {
+  s->part.color = {0.78, 0.79, 0.80};  // machined aluminium
+  s->part.specular = 0.6;
+  s->tray.color = {0.10, 0.10, 0.11};  // black anodised
+}
+
+void ThinPins(sim::Scene* s) {
+  s->part.diameter = 0.006;
+  s->tray.hole_diameter = 0.010;
+}
+
+// Hits and false boxes of a detection at IoU 0.5 against the parts seen at least a quarter.
+std::pair<int, int> Score(const Rendered& r, const std::vector<Detection>& found) {
+  std::vector<cv::Rect> truth;
+  for (const PartTruth& t : r.cap.truth.parts) {
+    if (t.visible_fraction >= 0.25) truth.push_back(io::VisibleBox(t));
+  }
+  int hits = 0;
+  for (int m : io::MatchDetections(found, truth)) hits += m >= 0;
+  return {hits, static_cast<int>(found.size()) - hits};
+}
+
+class ClassicalCells : public ::testing::TestWithParam<DetectorCell> {};
+
+TEST_P(ClassicalCells, FindsThePartsWhateverTheirLook) {
+  const Rendered r = Render("default.yaml", 2, GetParam().change);
+  const auto detector = MakeClassicalDetector(r.scene.perception.detector.classical, r.part.shape,
+                                              r.cap.tray.hole_depth);
+  const std::vector<Detection> found = detector->Detect(r.cap.frame, r.cap.tray);
+  int seen = 0;
+  for (const PartTruth& t : r.cap.truth.parts) seen += t.visible_fraction >= 0.25;
+  ASSERT_GT(seen, 0);
+  const auto [hits, false_boxes] = Score(r, found);
+  EXPECT_GE(hits, 0.95 * seen) << found.size() << " boxes for " << seen << " parts";
+  EXPECT_LE(false_boxes, 0.05 * seen);
+}
+
+// Without depth the look alone decides, and the polarity with it: told the aluminium parts
+// are darker than the black tray, it finds (almost) none of them, and by itself it finds the
+// bright parts on the dark tray and the dark parts on the light one.
+TEST(ClassicalDetector, WithoutDepthThePolarityTheFrameShowsFindsTheParts) {
+  const auto score = [](Rendered r, Polarity polarity) {
+    r.cap.frame.depth.setTo(0);
+    ClassicalDetectorOptions options = r.scene.perception.detector.classical;
+    options.polarity = polarity;
+    const auto detector = MakeClassicalDetector(options, r.part.shape, r.cap.tray.hole_depth);
+    return Score(r, detector->Detect(r.cap.frame, r.cap.tray));
+  };
+  const Rendered bright = Render("default.yaml", 3, BrightOnDark);
+  EXPECT_LE(score(bright, Polarity::kDark).first, 3) << "of 64";
+  const auto [bright_hits, bright_false] = score(bright, Polarity::kAuto);
+  EXPECT_GE(bright_hits, 61) << "of 64";
+  EXPECT_LE(bright_false, 3);
+  const auto [dark_hits, dark_false] = score(Render("default.yaml", 3), Polarity::kAuto);
+  EXPECT_GE(dark_hits, 61) << "of 64";
+  EXPECT_LE(dark_false, 3);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Looks, ClassicalCells,
+    ::testing::Values(DetectorCell{"BrightOnDarkAt1m", BrightOnDark},
+                      DetectorCell{"BrightOnDarkAt1p5m",
+                                   [](sim::Scene* s) {
+                                     BrightOnDark(s);
+                                     s->camera.distance = 1.5;
+                                   }},
+                      DetectorCell{"BrightOnDarkAt0p6mStereo",
+                                   [](sim::Scene* s) {
+                                     BrightOnDark(s);
+                                     s->camera.distance = 0.6;
+                                     s->camera.depth_model = sim::DepthModel::kStereo;
+                                   }},
+                      DetectorCell{"RedOnGrey",
+                                   [](sim::Scene* s) {
+                                     s->part.color = {0.7, 0.1, 0.1};
+                                   }},
+                      DetectorCell{"GreyOnGrey",
+                                   [](sim::Scene* s) {
+                                     s->part.color = {0.55, 0.56, 0.58};
+                                     s->part.specular = 0.5;
+                                   }},
+                      DetectorCell{"ThinPinsYawedTraySideViewAt1p3m",
+                                   [](sim::Scene* s) {
+                                     ThinPins(s);
+                                     s->tray.yaw = 20 * kRadPerDeg;
+                                     s->camera.azimuth = 60 * kRadPerDeg;
+                                     s->camera.distance = 1.3;
+                                   }},
+                      DetectorCell{"SparseBrightOnDark",
+                                   [](sim::Scene* s) {
+                                     BrightOnDark(s);
+                                     s->occupancy.fill_fraction = 0.3;
+                                   }},
+                      DetectorCell{
+                          "DarkPinsStereoAt1m",
+                          [](sim::Scene* s) { s->camera.depth_model = sim::DepthModel::kStereo; }}),
+    [](const ::testing::TestParamInfo<DetectorCell>& info) { return info.param.name; });
 
 }  // namespace
 }  // namespace traytwin::perception
