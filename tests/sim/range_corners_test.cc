@@ -235,7 +235,10 @@ TEST(RangeCornersLimits, TheLightestAndHeaviestPartsTheGripperAllowsArePicked) {
                                            defaults.robot.limits.accel[2]);
   for (const double mass : {1.001 * lightest, 0.9 * heaviest}) {
     const std::string text = "part: {mass_g: " + yaml::FormatNumber(std::round(mass * 1e6) / 1e3) +
-                             "}\noccupancy: {filled: [[0, 0], [7, 7], [4, 4]]}\n";
+                             "}\noccupancy: {filled: [[0, 0], [7, 7], [4, 4]]}\n"
+                             // upright: across a part leant by t the pads close on a chord of
+                             // up to d / cos t (10.19 mm for 10 mm at 11 deg), not on d
+                             "tilt: {fraction: 0}\n";
     SCOPED_TRACE(text);
     const Scene scene = LoadSceneText(text, "mass");
     const RunReport rep = RunScene(scene);
